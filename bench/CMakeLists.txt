@@ -1,0 +1,13 @@
+# Google Benchmark programs; build with -DCELLPATH_BUILD_BENCHMARKS=ON in Release.
+function(cellpath_bench name)
+  add_executable(${name} ${name}.cc)
+  target_link_libraries(${name} PRIVATE cellpath::core benchmark::benchmark benchmark::benchmark_main
+                        cellpath_warnings)
+  target_compile_definitions(${name} PRIVATE CELLPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                             CELLPATH_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+endfunction()
+file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cc)
+foreach(source ${bench_sources})
+  get_filename_component(name ${source} NAME_WE)
+  cellpath_bench(${name})
+endforeach()

@@ -1,0 +1,12 @@
+# Every dependency is a Debian package (scripts/install-deps installs them all).
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(absl REQUIRED CONFIG)
+find_package(urdfdom REQUIRED CONFIG)
+find_package(yaml-cpp REQUIRED CONFIG)
+if(CELLPATH_BUILD_TESTS)
+  find_package(GTest REQUIRED CONFIG)
+  include(GoogleTest)
+endif()
+if(CELLPATH_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED CONFIG)
+endif()

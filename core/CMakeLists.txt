@@ -1,0 +1,22 @@
+# cellpath_core: the domain library. One object library per module, in dependency order
+# (DESIGN.md): a module may use the modules above it, never one below it. Tests of a module
+# link only the modules it needs, so a module builds and tests on its own.
+function(cellpath_module name)
+  cmake_parse_arguments(ARG "" "" "DEPS;LIBS" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cc)
+  add_library(cellpath_${name} STATIC ${sources})
+  target_include_directories(cellpath_${name} PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(cellpath_${name} PUBLIC Eigen3::Eigen absl::status absl::statusor
+                        absl::strings ${ARG_DEPS} PRIVATE cellpath_warnings ${ARG_LIBS})
+endfunction()
+
+cellpath_module(geometry)
+cellpath_module(robot DEPS cellpath_geometry LIBS urdfdom::urdfdom_model)
+cellpath_module(toolpath DEPS cellpath_geometry)
+cellpath_module(motion DEPS cellpath_robot cellpath_toolpath)
+cellpath_module(cell DEPS cellpath_motion LIBS yaml-cpp)
+
+add_library(cellpath_core INTERFACE)
+target_link_libraries(cellpath_core INTERFACE cellpath_geometry cellpath_robot cellpath_toolpath
+                      cellpath_motion cellpath_cell)
+add_library(cellpath::core ALIAS cellpath_core)

@@ -1,0 +1,25 @@
+# One GoogleTest executable per core module (tests/core/<module>/*_test.cc).
+set(CELLPATH_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH
+    "The shared/ folder with third-party fixtures; tests that need it skip when absent")
+
+function(cellpath_test name)
+  cmake_parse_arguments(ARG "" "" "DIR;LIBS" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${ARG_DIR}/*_test.cc)
+  add_executable(${name} ${sources})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main
+                        cellpath_warnings)
+  target_compile_definitions(${name} PRIVATE
+    CELLPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CELLPATH_SHARED_DIR="${CELLPATH_SHARED_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+cellpath_test(core_geometry_test DIR core/geometry LIBS cellpath_geometry)
+cellpath_test(core_robot_test DIR core/robot LIBS cellpath_robot)
+cellpath_test(core_toolpath_test DIR core/toolpath LIBS cellpath_toolpath)
+cellpath_test(core_motion_test DIR core/motion LIBS cellpath_motion cellpath_cell)
+cellpath_test(core_cell_test DIR core/cell LIBS cellpath_cell)
+if(CELLPATH_BUILD_CLI)
+  cellpath_test(client_test DIR client LIBS cellpath_core)
+  target_compile_definitions(client_test PRIVATE CELLPATH_CLI="$<TARGET_FILE:cellpath>")
+  add_dependencies(client_test cellpath)
+endif()
