@@ -1,0 +1,111 @@
+#pragma once
+/// A 6-axis serial robot loaded from URDF: the chain from the base link to the flange,
+/// forward kinematics and the geometric Jacobian. Loaded once, read-only afterwards, shared
+/// between threads (pinocchio's Model); per-call scratch lives in the caller.
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include "absl/status/statusor.h"
+#include "core/geometry/pose.h"
+
+namespace cellpath::core {
+
+inline constexpr int kDof = 6;
+
+/// Joint positions [rad], velocities [rad/s], accelerations [rad/s²] of the 6 chain joints.
+using Joints = Eigen::Matrix<double, kDof, 1>;
+/// Geometric Jacobian of a point: rows (v_x, v_y, v_z, ω_x, ω_y, ω_z) in the base frame.
+using Jacobian = Eigen::Matrix<double, 6, kDof>;
+/// A spatial vector (linear part first, then angular), in the base frame.
+using Twist = Eigen::Matrix<double, 6, 1>;
+
+/// Limits of one joint. Position and velocity come from the URDF; acceleration and jerk
+/// from the cell (URDF has none), with defaults when the cell is silent.
+struct JointLimits {
+  double lower = 0;         ///< [rad]
+  double upper = 0;         ///< [rad]; upper − lower may exceed 2π
+  double velocity = 0;      ///< [rad/s], > 0
+  double acceleration = 0;  ///< [rad/s²], > 0
+  double jerk = 0;          ///< [rad/s³], > 0
+};
+
+/// One movable joint of the chain, in the URDF's own terms.
+struct ChainJoint {
+  std::string name;        ///< URDF joint name
+  std::string child_link;  ///< the link this joint moves
+  /// Pose of the joint frame in its parent movable frame (fixed joints before it folded in).
+  Isometry3 X_PJ = Isometry3::Identity();
+  Vector3 axis = Vector3::UnitZ();  ///< unit rotation axis in the joint frame, sign as in URDF
+  JointLimits limits;
+};
+
+/// A link of the URDF tree with the movable frame it is attached to (for collision later).
+struct LinkAttachment {
+  std::string name;
+  /// Index of the chain joint whose child frame carries the link: −1 for the base, 0..5
+  /// for the frames after joint 1..6.
+  int frame = -1;
+  Isometry3 X_FL = Isometry3::Identity();  ///< pose of the link in that frame
+};
+
+struct RobotModelOptions {
+  std::string base_link;    ///< empty: the URDF root link
+  std::string flange_link;  ///< empty: the unique leaf after the 6th revolute joint
+  /// Defaults for joint acceleration [rad/s²] and jerk [rad/s³] where the cell is silent.
+  double default_acceleration = 10.0;
+  double default_jerk = 100.0;
+};
+
+class RobotModel {
+ public:
+  /// Loads a URDF file. Errors (InvalidArgumentError / NotFoundError / UnimplementedError)
+  /// name the file and the joint or link: not 6 revolute joints between base and flange,
+  /// prismatic joints, missing limits, unknown links.
+  static absl::StatusOr<RobotModel> FromUrdfFile(const std::string& path,
+                                                 const RobotModelOptions& options = {});
+  /// As FromUrdfFile, from XML text; `source` names it in messages.
+  static absl::StatusOr<RobotModel> FromUrdfString(const std::string& xml,
+                                                   const std::string& source,
+                                                   const RobotModelOptions& options = {});
+
+  const std::string& name() const { return name_; }
+  const std::string& base_link() const { return base_link_; }
+  const std::string& flange_link() const { return flange_link_; }
+  const std::array<ChainJoint, kDof>& joints() const { return joints_; }
+  /// Every link of the URDF with the frame it rides on (links beside the chain included).
+  const std::vector<LinkAttachment>& links() const { return links_; }
+  /// Pose of the flange in the frame after joint 6 (fixed joints after it folded in).
+  const Isometry3& X_6F() const { return X_6F_; }
+
+  /// Replaces acceleration and jerk limits of joint `index` (cell data). Values must be > 0.
+  void SetDynamicLimits(int index, double acceleration, double jerk);
+
+  /// Pose of the flange in the base frame, X_BF(q).
+  Isometry3 ForwardKinematics(const Joints& q) const;
+
+  /// The poses in the base frame of the 6 frames after each joint (X_B1 … X_B6).
+  void JointFrames(const Joints& q, std::array<Isometry3, kDof>* X_B) const;
+
+  /// The TCP X_BT = X_BF(q)·X_FT, the geometric Jacobian J of the TCP point (base frame,
+  /// linear rows first), and the bias J̇(q, q̇)·q̇ so that the TCP acceleration is
+  /// J·q̈ + J̇·q̇. Allocation-free.
+  void Kinematics(const Joints& q, const Joints& v, const Isometry3& X_FT, Isometry3* X_BT,
+                  Jacobian* J, Twist* J_dot_v) const;
+
+  /// The geometric Jacobian of the TCP X_FT (base frame, linear rows first).
+  Jacobian TcpJacobian(const Joints& q, const Isometry3& X_FT) const;
+
+  /// True when every joint of q is inside [lower − margin, upper + margin].
+  bool WithinLimits(const Joints& q, double margin = 0.0) const;
+
+ private:
+  std::string name_, base_link_, flange_link_;
+  std::array<ChainJoint, kDof> joints_;
+  std::vector<LinkAttachment> links_;
+  Isometry3 X_6F_ = Isometry3::Identity();
+};
+
+}  // namespace cellpath::core
