@@ -1,0 +1,57 @@
+#pragma once
+/// The feed along the whole path as a time warp: nominal time τ (the time the path takes at
+/// the commanded feeds) as a function of real time t. τ̇ ramps from 0 to 1 with a
+/// jerk-limited S-curve at the start and back to 0 at the stop (Fig. 3b) and is 1 in
+/// between, so every move runs at its own feed and the ramps may span many short moves of a
+/// dense CAM path. A path too short for full ramps peaks below 1.
+
+namespace cellpath::core {
+
+/// A jerk-limited rise of a speed from 0 to `peak`: jerk +j, 0, −j (3 phases).
+class SCurveRamp {
+ public:
+  SCurveRamp() = default;
+  /// @param peak final speed, ≥ 0; max_acceleration, max_jerk > 0 (units of the speed).
+  SCurveRamp(double peak, double max_acceleration, double max_jerk);
+
+  double duration() const { return 2.0 * jerk_time_ + acceleration_time_; }
+  /// The distance covered (peak · duration / 2 by symmetry).
+  double distance() const { return 0.5 * peak_ * duration(); }
+  double peak() const { return peak_; }
+
+  /// Position, speed, acceleration at t ∈ [0, duration()] (clamped beyond).
+  void Evaluate(double t, double* x, double* v, double* a) const;
+
+  /// The peak whose ramp covers `distance` (inverse of distance() in the peak).
+  static double PeakForDistance(double distance, double max_acceleration, double max_jerk);
+
+ private:
+  double peak_ = 0, jerk_ = 0, jerk_time_ = 0, acceleration_time_ = 0, peak_acceleration_ = 0;
+};
+
+class FeedProfile {
+ public:
+  FeedProfile() = default;
+  /// @param nominal_duration τ at the end of the path [s], > 0.
+  /// @param max_acceleration, max_jerk limits of τ̈ [1/s] and τ⃛ [1/s²], > 0.
+  FeedProfile(double nominal_duration, double max_acceleration, double max_jerk);
+
+  /// Real duration of the path [s].
+  double duration() const { return duration_; }
+  double nominal_duration() const { return nominal_duration_; }
+  /// The peak of τ̇ (1 unless the path is too short for full ramps).
+  double peak() const { return ramp_.peak(); }
+  double ramp_duration() const { return ramp_.duration(); }
+
+  /// τ, τ̇, τ̈ at real time t (clamped to [0, duration()]).
+  void Evaluate(double t, double* tau, double* tau_dot, double* tau_ddot) const;
+
+  /// The real time at which τ(t) = tau (clamped to [0, nominal_duration()]).
+  double TimeAt(double tau) const;
+
+ private:
+  double nominal_duration_ = 0, duration_ = 0, cruise_speed_ = 0;
+  SCurveRamp ramp_;
+};
+
+}  // namespace cellpath::core

@@ -1,0 +1,33 @@
+#pragma once
+/// Options of the planner and the sampler (SI units). The cell gives defaults; a request or
+/// the command line overrides them.
+
+#include <optional>
+
+namespace cellpath::core {
+
+struct MotionOptions {
+  /// Feed where neither the toolpath nor a waypoint gives one [m/s].
+  double feed = 0.1;
+  /// When set, replaces every feed of the toolpath [m/s] (command line --feed).
+  std::optional<double> feed_override;
+  /// Cornering tolerance of the tip [m]: the FK deviation of each corner blend from the
+  /// commanded polyline stays within it (a guarantee, checked).
+  double tolerance = 0.5e-3;
+  /// Cornering tolerance of the tool axis [rad], for corners where the axis turns.
+  double angular_tolerance = 0.5 * 3.14159265358979323846 / 180.0;
+  /// Speed of pure re-orientations (L = 0) and cap on the tool's angular speed on every
+  /// move [rad/s]; a move lasts max(L/F, θ/angular_feed).
+  double angular_feed = 2.0943951023931953;  // 120 deg/s
+  /// Path acceleration [m/s²] and jerk [m/s³] of the S-curve at the start and stop.
+  double path_acceleration = 1.0;
+  double path_jerk = 10.0;
+  /// Angular acceleration [rad/s²] and jerk [rad/s³] of the tool in the S-curve ramps (the
+  /// ramp obeys both these and the path limits).
+  double angular_acceleration = 25.132741228718345;  // 1440 deg/s²
+  double angular_jerk = 251.32741228718345;          // 14400 deg/s³
+  /// Controller period [s] of the sampled trajectory.
+  double period = 0.004;
+};
+
+}  // namespace cellpath::core

@@ -1,0 +1,465 @@
+#include "core/motion/planner.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include <Eigen/LU>
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+
+namespace cellpath::core {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+// Sub-step of the path walk that tracks the IK branch: at most this much tip travel or
+// rotation between two IK solutions.
+constexpr double kWalkStep = 2e-3;        // [m]
+constexpr double kWalkAngle = 2.0 * kDeg;  // [rad]
+// A joint step above this between two walk points is subdivided before it counts as a jump.
+constexpr double kMaxJointStep = 10.0 * kDeg;
+// Points of the FK deviation scan of one blend, before the refinement of the worst one.
+constexpr int kScanPoints = 64;
+constexpr int kMaxShrinkSteps = 60;
+
+std::string Line(int line) { return line > 0 ? absl::StrCat(" (line ", line, ")") : ""; }
+
+std::string ConfigurationName(const Configuration& c) {
+  return absl::StrCat(c.shoulder >= 0 ? "front" : "back", "/", c.elbow >= 0 ? "up" : "down", "/",
+                      c.wrist >= 0 ? "noflip" : "flip");
+}
+
+absl::Status CheckPositive(double value, const char* name, double scale, const char* unit) {
+  if (!(value > 0.0) || !std::isfinite(value)) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("%s must be > 0, got %g %s", name, value * scale, unit));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status ValidateOptions(const MotionOptions& o) {
+  const double deg = 180.0 / std::numbers::pi;
+  for (const absl::Status& s : {
+           CheckPositive(o.feed, "feed", 1e3, "mm/s"),
+           CheckPositive(o.tolerance, "tolerance", 1e3, "mm"),
+           CheckPositive(o.angular_tolerance, "angular_tolerance", deg, "deg"),
+           CheckPositive(o.angular_feed, "angular_feed", deg, "deg/s"),
+           CheckPositive(o.path_acceleration, "path_acceleration", 1e3, "mm/s^2"),
+           CheckPositive(o.path_jerk, "path_jerk", 1e3, "mm/s^3"),
+           CheckPositive(o.angular_acceleration, "angular_acceleration", deg, "deg/s^2"),
+           CheckPositive(o.angular_jerk, "angular_jerk", deg, "deg/s^3"),
+           CheckPositive(o.period, "period", 1.0, "s"),
+       }) {
+    if (!s.ok()) return s;
+  }
+  if (o.feed_override) {
+    if (absl::Status s = CheckPositive(*o.feed_override, "feed override", 1e3, "mm/s"); !s.ok()) {
+      return s;
+    }
+  }
+  return absl::OkStatus();
+}
+
+Isometry3 MakePose(const Vector3& p, const Matrix3& R) {
+  Isometry3 X = Isometry3::Identity();
+  X.linear() = R;
+  X.translation() = p;
+  return X;
+}
+
+// Walk sub-steps a move needs so the IK branch is tracked.
+int WalkSteps(const LinearMove& m) {
+  const double steps = std::max(m.length / kWalkStep, m.rotation_angle / kWalkAngle);
+  return std::max(1, static_cast<int>(std::ceil(steps)));
+}
+
+class Planner {
+ public:
+  Planner(const PlanContext& context, const MotionOptions& options) {
+    plan_.context = context;
+    plan_.options = options;
+  }
+
+  absl::StatusOr<MotionPlan> Run(const Toolpath& toolpath) {
+    if (absl::Status s = ValidateOptions(plan_.options); !s.ok()) return s;
+    if (plan_.context.robot == nullptr || plan_.context.ik == nullptr) {
+      return absl::InvalidArgumentError("plan context has no robot or IK solver");
+    }
+    if (absl::Status s = CleanWaypoints(toolpath); !s.ok()) return s;
+    if (absl::Status s = BuildMoves(toolpath); !s.ok()) return s;
+    BuildFeed();
+    if (absl::Status s = WalkAnchors(); !s.ok()) return s;
+    for (int k = 1; k + 1 < static_cast<int>(plan_.waypoints.size()); ++k) {
+      if (absl::Status s = BlendCorner(k); !s.ok()) return s;
+    }
+    return std::move(plan_);
+  }
+
+ private:
+  absl::Status CleanWaypoints(const Toolpath& toolpath) {
+    const Isometry3& X_BP = plan_.context.X_BP;
+    for (int i = 0; i < static_cast<int>(toolpath.waypoints.size()); ++i) {
+      const Waypoint& w = toolpath.waypoints[i];
+      if (!w.p.allFinite() || !w.R.allFinite()) {
+        return absl::InvalidArgumentError(
+            absl::StrCat(toolpath.source, ": waypoint ", i, Line(w.source_line), " is not finite"));
+      }
+      PlanWaypoint pw;
+      pw.p = X_BP * w.p;
+      pw.R = X_BP.linear() * w.R;
+      pw.source_line = w.source_line;
+      pw.source_index = i;
+      if (!plan_.waypoints.empty()) {
+        const PlanWaypoint& last = plan_.waypoints.back();
+        if ((pw.p - last.p).norm() < 1e-9 && RotationAngle(pw.R, last.R) < 1e-9) {
+          plan_.notes.push_back({i, w.source_line,
+                                 absl::StrCat("waypoint ", i, Line(w.source_line),
+                                              " repeats the previous pose; dropped")});
+          continue;
+        }
+      }
+      plan_.waypoints.push_back(pw);
+      sources_.push_back(&w);
+    }
+    if (plan_.waypoints.size() < 2) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          toolpath.source, ": a toolpath needs at least two distinct poses, got ",
+          plan_.waypoints.size()));
+    }
+    return absl::OkStatus();
+  }
+
+  absl::Status BuildMoves(const Toolpath& toolpath) {
+    const MotionOptions& o = plan_.options;
+    for (size_t k = 0; k + 1 < plan_.waypoints.size(); ++k) {
+      const Waypoint& target = *sources_[k + 1];
+      double feed = o.feed_override ? *o.feed_override
+                                    : target.feed.value_or(toolpath.feed.value_or(o.feed));
+      Waypoint from = *sources_[k], to = target;
+      from.p = plan_.waypoints[k].p, from.R = plan_.waypoints[k].R;
+      to.p = plan_.waypoints[k + 1].p, to.R = plan_.waypoints[k + 1].R;
+      absl::StatusOr<LinearMove> move =
+          MakeLinearMove(from, to, static_cast<int>(k + 1), feed, o.angular_feed);
+      if (!move.ok()) {
+        return absl::Status(move.status().code(),
+                            absl::StrCat(toolpath.source, ": ", move.status().message()));
+      }
+      plan_.moves.push_back(*move);
+    }
+    return absl::OkStatus();
+  }
+
+  void BuildFeed() {
+    // τ̇ = 1 is full feed on every move; the ramp's limits in τ units come from the fastest
+    // tip speed and the fastest tool rotation of the path, so no move exceeds the path's
+    // acceleration and jerk during the ramps.
+    double tip_speed = 0, angular_speed = 0, tau = 0;
+    plan_.waypoints[0].tau = 0;
+    for (size_t k = 0; k < plan_.moves.size(); ++k) {
+      const LinearMove& m = plan_.moves[k];
+      tip_speed = std::max(tip_speed, m.length / m.duration);
+      angular_speed = std::max(angular_speed, m.rotation_angle / m.duration);
+      tau += m.duration;
+      plan_.waypoints[k + 1].tau = tau;
+    }
+    const MotionOptions& o = plan_.options;
+    double acceleration = std::numeric_limits<double>::infinity(), jerk = acceleration;
+    if (tip_speed > 0) {
+      acceleration = o.path_acceleration / tip_speed;
+      jerk = o.path_jerk / tip_speed;
+    }
+    if (angular_speed > 0) {
+      acceleration = std::min(acceleration, o.angular_acceleration / angular_speed);
+      jerk = std::min(jerk, o.angular_jerk / angular_speed);
+    }
+    plan_.feed = FeedProfile(tau, acceleration, jerk);
+    for (PlanWaypoint& w : plan_.waypoints) w.time = plan_.feed.TimeAt(w.tau);
+  }
+
+  // IK along move `k` from progress u_from (solution q_from) to u_to, in sub-steps that
+  // track the branch. Jumps and configuration changes become notes.
+  absl::Status Follow(int k, double u_from, const IkSolution& from, double u_to, IkSolution* to,
+                      bool record) {
+    const LinearMove& m = plan_.moves[k];
+    const int steps = std::max(
+        1, static_cast<int>(std::ceil(std::abs(u_to - u_from) * WalkSteps(m))));
+    IkSolution current = from;
+    for (int i = 1; i <= steps; ++i) {
+      const double u = u_from + (u_to - u_from) * i / steps;
+      IkSolution next;
+      if (!SolveAt(m, u, current.q, &next)) {
+        const PlanWaypoint& w = plan_.waypoints[k + 1];
+        return absl::FailedPreconditionError(absl::StrFormat(
+            "move %d to waypoint %d%s: pose at %.1f%% of the move has no IK solution within "
+            "joint limits",
+            k + 1, w.source_index, Line(w.source_line), 100.0 * u));
+      }
+      // Subdivide a large joint step before calling it a jump.
+      const double step = (next.q - current.q).cwiseAbs().maxCoeff();
+      if (step > kMaxJointStep) {
+        const double u_prev = u_from + (u_to - u_from) * (i - 1) / steps;
+        IkSolution refined = current;
+        bool ok = true;
+        for (int j = 1; j <= 16 && ok; ++j) {
+          IkSolution sub;
+          ok = SolveAt(m, u_prev + (u - u_prev) * j / 16, refined.q, &sub);
+          if (ok) refined = sub;
+        }
+        if (ok) next = refined;
+        const double refined_step = (next.q - current.q).cwiseAbs().maxCoeff();
+        if (record && refined_step > kMaxJointStep) Note(k, absl::StrFormat(
+            "joint jump of %.1f deg within move %d (near a singularity or a joint limit)",
+            refined_step / kDeg, k + 1));
+      }
+      if (record && !(next.configuration == current.configuration)) {
+        Note(k, absl::StrCat("configuration changes from ", ConfigurationName(current.configuration),
+                             " to ", ConfigurationName(next.configuration), " in move ", k + 1));
+      }
+      current = next;
+    }
+    *to = current;
+    return absl::OkStatus();
+  }
+
+  bool SolveAt(const LinearMove& m, double u, const Joints& q_previous, IkSolution* solution) {
+    Vector3 p;
+    Matrix3 R;
+    m.Pose(u, &p, &R);
+    const Isometry3 X_BF = MakePose(p, R) * plan_.context.X_FT.inverse();
+    return plan_.context.ik->SolveNearest(X_BF, q_previous, solution);
+  }
+
+  void Note(int k, std::string message) {
+    const PlanWaypoint& w = plan_.waypoints[k + 1];
+    plan_.notes.push_back({w.source_index, w.source_line,
+                           absl::StrCat(message, Line(w.source_line))});
+  }
+
+  absl::Status WalkAnchors() {
+    const PlanContext& c = plan_.context;
+    PlanWaypoint& first = plan_.waypoints[0];
+    IkSolutions solutions;
+    c.ik->SolveAll(MakePose(first.p, first.R) * c.X_FT.inverse(), &solutions);
+    if (solutions.count == 0) {
+      return absl::FailedPreconditionError(
+          absl::StrCat("waypoint ", first.source_index, Line(first.source_line),
+                       ": the first pose has no IK solution within joint limits"));
+    }
+    int best = 0;
+    for (int i = 1; i < solutions.count; ++i) {
+      if ((solutions.solutions[i].q - c.q_home).squaredNorm() <
+          (solutions.solutions[best].q - c.q_home).squaredNorm()) {
+        best = i;
+      }
+    }
+    first.anchor = solutions.solutions[best];
+    for (int k = 0; k < static_cast<int>(plan_.moves.size()); ++k) {
+      if (absl::Status s = Follow(k, 0.0, plan_.waypoints[k].anchor, 1.0,
+                                  &plan_.waypoints[k + 1].anchor, /*record=*/true);
+          !s.ok()) {
+        return s;
+      }
+    }
+    return absl::OkStatus();
+  }
+
+  // Joint state of the unblended trajectory at time t inside move k, following the branch
+  // from the anchor at waypoint `anchor_waypoint` (k or k + 1).
+  absl::Status StateAt(int k, double t, int anchor_waypoint, JointState* state) {
+    PathState path;
+    int hint = k;
+    plan_.EvaluatePath(t, &hint, &path);
+    path.move = k;  // the blend boundary is inside move k by construction
+    const double u_anchor = anchor_waypoint == k ? 0.0 : 1.0;
+    // Recompute the progress inside move k (EvaluatePath may pick the neighbour at a tie).
+    double tau, tau_dot, tau_ddot;
+    plan_.feed.Evaluate(t, &tau, &tau_dot, &tau_ddot);
+    const LinearMove& m = plan_.moves[k];
+    const double u = std::clamp((tau - plan_.waypoints[k].tau) / m.duration, 0.0, 1.0);
+    m.Motion(u, tau_dot / m.duration, tau_ddot / m.duration, &path.p, &path.R, &path.V, &path.A);
+    IkSolution solution;
+    if (absl::Status s = Follow(k, u_anchor, plan_.waypoints[anchor_waypoint].anchor, u, &solution,
+                                /*record=*/false);
+        !s.ok()) {
+      return s;
+    }
+    Configuration configuration;
+    if (!JointStateFromPath(plan_.context, MakePose(path.p, path.R), path.V, path.A, solution.q,
+                            solution.q, state, &configuration)) {
+      return absl::InternalError("IK failed at a blend boundary after the walk succeeded");
+    }
+    return absl::OkStatus();
+  }
+
+  // Worst tip distance [m] and tool-axis angle [rad] of the blend from the two commanded
+  // segments and arcs around corner waypoint k.
+  void Measure(int k, const CornerBlend& blend, double* deviation, double* angular_deviation) {
+    const LinearMove& before = plan_.moves[k - 1];
+    const LinearMove& after = plan_.moves[k];
+    const RobotModel& robot = *plan_.context.robot;
+    auto errors = [&](double t, double* d, double* e) {
+      Joints q, v, a;
+      blend.profile.Evaluate(t - blend.t_start(), &q, &v, &a);
+      const Isometry3 X_BT = robot.ForwardKinematics(q) * plan_.context.X_FT;
+      const Vector3 p = X_BT.translation();
+      const Vector3 O = X_BT.linear().col(2);
+      *d = std::min(DistanceToSegment(p, before.p1, before.p2),
+                    DistanceToSegment(p, after.p1, after.p2));
+      *e = std::min(AngleToArc(O, before.R1.col(2), before.normal, before.axis_angle),
+                    AngleToArc(O, after.R1.col(2), after.normal, after.axis_angle));
+    };
+    // Normalized error: the larger of the two ratios to their tolerances.
+    auto score = [&](double t) {
+      double d, e;
+      errors(t, &d, &e);
+      return std::max(d / blend.tolerance, e / blend.angular_tolerance);
+    };
+    const double t0 = blend.t_start(), T = blend.duration;
+    int worst = 0;
+    double worst_score = -1;
+    *deviation = 0;
+    *angular_deviation = 0;
+    for (int i = 0; i <= kScanPoints; ++i) {
+      const double t = t0 + T * i / kScanPoints;
+      double d, e;
+      errors(t, &d, &e);
+      *deviation = std::max(*deviation, d);
+      *angular_deviation = std::max(*angular_deviation, e);
+      const double s = std::max(d / blend.tolerance, e / blend.angular_tolerance);
+      if (s > worst_score) worst_score = s, worst = i;
+    }
+    // Golden-section refinement of the worst scan point (the error is smooth in t).
+    double lo = t0 + T * std::max(0, worst - 1) / kScanPoints;
+    double hi = t0 + T * std::min(kScanPoints, worst + 1) / kScanPoints;
+    const double g = (std::sqrt(5.0) - 1) / 2;
+    double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
+    double f1 = score(x1), f2 = score(x2);
+    for (int i = 0; i < 40; ++i) {
+      if (f1 > f2) {
+        hi = x2, x2 = x1, f2 = f1, x1 = hi - g * (hi - lo), f1 = score(x1);
+      } else {
+        lo = x1, x1 = x2, f1 = f2, x2 = lo + g * (hi - lo), f2 = score(x2);
+      }
+    }
+    double d, e;
+    errors(f1 > f2 ? x1 : x2, &d, &e);
+    *deviation = std::max(*deviation, d);
+    *angular_deviation = std::max(*angular_deviation, e);
+  }
+
+  absl::Status BlendCorner(int k) {
+    const LinearMove& before = plan_.moves[k - 1];
+    const LinearMove& after = plan_.moves[k];
+    const PlanWaypoint& w = plan_.waypoints[k];
+    double tau, tau_dot, tau_ddot;
+    plan_.feed.Evaluate(w.time, &tau, &tau_dot, &tau_ddot);
+    // Velocities of the unblended path just before and after the corner (Eq. 16's F·t).
+    Vector3 p;
+    Matrix3 R;
+    Twist V1, V2, A;
+    before.Motion(1.0, tau_dot / before.duration, 0, &p, &R, &V1, &A);
+    after.Motion(0.0, tau_dot / after.duration, 0, &p, &R, &V2, &A);
+    const double dv = (V2.head<3>() - V1.head<3>()).norm();
+    const double dw = (V2.tail<3>() - V1.tail<3>()).norm();
+    if (dv < 1e-12 && dw < 1e-12) return absl::OkStatus();  // smooth already: no corner
+
+    CornerBlend blend;
+    blend.waypoint = k;
+    blend.t_center = w.time;
+    blend.tolerance = plan_.options.tolerance;
+    blend.angular_tolerance = plan_.options.angular_tolerance;
+    blend.duration_eq17 = std::min(CornerDurationForTolerance(dv, blend.tolerance),
+                                   CornerDurationForTolerance(dw, blend.angular_tolerance));
+    // Room: a move between two corners gives each half of its time; the first and last
+    // moves give all of theirs (the path's ends are inside the ramps, where speed is low).
+    const double n_moves = static_cast<double>(plan_.moves.size());
+    const double room_before = (w.time - plan_.waypoints[k - 1].time) * (k == 1 ? 1.0 : 0.5);
+    const double room_after =
+        (plan_.waypoints[k + 1].time - w.time) * (k + 1 == n_moves ? 1.0 : 0.5);
+    double T_C = std::min(blend.duration_eq17, 2.0 * std::min(room_before, room_after));
+
+    for (int iteration = 0;; ++iteration) {
+      blend.duration = T_C;
+      if (absl::Status s = StateAt(k - 1, blend.t_start(), k, &blend.start); !s.ok()) return s;
+      if (absl::Status s = StateAt(k, blend.t_end(), k, &blend.end); !s.ok()) return s;
+      AxisState<kDof> start{blend.start.q, blend.start.v, blend.start.a};
+      AxisState<kDof> end{blend.end.q, blend.end.v, blend.end.a};
+      blend.profile = ThreeSegmentProfile<kDof>(start, end, T_C);
+      Measure(k, blend, &blend.deviation, &blend.angular_deviation);
+      const double ratio = std::max(blend.deviation / blend.tolerance,
+                                    blend.angular_deviation / blend.angular_tolerance);
+      if (ratio <= 1.0) break;
+      if (iteration == kMaxShrinkSteps) {
+        blend.within_tolerance = false;
+        Note(k - 1, absl::StrFormat(
+                        "corner at waypoint %d cannot be blended within tolerance: deviation "
+                        "%.4f mm, %.4f deg",
+                        w.source_index, blend.deviation * 1e3, blend.angular_deviation / kDeg));
+        break;
+      }
+      // The deviation grows about linearly with T_C: aim a little inside the tolerance.
+      T_C *= std::clamp(0.97 / ratio, 0.2, 0.97);
+      ++blend.shrink_steps;
+    }
+    blend.estimate = MidCornerDeviation(dv, blend.duration);
+    plan_.blends.push_back(blend);
+    return absl::OkStatus();
+  }
+
+  MotionPlan plan_;
+  std::vector<const Waypoint*> sources_;  // input waypoint of each cleaned waypoint
+};
+
+}  // namespace
+
+void MotionPlan::EvaluatePath(double t, int* move_hint, PathState* state) const {
+  double tau, tau_dot, tau_ddot;
+  feed.Evaluate(t, &tau, &tau_dot, &tau_ddot);
+  int k = std::clamp(*move_hint, 0, static_cast<int>(moves.size()) - 1);
+  while (k + 1 < static_cast<int>(moves.size()) && tau > waypoints[k + 1].tau) ++k;
+  while (k > 0 && tau < waypoints[k].tau) --k;
+  *move_hint = k;
+  const LinearMove& m = moves[k];
+  const double u = std::clamp((tau - waypoints[k].tau) / m.duration, 0.0, 1.0);
+  state->move = k;
+  state->u = u;
+  m.Motion(u, tau_dot / m.duration, tau_ddot / m.duration, &state->p, &state->R, &state->V,
+           &state->A);
+}
+
+bool JointStateFromPath(const PlanContext& context, const Isometry3& X_BT, const Twist& V,
+                        const Twist& A, const Joints& q_previous, const Joints& q_seed,
+                        JointState* state, Configuration* configuration, bool* singular) {
+  const Isometry3 X_BF = X_BT * context.X_FT.inverse();
+  IkSolution solution;
+  if (!context.ik->SolveNearest(X_BF, q_previous, q_seed, &solution)) return false;
+  state->q = solution.q;
+  *configuration = solution.configuration;
+  const RobotModel& robot = *context.robot;
+  Jacobian J = robot.TcpJacobian(state->q, context.X_FT);
+  Eigen::PartialPivLU<Eigen::Matrix<double, 6, 6>> lu(J);
+  bool damped = lu.rcond() < 1e-10;
+  auto solve = [&](const Twist& rhs) -> Joints {
+    if (!damped) return lu.solve(rhs);
+    // Damped least squares near a singularity: bounded, flagged.
+    constexpr double kDamping = 1e-4;
+    const Eigen::Matrix<double, 6, 6> JJt =
+        J * J.transpose() + kDamping * Eigen::Matrix<double, 6, 6>::Identity();
+    return J.transpose() * JJt.ldlt().solve(rhs);
+  };
+  state->v = solve(V);
+  Isometry3 X;
+  Twist bias;
+  robot.Kinematics(state->q, state->v, context.X_FT, &X, &J, &bias);
+  state->a = solve(A - bias);
+  if (singular != nullptr) *singular = damped;
+  return true;
+}
+
+absl::StatusOr<MotionPlan> PlanToolpath(const PlanContext& context, const Toolpath& toolpath,
+                                        const MotionOptions& options) {
+  return Planner(context, options).Run(toolpath);
+}
+
+}  // namespace cellpath::core

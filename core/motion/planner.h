@@ -1,0 +1,120 @@
+#pragma once
+/// The planner of the paper's algorithm: linear moves in the workspace (Lerp/Slerp with one
+/// shared duration, S-curve feed at the start and stop) and kinematic local corner smoothing
+/// in joint space (a 3-segment constant-jerk profile per joint over T_C, from the cornering
+/// tolerance, Eq. 17). The result is analytic: no sampling yet (see sampler.h).
+///
+/// Beyond the paper:
+///  - The tolerance is a guarantee: each blend's deviation from the commanded polyline is
+///    measured by forward kinematics of its joint trajectory (tip distance and tool-axis
+///    angle), and T_C shrinks until it holds.
+///  - T_C is limited so that neighbouring blends never overlap and stay inside the path.
+///  - Corners where only the tool axis turns use the angular tolerance (the angular form of
+///    Eq. 17); pure re-orientations run at the angular feed; repeated poses are dropped
+///    with a note; collinear points with unchanged feed and orientation need no blend.
+
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "core/motion/feed_profile.h"
+#include "core/motion/jerk_profile.h"
+#include "core/motion/linear_move.h"
+#include "core/motion/motion_options.h"
+#include "core/robot/inverse_kinematics.h"
+#include "core/toolpath/toolpath.h"
+
+namespace cellpath::core {
+
+/// The robot, its solver and the tool a plan is made for. All must outlive the plan.
+struct PlanContext {
+  const RobotModel* robot = nullptr;
+  const InverseKinematics* ik = nullptr;
+  Isometry3 X_FT = Isometry3::Identity();  ///< TCP on the flange
+  /// The toolpath frame in the robot base frame (identity: poses are in the base frame).
+  Isometry3 X_BP = Isometry3::Identity();
+  /// The start configuration is the IK solution of the first pose nearest to this.
+  Joints q_home = Joints::Zero();
+};
+
+/// Joint position [rad], velocity [rad/s] and acceleration [rad/s²].
+struct JointState {
+  Joints q = Joints::Zero(), v = Joints::Zero(), a = Joints::Zero();
+};
+
+/// One smoothed corner: the unblended trajectory on [t_center − T_C/2, t_center + T_C/2]
+/// is replaced per joint by a 3-segment constant-jerk profile.
+struct CornerBlend {
+  int waypoint = 0;          ///< index of the corner waypoint in the (cleaned) toolpath
+  double t_center = 0;       ///< [s] time the unblended path reaches the corner
+  double duration = 0;       ///< T_C [s]
+  double duration_eq17 = 0;  ///< T_C from Eq. 17 (tip and axis), before any limit [s]
+  double estimate = 0;       ///< Eq. 16 deviation for the final T_C [m]
+  double deviation = 0;      ///< measured max tip deviation from the polyline, by FK [m]
+  double angular_deviation = 0;  ///< measured max tool-axis deviation [rad]
+  double tolerance = 0;          ///< [m]
+  double angular_tolerance = 0;  ///< [rad]
+  bool within_tolerance = true;
+  int shrink_steps = 0;  ///< how often T_C was shrunk below Eq. 17 to meet the tolerance
+  JointState start, end;
+  ThreeSegmentProfile<kDof> profile;
+  double t_start() const { return t_center - 0.5 * duration; }
+  double t_end() const { return t_center + 0.5 * duration; }
+};
+
+/// Something the planner did that the user should know (not an error).
+struct PlanNote {
+  int waypoint = 0;
+  int source_line = 0;
+  std::string message;
+};
+
+/// A waypoint of the cleaned toolpath, in the robot base frame.
+struct PlanWaypoint {
+  Vector3 p;
+  Matrix3 R;
+  int source_line = 0;
+  int source_index = 0;  ///< index in the input toolpath
+  double tau = 0;        ///< nominal time [s]
+  double time = 0;       ///< real time of the unblended path [s]
+  IkSolution anchor;     ///< the joint solution the path follows here (unblended)
+};
+
+/// Cartesian state of the unblended path at one instant (base frame).
+struct PathState {
+  Vector3 p;
+  Matrix3 R;
+  Twist V, A;    ///< TCP twist (ṗ, ω) and its derivative
+  int move = 0;  ///< index into MotionPlan::moves
+  double u = 0;  ///< progress in that move
+};
+
+struct MotionPlan {
+  PlanContext context;
+  MotionOptions options;
+  std::vector<PlanWaypoint> waypoints;  ///< cleaned; moves[k] goes waypoints[k] → [k+1]
+  std::vector<LinearMove> moves;
+  FeedProfile feed;
+  std::vector<CornerBlend> blends;  ///< sorted by time, disjoint
+  std::vector<PlanNote> notes;
+  double duration() const { return feed.duration(); }
+
+  /// The unblended Cartesian path at time t. `move_hint` speeds up monotone calls.
+  void EvaluatePath(double t, int* move_hint, PathState* state) const;
+};
+
+/// Plans a toolpath. Errors: InvalidArgumentError for bad options or fewer than two distinct
+/// poses (naming the value and the line); FailedPreconditionError when a pose has no IK
+/// solution within limits (naming the waypoint and line).
+absl::StatusOr<MotionPlan> PlanToolpath(const PlanContext& context, const Toolpath& toolpath,
+                                        const MotionOptions& options);
+
+/// The joint state that realizes a Cartesian TCP state: IK nearest to q_previous (seeded at
+/// q_seed), q̇ = J⁻¹V, q̈ = J⁻¹(A − J̇q̇). Returns false when no IK solution exists.
+/// `singular` (optional) is set when J is (numerically) singular and a damped solve was used.
+bool JointStateFromPath(const PlanContext& context, const Isometry3& X_BT, const Twist& V,
+                        const Twist& A, const Joints& q_previous, const Joints& q_seed,
+                        JointState* state, Configuration* configuration,
+                        bool* singular = nullptr);
+
+}  // namespace cellpath::core

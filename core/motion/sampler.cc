@@ -1,0 +1,102 @@
+#include "core/motion/sampler.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "absl/strings/str_format.h"
+
+namespace cellpath::core {
+
+TrajectorySampler::TrajectorySampler(const MotionPlan& plan, double period)
+    : plan_(plan), period_(period) {
+  const double T = plan.duration();
+  // Samples at i·period for i·period < T (minus a hair), then T itself.
+  const double n = std::ceil(T / period - 1e-9);
+  count_ = static_cast<size_t>(std::max(0.0, n)) + 1;
+  previous_.q = plan.waypoints.front().anchor.q;
+  previous_configuration_ = plan.waypoints.front().anchor.configuration;
+}
+
+bool TrajectorySampler::Next(JointSample* s) {
+  if (index_ >= count_) return false;
+  const double t = index_ + 1 == count_ ? plan_.duration() : index_ * period_;
+  ++index_;
+  const std::vector<CornerBlend>& blends = plan_.blends;
+  while (blend_ < static_cast<int>(blends.size()) && t > blends[blend_].t_end()) ++blend_;
+  if (blend_ < static_cast<int>(blends.size()) && t >= blends[blend_].t_start()) {
+    SampleBlend(t, blend_, s);
+  } else {
+    SampleLinear(t, s);
+  }
+  if (!(s->configuration == previous_configuration_)) s->flags |= kSampleConfigurationChange;
+  previous_ = s->joints;
+  previous_configuration_ = s->configuration;
+  return true;
+}
+
+void TrajectorySampler::SampleLinear(double t, JointSample* s) {
+  PathState path;
+  plan_.EvaluatePath(t, &move_hint_, &path);
+  Isometry3 X_BT = Isometry3::Identity();
+  X_BT.linear() = path.R;
+  X_BT.translation() = path.p;
+  const Joints seed = previous_.q + previous_.v * period_;
+  s->t = t;
+  s->flags = 0;
+  s->blend = -1;
+  s->move = path.move;
+  bool singular = false;
+  if (!JointStateFromPath(plan_.context, X_BT, path.V, path.A, previous_.q, seed, &s->joints,
+                          &s->configuration, &singular)) {
+    s->joints = previous_;
+    s->joints.v.setZero();
+    s->joints.a.setZero();
+    s->configuration = previous_configuration_;
+    s->flags |= kSampleUnreachable;
+  }
+  if (singular) s->flags |= kSampleSingular;
+  // The reported TCP is FK of q, not the command: deviations are measured, not assumed.
+  const Isometry3 X = plan_.context.robot->ForwardKinematics(s->joints.q) * plan_.context.X_FT;
+  s->p = X.translation();
+  s->orientation = Quaternion(X.linear());
+  const LinearMove& m = plan_.moves[path.move];
+  s->deviation = DistanceToSegment(s->p, m.p1, m.p2);
+  s->feed = path.V.head<3>().norm();
+}
+
+void TrajectorySampler::SampleBlend(double t, int b, JointSample* s) {
+  const CornerBlend& blend = plan_.blends[b];
+  s->t = t;
+  s->flags = kSampleInBlend;
+  s->blend = b;
+  s->move = t < blend.t_center ? blend.waypoint - 1 : blend.waypoint;
+  blend.profile.Evaluate(t - blend.t_start(), &s->joints.q, &s->joints.v, &s->joints.a);
+  const Jacobian J = plan_.context.robot->TcpJacobian(s->joints.q, plan_.context.X_FT);
+  const Isometry3 X = plan_.context.robot->ForwardKinematics(s->joints.q) * plan_.context.X_FT;
+  s->p = X.translation();
+  s->orientation = Quaternion(X.linear());
+  s->feed = (J.topRows<3>() * s->joints.v).norm();
+  s->configuration = plan_.context.ik->ConfigurationOf(s->joints.q);
+  const LinearMove& before = plan_.moves[blend.waypoint - 1];
+  const LinearMove& after = plan_.moves[blend.waypoint];
+  s->deviation = std::min(DistanceToSegment(s->p, before.p1, before.p2),
+                          DistanceToSegment(s->p, after.p1, after.p2));
+}
+
+absl::StatusOr<std::vector<JointSample>> SampleTrajectory(const MotionPlan& plan, double period,
+                                                          size_t max_samples) {
+  if (!(period > 0.0) || !std::isfinite(period)) {
+    return absl::InvalidArgumentError(absl::StrFormat("period must be > 0, got %g s", period));
+  }
+  TrajectorySampler sampler(plan, period);
+  if (sampler.size() > max_samples) {
+    return absl::ResourceExhaustedError(
+        absl::StrFormat("the trajectory has %zu samples at period %g s, more than the %zu allowed",
+                        sampler.size(), period, max_samples));
+  }
+  std::vector<JointSample> samples(sampler.size());
+  for (JointSample& s : samples) sampler.Next(&s);
+  return samples;
+}
+
+}  // namespace cellpath::core

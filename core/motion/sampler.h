@@ -1,0 +1,67 @@
+#pragma once
+/// Samples a MotionPlan at the controller period: per sample the joint state (q, q̇, q̈),
+/// the TCP pose by forward kinematics of q, the feed and the move. On linear sections q
+/// comes from path-following IK of the Cartesian path and q̇ = J⁻¹V, q̈ = J⁻¹(A − J̇q̇)
+/// (exact derivatives, no finite differences); in blends from the jerk profile. Sampling
+/// allocates nothing per sample.
+
+#include <cstdint>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "core/motion/planner.h"
+
+namespace cellpath::core {
+
+/// Flags of a sample.
+enum SampleFlag : uint32_t {
+  kSampleInBlend = 1u << 0,      ///< inside a corner blend
+  kSampleSingular = 1u << 1,     ///< J was numerically singular (damped solve)
+  kSampleUnreachable = 1u << 2,  ///< no IK solution: q held from the previous sample
+  kSampleConfigurationChange = 1u << 3,  ///< the IK branch differs from the previous sample
+};
+
+struct JointSample {
+  double t = 0;    ///< [s]
+  JointState joints;
+  Vector3 p = Vector3::Zero();          ///< TCP position by FK of q, base frame [m]
+  Quaternion orientation = Quaternion::Identity();  ///< TCP orientation by FK of q
+  double feed = 0;                      ///< TCP speed ‖J_v q̇‖ [m/s]
+  /// Deviation of the FK tip from the commanded polyline [m]: from the current move's
+  /// segment on linear sections, from the nearer of the corner's two segments in a blend.
+  double deviation = 0;
+  int move = 0;    ///< index into MotionPlan::moves
+  int blend = -1;  ///< index into MotionPlan::blends, −1 outside blends
+  Configuration configuration;
+  uint32_t flags = 0;
+};
+
+class TrajectorySampler {
+ public:
+  /// @param period [s], > 0 (validated by SampleTrajectory).
+  TrajectorySampler(const MotionPlan& plan, double period);
+
+  /// Number of samples: t = 0, period, …, and the end time exactly.
+  size_t size() const { return count_; }
+
+  /// The next sample; false after the last.
+  bool Next(JointSample* sample);
+
+ private:
+  void SampleLinear(double t, JointSample* s);
+  void SampleBlend(double t, int b, JointSample* s);
+
+  const MotionPlan& plan_;
+  double period_;
+  size_t count_ = 0, index_ = 0;
+  int move_hint_ = 0, blend_ = 0;
+  JointState previous_;
+  Configuration previous_configuration_;
+};
+
+/// Samples the whole plan. InvalidArgumentError if period ≤ 0; ResourceExhaustedError above
+/// max_samples.
+absl::StatusOr<std::vector<JointSample>> SampleTrajectory(const MotionPlan& plan, double period,
+                                                          size_t max_samples = 50'000'000);
+
+}  // namespace cellpath::core

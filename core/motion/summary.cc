@@ -1,0 +1,43 @@
+#include "core/motion/summary.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace cellpath::core {
+
+TrajectorySummary Summarize(const MotionPlan& plan, const std::vector<JointSample>& samples) {
+  TrajectorySummary summary;
+  summary.cycle_time = plan.duration();
+  summary.samples = samples.size();
+  for (const CornerBlend& b : plan.blends) {
+    const PlanWaypoint& w = plan.waypoints[b.waypoint];
+    summary.corners.push_back({w.source_index, w.source_line, b.duration, b.duration_eq17,
+                               b.estimate, b.deviation, b.angular_deviation, b.tolerance,
+                               b.angular_tolerance, b.within_tolerance});
+  }
+  const auto& joints = plan.context.robot->joints();
+  for (int j = 0; j < kDof; ++j) {
+    summary.velocity_limit[j] = joints[j].limits.velocity;
+    summary.acceleration_limit[j] = joints[j].limits.acceleration;
+  }
+  for (const JointSample& s : samples) {
+    if (s.blend >= 0) {
+      CornerSummary& c = summary.corners[s.blend];
+      c.deviation = std::max(c.deviation, s.deviation);
+      c.within_tolerance = c.within_tolerance && c.deviation <= c.tolerance;
+    } else {
+      summary.straight_deviation = std::max(summary.straight_deviation, s.deviation);
+    }
+    for (int j = 0; j < kDof; ++j) {
+      summary.peak_velocity[j] = std::max(summary.peak_velocity[j], std::abs(s.joints.v[j]));
+      summary.peak_acceleration[j] =
+          std::max(summary.peak_acceleration[j], std::abs(s.joints.a[j]));
+    }
+    if (s.flags & kSampleSingular) ++summary.singular_samples;
+    if (s.flags & kSampleUnreachable) ++summary.unreachable_samples;
+    if (s.flags & kSampleConfigurationChange) ++summary.configuration_changes;
+  }
+  return summary;
+}
+
+}  // namespace cellpath::core

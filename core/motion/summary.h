@@ -1,0 +1,37 @@
+#pragma once
+/// What a planned, sampled trajectory achieved: cycle time, each corner's T_C and measured
+/// deviation against its tolerance, the deviation on straight sections, and each joint's
+/// peak speed and acceleration against its limits.
+
+#include <array>
+#include <vector>
+
+#include "core/motion/sampler.h"
+
+namespace cellpath::core {
+
+struct CornerSummary {
+  int waypoint = 0;  ///< index in the input toolpath
+  int source_line = 0;
+  double duration = 0;       ///< T_C [s]
+  double duration_eq17 = 0;  ///< T_C of Eq. 17 [s]
+  double estimate = 0;       ///< Eq. 16 for T_C [m]
+  double deviation = 0;      ///< max FK tip deviation: the planner's scan and the samples [m]
+  double angular_deviation = 0;  ///< [rad]
+  double tolerance = 0, angular_tolerance = 0;
+  bool within_tolerance = true;
+};
+
+struct TrajectorySummary {
+  double cycle_time = 0;  ///< [s]
+  size_t samples = 0;
+  std::vector<CornerSummary> corners;
+  double straight_deviation = 0;  ///< max tip deviation outside blends [m]
+  std::array<double, kDof> peak_velocity{}, velocity_limit{};          ///< [rad/s]
+  std::array<double, kDof> peak_acceleration{}, acceleration_limit{};  ///< [rad/s²]
+  int singular_samples = 0, unreachable_samples = 0, configuration_changes = 0;
+};
+
+TrajectorySummary Summarize(const MotionPlan& plan, const std::vector<JointSample>& samples);
+
+}  // namespace cellpath::core
