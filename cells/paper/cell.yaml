@@ -1,0 +1,67 @@
+# cellpath cell: the examples of "Kinematic Tool-Path Smoothing for 6-Axis Industrial
+# Machining Robots" (Tables 1-3) on a KUKA KR 6 R900 sixx with a straight spindle.
+#
+# Units are in the key names (mm, deg, s). Paths are relative to this folder; package://
+# URIs resolve through robot.packages. Rotations rpy_deg are URDF roll-pitch-yaw:
+# R = Rz(yaw)·Ry(pitch)·Rx(roll).
+name: paper
+description: >-
+  KUKA KR 6 R900 sixx with an 80 mm spindle and a 10 mm ball-nose cutter (TCP 200 mm from
+  the flange at the cutter tip); the paper's tool poses are in the robot base frame.
+
+robot:
+  urdf: robot/kr6_r900.urdf
+  packages:
+    cellpath_meshes: ../../meshes
+  base_link: base_link
+  flange_link: tool0
+  # Pose of the robot base in the world.
+  placement:
+    xyz_mm: [0, 0, 0]
+    rpy_deg: [0, 0, 0]
+  # Limits the URDF lacks. Velocities and positions come from the URDF (KUKA data sheet);
+  # these are conservative machining values for the KR AGILUS (about 0.25 s from rest to
+  # full speed on A1-A3, jerk ramps of about 0.1 s).
+  joints:
+    joint_a1: {acceleration_deg_per_s2: 1400, jerk_deg_per_s3: 14000}
+    joint_a2: {acceleration_deg_per_s2: 1200, jerk_deg_per_s3: 12000}
+    joint_a3: {acceleration_deg_per_s2: 1400, jerk_deg_per_s3: 14000}
+    joint_a4: {acceleration_deg_per_s2: 1600, jerk_deg_per_s3: 16000}
+    joint_a5: {acceleration_deg_per_s2: 1600, jerk_deg_per_s3: 16000}
+    joint_a6: {acceleration_deg_per_s2: 2500, jerk_deg_per_s3: 25000}
+
+tool:
+  name: spindle_d10_ball_nose
+  # TCP on the flange (tool0): the cutter tip, 200 mm out along the flange z axis; its z axis
+  # is the tool axis, tip toward spindle, i.e. opposite to the flange z axis: Rx(180 deg).
+  tcp:
+    xyz_mm: [0, 0, 200]
+    rpy_deg: [180, 0, 0]
+  # Part meshes are in the flange frame (tool0).
+  parts:
+    - {name: holder, mesh: package://cellpath_meshes/tools/spindle_holder.stl, role: holder}
+    - {name: cutter, mesh: package://cellpath_meshes/tools/spindle_cutter.stl, role: cutter}
+
+# Planner defaults; a toolpath's directives (feed, tolerances) and the request override them.
+motion:
+  feed_mm_per_s: 100
+  tolerance_mm: 0.5
+  angular_tolerance_deg: 0.5
+  angular_feed_deg_per_s: 120
+  path_acceleration_mm_per_s2: 1000
+  path_jerk_mm_per_s3: 10000
+  period_s: 0.004
+
+toolpaths:
+  - name: table1
+    file: toolpaths/table1.csv
+    description: Table 1, point-to-point move (Sec. 2.3, Fig. 3); 100 mm/s, 2 mm.
+  - name: table2a
+    file: toolpaths/table2a.csv
+    description: Table 2(a), acute-angled corner (Sec. 3.4, Fig. 7); 100 mm/s, 2 mm.
+  - name: table2b
+    file: toolpaths/table2b.csv
+    description: Table 2(b), obtuse-angled corner (Sec. 3.4, Fig. 7); 100 mm/s, 2 mm.
+  - name: table3
+    file: toolpaths/table3.csv
+    description: Table 3, multi-segmented tool-path with six corners (Sec. 4, Figs. 8-10); 80 mm/s, 0.5 mm.

@@ -1,0 +1,555 @@
+#include "core/cell/cell.h"
+
+#include <charconv>
+#include <cmath>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <initializer_list>
+#include <numbers>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <system_error>
+
+#include <yaml-cpp/yaml.h>
+#include "absl/status/status.h"
+#include "absl/strings/escaping.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+
+namespace cellpath::core {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr double kMmToM = 1e-3;
+constexpr double kDegToRad = std::numbers::pi / 180.0;
+constexpr char kCellFile[] = "cell.yaml";
+
+// A value as it may be quoted in a message: printable, short.
+std::string Quote(const std::string& value) {
+  constexpr std::size_t kMaxQuoted = 60;
+  std::string quoted = absl::CHexEscape(value.substr(0, kMaxQuoted));
+  if (value.size() > kMaxQuoted) quoted += "...";
+  return absl::StrCat("'", quoted, "'");
+}
+
+bool IsFile(const fs::path& path) {
+  std::error_code error;
+  return fs::is_regular_file(path, error);
+}
+
+bool IsDirectory(const fs::path& path) {
+  std::error_code error;
+  return fs::is_directory(path, error);
+}
+
+// Reads cell.yaml and turns it into a Cell. Every message is "cell.yaml:<line>: <key> ...".
+class CellLoader {
+ public:
+  explicit CellLoader(Cell* cell) : cell_(cell) {}
+
+  absl::Status Load(const YAML::Node& root) {
+    if (!root.IsMap()) return Error(root, "", "the file must be a mapping of keys");
+    if (absl::Status s =
+            CheckKeys(root, "", {"name", "description", "robot", "tool", "motion", "toolpaths"});
+        !s.ok()) {
+      return s;
+    }
+    if (absl::Status s = RequiredString(root, "name", "name", &cell_->name); !s.ok()) return s;
+    if (cell_->name.empty()) return Error(root["name"], "name", "must not be empty");
+    if (absl::Status s = OptionalString(root, "description", "description", &cell_->description);
+        !s.ok()) {
+      return s;
+    }
+    const YAML::Node robot = root["robot"];
+    if (!robot) return Error(root, "", "missing required key 'robot'");
+    if (absl::Status s = LoadRobot(robot); !s.ok()) return s;
+    if (const YAML::Node tool = root["tool"]) {
+      if (absl::Status s = LoadTool(tool); !s.ok()) return s;
+    }
+    if (const YAML::Node motion = root["motion"]) {
+      if (absl::Status s = LoadMotion(motion); !s.ok()) return s;
+    }
+    if (const YAML::Node toolpaths = root["toolpaths"]) {
+      if (absl::Status s = LoadToolpaths(toolpaths); !s.ok()) return s;
+    }
+    return absl::OkStatus();
+  }
+
+ private:
+  static int LineOf(const YAML::Node& node) {
+    const YAML::Mark mark = node.Mark();
+    return mark.is_null() ? 0 : mark.line + 1;
+  }
+
+  static std::string Prefix(const YAML::Node& node) {
+    const int line = node ? LineOf(node) : 0;
+    return line > 0 ? absl::StrCat(kCellFile, ":", line, ": ") : absl::StrCat(kCellFile, ": ");
+  }
+
+  static absl::Status Error(const YAML::Node& node, const std::string& key,
+                            const std::string& message) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(Prefix(node), key, key.empty() ? "" : " ", message));
+  }
+
+  static absl::Status NotFound(const YAML::Node& node, const std::string& key,
+                               const std::string& message) {
+    return absl::NotFoundError(absl::StrCat(Prefix(node), key, " ", message));
+  }
+
+  static std::string Join(const std::string& path, const std::string& key) {
+    return path.empty() ? key : absl::StrCat(path, ".", key);
+  }
+
+  static std::string TypeName(const YAML::Node& node) {
+    switch (node.Type()) {
+      case YAML::NodeType::Map:
+        return "a mapping";
+      case YAML::NodeType::Sequence:
+        return "a list";
+      case YAML::NodeType::Null:
+        return "empty";
+      case YAML::NodeType::Scalar:
+        return absl::StrCat("the value ", Quote(node.Scalar()));
+      default:
+        return "undefined";
+    }
+  }
+
+  // Every key of `map` must be a known scalar key, each once.
+  static absl::Status CheckKeys(const YAML::Node& map, const std::string& path,
+                                std::initializer_list<const char*> known) {
+    std::set<std::string> seen;
+    for (auto it = map.begin(); it != map.end(); ++it) {
+      const YAML::Node key = it->first;
+      if (!key.IsScalar()) return Error(key, path, "has a key that is not a plain name");
+      const std::string& name = key.Scalar();
+      bool is_known = false;
+      for (const char* k : known) is_known = is_known || name == k;
+      if (!is_known) {
+        return Error(key, path.empty() ? "" : path + ":",
+                     absl::StrCat("unknown key ", Quote(name),
+                                  " (known: ", absl::StrJoin(known, ", "), ")"));
+      }
+      if (!seen.insert(name).second) {
+        return Error(key, Join(path, name), "is given twice");
+      }
+    }
+    return absl::OkStatus();
+  }
+
+  static absl::Status ExpectMap(const YAML::Node& node, const std::string& path) {
+    if (!node.IsMap())
+      return Error(node, path, absl::StrCat("must be a mapping, got ", TypeName(node)));
+    return absl::OkStatus();
+  }
+
+  static absl::Status String(const YAML::Node& node, const std::string& path, std::string* out) {
+    if (!node.IsScalar()) {
+      return Error(node, path, absl::StrCat("must be a string, got ", TypeName(node)));
+    }
+    *out = node.Scalar();
+    return absl::OkStatus();
+  }
+
+  static absl::Status RequiredString(const YAML::Node& map, const char* key,
+                                     const std::string& path, std::string* out) {
+    const YAML::Node node = map[key];
+    if (!node) return Error(map, "", absl::StrCat("missing required key '", path, "'"));
+    return String(node, path, out);
+  }
+
+  static absl::Status OptionalString(const YAML::Node& map, const char* key,
+                                     const std::string& path, std::string* out) {
+    const YAML::Node node = map[key];
+    if (!node) return absl::OkStatus();
+    return String(node, path, out);
+  }
+
+  // A finite number written as a plain (unquoted) decimal or scientific scalar.
+  static absl::Status Number(const YAML::Node& node, const std::string& path, double* out) {
+    if (!node.IsScalar() || node.Tag() == "!") {
+      return Error(node, path, absl::StrCat("must be a number, got ", TypeName(node)));
+    }
+    std::string_view text = node.Scalar();
+    if (text.size() > 1 && text[0] == '+' && text[1] != '-' && text[1] != '+') {
+      text.remove_prefix(1);
+    }
+    const char* last = text.data() + text.size();
+    const auto [end, error] = std::from_chars(text.data(), last, *out);
+    if (text.empty() || error != std::errc() || end != last || !std::isfinite(*out)) {
+      return Error(node, path, absl::StrCat("must be a finite number, got ", Quote(node.Scalar())));
+    }
+    return absl::OkStatus();
+  }
+
+  static absl::Status Positive(const YAML::Node& node, const std::string& path, double* out) {
+    if (absl::Status s = Number(node, path, out); !s.ok()) return s;
+    if (!(*out > 0.0)) return Error(node, path, absl::StrCat("must be > 0, got ", node.Scalar()));
+    return absl::OkStatus();
+  }
+
+  static absl::Status Vector(const YAML::Node& node, const std::string& path, Vector3* out) {
+    if (!node.IsSequence() || node.size() != 3) {
+      return Error(node, path,
+                   absl::StrCat("must be a list of 3 numbers, got ",
+                                node.IsSequence() ? absl::StrCat("a list of ", node.size())
+                                                  : TypeName(node)));
+    }
+    for (int i = 0; i < 3; ++i) {
+      if (absl::Status s = Number(node[i], absl::StrCat(path, "[", i, "]"), &(*out)[i]); !s.ok()) {
+        return s;
+      }
+    }
+    return absl::OkStatus();
+  }
+
+  // {xyz_mm?, rpy_deg?} → an isometry in SI.
+  static absl::Status Placement(const YAML::Node& node, const std::string& path, Isometry3* X) {
+    if (absl::Status s = ExpectMap(node, path); !s.ok()) return s;
+    if (absl::Status s = CheckKeys(node, path, {"xyz_mm", "rpy_deg"}); !s.ok()) return s;
+    Vector3 xyz = Vector3::Zero(), rpy = Vector3::Zero();
+    if (const YAML::Node n = node["xyz_mm"]) {
+      if (absl::Status s = Vector(n, Join(path, "xyz_mm"), &xyz); !s.ok()) return s;
+    }
+    if (const YAML::Node n = node["rpy_deg"]) {
+      if (absl::Status s = Vector(n, Join(path, "rpy_deg"), &rpy); !s.ok()) return s;
+    }
+    *X = TransformFromXyzRpy(xyz * kMmToM, rpy * kDegToRad);
+    return absl::OkStatus();
+  }
+
+  // Resolves a file reference and checks that the file exists.
+  absl::Status ExistingFile(const YAML::Node& node, const std::string& path, std::string* out) {
+    std::string uri;
+    if (absl::Status s = String(node, path, &uri); !s.ok()) return s;
+    absl::StatusOr<std::string> resolved = ResolveUri(*cell_, uri);
+    if (!resolved.ok()) {
+      return absl::Status(resolved.status().code(),
+                          absl::StrCat(Prefix(node), path, ": ", resolved.status().message()));
+    }
+    if (!IsFile(*resolved))
+      return NotFound(node, path, absl::StrCat("file not found: ", Quote(uri)));
+    *out = *resolved;
+    return absl::OkStatus();
+  }
+
+  absl::Status LoadRobot(const YAML::Node& robot) {
+    if (absl::Status s = ExpectMap(robot, "robot"); !s.ok()) return s;
+    if (absl::Status s =
+            CheckKeys(robot, "robot",
+                      {"urdf", "packages", "base_link", "flange_link", "placement", "joints"});
+        !s.ok()) {
+      return s;
+    }
+    if (const YAML::Node packages = robot["packages"]) {
+      if (absl::Status s = LoadPackages(packages); !s.ok()) return s;
+    }
+    const YAML::Node urdf = robot["urdf"];
+    if (!urdf) return Error(robot, "", "missing required key 'robot.urdf'");
+    if (absl::Status s = ExistingFile(urdf, "robot.urdf", &cell_->urdf); !s.ok()) return s;
+
+    RobotModelOptions options;
+    if (absl::Status s = OptionalString(robot, "base_link", "robot.base_link", &options.base_link);
+        !s.ok()) {
+      return s;
+    }
+    if (absl::Status s =
+            OptionalString(robot, "flange_link", "robot.flange_link", &options.flange_link);
+        !s.ok()) {
+      return s;
+    }
+    absl::StatusOr<RobotModel> model = RobotModel::FromUrdfFile(cell_->urdf, options);
+    if (!model.ok()) {
+      return absl::Status(model.status().code(),
+                          absl::StrCat(Prefix(urdf), "robot.urdf: ", model.status().message()));
+    }
+    cell_->robot = *std::move(model);
+
+    if (const YAML::Node placement = robot["placement"]) {
+      if (absl::Status s = Placement(placement, "robot.placement", &cell_->X_WB); !s.ok()) {
+        return s;
+      }
+    }
+    if (const YAML::Node joints = robot["joints"]) {
+      if (absl::Status s = LoadJoints(joints); !s.ok()) return s;
+    }
+    return absl::OkStatus();
+  }
+
+  absl::Status LoadPackages(const YAML::Node& packages) {
+    if (absl::Status s = ExpectMap(packages, "robot.packages"); !s.ok()) return s;
+    for (auto it = packages.begin(); it != packages.end(); ++it) {
+      const YAML::Node key = it->first;
+      std::string name;
+      if (absl::Status s = String(key, "robot.packages", &name); !s.ok()) return s;
+      const std::string path = Join("robot.packages", name);
+      if (name.empty() || name.find('/') != std::string::npos) {
+        return Error(key, path, "is not a valid package name");
+      }
+      if (cell_->packages.count(name) != 0) return Error(key, path, "is given twice");
+      std::string folder;
+      if (absl::Status s = String(it->second, path, &folder); !s.ok()) return s;
+      if (folder.empty()) return Error(it->second, path, "must not be empty");
+      fs::path absolute(folder);
+      if (absolute.is_relative()) absolute = fs::path(cell_->directory) / absolute;
+      absolute = absolute.lexically_normal();
+      if (!IsDirectory(absolute)) {
+        return NotFound(it->second, path, absl::StrCat("folder not found: ", Quote(folder)));
+      }
+      std::string normalized = absolute.string();
+      while (normalized.size() > 1 && normalized.back() == '/') normalized.pop_back();
+      cell_->packages[name] = normalized;
+    }
+    return absl::OkStatus();
+  }
+
+  absl::Status LoadJoints(const YAML::Node& joints) {
+    if (absl::Status s = ExpectMap(joints, "robot.joints"); !s.ok()) return s;
+    std::set<std::string> seen;
+    for (auto it = joints.begin(); it != joints.end(); ++it) {
+      const YAML::Node key = it->first;
+      std::string name;
+      if (absl::Status s = String(key, "robot.joints", &name); !s.ok()) return s;
+      const std::string path = Join("robot.joints", name);
+      if (!seen.insert(name).second) return Error(key, path, "is given twice");
+      int index = -1;
+      std::vector<std::string> names;
+      for (int i = 0; i < kDof; ++i) {
+        names.push_back(cell_->robot.joints()[i].name);
+        if (names.back() == name) index = i;
+      }
+      if (index < 0) {
+        return Error(key, path,
+                     absl::StrCat("is not a joint of the robot's chain in ",
+                                  fs::path(cell_->urdf).filename().string(),
+                                  " (joints: ", absl::StrJoin(names, ", "), ")"));
+      }
+      const YAML::Node limits = it->second;
+      if (absl::Status s = ExpectMap(limits, path); !s.ok()) return s;
+      if (absl::Status s = CheckKeys(limits, path, {"acceleration_deg_per_s2", "jerk_deg_per_s3"});
+          !s.ok()) {
+        return s;
+      }
+      const JointLimits& current = cell_->robot.joints()[index].limits;
+      double acceleration = current.acceleration, jerk = current.jerk;
+      if (const YAML::Node n = limits["acceleration_deg_per_s2"]) {
+        if (absl::Status s = Positive(n, Join(path, "acceleration_deg_per_s2"), &acceleration);
+            !s.ok()) {
+          return s;
+        }
+        acceleration *= kDegToRad;
+      }
+      if (const YAML::Node n = limits["jerk_deg_per_s3"]) {
+        if (absl::Status s = Positive(n, Join(path, "jerk_deg_per_s3"), &jerk); !s.ok()) return s;
+        jerk *= kDegToRad;
+      }
+      cell_->robot.SetDynamicLimits(index, acceleration, jerk);
+    }
+    return absl::OkStatus();
+  }
+
+  absl::Status LoadTool(const YAML::Node& tool) {
+    if (absl::Status s = ExpectMap(tool, "tool"); !s.ok()) return s;
+    if (absl::Status s = CheckKeys(tool, "tool", {"name", "tcp", "parts"}); !s.ok()) return s;
+    Tool& out = cell_->tool;
+    if (absl::Status s = RequiredString(tool, "name", "tool.name", &out.name); !s.ok()) return s;
+    if (out.name.empty()) return Error(tool["name"], "tool.name", "must not be empty");
+    const YAML::Node tcp = tool["tcp"];
+    if (!tcp) return Error(tool, "", "missing required key 'tool.tcp'");
+    if (absl::Status s = Placement(tcp, "tool.tcp", &out.X_FT); !s.ok()) return s;
+    const YAML::Node parts = tool["parts"];
+    if (!parts) return absl::OkStatus();
+    if (!parts.IsSequence()) {
+      return Error(parts, "tool.parts", absl::StrCat("must be a list, got ", TypeName(parts)));
+    }
+    std::set<std::string> names;
+    for (std::size_t i = 0; i < parts.size(); ++i) {
+      const YAML::Node part = parts[i];
+      const std::string path = absl::StrCat("tool.parts[", i, "]");
+      if (absl::Status s = ExpectMap(part, path); !s.ok()) return s;
+      if (absl::Status s = CheckKeys(part, path, {"name", "mesh", "role"}); !s.ok()) return s;
+      ToolPart tool_part;
+      if (absl::Status s = RequiredString(part, "name", path + ".name", &tool_part.name); !s.ok()) {
+        return s;
+      }
+      if (tool_part.name.empty()) return Error(part["name"], path + ".name", "must not be empty");
+      if (!names.insert(tool_part.name).second) {
+        return Error(part["name"], path + ".name",
+                     absl::StrCat("is not unique: ", Quote(tool_part.name)));
+      }
+      std::string role;
+      if (absl::Status s = RequiredString(part, "role", path + ".role", &role); !s.ok()) return s;
+      if (role == "holder") {
+        tool_part.role = ToolPartRole::kHolder;
+      } else if (role == "cutter") {
+        tool_part.role = ToolPartRole::kCutter;
+      } else {
+        return Error(part["role"], path + ".role",
+                     absl::StrCat("must be 'holder' or 'cutter', got ", Quote(role)));
+      }
+      const YAML::Node mesh = part["mesh"];
+      if (!mesh) return Error(part, "", absl::StrCat("missing required key '", path, ".mesh'"));
+      if (absl::Status s = ExistingFile(mesh, path + ".mesh", &tool_part.mesh); !s.ok()) return s;
+      out.parts.push_back(std::move(tool_part));
+    }
+    return absl::OkStatus();
+  }
+
+  absl::Status LoadMotion(const YAML::Node& motion) {
+    if (absl::Status s = ExpectMap(motion, "motion"); !s.ok()) return s;
+    struct Field {
+      const char* key;
+      double scale;
+      double* target;
+    };
+    MotionOptions& m = cell_->motion;
+    const Field fields[] = {
+        {"feed_mm_per_s", kMmToM, &m.feed},
+        {"tolerance_mm", kMmToM, &m.tolerance},
+        {"angular_tolerance_deg", kDegToRad, &m.angular_tolerance},
+        {"angular_feed_deg_per_s", kDegToRad, &m.angular_feed},
+        {"path_acceleration_mm_per_s2", kMmToM, &m.path_acceleration},
+        {"path_jerk_mm_per_s3", kMmToM, &m.path_jerk},
+        {"period_s", 1.0, &m.period},
+    };
+    if (absl::Status s = CheckKeys(
+            motion, "motion",
+            {"feed_mm_per_s", "tolerance_mm", "angular_tolerance_deg", "angular_feed_deg_per_s",
+             "path_acceleration_mm_per_s2", "path_jerk_mm_per_s3", "period_s"});
+        !s.ok()) {
+      return s;
+    }
+    for (const Field& field : fields) {
+      const YAML::Node node = motion[field.key];
+      if (!node) continue;
+      double value = 0;
+      if (absl::Status s = Positive(node, Join("motion", field.key), &value); !s.ok()) return s;
+      *field.target = value * field.scale;
+    }
+    return absl::OkStatus();
+  }
+
+  absl::Status LoadToolpaths(const YAML::Node& toolpaths) {
+    if (!toolpaths.IsSequence()) {
+      return Error(toolpaths, "toolpaths",
+                   absl::StrCat("must be a list, got ", TypeName(toolpaths)));
+    }
+    std::set<std::string> names;
+    for (std::size_t i = 0; i < toolpaths.size(); ++i) {
+      const YAML::Node entry = toolpaths[i];
+      const std::string path = absl::StrCat("toolpaths[", i, "]");
+      if (absl::Status s = ExpectMap(entry, path); !s.ok()) return s;
+      if (absl::Status s = CheckKeys(entry, path, {"name", "file", "description"}); !s.ok()) {
+        return s;
+      }
+      CellToolpath toolpath;
+      if (absl::Status s = RequiredString(entry, "name", path + ".name", &toolpath.name); !s.ok()) {
+        return s;
+      }
+      if (toolpath.name.empty()) return Error(entry["name"], path + ".name", "must not be empty");
+      if (!names.insert(toolpath.name).second) {
+        return Error(entry["name"], path + ".name",
+                     absl::StrCat("is not unique: ", Quote(toolpath.name)));
+      }
+      if (absl::Status s =
+              OptionalString(entry, "description", path + ".description", &toolpath.description);
+          !s.ok()) {
+        return s;
+      }
+      const YAML::Node file = entry["file"];
+      if (!file) return Error(entry, "", absl::StrCat("missing required key '", path, ".file'"));
+      if (absl::Status s = ExistingFile(file, path + ".file", &toolpath.file); !s.ok()) return s;
+      cell_->toolpaths.push_back(std::move(toolpath));
+    }
+    return absl::OkStatus();
+  }
+
+  Cell* cell_;
+};
+
+}  // namespace
+
+absl::StatusOr<std::string> ResolveUri(const Cell& cell, const std::string& uri) {
+  if (uri.empty()) return absl::InvalidArgumentError("empty file name or URI");
+  constexpr std::string_view kPackage = "package://";
+  constexpr std::string_view kFile = "file://";
+  fs::path path;
+  if (uri.rfind(kPackage, 0) == 0) {
+    const std::string rest = uri.substr(kPackage.size());
+    const std::size_t slash = rest.find('/');
+    if (slash == std::string::npos || slash == 0 || slash + 1 == rest.size()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("malformed package URI ", Quote(uri), ": expected package://<name>/<path>"));
+    }
+    const std::string name = rest.substr(0, slash);
+    const auto package = cell.packages.find(name);
+    if (package == cell.packages.end()) {
+      std::vector<std::string> known;
+      for (const auto& [key, unused] : cell.packages) known.push_back(key);
+      return absl::NotFoundError(
+          absl::StrCat("unknown package '", name, "' in ", Quote(uri),
+                       " (packages: ", known.empty() ? "none" : absl::StrJoin(known, ", "), ")"));
+    }
+    path = fs::path(package->second) / rest.substr(slash + 1);
+  } else if (uri.rfind(kFile, 0) == 0) {
+    path = uri.substr(kFile.size());
+    if (path.is_relative()) path = fs::path(cell.directory) / path;
+  } else if (const std::size_t scheme = uri.find("://");
+             scheme != std::string::npos && uri.find('/') > scheme) {
+    return absl::InvalidArgumentError(absl::StrCat("unsupported URI scheme in ", Quote(uri),
+                                                   " (use package://, file:// or a path)"));
+  } else {
+    path = uri;
+    if (path.is_relative()) path = fs::path(cell.directory) / path;
+  }
+  return path.lexically_normal().string();
+}
+
+absl::StatusOr<Cell> LoadCell(const std::string& directory) {
+  if (directory.empty()) return absl::InvalidArgumentError("cell folder is empty");
+  std::error_code error;
+  fs::path folder = fs::absolute(fs::path(directory), error);
+  if (error) return absl::InvalidArgumentError(absl::StrCat("bad cell folder ", Quote(directory)));
+  folder = folder.lexically_normal();
+  if (!folder.has_filename()) folder = folder.parent_path();
+  const std::string cell_name = folder.filename().string();
+  if (!IsDirectory(folder)) {
+    return absl::NotFoundError(absl::StrCat("cell folder ", Quote(cell_name), " not found"));
+  }
+  const fs::path file = folder / kCellFile;
+  if (!IsFile(file)) {
+    return absl::NotFoundError(
+        absl::StrCat(kCellFile, " not found in cell folder ", Quote(cell_name)));
+  }
+  const std::uintmax_t size = fs::file_size(file, error);
+  if (!error && size > kMaxCellFileBytes) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        kCellFile, ": is ", size, " bytes, more than the limit of ", kMaxCellFileBytes, " bytes"));
+  }
+  std::ifstream in(file, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (!in && !in.eof()) return absl::DataLossError(absl::StrCat(kCellFile, ": read error"));
+
+  Cell cell;
+  cell.directory = folder.string();
+  try {
+    const YAML::Node root = YAML::Load(text.str());
+    if (absl::Status status = CellLoader(&cell).Load(root); !status.ok()) return status;
+  } catch (const YAML::Exception& e) {
+    // e.msg without yaml-cpp's own "line x, column y:" prefix, which e.mark carries.
+    const std::string where = e.mark.is_null() ? absl::StrCat(kCellFile, ": ")
+                                               : absl::StrCat(kCellFile, ":", e.mark.line + 1, ":",
+                                                              e.mark.column + 1, ": ");
+    return absl::InvalidArgumentError(absl::StrCat(where, "invalid YAML: ", e.msg));
+  } catch (const std::exception& e) {
+    return absl::InternalError(absl::StrCat(kCellFile, ": unexpected error: ", e.what()));
+  }
+  return cell;
+}
+
+}  // namespace cellpath::core
