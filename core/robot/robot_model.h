@@ -102,10 +102,30 @@ class RobotModel {
   bool WithinLimits(const Joints& q, double margin = 0.0) const;
 
  private:
+  friend class InverseKinematics;
+  friend struct RobotModelBuilder;
+
+  // A constant rigid step of the internal chain (rotation, then translation in the parent).
+  struct Step {
+    Matrix3 R = Matrix3::Identity();
+    Vector3 p = Vector3::Zero();
+  };
+
+  // Internal frame i is the URDF frame after joint i times align_[i], chosen so that joint i
+  // turns about its local +z: X_Bi = step_[0]·Rz(q1)·step_[1]·Rz(q2)···step_[i]·Rz(q_i), and
+  // X_BF = X_B6·flange_step_. FK then costs one 3x3 product and a column rotation per joint.
+  void InternalFrames(const Joints& q, std::array<Matrix3, kDof>* R,
+                      std::array<Vector3, kDof>* p) const;
+  // Fills the precomputed steps from joints_ and X_6F_.
+  void Precompute();
+
   std::string name_, base_link_, flange_link_;
   std::array<ChainJoint, kDof> joints_;
   std::vector<LinkAttachment> links_;
   Isometry3 X_6F_ = Isometry3::Identity();
+  std::array<Step, kDof> step_;
+  Step flange_step_;
+  std::array<Matrix3, kDof> align_;
 };
 
 }  // namespace cellpath::core
