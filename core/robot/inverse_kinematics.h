@@ -9,6 +9,7 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "core/robot/robot_model.h"
 
@@ -69,11 +70,76 @@ class InverseKinematics {
   Configuration ConfigurationOf(const Joints& q) const;
 
  private:
+  // A complex number z + i·x in the arm plane (plain struct: std::complex multiplies through
+  // a slow NaN-aware library call without -ffast-math).
+  struct Planar {
+    double re = 0;
+    double im = 0;
+  };
+
+  // The OPW geometry read off the chain at q = 0. Frame A: origin on axis 1, z_A = axis 1
+  // (URDF sign), x_A ⟂ axis 2 pointing to the wrist centre at q = 0, y_A = z_A × x_A = ±axis 2.
+  // For q1 = 0 the wrist centre moves in the plane y_A = b; the arm plane is (z_A, x_A),
+  // written as complex numbers z + i·x, in which joints 2 and 3 turn by σ2·q2 and σ3·q3.
+  // The wrist solves H = Rz(q4)·Ry(q5 + λ)·Rz(q6) with H = wrist_left·R_B3ᵀ·R_BF·wrist_right,
+  // R_B3 the internal frame after joint 3 (see RobotModel::InternalFrames).
+  struct OpwGeometry {
+    Matrix3 R_BA = Matrix3::Identity();
+    Vector3 p_BO = Vector3::Zero();  // origin of A [m], base frame
+    Vector3 p_FW = Vector3::Zero();  // wrist centre in the flange frame [m]
+    double b = 0;                    // lateral offset of the wrist centre [m]
+    Planar shoulder;                 // axis 2 in the arm plane [m]
+    Planar upper_arm;                // axis 2 → axis 3 at q = 0 [m]
+    Planar forearm;                  // axis 3 → wrist centre at q = 0 [m]
+    Planar e_i_delta;                // unit, forearm direction relative to the upper arm
+    double upper_arm_length = 0;
+    double forearm_length = 0;
+    double sigma2 = 1, sigma3 = 1;  // ±1: sense of joints 2 and 3 about +y_A
+    double up = 1;                  // ±1: z_A (+1) or −z_A (−1) is "up" for the elbow flag
+    double lambda = 0;              // angle of axis 6 from axis 4 about axis 5 at q = 0 [rad]
+    Matrix3 wrist_left = Matrix3::Identity();
+    Matrix3 wrist_right = Matrix3::Identity();
+  };
+  // Per-pose data shared by the branches.
+  struct PoseTarget {
+    Vector3 p_AW;     // wrist centre in A
+    Matrix3 R_right;  // R_BF·wrist_right
+  };
+  // q1..q3 of one (shoulder, elbow) branch and the rotation of the frame after joint 3.
+  struct ArmSolution {
+    double q1 = 0, q2 = 0, q3 = 0;
+    Matrix3 R_B3;
+    Configuration configuration;  // shoulder and elbow flags
+  };
+  // Up to 8 wrapped solutions before 2π copies.
+  struct BaseSolutions {
+    std::array<IkSolution, 8> solutions;
+    int count = 0;
+  };
+
+  PoseTarget MakeTarget(const Isometry3& X_BF) const;
+  // False when the branch has no solution (wrist centre out of reach).
+  bool SolveArm(const PoseTarget& target, int shoulder, int elbow, double q1_reference,
+                ArmSolution* arm) const;
+  // Appends the one or two wrist solutions of an arm branch (one at the wrist singularity,
+  // where q4 = q4_reference).
+  void SolveWrist(const PoseTarget& target, const ArmSolution& arm, double q4_reference,
+                  BaseSolutions* out) const;
+  void SolveBranches(const PoseTarget& target, int shoulder, int elbow, const Joints& reference,
+                     BaseSolutions* out) const;
+  // Position-part flags of q and how close q is to the shoulder and elbow singularities.
+  void ArmConfiguration(const Joints& q, Configuration* configuration, double* x_w,
+                        double* sin_elbow) const;
+  bool SolveNearestAnalytic(const Isometry3& X_BF, const Joints& q_previous,
+                            IkSolution* solution) const;
+  // Levenberg–Marquardt on the flange pose from `seed`; true when converged to 1e-12.
+  bool SolveNumeric(const Isometry3& X_BF, const Joints& seed, int max_iterations, Joints* q) const;
+
   const RobotModel* robot_;
   bool analytic_ = false;
   std::string numeric_reason_;
-  // The analytic geometry derived from the URDF (frames, arm-plane lengths, wrist frame)
-  // is stored here as plain members: TODO(robot) implementer chooses the layout.
+  OpwGeometry opw_;
+  std::vector<Joints> numeric_seeds_;  // fixed seed set of the numeric SolveAll
 };
 
 }  // namespace cellpath::core

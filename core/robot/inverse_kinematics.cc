@@ -1,0 +1,610 @@
+#include "core/robot/inverse_kinematics.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <random>
+
+#include <Eigen/Cholesky>
+#include "absl/strings/str_cat.h"
+
+namespace cellpath::core {
+
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+constexpr double kTwoPi = 2.0 * std::numbers::pi;
+// Geometry checks at q = 0 (unit vectors and metres).
+constexpr double kGeometryTolerance = 1e-9;
+// A joint value this far outside its limit is clamped onto it instead of dropped [rad].
+constexpr double kLimitTolerance = 1e-10;
+// The wrist centre may lie this far inside the unreachable cylinder around axis 1 [m].
+constexpr double kReachTolerance = 1e-9;
+// Law-of-cosines argument clamped onto ±1 within this band (≈ 1e-11 m of reach).
+constexpr double kElbowTolerance = 1e-10;
+// |sin(q5 + λ)| below this is the wrist singularity: q4 is kept, q6 carries the rest. Above
+// it q4 = atan2(·) of entries of size |sin(q5 + λ)| has an error ≈ 1e-16 / |sin| rad, which q6
+// compensates exactly; below it keeping q4 costs at most |sin|·π rad of orientation.
+constexpr double kWristSingular = 1e-10;
+// Branches closer than this to each other are reported once [m and unitless].
+constexpr double kDuplicate = 1e-12;
+// SolveNearest evaluates every branch when the branch of q_previous would move some joint by
+// more than this [rad] (or has no solution within limits).
+constexpr double kBranchJump = 0.5;
+// Numeric solver.
+constexpr double kNumericTolerance = 1e-12;  // position [m] and orientation [rad] error
+constexpr double kNumericStallTolerance = 1e-10;
+constexpr int kNumericSeedCount = 64;
+constexpr int kNearestIterations = 30;
+constexpr int kAllIterations = 200;
+constexpr double kDedupe = 1e-6;  // [rad]
+
+using Vector6 = Eigen::Matrix<double, 6, 1>;
+using Matrix6 = Eigen::Matrix<double, 6, 6>;
+
+inline double Wrap(double angle) {
+  // Inputs stay within a few turns; fmod only for the unusual.
+  if (angle > kPi) {
+    angle -= kTwoPi;
+    if (angle > kPi) angle = std::remainder(angle, kTwoPi);
+  } else if (angle <= -kPi) {
+    angle += kTwoPi;
+    if (angle <= -kPi) angle = std::remainder(angle, kTwoPi);
+  }
+  return angle;
+}
+
+// M ← M·Rz(angle) given cos and sin.
+inline void RotateColumnsZ(double c, double s, Matrix3* M) {
+  for (int r = 0; r < 3; ++r) {
+    const double m0 = (*M)(r, 0);
+    const double m1 = (*M)(r, 1);
+    (*M)(r, 0) = c * m0 + s * m1;
+    (*M)(r, 1) = c * m1 - s * m0;
+  }
+}
+
+inline int8_t Sign(double value) { return value >= 0 ? int8_t{1} : int8_t{-1}; }
+
+// The range of k for which value + 2πk lies in [lower, upper] (with kLimitTolerance).
+inline bool CopyRange(double value, const JointLimits& limits, int* k_min, int* k_max) {
+  *k_min = static_cast<int>(std::ceil((limits.lower - kLimitTolerance - value) / kTwoPi));
+  *k_max = static_cast<int>(std::floor((limits.upper + kLimitTolerance - value) / kTwoPi));
+  return *k_min <= *k_max;
+}
+
+inline double Clamp(double value, const JointLimits& limits) {
+  return std::clamp(value, limits.lower, limits.upper);
+}
+
+// The 2π copy of `value` nearest `reference` inside the limits; false when there is none.
+inline bool NearestCopy(double value, double reference, const JointLimits& limits, double* out) {
+  int k_min, k_max;
+  if (!CopyRange(value, limits, &k_min, &k_max)) return false;
+  const int k =
+      std::clamp(static_cast<int>(std::lround((reference - value) / kTwoPi)), k_min, k_max);
+  *out = Clamp(value + kTwoPi * k, limits);
+  return true;
+}
+
+// The rotation vector (axis·angle) of R, accurate near 0 and π.
+Vector3 LogRotation(const Matrix3& R) {
+  const Vector3 s =
+      0.5 * Vector3(R(2, 1) - R(1, 2), R(0, 2) - R(2, 0), R(1, 0) - R(0, 1));  // sin θ · axis
+  const double c = 0.5 * (R.trace() - 1.0);
+  const double sin_theta = s.norm();
+  if (c > 0.5) {
+    // θ < 60°: θ / sin θ is well conditioned from the skew part.
+    if (sin_theta < 1e-300) return Vector3::Zero();
+    return s * (std::atan2(sin_theta, c) / sin_theta);
+  }
+  const Eigen::AngleAxisd angle_axis(R);
+  return angle_axis.axis() * angle_axis.angle();
+}
+
+}  // namespace
+
+InverseKinematics::InverseKinematics(const RobotModel& robot) : robot_(&robot) {
+  std::array<Matrix3, kDof> R;
+  std::array<Vector3, kDof> p;
+  robot.InternalFrames(Joints::Zero(), &R, &p);
+  std::array<Vector3, kDof> z;
+  for (int i = 0; i < kDof; ++i) z[i] = R[i].col(2);
+  const Matrix3 R_BF0 = R[5] * robot.flange_step_.R;
+  const Vector3 p_BF0 = p[5] + R[5] * robot.flange_step_.p;
+
+  const std::string prefix =
+      absl::StrCat("not an ortho-parallel arm with a spherical wrist (checked at q = 0 to ",
+                   kGeometryTolerance, "): ");
+  std::string reason;
+  Vector3 p_BW = Vector3::Zero();
+  const double dot12 = std::abs(z[0].dot(z[1]));
+  const double cross23 = z[1].cross(z[2]).norm();
+  const double dot45 = std::abs(z[3].dot(z[4]));
+  const double dot56 = std::abs(z[4].dot(z[5]));
+  if (dot12 > kGeometryTolerance) {
+    reason = absl::StrCat("axes 1 and 2 are not perpendicular: |z1·z2| = ", dot12);
+  } else if (cross23 > kGeometryTolerance) {
+    reason = absl::StrCat("axes 2 and 3 are not parallel: |z2×z3| = ", cross23);
+  } else if (dot45 > kGeometryTolerance) {
+    reason = absl::StrCat("axes 4 and 5 are not perpendicular: |z4·z5| = ", dot45);
+  } else if (dot56 > kGeometryTolerance) {
+    reason = absl::StrCat("axes 5 and 6 are not perpendicular: |z5·z6| = ", dot56);
+  } else {
+    // Closest points of axes 4 and 5 (not parallel: they are perpendicular).
+    const Vector3 w0 = p[3] - p[4];
+    const double b45 = z[3].dot(z[4]);
+    const double d = z[3].dot(w0);
+    const double e = z[4].dot(w0);
+    const double denominator = 1.0 - b45 * b45;
+    const Vector3 on4 = p[3] + z[3] * ((b45 * e - d) / denominator);
+    const Vector3 on5 = p[4] + z[4] * ((e - b45 * d) / denominator);
+    const double distance45 = (on4 - on5).norm();
+    p_BW = 0.5 * (on4 + on5);
+    const Vector3 from6 = p_BW - p[5];
+    const double distance6 = (from6 - from6.dot(z[5]) * z[5]).norm();
+    if (distance45 > kGeometryTolerance) {
+      reason =
+          absl::StrCat("axes 4, 5, 6 do not intersect: axes 4 and 5 are ", distance45, " m apart");
+    } else if (distance6 > kGeometryTolerance) {
+      reason =
+          absl::StrCat("axes 4, 5, 6 do not intersect: axis 6 passes ", distance6,
+                       " m from the intersection of axes 4 and 5 (the wrist is not spherical)");
+    }
+  }
+
+  OpwGeometry& g = opw_;
+  if (reason.empty()) {
+    // Frame A.
+    const Vector3 z_A = z[0];
+    Vector3 x_A = z[1].cross(z[0]).normalized();
+    const Vector3 p_BO = p[0];
+    const auto x_of = [&](const Vector3& point) { return (point - p_BO).dot(x_A); };
+    if (x_of(p_BW) < -kGeometryTolerance ||
+        (std::abs(x_of(p_BW)) <= kGeometryTolerance && x_of(p[1]) < -kGeometryTolerance)) {
+      x_A = -x_A;
+    }
+    const Vector3 y_A = z_A.cross(x_A);
+    g.R_BA.col(0) = x_A;
+    g.R_BA.col(1) = y_A;
+    g.R_BA.col(2) = z_A;
+    g.p_BO = p_BO;
+    const Vector3 S = g.R_BA.transpose() * (p[1] - p_BO);
+    const Vector3 E = g.R_BA.transpose() * (p[2] - p_BO);
+    const Vector3 W = g.R_BA.transpose() * (p_BW - p_BO);
+    g.b = W.y();
+    g.sigma2 = z[1].dot(y_A) > 0 ? 1.0 : -1.0;
+    g.sigma3 = z[2].dot(y_A) > 0 ? 1.0 : -1.0;
+    g.up = p[1].dot(z_A) < 0 ? -1.0 : 1.0;
+    g.shoulder = {S.z(), S.x()};
+    g.upper_arm = {E.z() - S.z(), E.x() - S.x()};
+    g.forearm = {W.z() - E.z(), W.x() - E.x()};
+    g.upper_arm_length = std::hypot(g.upper_arm.re, g.upper_arm.im);
+    g.forearm_length = std::hypot(g.forearm.re, g.forearm.im);
+    if (g.upper_arm_length < 1e-6) {
+      reason = absl::StrCat("axes 2 and 3 coincide (", g.upper_arm_length, " m apart)");
+    } else if (g.forearm_length < 1e-6) {
+      reason = absl::StrCat("the wrist centre lies on axis 3 (", g.forearm_length, " m from it)");
+    } else {
+      // e^{iδ} = forearm·conj(upper arm) / (|forearm|·|upper arm|).
+      const Planar u = g.upper_arm, v = g.forearm;
+      const double n = g.upper_arm_length * g.forearm_length;
+      g.e_i_delta = {(v.re * u.re + v.im * u.im) / n, (v.im * u.re - v.re * u.im) / n};
+      g.p_FW = R_BF0.transpose() * (p_BW - p_BF0);
+
+      // Wrist: M = R_B3·T4 is the frame before joint 4 turns; in it axis 4 is e_z, axis 5 at
+      // q4 = 0 is w5 = T5·e_z and axis 6 at q4 = q5 = 0 is w6 = T5·T6·e_z. In frame C (columns
+      // x_C = w5 × e_z, y_C = w5, z_C = e_z) w6 = (sin λ, 0, cos λ), and
+      // Mᵀ·R_BF·TFᵀ = Rz(q4)·T5·Rz(q5)·T6·Rz(q6) turns into H = Rz(q4)·Ry(q5 + λ)·Rz(q6).
+      const Matrix3& T4 = robot.step_[3].R;
+      const Matrix3& T5 = robot.step_[4].R;
+      const Matrix3& T6 = robot.step_[5].R;
+      const Matrix3& TF = robot.flange_step_.R;
+      Matrix3 P;
+      Vector3 w5 = T5.col(2);
+      w5.z() = 0;
+      w5.normalize();
+      P.col(2) = Vector3::UnitZ();
+      P.col(1) = w5;
+      P.col(0) = w5.cross(Vector3::UnitZ());
+      const Vector3 w6 = T5 * T6.col(2);
+      g.lambda = std::atan2(w6.dot(P.col(0)), w6.dot(P.col(2)));
+      const Matrix3 R_y_lambda = Eigen::AngleAxisd(g.lambda, Vector3::UnitY()).toRotationMatrix();
+      g.wrist_left = P.transpose() * T4.transpose();
+      g.wrist_right = TF.transpose() * (T5 * T6).transpose() * P * R_y_lambda;
+    }
+  }
+  if (reason.empty()) {
+    analytic_ = true;
+  } else {
+    analytic_ = false;
+    numeric_reason_ = prefix + reason;
+  }
+
+  // A fixed seed set for the numeric SolveAll: the zero pose, then uniform samples inside
+  // the limits (clamped to one turn around zero).
+  std::mt19937 engine(20240611);
+  numeric_seeds_.push_back(Joints::Zero());
+  for (int s = 1; s < kNumericSeedCount; ++s) {
+    Joints seed;
+    for (int i = 0; i < kDof; ++i) {
+      const JointLimits& limits = robot.joints()[i].limits;
+      std::uniform_real_distribution<double> uniform(std::max(limits.lower, -kPi),
+                                                     std::min(limits.upper, kPi));
+      seed[i] = uniform(engine);
+    }
+    numeric_seeds_.push_back(seed);
+  }
+}
+
+InverseKinematics::PoseTarget InverseKinematics::MakeTarget(const Isometry3& X_BF) const {
+  PoseTarget target;
+  const Vector3 p_BW = X_BF.translation() + X_BF.linear() * opw_.p_FW;
+  target.p_AW = opw_.R_BA.transpose() * (p_BW - opw_.p_BO);
+  target.R_right.noalias() = X_BF.linear() * opw_.wrist_right;
+  return target;
+}
+
+bool InverseKinematics::SolveArm(const PoseTarget& target, int shoulder, int elbow,
+                                 double q1_reference, ArmSolution* arm) const {
+  const OpwGeometry& g = opw_;
+  const double X = target.p_AW.x();
+  const double Y = target.p_AW.y();
+  const double Z = target.p_AW.z();
+  const double r2 = X * X + Y * Y;
+  const double b2 = g.b * g.b;
+  // x_w² + b² = X² + Y²: the wrist centre must be outside the cylinder of radius |b|.
+  const double discriminant = r2 - b2;
+  if (discriminant < -kReachTolerance * (std::sqrt(r2) + std::abs(g.b))) return false;
+  const double x_w = shoulder * std::sqrt(std::max(discriminant, 0.0));
+
+  // e^{i·q1} = (X + iY) / (x_w + i·b).
+  double c1, s1;
+  if (r2 < 1e-24) {
+    // Wrist centre on axis 1 (b = 0): q1 is free; keep the reference.
+    arm->q1 = q1_reference;
+    c1 = std::cos(q1_reference);
+    s1 = std::sin(q1_reference);
+  } else {
+    const double re = X * x_w + Y * g.b;
+    const double im = Y * x_w - X * g.b;
+    const double n = std::hypot(re, im);
+    c1 = re / n;
+    s1 = im / n;
+    arm->q1 = std::atan2(s1, c1);
+  }
+
+  // Planar 2R in the arm plane: |upper + e^{iβ}·forearm| = |d|, d = wrist − shoulder.
+  const Planar d = {Z - g.shoulder.re, x_w - g.shoulder.im};
+  const double L2 = g.upper_arm_length;
+  const double L3 = g.forearm_length;
+  double k = (d.re * d.re + d.im * d.im - L2 * L2 - L3 * L3) / (2.0 * L2 * L3);
+  if (k > 1.0 + kElbowTolerance || k < -1.0 - kElbowTolerance) return false;
+  k = std::clamp(k, -1.0, 1.0);
+  const double sin_abs = std::sqrt(1.0 - k * k);
+  // e^{i(β+δ)} with sin(β+δ) of sign up·elbow; e^{iβ} = e^{i(β+δ)}·conj(e^{iδ}).
+  const double sin_bd = g.up * elbow * sin_abs;
+  const Planar e_b = {k * g.e_i_delta.re + sin_bd * g.e_i_delta.im,
+                      sin_bd * g.e_i_delta.re - k * g.e_i_delta.im};
+  // m = upper + e^{iβ}·forearm; e^{iα} = d·conj(m) / |d·conj(m)|.
+  const Planar m = {g.upper_arm.re + e_b.re * g.forearm.re - e_b.im * g.forearm.im,
+                    g.upper_arm.im + e_b.re * g.forearm.im + e_b.im * g.forearm.re};
+  double ca = d.re * m.re + d.im * m.im;
+  double sa = d.im * m.re - d.re * m.im;
+  const double na = std::hypot(ca, sa);
+  if (na < 1e-300) {
+    ca = 1.0;  // wrist centre on axis 2: q2 is free
+    sa = 0.0;
+  } else {
+    ca /= na;
+    sa /= na;
+  }
+  const double c2 = ca, s2 = g.sigma2 * sa;
+  const double c3 = e_b.re, s3 = g.sigma3 * e_b.im;
+  arm->q2 = std::atan2(s2, c2);
+  arm->q3 = std::atan2(s3, c3);
+  arm->configuration.shoulder = Sign(x_w);
+  arm->configuration.elbow = Sign(sin_bd * g.up);
+
+  const auto& step = robot_->step_;
+  Matrix3 R = step[0].R;
+  RotateColumnsZ(c1, s1, &R);
+  Matrix3 next;
+  next.noalias() = R * step[1].R;
+  RotateColumnsZ(c2, s2, &next);
+  arm->R_B3.noalias() = next * step[2].R;
+  RotateColumnsZ(c3, s3, &arm->R_B3);
+  return true;
+}
+
+void InverseKinematics::SolveWrist(const PoseTarget& target, const ArmSolution& arm,
+                                   double q4_reference, BaseSolutions* out) const {
+  Matrix3 left;
+  left.noalias() = opw_.wrist_left * arm.R_B3.transpose();
+  Matrix3 H;
+  H.noalias() = left * target.R_right;
+  // H = Rz(a)·Ry(b)·Rz(c): third column (ca·sb, sa·sb, cb).
+  const double sin_b = std::hypot(H(0, 2), H(1, 2));
+  const double cos_b = H(2, 2);
+  const double b = std::atan2(sin_b, cos_b);
+  const bool singular = sin_b < kWristSingular;
+  double a, ca, sa;
+  if (singular) {
+    a = q4_reference;
+    ca = std::cos(a);
+    sa = std::sin(a);
+  } else {
+    ca = H(0, 2) / sin_b;
+    sa = H(1, 2) / sin_b;
+    a = std::atan2(sa, ca);
+  }
+  // c from the residual Rz(c) = Ry(−b)·Rz(−a)·H, so the pose is exact whatever a's rounding.
+  const double nb = std::hypot(sin_b, cos_b);
+  const double cb = cos_b / nb, sb = sin_b / nb;
+  const double n00 = cb * (ca * H(0, 0) + sa * H(1, 0)) - sb * H(2, 0);
+  const double n10 = -sa * H(0, 0) + ca * H(1, 0);
+  const double c = std::atan2(n10, n00);
+
+  const auto add = [&](double q4, double q5, double q6, int8_t wrist) {
+    IkSolution& s = out->solutions[out->count++];
+    s.q << Wrap(arm.q1), arm.q2, arm.q3, Wrap(q4), Wrap(q5), Wrap(q6);
+    s.configuration = arm.configuration;
+    s.configuration.wrist = wrist;
+  };
+  add(a, b - opw_.lambda, c, 1);
+  // Rz(a + π)·Ry(−b)·Rz(c + π) = Rz(a)·Ry(b)·Rz(c): the other wrist.
+  if (!singular) add(a + kPi, -b - opw_.lambda, c + kPi, -1);
+}
+
+void InverseKinematics::SolveBranches(const PoseTarget& target, int shoulder, int elbow,
+                                      const Joints& reference, BaseSolutions* out) const {
+  ArmSolution arm;
+  if (!SolveArm(target, shoulder, elbow, reference[0], &arm)) return;
+  SolveWrist(target, arm, reference[3], out);
+}
+
+void InverseKinematics::ArmConfiguration(const Joints& q, Configuration* configuration, double* x_w,
+                                         double* sin_elbow) const {
+  const OpwGeometry& g = opw_;
+  const double alpha = g.sigma2 * q[1];
+  const double beta = g.sigma3 * q[2];
+  const double ca = std::cos(alpha), sa = std::sin(alpha);
+  const double cb = std::cos(beta), sb = std::sin(beta);
+  // wrist = shoulder + e^{iα}·(upper + e^{iβ}·forearm); x_w is its imaginary part.
+  const Planar m = {g.upper_arm.re + cb * g.forearm.re - sb * g.forearm.im,
+                    g.upper_arm.im + cb * g.forearm.im + sb * g.forearm.re};
+  *x_w = g.shoulder.im + sa * m.re + ca * m.im;
+  // sin(β + δ) = Im(e^{iβ}·e^{iδ}).
+  *sin_elbow = sb * g.e_i_delta.re + cb * g.e_i_delta.im;
+  configuration->shoulder = Sign(*x_w);
+  configuration->elbow = Sign(g.up * *sin_elbow);
+}
+
+Configuration InverseKinematics::ConfigurationOf(const Joints& q) const {
+  Configuration configuration;
+  if (!analytic_) return configuration;  // no branch definitions for other arms: {0, 0, 0}
+  double x_w, sin_elbow;
+  ArmConfiguration(q, &configuration, &x_w, &sin_elbow);
+  configuration.wrist = Sign(std::sin(q[4] + opw_.lambda));
+  return configuration;
+}
+
+void InverseKinematics::SolveAll(const Isometry3& X_BF, IkSolutions* solutions) const {
+  solutions->count = 0;
+  const auto& joints = robot_->joints();
+  if (!analytic_) {
+    for (const Joints& seed : numeric_seeds_) {
+      Joints q;
+      if (!SolveNumeric(X_BF, seed, kAllIterations, &q)) continue;
+      bool valid = true;
+      for (int i = 0; i < kDof && valid; ++i) {
+        valid = NearestCopy(Wrap(q[i]), 0.0, joints[i].limits, &q[i]);
+      }
+      if (!valid) continue;
+      bool duplicate = false;
+      for (int s = 0; s < solutions->count && !duplicate; ++s) {
+        duplicate = (solutions->solutions[s].q - q).cwiseAbs().maxCoeff() <= kDedupe;
+      }
+      if (duplicate) continue;
+      IkSolution& out = solutions->solutions[solutions->count++];
+      out.q = q;
+      out.configuration = ConfigurationOf(q);
+      if (solutions->count == IkSolutions::kCapacity) return;
+    }
+    return;
+  }
+
+  const PoseTarget target = MakeTarget(X_BF);
+  const Joints reference = Joints::Zero();
+  BaseSolutions base;
+  const double r2 = target.p_AW.x() * target.p_AW.x() + target.p_AW.y() * target.p_AW.y();
+  const bool one_shoulder = r2 - opw_.b * opw_.b <= kDuplicate * kDuplicate;
+  for (int shoulder : {1, -1}) {
+    if (shoulder == -1 && one_shoulder) break;
+    for (int elbow : {1, -1}) {
+      ArmSolution arm;
+      if (!SolveArm(target, shoulder, elbow, reference[0], &arm)) break;
+      SolveWrist(target, arm, reference[3], &base);
+      // At the stretched/folded elbow both elbow branches coincide.
+      const double L2 = opw_.upper_arm_length, L3 = opw_.forearm_length;
+      const double x_w = std::sqrt(std::max(r2 - opw_.b * opw_.b, 0.0)) * shoulder;
+      const double dz = target.p_AW.z() - opw_.shoulder.re, dx = x_w - opw_.shoulder.im;
+      const double k = (dz * dz + dx * dx - L2 * L2 - L3 * L3) / (2.0 * L2 * L3);
+      if (1.0 - std::min(std::abs(k), 1.0) <= kDuplicate) break;
+    }
+  }
+
+  // Each joint's copies inside its limits. Pass 1 emits, per branch, the copy of every joint
+  // nearest zero; pass 2 the remaining combinations while capacity lasts, so every branch is
+  // present even when the copies overflow IkSolutions.
+  std::array<std::array<int, kDof>, 8> k_min, k_max;
+  std::array<bool, 8> valid;
+  for (int s = 0; s < base.count; ++s) {
+    valid[s] = true;
+    for (int i = 0; i < kDof && valid[s]; ++i) {
+      valid[s] = CopyRange(base.solutions[s].q[i], joints[i].limits, &k_min[s][i], &k_max[s][i]);
+    }
+  }
+  const auto emit = [&](int s, const std::array<int, kDof>& k) {
+    IkSolution& out = solutions->solutions[solutions->count++];
+    out.configuration = base.solutions[s].configuration;
+    for (int i = 0; i < kDof; ++i) {
+      out.q[i] = Clamp(base.solutions[s].q[i] + kTwoPi * k[i], joints[i].limits);
+    }
+  };
+  std::array<std::array<int, kDof>, 8> primary;
+  for (int s = 0; s < base.count; ++s) {
+    if (!valid[s]) continue;
+    for (int i = 0; i < kDof; ++i) primary[s][i] = std::clamp(0, k_min[s][i], k_max[s][i]);
+    if (solutions->count == IkSolutions::kCapacity) return;
+    emit(s, primary[s]);
+  }
+  for (int s = 0; s < base.count; ++s) {
+    if (!valid[s]) continue;
+    std::array<int, kDof> k = k_min[s];
+    while (true) {
+      if (k != primary[s]) {
+        if (solutions->count == IkSolutions::kCapacity) return;
+        emit(s, k);
+      }
+      int i = 0;
+      while (i < kDof && k[i] == k_max[s][i]) {
+        k[i] = k_min[s][i];
+        ++i;
+      }
+      if (i == kDof) break;
+      ++k[i];
+    }
+  }
+}
+
+bool InverseKinematics::SolveNearestAnalytic(const Isometry3& X_BF, const Joints& q_previous,
+                                             IkSolution* solution) const {
+  const auto& joints = robot_->joints();
+  const PoseTarget target = MakeTarget(X_BF);
+  Configuration preferred;
+  double x_w, sin_elbow;
+  ArmConfiguration(q_previous, &preferred, &x_w, &sin_elbow);
+
+  BaseSolutions base;
+  double best_distance = std::numeric_limits<double>::infinity();
+  Joints best_q = q_previous;
+  int best = -1;
+  int evaluated = 0;  // base solutions already compared
+  const auto compare = [&]() {
+    for (; evaluated < base.count; ++evaluated) {
+      const IkSolution& candidate = base.solutions[evaluated];
+      Joints q;
+      bool ok = true;
+      for (int i = 0; i < kDof && ok; ++i) {
+        ok = NearestCopy(candidate.q[i], q_previous[i], joints[i].limits, &q[i]);
+      }
+      if (!ok) continue;
+      const double distance = (q - q_previous).squaredNorm();
+      if (distance < best_distance) {
+        best_distance = distance;
+        best_q = q;
+        best = evaluated;
+      }
+    }
+  };
+  // The shoulder/elbow branch of q_previous with both wrists (so θ5 may pass through zero);
+  // every branch when that one has no solution within limits or would jump, as happens when
+  // the wrist centre passes through axis 1.
+  SolveBranches(target, preferred.shoulder, preferred.elbow, q_previous, &base);
+  compare();
+  if (best < 0 || (best_q - q_previous).cwiseAbs().maxCoeff() > kBranchJump) {
+    for (int s : {1, -1}) {
+      for (int e : {1, -1}) {
+        if (s == preferred.shoulder && e == preferred.elbow) continue;
+        SolveBranches(target, s, e, q_previous, &base);
+      }
+    }
+    compare();
+  }
+  if (best < 0) return false;
+  solution->q = best_q;
+  solution->configuration = base.solutions[best].configuration;
+  return true;
+}
+
+bool InverseKinematics::SolveNearest(const Isometry3& X_BF, const Joints& q_previous,
+                                     const Joints& q_seed, IkSolution* solution) const {
+  if (analytic_) return SolveNearestAnalytic(X_BF, q_previous, solution);
+  const auto& joints = robot_->joints();
+  Joints q;
+  bool converged = SolveNumeric(X_BF, q_seed, kNearestIterations, &q);
+  if (!converged && q_seed != q_previous) {
+    converged = SolveNumeric(X_BF, q_previous, kNearestIterations, &q);
+  }
+  if (!converged) return false;
+  for (int i = 0; i < kDof; ++i) {
+    if (!NearestCopy(q[i], q_previous[i], joints[i].limits, &q[i])) return false;
+  }
+  solution->q = q;
+  solution->configuration = ConfigurationOf(q);
+  return true;
+}
+
+bool InverseKinematics::SolveNumeric(const Isometry3& X_BF, const Joints& seed, int max_iterations,
+                                     Joints* q_out) const {
+  const RobotModel& robot = *robot_;
+  const Matrix3& R_target = X_BF.linear();
+  const Vector3& p_target = X_BF.translation();
+  std::array<Matrix3, kDof> R;
+  std::array<Vector3, kDof> p;
+  // Error [p_target − p; log(R_target·Rᵀ)] and the flange Jacobian at q.
+  const auto evaluate = [&](const Joints& q, Vector6* error, Jacobian* J) {
+    robot.InternalFrames(q, &R, &p);
+    const Matrix3 R_BF = R[5] * robot.flange_step_.R;
+    const Vector3 p_BF = p[5] + R[5] * robot.flange_step_.p;
+    error->head<3>() = p_target - p_BF;
+    error->tail<3>() = LogRotation(R_target * R_BF.transpose());
+    for (int i = 0; i < kDof; ++i) {
+      const Vector3 z = R[i].col(2);
+      J->col(i).head<3>() = z.cross(p_BF - p[i]);
+      J->col(i).tail<3>() = z;
+    }
+  };
+  const auto converged = [](const Vector6& e) {
+    return e.head<3>().norm() <= kNumericTolerance && e.tail<3>().norm() <= kNumericTolerance;
+  };
+
+  Joints q = seed;
+  Vector6 error;
+  Jacobian J;
+  evaluate(q, &error, &J);
+  if (!error.allFinite()) return false;
+  double cost = error.squaredNorm();
+  double damping = 1e-6;
+  for (int iteration = 0; iteration < max_iterations && !converged(error); ++iteration) {
+    Matrix6 A;
+    A.noalias() = J.transpose() * J;
+    A.diagonal().array() += damping;
+    const Vector6 g = J.transpose() * error;
+    const Joints step = A.llt().solve(g);
+    const Joints q_trial = q + step;
+    Vector6 error_trial;
+    Jacobian J_trial;
+    evaluate(q_trial, &error_trial, &J_trial);
+    const double cost_trial = error_trial.squaredNorm();
+    if (std::isfinite(cost_trial) && cost_trial < cost) {
+      q = q_trial;
+      error = error_trial;
+      J = J_trial;
+      cost = cost_trial;
+      damping = std::max(damping * 1e-2, 1e-15);
+    } else {
+      damping *= 10.0;
+      if (damping > 1e6) break;  // stalled: a local minimum or the floor of rounding
+    }
+  }
+  const bool ok = converged(error) || (error.head<3>().norm() <= kNumericStallTolerance &&
+                                       error.tail<3>().norm() <= kNumericStallTolerance);
+  if (!ok || !q.allFinite()) return false;
+  *q_out = q;
+  return true;
+}
+
+}  // namespace cellpath::core
