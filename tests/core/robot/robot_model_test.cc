@@ -1,0 +1,377 @@
+#include "core/robot/robot_model.h"
+
+#include <filesystem>
+#include <random>
+#include <string>
+
+#include <gtest/gtest.h>
+#include "core/geometry/pose.h"
+#include "tests/core/robot/test_robots.h"
+
+namespace cellpath::core {
+namespace {
+
+using testing::Deg;
+using testing::JointSpec;
+using testing::kPi;
+using testing::RobotSpec;
+
+RobotModel Load(const RobotSpec& spec) {
+  absl::StatusOr<RobotModel> robot = RobotModel::FromUrdfString(testing::ToUrdf(spec), spec.name);
+  EXPECT_TRUE(robot.ok()) << robot.status();
+  return robot.ok() ? *std::move(robot) : RobotModel();
+}
+
+Joints RandomJoints(const RobotModel& robot, std::mt19937* engine) {
+  Joints q;
+  for (int i = 0; i < kDof; ++i) {
+    const JointLimits& l = robot.joints()[i].limits;
+    q[i] = std::uniform_real_distribution<double>(l.lower, l.upper)(*engine);
+  }
+  return q;
+}
+
+double PositionError(const Isometry3& a, const Isometry3& b) {
+  return (a.translation() - b.translation()).norm();
+}
+double AngleError(const Isometry3& a, const Isometry3& b) {
+  return RotationAngle(a.linear(), b.linear());
+}
+
+TEST(RobotModelTest, LoadsKr6ChainNamesAndLimits) {
+  const RobotModel robot = Load(testing::Kr6Spec());
+  EXPECT_EQ(robot.name(), "kr6_like");
+  EXPECT_EQ(robot.base_link(), "base_link");
+  EXPECT_EQ(robot.flange_link(), "tool0");
+  EXPECT_EQ(robot.joints()[0].name, "joint_a1");
+  EXPECT_EQ(robot.joints()[5].child_link, "link_6");
+  EXPECT_NEAR(robot.joints()[0].limits.lower, Deg(-170), 1e-15);
+  EXPECT_NEAR(robot.joints()[1].limits.upper, Deg(45), 1e-15);
+  EXPECT_NEAR(robot.joints()[5].limits.velocity, Deg(615), 1e-12);
+  EXPECT_EQ(robot.joints()[0].limits.acceleration, RobotModelOptions().default_acceleration);
+  EXPECT_EQ(robot.joints()[0].limits.jerk, RobotModelOptions().default_jerk);
+  EXPECT_TRUE(robot.joints()[3].axis.isApprox(-Vector3::UnitX()));
+  EXPECT_EQ(robot.links().size(), 8u);
+}
+
+TEST(RobotModelTest, SetDynamicLimitsOverridesDefaults) {
+  RobotModel robot = Load(testing::Kr6Spec());
+  robot.SetDynamicLimits(2, 7.5, 80.0);
+  EXPECT_EQ(robot.joints()[2].limits.acceleration, 7.5);
+  EXPECT_EQ(robot.joints()[2].limits.jerk, 80.0);
+  EXPECT_EQ(robot.joints()[1].limits.acceleration, RobotModelOptions().default_acceleration);
+  RobotModelOptions options;
+  options.default_acceleration = 3.0;
+  options.default_jerk = 30.0;
+  auto other = RobotModel::FromUrdfString(testing::ToUrdf(testing::Kr6Spec()), "kr6", options);
+  ASSERT_TRUE(other.ok()) << other.status();
+  EXPECT_EQ(other->joints()[4].limits.acceleration, 3.0);
+  EXPECT_EQ(other->joints()[4].limits.jerk, 30.0);
+}
+
+// FK of the model against a plain product of the URDF's xyz/rpy/axis numbers.
+void ExpectFkMatchesReference(const RobotSpec& spec, const std::string& root, uint32_t seed) {
+  const RobotModel robot = Load(spec);
+  std::mt19937 engine(seed);
+  for (int n = 0; n < 2000; ++n) {
+    const Joints q = RandomJoints(robot, &engine);
+    const Isometry3 expected = testing::ReferenceForwardKinematics(spec, root, "tool0", q);
+    const Isometry3 X = robot.ForwardKinematics(q);
+    ASSERT_LT(PositionError(X, expected), 1e-12) << q.transpose();
+    ASSERT_LT(AngleError(X, expected), 1e-12) << q.transpose();
+    std::array<Isometry3, kDof> frames;
+    robot.JointFrames(q, &frames);
+    for (int i = 0; i < kDof; ++i) {
+      const Isometry3 frame_expected =
+          testing::ReferenceForwardKinematics(spec, root, robot.joints()[i].child_link, q);
+      // Links after a fixed mount differ from the joint frame by that mount: compare through
+      // links(), which places every link in its frame.
+      for (const LinkAttachment& link : robot.links()) {
+        if (link.name != robot.joints()[i].child_link) continue;
+        const Isometry3 X_BL = frames[i] * link.X_FL;
+        ASSERT_LT(PositionError(X_BL, frame_expected), 1e-12);
+        ASSERT_LT(AngleError(X_BL, frame_expected), 1e-12);
+      }
+    }
+  }
+}
+
+TEST(RobotModelTest, ForwardKinematicsMatchesUrdfProductKr6) {
+  ExpectFkMatchesReference(testing::Kr6Spec(), "base_link", 11);
+}
+
+TEST(RobotModelTest, ForwardKinematicsMatchesUrdfProductRotatedBaseAndFlange) {
+  ExpectFkMatchesReference(testing::RotatedKr6Spec(), "world", 12);
+}
+
+TEST(RobotModelTest, ForwardKinematicsMatchesUrdfProductUr5) {
+  ExpectFkMatchesReference(testing::Ur5Spec(), "base_link", 13);
+}
+
+TEST(RobotModelTest, FoldsFixedJointsAndPlacesOffChainLinks) {
+  const RobotSpec spec = testing::RotatedKr6Spec();
+  const RobotModel robot = Load(spec);
+  EXPECT_EQ(robot.base_link(), "world");
+  EXPECT_EQ(robot.flange_link(), "tool0");
+  // X_PJ of joint 1 carries the tilted base mount; of joint 4 the link_3 mount.
+  EXPECT_TRUE(robot.joints()[0].X_PJ.isApprox(testing::Origin(spec.joints[0]) *
+                                              testing::Origin(spec.joints[1])));
+  std::mt19937 engine(14);
+  const Joints q = RandomJoints(robot, &engine);
+  std::array<Isometry3, kDof> frames;
+  robot.JointFrames(q, &frames);
+  bool found_box = false, found_mount = false, found_world = false;
+  for (const LinkAttachment& link : robot.links()) {
+    const Isometry3 X_BL = link.frame < 0 ? link.X_FL : frames[link.frame] * link.X_FL;
+    const Isometry3 expected = testing::ReferenceForwardKinematics(spec, "world", link.name, q);
+    EXPECT_LT(PositionError(X_BL, expected), 1e-12) << link.name;
+    EXPECT_LT(AngleError(X_BL, expected), 1e-12) << link.name;
+    if (link.name == "cable_box") {
+      found_box = true;
+      EXPECT_EQ(link.frame, 0);
+    }
+    if (link.name == "link_3_mount") {
+      found_mount = true;
+      EXPECT_EQ(link.frame, 2);
+    }
+    if (link.name == "world") {
+      found_world = true;
+      EXPECT_EQ(link.frame, -1);
+    }
+  }
+  EXPECT_TRUE(found_box && found_mount && found_world);
+  EXPECT_EQ(robot.links().size(), spec.links.size());
+}
+
+TEST(RobotModelTest, JacobianMatchesCentralDifferences) {
+  for (const RobotSpec& spec :
+       {testing::Kr6Spec(), testing::RotatedKr6Spec(), testing::Ur5Spec()}) {
+    const RobotModel robot = Load(spec);
+    std::mt19937 engine(21);
+    const Isometry3 X_FT = TransformFromXyzRpy({0.02, -0.03, 0.18}, {0.3, -0.2, 0.5});
+    for (int n = 0; n < 200; ++n) {
+      const Joints q = RandomJoints(robot, &engine);
+      const Jacobian J = robot.TcpJacobian(q, X_FT);
+      Isometry3 X_BT;
+      Jacobian J_kin;
+      Twist bias;
+      robot.Kinematics(q, Joints::Zero(), X_FT, &X_BT, &J_kin, &bias);
+      EXPECT_LT((J - J_kin).norm(), 1e-14);
+      EXPECT_LT(bias.norm(), 1e-14);  // q̇ = 0
+      EXPECT_LT(PositionError(X_BT, robot.ForwardKinematics(q) * X_FT), 1e-14);
+      const double h = 1e-6;
+      for (int i = 0; i < kDof; ++i) {
+        Joints plus = q, minus = q;
+        plus[i] += h;
+        minus[i] -= h;
+        const Isometry3 Xp = robot.ForwardKinematics(plus) * X_FT;
+        const Isometry3 Xm = robot.ForwardKinematics(minus) * X_FT;
+        const Vector3 v = (Xp.translation() - Xm.translation()) / (2 * h);
+        // ω from the rotation difference: log(Rp·Rmᵀ) / 2h.
+        const Eigen::AngleAxisd d(Xp.linear() * Xm.linear().transpose());
+        const Vector3 w = d.axis() * d.angle() / (2 * h);
+        ASSERT_LT((v - J.col(i).head<3>()).norm(), 1e-6) << spec.name << " joint " << i;
+        ASSERT_LT((w - J.col(i).tail<3>()).norm(), 1e-6) << spec.name << " joint " << i;
+      }
+    }
+  }
+}
+
+TEST(RobotModelTest, BiasMatchesDerivativeOfJacobianAlongVelocity) {
+  for (const RobotSpec& spec :
+       {testing::Kr6Spec(), testing::RotatedKr6Spec(), testing::Ur5Spec()}) {
+    const RobotModel robot = Load(spec);
+    std::mt19937 engine(22);
+    std::uniform_real_distribution<double> speed(-2.0, 2.0);
+    const Isometry3 X_FT = TransformFromXyzRpy({0.05, 0.01, 0.2}, {-0.4, 0.3, 0.1});
+    for (int n = 0; n < 200; ++n) {
+      const Joints q = RandomJoints(robot, &engine);
+      Joints v;
+      for (int i = 0; i < kDof; ++i) v[i] = speed(engine);
+      Isometry3 X_BT;
+      Jacobian J;
+      Twist bias;
+      robot.Kinematics(q, v, X_FT, &X_BT, &J, &bias);
+      // J̇·q̇ = d/dt J(q + t·q̇)·q̇ at t = 0.
+      const double h = 1e-6;
+      const Jacobian Jp = robot.TcpJacobian(q + h * v, X_FT);
+      const Jacobian Jm = robot.TcpJacobian(q - h * v, X_FT);
+      const Twist expected = (Jp - Jm) * v / (2 * h);
+      ASSERT_LT((bias - expected).norm(), 1e-5) << spec.name << " " << q.transpose();
+      // And the TCP acceleration J·q̈ + J̇·q̇ against second differences of FK (q̈ = 0).
+      const double t = 1e-4;
+      const Vector3 p0 = X_BT.translation();
+      const Vector3 pp = (robot.ForwardKinematics(q + t * v) * X_FT).translation();
+      const Vector3 pm = (robot.ForwardKinematics(q - t * v) * X_FT).translation();
+      const Vector3 a = (pp - 2 * p0 + pm) / (t * t);
+      ASSERT_LT((a - bias.head<3>()).norm(), 1e-4) << spec.name;
+    }
+  }
+}
+
+TEST(RobotModelTest, WithinLimitsHonoursMargin) {
+  const RobotModel robot = Load(testing::Kr6Spec());
+  Joints q = Joints::Zero();
+  EXPECT_TRUE(robot.WithinLimits(q));
+  q[4] = Deg(120) + 1e-3;
+  EXPECT_FALSE(robot.WithinLimits(q));
+  EXPECT_TRUE(robot.WithinLimits(q, 2e-3));
+  q[4] = std::nan("");
+  EXPECT_FALSE(robot.WithinLimits(q, 1.0));
+}
+
+TEST(RobotModelTest, ContinuousJointGetsFourPiRange) {
+  RobotSpec spec = testing::Kr6Spec();
+  spec.joints[5].type = "continuous";
+  const RobotModel robot = Load(spec);
+  EXPECT_EQ(robot.joints()[5].limits.lower, -4 * kPi);
+  EXPECT_EQ(robot.joints()[5].limits.upper, 4 * kPi);
+  EXPECT_NEAR(robot.joints()[5].limits.velocity, Deg(615), 1e-12);
+}
+
+TEST(RobotModelTest, LoadsAbbIrb2400Fixture) {
+  const std::string path = testing::IrbPath();
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "fixture absent: " << path;
+  auto robot = RobotModel::FromUrdfFile(path);
+  ASSERT_TRUE(robot.ok()) << robot.status();
+  EXPECT_EQ(robot->name(), "abb_irb2400");
+  EXPECT_EQ(robot->base_link(), "base_link");
+  EXPECT_EQ(robot->flange_link(), "tool0");
+  EXPECT_EQ(robot->joints()[5].name, "joint_6");
+  EXPECT_NEAR(robot->joints()[5].limits.upper, 6.9813, 1e-12);
+  // Home pose: tool0 at (0.94, 0, 1.455), pitched 90° about y against link_6.
+  const Isometry3 X = robot->ForwardKinematics(Joints::Zero());
+  EXPECT_LT(
+      (X.translation() - Vector3(0.1 + 0.258 + 0.497 + 0.085, 0, 0.615 + 0.705 + 0.135)).norm(),
+      1e-12);
+  EXPECT_LT(RotationAngle(X.linear(), AxisAngle(Vector3::UnitY(), 1.57079632679)), 1e-12);
+  bool has_base = false;
+  for (const LinkAttachment& link : robot->links()) has_base |= link.name == "base";
+  EXPECT_TRUE(has_base);
+}
+
+// Errors: code and message fragment.
+void ExpectError(const std::string& xml, absl::StatusCode code, const std::string& fragment,
+                 const RobotModelOptions& options = {}) {
+  auto robot = RobotModel::FromUrdfString(xml, "test.urdf", options);
+  ASSERT_FALSE(robot.ok());
+  EXPECT_EQ(robot.status().code(), code) << robot.status();
+  EXPECT_NE(robot.status().message().find(fragment), std::string::npos) << robot.status();
+  EXPECT_NE(robot.status().message().find("test.urdf"), std::string::npos) << robot.status();
+}
+
+TEST(RobotModelTest, RejectsMalformedXml) {
+  ExpectError("<robot name='x'><link name='a'></robot>", absl::StatusCode::kInvalidArgument,
+              "could not be parsed");
+  ExpectError("not xml at all", absl::StatusCode::kInvalidArgument, "could not be parsed");
+}
+
+TEST(RobotModelTest, RejectsFiveJointChainWithCount) {
+  RobotSpec spec = testing::Kr6Spec();
+  spec.joints.erase(spec.joints.begin() + 5);  // drop joint_a6; tool0 now hangs off link_6?
+  spec.joints.back().parent = "link_5";
+  spec.links.erase(spec.links.begin() + 6);
+  ExpectError(testing::ToUrdf(spec), absl::StatusCode::kUnimplemented, "has 5 revolute joints");
+}
+
+TEST(RobotModelTest, RejectsPrismaticJointNamingIt) {
+  RobotSpec spec = testing::Kr6Spec();
+  spec.joints[2].type = "prismatic";
+  spec.joints[2].lower = 0;
+  spec.joints[2].upper = 0.5;
+  ExpectError(testing::ToUrdf(spec), absl::StatusCode::kUnimplemented,
+              "joint 'joint_a3' between 'base_link' and 'tool0' is prismatic");
+}
+
+TEST(RobotModelTest, RejectsMissingVelocityNamingJoint) {
+  RobotSpec spec = testing::Kr6Spec();
+  spec.joints[3].velocity.reset();  // <limit> without velocity: urdfdom refuses it
+  ExpectError(testing::ToUrdf(spec), absl::StatusCode::kInvalidArgument, "joint_a4");
+  spec.joints[3].velocity = 0.0;
+  ExpectError(testing::ToUrdf(spec), absl::StatusCode::kInvalidArgument,
+              "joint 'joint_a4' needs a velocity limit > 0 rad/s");
+  spec = testing::Kr6Spec();
+  spec.joints[5].type = "continuous";  // continuous without <limit>: no velocity
+  spec.joints[5].velocity.reset();
+  ExpectError(testing::ToUrdf(spec), absl::StatusCode::kInvalidArgument,
+              "joint 'joint_a6' needs a velocity limit");
+}
+
+TEST(RobotModelTest, RejectsZeroAxisAndInvertedLimits) {
+  RobotSpec spec = testing::Kr6Spec();
+  spec.joints[1].axis = Vector3::Zero();
+  ExpectError(testing::ToUrdf(spec), absl::StatusCode::kInvalidArgument,
+              "joint 'joint_a2' has a zero rotation axis");
+  spec = testing::Kr6Spec();
+  std::swap(spec.joints[1].lower, spec.joints[1].upper);
+  ExpectError(testing::ToUrdf(spec), absl::StatusCode::kInvalidArgument,
+              "joint 'joint_a2' has lower limit");
+}
+
+TEST(RobotModelTest, ReportsAmbiguousFlangeAndUnknownLinks) {
+  RobotSpec spec = testing::Kr6Spec();
+  spec.links.back() = "tip_a";
+  spec.joints.back().child = "tip_a";
+  JointSpec other = spec.joints.back();
+  other.name = "link_6-tip_b";
+  other.child = "tip_b";
+  spec.links.push_back("tip_b");
+  spec.joints.push_back(other);
+  ExpectError(testing::ToUrdf(spec), absl::StatusCode::kInvalidArgument,
+              "candidates are tip_a, tip_b");
+  RobotModelOptions options;
+  options.flange_link = "tip_b";
+  auto robot = RobotModel::FromUrdfString(testing::ToUrdf(spec), "test.urdf", options);
+  ASSERT_TRUE(robot.ok()) << robot.status();
+  EXPECT_EQ(robot->flange_link(), "tip_b");
+  options.flange_link = "nowhere";
+  ExpectError(testing::ToUrdf(spec), absl::StatusCode::kNotFound, "no link named 'nowhere'",
+              options);
+  options = {};
+  options.base_link = "link_7";
+  ExpectError(testing::ToUrdf(spec), absl::StatusCode::kNotFound, "no link named 'link_7'",
+              options);
+  options = {};
+  options.default_jerk = -1;
+  auto bad = RobotModel::FromUrdfString(testing::ToUrdf(testing::Kr6Spec()), "x", options);
+  EXPECT_EQ(bad.status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+TEST(RobotModelTest, MissingFileIsNotFound) {
+  auto robot = RobotModel::FromUrdfFile("/nonexistent/robot.urdf");
+  ASSERT_FALSE(robot.ok());
+  EXPECT_EQ(robot.status().code(), absl::StatusCode::kNotFound);
+  EXPECT_NE(robot.status().message().find("/nonexistent/robot.urdf"), std::string::npos);
+}
+
+TEST(RobotModelTest, MimicJointIsTreatedAsFixed) {
+  RobotSpec spec = testing::Kr6Spec();
+  // A gripper finger on tool0 mimicking joint_a6 is off the chain; a mimic joint inside the
+  // chain would be folded as fixed at 0, so the flange stays tool0's branch here.
+  spec.links.push_back("finger");
+  JointSpec finger;
+  finger.name = "finger_joint";
+  finger.type = "revolute";
+  finger.parent = "link_6";
+  finger.child = "finger";
+  finger.lower = -1;
+  finger.upper = 1;
+  finger.velocity = 1;
+  finger.xyz = {0.05, 0, 0};
+  spec.joints.push_back(finger);
+  std::string xml = testing::ToUrdf(spec);
+  const std::string anchor = "<child link=\"finger\"/>";
+  xml.insert(xml.find(anchor) + anchor.size(), "<mimic joint=\"joint_a6\"/>");
+  auto robot = RobotModel::FromUrdfString(xml, "mimic.urdf");
+  ASSERT_TRUE(robot.ok()) << robot.status();
+  EXPECT_EQ(robot->flange_link(), "tool0");
+  for (const LinkAttachment& link : robot->links()) {
+    if (link.name == "finger") {
+      EXPECT_EQ(link.frame, 5);
+      EXPECT_LT((link.X_FL.translation() - Vector3(0.05, 0, 0)).norm(), 1e-15);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace cellpath::core
