@@ -1,6 +1,7 @@
 #include "core/motion/planner.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -21,6 +22,7 @@ constexpr double kWalkAngle = 2.0 * kDeg;  // [rad]
 constexpr double kMaxJointStep = 10.0 * kDeg;
 // Points of the FK deviation scan of one blend, before the refinement of the worst one.
 constexpr int kScanPoints = 64;
+constexpr int kRefinedMaxima = 3;
 constexpr int kMaxShrinkSteps = 60;
 
 std::string Line(int line) { return line > 0 ? absl::StrCat(" (line ", line, ")") : ""; }
@@ -316,36 +318,54 @@ class Planner {
       return std::max(d / blend.tolerance, e / blend.angular_tolerance);
     };
     const double t0 = blend.t_start(), T = blend.duration;
-    int worst = 0;
-    double worst_score = -1;
+    std::array<double, kScanPoints + 1> scores;
     *deviation = 0;
     *angular_deviation = 0;
     for (int i = 0; i <= kScanPoints; ++i) {
-      const double t = t0 + T * i / kScanPoints;
       double d, e;
-      errors(t, &d, &e);
+      errors(t0 + T * i / kScanPoints, &d, &e);
       *deviation = std::max(*deviation, d);
       *angular_deviation = std::max(*angular_deviation, e);
-      const double s = std::max(d / blend.tolerance, e / blend.angular_tolerance);
-      if (s > worst_score) worst_score = s, worst = i;
+      scores[i] = std::max(d / blend.tolerance, e / blend.angular_tolerance);
     }
-    // Golden-section refinement of the worst scan point (the error is smooth in t).
-    double lo = t0 + T * std::max(0, worst - 1) / kScanPoints;
-    double hi = t0 + T * std::min(kScanPoints, worst + 1) / kScanPoints;
-    const double g = (std::sqrt(5.0) - 1) / 2;
-    double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
-    double f1 = score(x1), f2 = score(x2);
-    for (int i = 0; i < 40; ++i) {
-      if (f1 > f2) {
-        hi = x2, x2 = x1, f2 = f1, x1 = hi - g * (hi - lo), f1 = score(x1);
+    // Golden-section refinement around the largest local maxima of the scan (the error is
+    // smooth in t but for kinks where the nearer segment changes, which golden section
+    // also finds).
+    std::array<int, kRefinedMaxima> peaks;
+    int peak_count = 0;
+    for (int i = 0; i <= kScanPoints; ++i) {
+      const bool left = i == 0 || scores[i] >= scores[i - 1];
+      const bool right = i == kScanPoints || scores[i] >= scores[i + 1];
+      if (!left || !right) continue;
+      if (peak_count < kRefinedMaxima) {
+        peaks[peak_count++] = i;
       } else {
-        lo = x1, x1 = x2, f1 = f2, x2 = lo + g * (hi - lo), f2 = score(x2);
+        int smallest = 0;
+        for (int j = 1; j < kRefinedMaxima; ++j) {
+          if (scores[peaks[j]] < scores[peaks[smallest]]) smallest = j;
+        }
+        if (scores[i] > scores[peaks[smallest]]) peaks[smallest] = i;
       }
     }
-    double d, e;
-    errors(f1 > f2 ? x1 : x2, &d, &e);
-    *deviation = std::max(*deviation, d);
-    *angular_deviation = std::max(*angular_deviation, e);
+    const double g = (std::sqrt(5.0) - 1) / 2;
+    for (int p = 0; p < peak_count; ++p) {
+      const int worst = peaks[p];
+      double lo = t0 + T * std::max(0, worst - 1) / kScanPoints;
+      double hi = t0 + T * std::min(kScanPoints, worst + 1) / kScanPoints;
+      double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
+      double f1 = score(x1), f2 = score(x2);
+      for (int i = 0; i < 40; ++i) {
+        if (f1 > f2) {
+          hi = x2, x2 = x1, f2 = f1, x1 = hi - g * (hi - lo), f1 = score(x1);
+        } else {
+          lo = x1, x1 = x2, f1 = f2, x2 = lo + g * (hi - lo), f2 = score(x2);
+        }
+      }
+      double d, e;
+      errors(f1 > f2 ? x1 : x2, &d, &e);
+      *deviation = std::max(*deviation, d);
+      *angular_deviation = std::max(*angular_deviation, e);
+    }
   }
 
   absl::Status BlendCorner(int k) {

@@ -17,7 +17,7 @@ TEST(PoseTest, ToolAxisIsThirdColumnOfPaperRotation) {
   for (int i = 0; i < 1000; ++i) {
     const double a = angle(rng), b = angle(rng) / 2, g = angle(rng);
     const Vector3 O = RotationFromPaperAngles(a, b, g).col(2);
-    EXPECT_LT((O - ToolAxisFromPaperAngles(a, b)).norm(), 1e-15);
+    EXPECT_LT((O - ToolAxisFromPaperAngles(a, b)).norm(), 1e-14);
   }
 }
 

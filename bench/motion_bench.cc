@@ -1,0 +1,135 @@
+// Planning + sampling + IK + joint velocities and accelerations, end to end, on the paper
+// cell: Table 3 and a generated 10,000-move path. Reports samples per second (one core).
+//
+//   build/bench/motion_bench --benchmark_counters_tabular=true
+
+#include <cmath>
+#include <memory>
+#include <numbers>
+#include <string>
+
+#include <benchmark/benchmark.h>
+#include "core/cell/cell.h"
+#include "core/motion/planner.h"
+#include "core/motion/sampler.h"
+#include "core/toolpath/pose_csv.h"
+
+namespace cellpath::core {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+struct Fixture {
+  std::unique_ptr<Cell> cell;
+  std::unique_ptr<InverseKinematics> ik;
+  PlanContext context;
+  Fixture() {
+    absl::StatusOr<Cell> c = LoadCell(std::string(CELLPATH_SOURCE_DIR) + "/cells/paper");
+    if (!c.ok()) return;
+    cell = std::make_unique<Cell>(std::move(*c));
+    ik = std::make_unique<InverseKinematics>(cell->robot);
+    context = {&cell->robot, ik.get(), cell->tool.X_FT};
+  }
+};
+
+const Fixture& GetFixture() {
+  static const Fixture* f = new Fixture;
+  return *f;
+}
+
+// A dense 5-axis finishing pass: a 10,000-move zig-zag of 1 mm chords over a 40 × 30 mm
+// patch around the paper's poses, with the tool axis tilting smoothly.
+Toolpath DensePath(int moves) {
+  Toolpath t;
+  t.source = "dense";
+  const int per_row = 40;
+  for (int i = 0; i <= moves; ++i) {
+    const int row = i / per_row, col = i % per_row;
+    const double x = 550 + (row % 2 == 0 ? col : per_row - col);
+    const double y = 10 + 30.0 * row * per_row / moves;
+    const double z = 704 + 2 * std::sin(0.05 * i);
+    Waypoint w;
+    w.p = Vector3(x, y, z) * 1e-3;
+    w.R = RotationFromPaperAngles((5 + 10 * std::sin(0.002 * i)) * kDeg,
+                                  (-30 + 5 * std::cos(0.003 * i)) * kDeg, 10 * kDeg);
+    w.source_line = i + 1;
+    t.waypoints.push_back(w);
+  }
+  t.feed = 0.1;
+  t.tolerance = 0.05e-3;
+  return t;
+}
+
+void Run(benchmark::State& state, const Toolpath& toolpath) {
+  const Fixture& f = GetFixture();
+  if (!f.cell) {
+    state.SkipWithError("cells/paper did not load");
+    return;
+  }
+  MotionOptions options = f.cell->motion;
+  if (toolpath.tolerance) options.tolerance = *toolpath.tolerance;
+  if (toolpath.feed) options.feed = *toolpath.feed;
+  size_t samples = 0;
+  std::vector<JointSample> out;
+  for (auto _ : state) {
+    absl::StatusOr<MotionPlan> plan = PlanToolpath(f.context, toolpath, options);
+    if (!plan.ok()) {
+      state.SkipWithError(std::string(plan.status().message()).c_str());
+      return;
+    }
+    TrajectorySampler sampler(*plan, options.period);
+    out.resize(sampler.size());
+    for (JointSample& s : out) sampler.Next(&s);
+    samples += out.size();
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.counters["samples"] = static_cast<double>(out.size());
+  state.counters["samples_per_s"] =
+      benchmark::Counter(static_cast<double>(samples), benchmark::Counter::kIsRate);
+}
+
+void BM_Table3PlanAndSample(benchmark::State& state) {
+  absl::StatusOr<Toolpath> t =
+      ReadPoseCsv(std::string(CELLPATH_SOURCE_DIR) + "/cells/paper/toolpaths/table3.csv");
+  if (!t.ok()) {
+    state.SkipWithError("table3.csv did not load");
+    return;
+  }
+  Run(state, *t);
+}
+BENCHMARK(BM_Table3PlanAndSample)->Unit(benchmark::kMillisecond);
+
+void BM_Dense10kPlanAndSample(benchmark::State& state) { Run(state, DensePath(10000)); }
+BENCHMARK(BM_Dense10kPlanAndSample)->Unit(benchmark::kMillisecond);
+
+void BM_Table3SampleOnly(benchmark::State& state) {
+  const Fixture& f = GetFixture();
+  absl::StatusOr<Toolpath> t =
+      ReadPoseCsv(std::string(CELLPATH_SOURCE_DIR) + "/cells/paper/toolpaths/table3.csv");
+  if (!f.cell || !t.ok()) {
+    state.SkipWithError("fixture did not load");
+    return;
+  }
+  MotionOptions options = f.cell->motion;
+  options.tolerance = t->tolerance.value_or(options.tolerance);
+  absl::StatusOr<MotionPlan> plan = PlanToolpath(f.context, *t, options);
+  if (!plan.ok()) {
+    state.SkipWithError("plan failed");
+    return;
+  }
+  std::vector<JointSample> out;
+  size_t samples = 0;
+  for (auto _ : state) {
+    TrajectorySampler sampler(*plan, options.period);
+    out.resize(sampler.size());
+    for (JointSample& s : out) sampler.Next(&s);
+    samples += out.size();
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.counters["samples_per_s"] =
+      benchmark::Counter(static_cast<double>(samples), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_Table3SampleOnly)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+}  // namespace cellpath::core

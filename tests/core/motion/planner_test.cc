@@ -1,0 +1,363 @@
+#include "core/motion/planner.h"
+
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+#include "core/motion/summary.h"
+#include "paper_cell.h"
+
+namespace cellpath::core {
+namespace {
+
+using testing::kDeg;
+using testing::OptionsFor;
+using testing::PaperCell;
+using testing::PaperToolpath;
+using testing::PaperWaypoint;
+
+struct Planned {
+  MotionPlan plan;
+  std::vector<JointSample> samples;
+};
+
+Planned PlanAndSample(const Toolpath& toolpath, const MotionOptions& options, double period) {
+  absl::StatusOr<MotionPlan> plan = PlanToolpath(PaperCell().context, toolpath, options);
+  EXPECT_TRUE(plan.ok()) << plan.status();
+  if (!plan.ok()) return {};
+  absl::StatusOr<std::vector<JointSample>> samples = SampleTrajectory(*plan, period);
+  EXPECT_TRUE(samples.ok()) << samples.status();
+  return {std::move(*plan), samples.ok() ? std::move(*samples) : std::vector<JointSample>{}};
+}
+
+Isometry3 Tcp(const Joints& q) {
+  return PaperCell().cell->robot.ForwardKinematics(q) * PaperCell().context.X_FT;
+}
+
+void ExpectAllFinite(const std::vector<JointSample>& samples) {
+  for (const JointSample& s : samples) {
+    ASSERT_TRUE(s.joints.q.allFinite() && s.joints.v.allFinite() && s.joints.a.allFinite())
+        << "t = " << s.t;
+    ASSERT_TRUE(s.p.allFinite()) << "t = " << s.t;
+    ASSERT_EQ(s.flags & kSampleUnreachable, 0u) << "t = " << s.t;
+  }
+}
+
+TEST(PlannerTest, Table1StaysOnLineAndGreatCircleInSync) {
+  const Toolpath toolpath = PaperToolpath("table1.csv");
+  ASSERT_EQ(toolpath.waypoints.size(), 2u);
+  const Planned r = PlanAndSample(toolpath, OptionsFor(toolpath), 0.001);
+  ASSERT_FALSE(r.samples.empty());
+  ExpectAllFinite(r.samples);
+  EXPECT_TRUE(r.plan.blends.empty());
+  const LinearMove& m = r.plan.moves[0];
+  const Vector3 O1 = m.R1.col(2), O2 = m.R2.col(2);
+  const double phi = AngleBetween(O1, O2);
+  const Vector3 n = O1.cross(O2).normalized();
+  double worst_line = 0, worst_circle = 0, worst_sync = 0;
+  for (const JointSample& s : r.samples) {
+    const Isometry3 X = Tcp(s.joints.q);
+    const Vector3 p = X.translation(), O = X.linear().col(2);
+    worst_line = std::max(worst_line, DistanceToSegment(p, m.p1, m.p2));
+    worst_circle = std::max(worst_circle, std::abs(std::asin(std::clamp(n.dot(O), -1.0, 1.0))));
+    // Progress of the tip along the line and of the axis along its arc agree (Eq. 4, 5).
+    const double tip_progress = (p - m.p1).dot(m.direction) / m.length;
+    const double axis_progress = AngleBetween(O1, O) / phi;
+    worst_sync = std::max(worst_sync, std::abs(tip_progress - axis_progress));
+  }
+  EXPECT_LT(worst_line, 1e-6);
+  EXPECT_LT(worst_circle, 1e-6);
+  EXPECT_LT(worst_sync, 1e-6);
+  // Speed and acceleration start and end at zero (S-curve), in joint and tool space.
+  for (const JointSample* s : {&r.samples.front(), &r.samples.back()}) {
+    EXPECT_LT(s->joints.v.norm(), 1e-9) << "t = " << s->t;
+    EXPECT_LT(s->joints.a.norm(), 1e-9) << "t = " << s->t;
+    EXPECT_LT(s->feed, 1e-9);
+  }
+  // Full feed (100 mm/s) is reached in the middle of the move.
+  double peak_feed = 0;
+  for (const JointSample& s : r.samples) peak_feed = std::max(peak_feed, s.feed);
+  EXPECT_NEAR(peak_feed, 0.1, 1e-9);
+}
+
+TEST(PlannerTest, Table2CornersWithinTwoMillimetresAcuteShorterThanObtuse) {
+  double T_C[2];
+  int i = 0;
+  for (const char* name : {"table2a.csv", "table2b.csv"}) {
+    const Toolpath toolpath = PaperToolpath(name);
+    const MotionOptions options = OptionsFor(toolpath);
+    EXPECT_DOUBLE_EQ(options.tolerance, 2e-3);
+    const Planned r = PlanAndSample(toolpath, options, 0.0005);
+    ExpectAllFinite(r.samples);
+    ASSERT_EQ(r.plan.blends.size(), 1u) << name;
+    const CornerBlend& b = r.plan.blends[0];
+    EXPECT_LE(b.deviation, 2e-3) << name;
+    EXPECT_TRUE(b.within_tolerance);
+    const TrajectorySummary summary = Summarize(r.plan, r.samples);
+    EXPECT_LE(summary.corners[0].deviation, 2e-3) << name;
+    EXPECT_LT(summary.straight_deviation, 1e-6) << name;
+    T_C[i++] = b.duration;
+  }
+  EXPECT_LT(T_C[0], T_C[1]) << "acute corner must blend faster than the obtuse one";
+}
+
+TEST(PlannerTest, Table3SixCornersWithinHalfMillimetreExactElsewhere) {
+  const Toolpath toolpath = PaperToolpath("table3.csv");
+  const MotionOptions options = OptionsFor(toolpath);
+  EXPECT_DOUBLE_EQ(options.tolerance, 0.5e-3);
+  const Planned r = PlanAndSample(toolpath, options, 0.0005);
+  ExpectAllFinite(r.samples);
+  ASSERT_EQ(r.plan.blends.size(), 6u);
+  const TrajectorySummary summary = Summarize(r.plan, r.samples);
+  for (const CornerSummary& c : summary.corners) {
+    EXPECT_LE(c.deviation, 0.5e-3) << "corner at waypoint " << c.waypoint;
+    EXPECT_GT(c.deviation, 0.05e-3) << "a corner this sharp must use its tolerance";
+  }
+  EXPECT_LT(summary.straight_deviation, 1e-6);
+}
+
+TEST(PlannerTest, BlendBoundariesMatchTheUnblendedTrajectory) {
+  const Toolpath toolpath = PaperToolpath("table3.csv");
+  absl::StatusOr<MotionPlan> plan = PlanToolpath(PaperCell().context, toolpath, OptionsFor(toolpath));
+  ASSERT_TRUE(plan.ok()) << plan.status();
+  for (const CornerBlend& b : plan->blends) {
+    for (const auto& [t, expected] : {std::pair{b.t_start(), b.start}, std::pair{b.t_end(), b.end}}) {
+      // The unblended state at the boundary, computed independently here.
+      PathState path;
+      int hint = 0;
+      plan->EvaluatePath(t, &hint, &path);
+      Isometry3 X = Isometry3::Identity();
+      X.linear() = path.R;
+      X.translation() = path.p;
+      JointState unblended;
+      Configuration c;
+      ASSERT_TRUE(JointStateFromPath(PaperCell().context, X, path.V, path.A, expected.q,
+                                     expected.q, &unblended, &c));
+      Joints q, v, a;
+      b.profile.Evaluate(t - b.t_start(), &q, &v, &a);
+      EXPECT_LT((q - unblended.q).cwiseAbs().maxCoeff(), 1e-9);
+      EXPECT_LT((v - unblended.v).cwiseAbs().maxCoeff(), 1e-9);
+      EXPECT_LT((a - unblended.a).cwiseAbs().maxCoeff(), 1e-9);
+    }
+  }
+}
+
+TEST(PlannerTest, JointDerivativesConsistentAndJerkBounded) {
+  const Toolpath toolpath = PaperToolpath("table3.csv");
+  const double dt = 1e-4;
+  const Planned r = PlanAndSample(toolpath, OptionsFor(toolpath), dt);
+  ExpectAllFinite(r.samples);
+  double worst_v = 0, worst_a = 0, max_jerk = 0, max_blend_jerk = 0;
+  for (const CornerBlend& b : r.plan.blends) {
+    max_blend_jerk = std::max(max_blend_jerk, b.profile.jerks().cwiseAbs().maxCoeff());
+  }
+  for (size_t i = 1; i + 1 < r.samples.size() - 1; ++i) {
+    const JointSample &a = r.samples[i - 1], &s = r.samples[i], &b = r.samples[i + 1];
+    // q̇ and q̈ are the derivatives of q: central differences agree to O(dt²).
+    worst_v = std::max(worst_v, ((b.joints.q - a.joints.q) / (2 * dt) - s.joints.v).cwiseAbs().maxCoeff());
+    worst_a = std::max(worst_a, ((b.joints.v - a.joints.v) / (2 * dt) - s.joints.a).cwiseAbs().maxCoeff());
+    max_jerk = std::max(max_jerk, ((b.joints.a - s.joints.a) / dt).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LT(worst_v, 1e-5);
+  // Central differences of q̇ straddling a jump of the piecewise-constant jerk err by up to
+  // |ΔJ|·dt/4; elsewhere by O(dt²).
+  EXPECT_LT(worst_a, max_blend_jerk * dt);
+  // Jerk stays bounded: nothing beyond the blends' own constant jerks (plus the smooth
+  // linear sections, which are far gentler). A jump in q̈ at a boundary would show as
+  // |Δq̈|/dt ≈ 10⁴× larger.
+  EXPECT_LT(max_jerk, 1.5 * max_blend_jerk + 10.0);
+  RecordProperty("max_jerk_rad_per_s3", std::to_string(max_jerk));
+}
+
+TEST(PlannerTest, ToleranceIsMeasuredByForwardKinematicsAndHeld) {
+  // Large tolerance on Table 3: windows get wide, where joint-space blending deviates from
+  // the Cartesian estimate. Every corner must still hold, measured independently here.
+  Toolpath toolpath = PaperToolpath("table3.csv");
+  for (double tolerance : {0.1e-3, 0.5e-3, 2e-3, 5e-3}) {
+    MotionOptions options = OptionsFor(toolpath);
+    options.tolerance = tolerance;
+    options.angular_tolerance = 5 * kDeg;
+    absl::StatusOr<MotionPlan> plan = PlanToolpath(PaperCell().context, toolpath, options);
+    ASSERT_TRUE(plan.ok()) << plan.status();
+    for (const CornerBlend& b : plan->blends) {
+      const LinearMove& m1 = plan->moves[b.waypoint - 1];
+      const LinearMove& m2 = plan->moves[b.waypoint];
+      double worst = 0;
+      for (int i = 0; i <= 2000; ++i) {
+        Joints q, v, a;
+        b.profile.Evaluate(b.duration * i / 2000, &q, &v, &a);
+        const Vector3 p = Tcp(q).translation();
+        worst = std::max(worst, std::min(DistanceToSegment(p, m1.p1, m1.p2),
+                                         DistanceToSegment(p, m2.p1, m2.p2)));
+      }
+      EXPECT_LE(worst, tolerance) << "tolerance " << tolerance << " corner " << b.waypoint;
+      // The planner's refined maximum is at least the dense scan's, and close to it (the
+      // worst point is the kink where the nearer segment changes: first order in the step).
+      EXPECT_LE(worst, b.deviation + 1e-12);
+      EXPECT_GT(worst, b.deviation - 2e-3 * tolerance);
+    }
+  }
+}
+
+TEST(PlannerTest, NeighbouringBlendsNeverOverlap) {
+  // A dense CAM path: 0.2 mm chords of a 20 mm radius arc, corners every 2.5 ms.
+  Toolpath toolpath;
+  toolpath.source = "arc";
+  for (int i = 0; i <= 400; ++i) {
+    const double a = i * 0.01;  // 0.2 mm chords
+    toolpath.waypoints.push_back(
+        PaperWaypoint(570 + 20 * std::cos(a) - 20, 20 + 20 * std::sin(a), 705, 5, -25, -5, i + 1));
+  }
+  MotionOptions options = PaperCell().cell->motion;
+  options.feed = 0.08;
+  options.tolerance = 0.01e-3;
+  const Planned r = PlanAndSample(toolpath, options, 0.004);
+  ExpectAllFinite(r.samples);
+  ASSERT_GT(r.plan.blends.size(), 390u);
+  for (size_t i = 0; i < r.plan.blends.size(); ++i) {
+    const CornerBlend& b = r.plan.blends[i];
+    EXPECT_LE(b.deviation, options.tolerance);
+    EXPECT_GE(b.t_start(), 0.0);
+    EXPECT_LE(b.t_end(), r.plan.duration());
+    if (i > 0) {
+      EXPECT_LE(r.plan.blends[i - 1].t_end(), b.t_start() + 1e-12);
+    }
+  }
+}
+
+TEST(PlannerTest, CollinearTipWithTurningAxisUsesAngularTolerance) {
+  Toolpath toolpath;
+  toolpath.source = "collinear";
+  toolpath.waypoints = {PaperWaypoint(560, 20, 705, 5, -25, 0, 1),
+                        PaperWaypoint(580, 20, 705, 5, -25, 0, 2),
+                        PaperWaypoint(600, 20, 705, 15, -35, 0, 3)};
+  MotionOptions options = PaperCell().cell->motion;
+  options.feed = 0.1;
+  options.angular_tolerance = 0.5 * kDeg;
+  const Planned r = PlanAndSample(toolpath, options, 0.001);
+  ExpectAllFinite(r.samples);
+  ASSERT_EQ(r.plan.blends.size(), 1u);
+  const CornerBlend& b = r.plan.blends[0];
+  EXPECT_LE(b.angular_deviation, options.angular_tolerance);
+  EXPECT_LE(b.deviation, options.tolerance);
+  EXPECT_TRUE(std::isfinite(b.duration_eq17));
+}
+
+TEST(PlannerTest, PureReorientationAtOnePointRunsAtAngularFeed) {
+  Toolpath toolpath;
+  toolpath.source = "reorient";
+  toolpath.waypoints = {PaperWaypoint(570, 20, 705, 5, -25, 0, 1),
+                        PaperWaypoint(570, 20, 705, 20, -35, 10, 2),
+                        PaperWaypoint(590, 20, 705, 20, -35, 10, 3)};
+  MotionOptions options = PaperCell().cell->motion;
+  const Planned r = PlanAndSample(toolpath, options, 0.001);
+  ExpectAllFinite(r.samples);
+  const LinearMove& m = r.plan.moves[0];
+  EXPECT_EQ(m.length, 0.0);
+  EXPECT_NEAR(m.duration, m.rotation_angle / options.angular_feed, 1e-12);
+  for (const JointSample& s : r.samples) {
+    if (s.move == 0 && s.blend < 0) {
+      EXPECT_LT((s.p - m.p1).norm(), 1e-9);
+    }
+  }
+  ASSERT_EQ(r.plan.blends.size(), 1u);
+  EXPECT_LE(r.plan.blends[0].deviation, options.tolerance);
+  EXPECT_LE(r.plan.blends[0].angular_deviation, options.angular_tolerance);
+}
+
+TEST(PlannerTest, RepeatedPointsAreDroppedWithANote) {
+  Toolpath toolpath;
+  toolpath.source = "repeat";
+  toolpath.waypoints = {PaperWaypoint(570, 20, 710, 5, -25, -5, 1),
+                        PaperWaypoint(590, 20, 710, 5, -25, -5, 2),
+                        PaperWaypoint(590, 20, 710, 5, -25, -5, 3),
+                        PaperWaypoint(604.1, 34.1, 710, 5, -25, -5, 4)};
+  const Planned r = PlanAndSample(toolpath, PaperCell().cell->motion, 0.001);
+  ExpectAllFinite(r.samples);
+  EXPECT_EQ(r.plan.waypoints.size(), 3u);
+  ASSERT_FALSE(r.plan.notes.empty());
+  EXPECT_EQ(r.plan.notes[0].source_line, 3);
+  EXPECT_NE(r.plan.notes[0].message.find("repeats"), std::string::npos);
+  EXPECT_EQ(r.plan.blends.size(), 1u);
+}
+
+TEST(PlannerTest, ReversalOfDirectionIsBlendedWithinTolerance) {
+  Toolpath toolpath;
+  toolpath.source = "reversal";
+  toolpath.waypoints = {PaperWaypoint(570, 20, 705, 5, -25, 0, 1),
+                        PaperWaypoint(590, 20, 705, 5, -25, 0, 2),
+                        PaperWaypoint(575, 20, 705, 5, -25, 0, 3)};
+  MotionOptions options = PaperCell().cell->motion;
+  options.tolerance = 0.5e-3;
+  const Planned r = PlanAndSample(toolpath, options, 0.001);
+  ExpectAllFinite(r.samples);
+  ASSERT_EQ(r.plan.blends.size(), 1u);
+  EXPECT_LE(r.plan.blends[0].deviation, options.tolerance);
+  // The overshoot past the reversal point is what the tolerance bounds.
+  double furthest = 0;
+  for (const JointSample& s : r.samples) furthest = std::max(furthest, s.p.x());
+  EXPECT_LE(furthest, 0.590 + options.tolerance + 1e-9);
+}
+
+TEST(PlannerTest, CollinearPointsWithSameFeedNeedNoBlend) {
+  Toolpath toolpath;
+  toolpath.source = "straight";
+  toolpath.waypoints = {PaperWaypoint(560, 20, 705, 5, -25, 0, 1),
+                        PaperWaypoint(575, 20, 705, 5, -25, 0, 2),
+                        PaperWaypoint(590, 20, 705, 5, -25, 0, 3)};
+  const Planned r = PlanAndSample(toolpath, PaperCell().cell->motion, 0.002);
+  ExpectAllFinite(r.samples);
+  EXPECT_TRUE(r.plan.blends.empty());
+  EXPECT_LT(Summarize(r.plan, r.samples).straight_deviation, 1e-6);
+}
+
+TEST(PlannerTest, FeedChangeOnAStraightLineIsSmoothed) {
+  Toolpath toolpath;
+  toolpath.source = "feed change";
+  toolpath.waypoints = {PaperWaypoint(560, 20, 705, 5, -25, 0, 1),
+                        PaperWaypoint(575, 20, 705, 5, -25, 0, 2),
+                        PaperWaypoint(590, 20, 705, 5, -25, 0, 3)};
+  toolpath.waypoints[1].feed = 0.1;
+  toolpath.waypoints[2].feed = 0.03;
+  const Planned r = PlanAndSample(toolpath, PaperCell().cell->motion, 0.001);
+  ExpectAllFinite(r.samples);
+  ASSERT_EQ(r.plan.blends.size(), 1u);
+  EXPECT_LT(Summarize(r.plan, r.samples).corners[0].deviation, 1e-6);
+}
+
+TEST(PlannerTest, DegenerateInputsAreClearErrors) {
+  const MotionOptions options = PaperCell().cell->motion;
+  Toolpath one;
+  one.source = "one.csv";
+  one.waypoints = {PaperWaypoint(570, 20, 705, 5, -25, 0, 4)};
+  absl::StatusOr<MotionPlan> plan = PlanToolpath(PaperCell().context, one, options);
+  ASSERT_FALSE(plan.ok());
+  EXPECT_EQ(plan.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(plan.status().message().find("two distinct poses"), std::string::npos);
+
+  Toolpath same = one;
+  same.waypoints.push_back(same.waypoints[0]);
+  EXPECT_FALSE(PlanToolpath(PaperCell().context, same, options).ok());
+
+  Toolpath far = one;
+  far.waypoints.push_back(PaperWaypoint(3000, 0, 700, 0, 0, 0, 9));
+  plan = PlanToolpath(PaperCell().context, far, options);
+  ASSERT_FALSE(plan.ok());
+  EXPECT_EQ(plan.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_NE(plan.status().message().find("line 9"), std::string::npos) << plan.status();
+
+  Toolpath nan = one;
+  nan.waypoints.push_back(PaperWaypoint(NAN, 0, 700, 0, 0, 0, 5));
+  EXPECT_FALSE(PlanToolpath(PaperCell().context, nan, options).ok());
+
+  MotionOptions bad = options;
+  bad.tolerance = -1;
+  plan = PlanToolpath(PaperCell().context, PaperToolpath("table3.csv"), bad);
+  ASSERT_FALSE(plan.ok());
+  EXPECT_NE(plan.status().message().find("tolerance must be > 0"), std::string::npos);
+  EXPECT_FALSE(SampleTrajectory(*PlanToolpath(PaperCell().context, PaperToolpath("table1.csv"),
+                                              options), 0.0).ok());
+}
+
+}  // namespace
+}  // namespace cellpath::core
