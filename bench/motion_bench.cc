@@ -69,7 +69,7 @@ void Run(benchmark::State& state, const Toolpath& toolpath) {
   MotionOptions options = f.cell->motion;
   if (toolpath.tolerance) options.tolerance = *toolpath.tolerance;
   if (toolpath.feed) options.feed = *toolpath.feed;
-  size_t samples = 0;
+  size_t samples = 0, blends = 0, shrinks = 0;
   std::vector<JointSample> out;
   for (auto _ : state) {
     absl::StatusOr<MotionPlan> plan = PlanToolpath(f.context, toolpath, options);
@@ -82,8 +82,13 @@ void Run(benchmark::State& state, const Toolpath& toolpath) {
     for (JointSample& s : out) sampler.Next(&s);
     samples += out.size();
     benchmark::DoNotOptimize(out.data());
+    blends = plan->blends.size();
+    shrinks = 0;
+    for (const CornerBlend& b : plan->blends) shrinks += b.shrink_steps;
   }
   state.counters["samples"] = static_cast<double>(out.size());
+  state.counters["blends"] = static_cast<double>(blends);
+  state.counters["shrink_steps"] = static_cast<double>(shrinks);
   state.counters["samples_per_s"] =
       benchmark::Counter(static_cast<double>(samples), benchmark::Counter::kIsRate);
 }

@@ -20,9 +20,13 @@ constexpr double kWalkStep = 2e-3;        // [m]
 constexpr double kWalkAngle = 2.0 * kDeg;  // [rad]
 // A joint step above this between two walk points is subdivided before it counts as a jump.
 constexpr double kMaxJointStep = 10.0 * kDeg;
-// Points of the FK deviation scan of one blend, before the refinement of the worst one.
-constexpr int kScanPoints = 64;
-constexpr int kRefinedMaxima = 3;
+// The FK deviation scan of one blend: the error is a bump over the window whose shape does
+// not depend on T_C, so a fixed number of scan points serves every blend; the largest local
+// maxima (those within kRefineRatio of the worst) are then refined by golden section.
+constexpr int kScanPoints = 16;
+constexpr int kRefinedMaxima = 2;
+constexpr double kRefineRatio = 0.5;
+constexpr int kGoldenIterations = 20;
 constexpr int kMaxShrinkSteps = 60;
 
 std::string Line(int line) { return line > 0 ? absl::StrCat(" (line ", line, ")") : ""; }
@@ -70,6 +74,20 @@ Isometry3 MakePose(const Vector3& p, const Matrix3& R) {
   return X;
 }
 
+// The chord from unit vector o to the nearest point of the move's tool-axis arc (the arc
+// O1 → O2 about the move's normal): 2·sin(angle/2), monotone in the angle of AngleToArc.
+double ChordToArc(const Vector3& o, const LinearMove& m) {
+  const Vector3 o1 = m.R1.col(2), o2 = m.R2.col(2);
+  if (m.axis_angle <= 0.0) return (o - o1).norm();
+  const Vector3 p = o - m.normal * m.normal.dot(o);
+  const double p_norm = p.norm();
+  if (p_norm < 1e-15) return std::sqrt(2.0);  // o is a pole of the circle
+  const bool after_start = o1.cross(p).dot(m.normal) >= 0.0;
+  const bool before_end = m.axis_angle >= std::numbers::pi - 1e-12 || p.cross(o2).dot(m.normal) >= 0.0;
+  if (after_start && before_end) return (o - p / p_norm).norm();
+  return std::min((o - o1).norm(), (o - o2).norm());
+}
+
 // Walk sub-steps a move needs so the IK branch is tracked.
 int WalkSteps(const LinearMove& m) {
   const double steps = std::max(m.length / kWalkStep, m.rotation_angle / kWalkAngle);
@@ -90,6 +108,7 @@ class Planner {
     }
     if (absl::Status s = CleanWaypoints(toolpath); !s.ok()) return s;
     if (absl::Status s = BuildMoves(toolpath); !s.ok()) return s;
+    plan_.blends.reserve(plan_.moves.size());
     BuildFeed();
     if (absl::Status s = WalkAnchors(); !s.ok()) return s;
     for (int k = 1; k + 1 < static_cast<int>(plan_.waypoints.size()); ++k) {
@@ -101,6 +120,8 @@ class Planner {
  private:
   absl::Status CleanWaypoints(const Toolpath& toolpath) {
     const Isometry3& X_BP = plan_.context.X_BP;
+    plan_.waypoints.reserve(toolpath.waypoints.size());
+    sources_.reserve(toolpath.waypoints.size());
     for (int i = 0; i < static_cast<int>(toolpath.waypoints.size()); ++i) {
       const Waypoint& w = toolpath.waypoints[i];
       if (!w.p.allFinite() || !w.R.allFinite()) {
@@ -134,6 +155,7 @@ class Planner {
 
   absl::Status BuildMoves(const Toolpath& toolpath) {
     const MotionOptions& o = plan_.options;
+    plan_.moves.reserve(plan_.waypoints.size());
     for (size_t k = 0; k + 1 < plan_.waypoints.size(); ++k) {
       const Waypoint& target = *sources_[k + 1];
       double feed = o.feed_override ? *o.feed_override
@@ -269,28 +291,21 @@ class Planner {
   // Joint state of the unblended trajectory at time t inside move k, following the branch
   // from the anchor at waypoint `anchor_waypoint` (k or k + 1).
   absl::Status StateAt(int k, double t, int anchor_waypoint, JointState* state) {
-    PathState path;
-    int hint = k;
-    plan_.EvaluatePath(t, &hint, &path);
-    path.move = k;  // the blend boundary is inside move k by construction
-    const double u_anchor = anchor_waypoint == k ? 0.0 : 1.0;
-    // Recompute the progress inside move k (EvaluatePath may pick the neighbour at a tie).
     double tau, tau_dot, tau_ddot;
     plan_.feed.Evaluate(t, &tau, &tau_dot, &tau_ddot);
     const LinearMove& m = plan_.moves[k];
     const double u = std::clamp((tau - plan_.waypoints[k].tau) / m.duration, 0.0, 1.0);
+    PathState path;
     m.Motion(u, tau_dot / m.duration, tau_ddot / m.duration, &path.p, &path.R, &path.V, &path.A);
+    const double u_anchor = anchor_waypoint == k ? 0.0 : 1.0;
     IkSolution solution;
     if (absl::Status s = Follow(k, u_anchor, plan_.waypoints[anchor_waypoint].anchor, u, &solution,
                                 /*record=*/false);
         !s.ok()) {
       return s;
     }
-    Configuration configuration;
-    if (!JointStateFromPath(plan_.context, MakePose(path.p, path.R), path.V, path.A, solution.q,
-                            solution.q, state, &configuration)) {
-      return absl::InternalError("IK failed at a blend boundary after the walk succeeded");
-    }
+    state->q = solution.q;
+    JointDerivatives(plan_.context, path.V, path.A, state);
     return absl::OkStatus();
   }
 
@@ -308,14 +323,15 @@ class Planner {
       const Vector3 O = X_BT.linear().col(2);
       *d = std::min(DistanceToSegment(p, before.p1, before.p2),
                     DistanceToSegment(p, after.p1, after.p2));
-      *e = std::min(AngleToArc(O, before.R1.col(2), before.normal, before.axis_angle),
-                    AngleToArc(O, after.R1.col(2), after.normal, after.axis_angle));
+      *e = std::min(ChordToArc(O, before), ChordToArc(O, after));
     };
-    // Normalized error: the larger of the two ratios to their tolerances.
+    // Normalized error: the larger of the two ratios to their tolerances. The axis error is
+    // searched as a chord (monotone in the angle, no trigonometry) and converted at the end.
+    const double chord_tolerance = 2.0 * std::sin(0.5 * blend.angular_tolerance);
     auto score = [&](double t) {
       double d, e;
       errors(t, &d, &e);
-      return std::max(d / blend.tolerance, e / blend.angular_tolerance);
+      return std::max(d / blend.tolerance, e / chord_tolerance);
     };
     const double t0 = blend.t_start(), T = blend.duration;
     std::array<double, kScanPoints + 1> scores;
@@ -326,7 +342,7 @@ class Planner {
       errors(t0 + T * i / kScanPoints, &d, &e);
       *deviation = std::max(*deviation, d);
       *angular_deviation = std::max(*angular_deviation, e);
-      scores[i] = std::max(d / blend.tolerance, e / blend.angular_tolerance);
+      scores[i] = std::max(d / blend.tolerance, e / chord_tolerance);
     }
     // Golden-section refinement around the largest local maxima of the scan (the error is
     // smooth in t but for kinks where the nearer segment changes, which golden section
@@ -348,13 +364,16 @@ class Planner {
       }
     }
     const double g = (std::sqrt(5.0) - 1) / 2;
+    double top = 0;
+    for (int p = 0; p < peak_count; ++p) top = std::max(top, scores[peaks[p]]);
     for (int p = 0; p < peak_count; ++p) {
       const int worst = peaks[p];
+      if (scores[worst] < kRefineRatio * top) continue;
       double lo = t0 + T * std::max(0, worst - 1) / kScanPoints;
       double hi = t0 + T * std::min(kScanPoints, worst + 1) / kScanPoints;
       double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
       double f1 = score(x1), f2 = score(x2);
-      for (int i = 0; i < 40; ++i) {
+      for (int i = 0; i < kGoldenIterations; ++i) {
         if (f1 > f2) {
           hi = x2, x2 = x1, f2 = f1, x1 = hi - g * (hi - lo), f1 = score(x1);
         } else {
@@ -366,6 +385,7 @@ class Planner {
       *deviation = std::max(*deviation, d);
       *angular_deviation = std::max(*angular_deviation, e);
     }
+    *angular_deviation = 2.0 * std::asin(std::min(1.0, 0.5 * *angular_deviation));
   }
 
   absl::Status BlendCorner(int k) {
@@ -448,18 +468,14 @@ void MotionPlan::EvaluatePath(double t, int* move_hint, PathState* state) const 
            &state->A);
 }
 
-bool JointStateFromPath(const PlanContext& context, const Isometry3& X_BT, const Twist& V,
-                        const Twist& A, const Joints& q_previous, const Joints& q_seed,
-                        JointState* state, Configuration* configuration, bool* singular) {
-  const Isometry3 X_BF = X_BT * context.X_FT.inverse();
-  IkSolution solution;
-  if (!context.ik->SolveNearest(X_BF, q_previous, q_seed, &solution)) return false;
-  state->q = solution.q;
-  *configuration = solution.configuration;
+bool JointDerivatives(const PlanContext& context, const Twist& V, const Twist& A,
+                      JointState* state, Isometry3* X_BT) {
   const RobotModel& robot = *context.robot;
   Jacobian J = robot.TcpJacobian(state->q, context.X_FT);
   Eigen::PartialPivLU<Eigen::Matrix<double, 6, 6>> lu(J);
-  bool damped = lu.rcond() < 1e-10;
+  // Singularity test on the LU pivots (cheap; rcond() costs as much as the solve).
+  const auto pivots = lu.matrixLU().diagonal().cwiseAbs();
+  const bool damped = !(pivots.minCoeff() > 1e-10 * pivots.maxCoeff());
   auto solve = [&](const Twist& rhs) -> Joints {
     if (!damped) return lu.solve(rhs);
     // Damped least squares near a singularity: bounded, flagged.
@@ -473,7 +489,20 @@ bool JointStateFromPath(const PlanContext& context, const Isometry3& X_BT, const
   Twist bias;
   robot.Kinematics(state->q, state->v, context.X_FT, &X, &J, &bias);
   state->a = solve(A - bias);
-  if (singular != nullptr) *singular = damped;
+  if (X_BT != nullptr) *X_BT = X;
+  return !damped;
+}
+
+bool JointStateFromPath(const PlanContext& context, const Isometry3& X_BT, const Twist& V,
+                        const Twist& A, const Joints& q_previous, const Joints& q_seed,
+                        JointState* state, Configuration* configuration, bool* singular) {
+  const Isometry3 X_BF = X_BT * context.X_FT.inverse();
+  IkSolution solution;
+  if (!context.ik->SolveNearest(X_BF, q_previous, q_seed, &solution)) return false;
+  state->q = solution.q;
+  *configuration = solution.configuration;
+  const bool regular = JointDerivatives(context, V, A, state);
+  if (singular != nullptr) *singular = !regular;
   return true;
 }
 

@@ -109,6 +109,12 @@ struct MotionPlan {
 absl::StatusOr<MotionPlan> PlanToolpath(const PlanContext& context, const Toolpath& toolpath,
                                         const MotionOptions& options);
 
+/// q̇ = J⁻¹V and q̈ = J⁻¹(A − J̇q̇) at state->q for the TCP twist V and its derivative A
+/// (base frame); optionally the TCP pose by FK. Returns false when J is numerically
+/// singular and a damped least-squares solve was used instead.
+bool JointDerivatives(const PlanContext& context, const Twist& V, const Twist& A,
+                      JointState* state, Isometry3* X_BT = nullptr);
+
 /// The joint state that realizes a Cartesian TCP state: IK nearest to q_previous (seeded at
 /// q_seed), q̇ = J⁻¹V, q̈ = J⁻¹(A − J̇q̇). Returns false when no IK solution exists.
 /// `singular` (optional) is set when J is (numerically) singular and a damped solve was used.
