@@ -8,6 +8,7 @@
 
 #include <Eigen/Cholesky>
 #include "absl/strings/str_cat.h"
+#include "core/robot/fast_math_internal.h"
 
 namespace cellpath::core {
 
@@ -15,6 +16,7 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
+constexpr double kInverseTwoPi = 0.5 * std::numbers::inv_pi;
 // Geometry checks at q = 0 (unit vectors and metres).
 constexpr double kGeometryTolerance = 1e-9;
 // A joint value this far outside its limit is clamped onto it instead of dropped [rad].
@@ -69,8 +71,8 @@ inline int8_t Sign(double value) { return value >= 0 ? int8_t{1} : int8_t{-1}; }
 
 // The range of k for which value + 2πk lies in [lower, upper] (with kLimitTolerance).
 inline bool CopyRange(double value, const JointLimits& limits, int* k_min, int* k_max) {
-  *k_min = static_cast<int>(std::ceil((limits.lower - kLimitTolerance - value) / kTwoPi));
-  *k_max = static_cast<int>(std::floor((limits.upper + kLimitTolerance - value) / kTwoPi));
+  *k_min = static_cast<int>(std::ceil((limits.lower - kLimitTolerance - value) * kInverseTwoPi));
+  *k_max = static_cast<int>(std::floor((limits.upper + kLimitTolerance - value) * kInverseTwoPi));
   return *k_min <= *k_max;
 }
 
@@ -83,7 +85,7 @@ inline bool NearestCopy(double value, double reference, const JointLimits& limit
   int k_min, k_max;
   if (!CopyRange(value, limits, &k_min, &k_max)) return false;
   const int k =
-      std::clamp(static_cast<int>(std::lround((reference - value) / kTwoPi)), k_min, k_max);
+      std::clamp(static_cast<int>(std::lround((reference - value) * kInverseTwoPi)), k_min, k_max);
   *out = Clamp(value + kTwoPi * k, limits);
   return true;
 }
@@ -191,6 +193,7 @@ InverseKinematics::InverseKinematics(const RobotModel& robot) : robot_(&robot) {
       const Planar u = g.upper_arm, v = g.forearm;
       const double n = g.upper_arm_length * g.forearm_length;
       g.e_i_delta = {(v.re * u.re + v.im * u.im) / n, (v.im * u.re - v.re * u.im) / n};
+      g.inverse_two_l2_l3 = 1.0 / (2.0 * n);
       g.p_FW = R_BF0.transpose() * (p_BW - p_BF0);
 
       // Wrist: M = R_B3·T4 is the frame before joint 4 turns; in it axis 4 is e_z, axis 5 at
@@ -246,45 +249,71 @@ InverseKinematics::PoseTarget InverseKinematics::MakeTarget(const Isometry3& X_B
   return target;
 }
 
-bool InverseKinematics::SolveArm(const PoseTarget& target, int shoulder, int elbow,
-                                 double q1_reference, ArmSolution* arm) const {
+// M ← Rz(−angle)·M given cos and sin: mixes the first two rows.
+inline void RotateRowsMinusZ(double c, double s, Matrix3* M) {
+  for (int col = 0; col < 3; ++col) {
+    const double m0 = (*M)(0, col);
+    const double m1 = (*M)(1, col);
+    (*M)(0, col) = c * m0 + s * m1;
+    (*M)(1, col) = c * m1 - s * m0;
+  }
+}
+
+bool InverseKinematics::SolveShoulder(const PoseTarget& target, int shoulder, double q1_reference,
+                                      ShoulderSolution* out) const {
   const OpwGeometry& g = opw_;
   const double X = target.p_AW.x();
   const double Y = target.p_AW.y();
   const double Z = target.p_AW.z();
   const double r2 = X * X + Y * Y;
-  const double b2 = g.b * g.b;
   // x_w² + b² = X² + Y²: the wrist centre must be outside the cylinder of radius |b|.
-  const double discriminant = r2 - b2;
+  const double discriminant = r2 - g.b * g.b;
   if (discriminant < -kReachTolerance * (std::sqrt(r2) + std::abs(g.b))) return false;
   const double x_w = shoulder * std::sqrt(std::max(discriminant, 0.0));
+
+  // Planar 2R in the arm plane: |upper + e^{iβ}·forearm| = |d|, d = wrist − shoulder.
+  const Planar d = {Z - g.shoulder.re, x_w - g.shoulder.im};
+  double k = (d.re * d.re + d.im * d.im - g.upper_arm_length * g.upper_arm_length -
+              g.forearm_length * g.forearm_length) *
+             g.inverse_two_l2_l3;
+  if (k > 1.0 + kElbowTolerance || k < -1.0 - kElbowTolerance) return false;
+  k = std::clamp(k, -1.0, 1.0);
 
   // e^{i·q1} = (X + iY) / (x_w + i·b).
   double c1, s1;
   if (r2 < 1e-24) {
     // Wrist centre on axis 1 (b = 0): q1 is free; keep the reference.
-    arm->q1 = q1_reference;
+    out->q1 = q1_reference;
     c1 = std::cos(q1_reference);
     s1 = std::sin(q1_reference);
   } else {
     const double re = X * x_w + Y * g.b;
     const double im = Y * x_w - X * g.b;
-    const double n = std::hypot(re, im);
-    c1 = re / n;
-    s1 = im / n;
-    arm->q1 = std::atan2(s1, c1);
+    const double inverse = 1.0 / std::sqrt(re * re + im * im);
+    c1 = re * inverse;
+    s1 = im * inverse;
+    out->q1 = internal::FastAtan2(s1, c1);
   }
+  out->x_w = x_w;
+  out->d = d;
+  out->k = k;
+  out->sin_abs = std::sqrt(1.0 - k * k);
+  const auto& step = robot_->step_;
+  Matrix3 R1 = step[0].R;
+  RotateColumnsZ(c1, s1, &R1);
+  Matrix3 R1S1;
+  R1S1.noalias() = R1 * step[1].R;
+  out->N.noalias() = R1S1.transpose() * target.R_right;
+  return true;
+}
 
-  // Planar 2R in the arm plane: |upper + e^{iβ}·forearm| = |d|, d = wrist − shoulder.
-  const Planar d = {Z - g.shoulder.re, x_w - g.shoulder.im};
-  const double L2 = g.upper_arm_length;
-  const double L3 = g.forearm_length;
-  double k = (d.re * d.re + d.im * d.im - L2 * L2 - L3 * L3) / (2.0 * L2 * L3);
-  if (k > 1.0 + kElbowTolerance || k < -1.0 - kElbowTolerance) return false;
-  k = std::clamp(k, -1.0, 1.0);
-  const double sin_abs = std::sqrt(1.0 - k * k);
+void InverseKinematics::SolveElbow(const ShoulderSolution& shoulder, int elbow,
+                                   ArmSolution* arm) const {
+  const OpwGeometry& g = opw_;
+  const Planar& d = shoulder.d;
   // e^{i(β+δ)} with sin(β+δ) of sign up·elbow; e^{iβ} = e^{i(β+δ)}·conj(e^{iδ}).
-  const double sin_bd = g.up * elbow * sin_abs;
+  const double k = shoulder.k;
+  const double sin_bd = g.up * elbow * shoulder.sin_abs;
   const Planar e_b = {k * g.e_i_delta.re + sin_bd * g.e_i_delta.im,
                       sin_bd * g.e_i_delta.re - k * g.e_i_delta.im};
   // m = upper + e^{iβ}·forearm; e^{iα} = d·conj(m) / |d·conj(m)|.
@@ -292,42 +321,37 @@ bool InverseKinematics::SolveArm(const PoseTarget& target, int shoulder, int elb
                     g.upper_arm.im + e_b.re * g.forearm.im + e_b.im * g.forearm.re};
   double ca = d.re * m.re + d.im * m.im;
   double sa = d.im * m.re - d.re * m.im;
-  const double na = std::hypot(ca, sa);
-  if (na < 1e-300) {
+  const double na2 = ca * ca + sa * sa;
+  if (na2 < 1e-300) {
     ca = 1.0;  // wrist centre on axis 2: q2 is free
     sa = 0.0;
   } else {
-    ca /= na;
-    sa /= na;
+    const double inverse = 1.0 / std::sqrt(na2);
+    ca *= inverse;
+    sa *= inverse;
   }
   const double c2 = ca, s2 = g.sigma2 * sa;
   const double c3 = e_b.re, s3 = g.sigma3 * e_b.im;
-  arm->q2 = std::atan2(s2, c2);
-  arm->q3 = std::atan2(s3, c3);
-  arm->configuration.shoulder = Sign(x_w);
+  arm->q1 = shoulder.q1;
+  arm->q2 = internal::FastAtan2(s2, c2);
+  arm->q3 = internal::FastAtan2(s3, c3);
+  arm->configuration.shoulder = Sign(shoulder.x_w);
   arm->configuration.elbow = Sign(sin_bd * g.up);
-
-  const auto& step = robot_->step_;
-  Matrix3 R = step[0].R;
-  RotateColumnsZ(c1, s1, &R);
-  Matrix3 next;
-  next.noalias() = R * step[1].R;
-  RotateColumnsZ(c2, s2, &next);
-  arm->R_B3.noalias() = next * step[2].R;
-  RotateColumnsZ(c3, s3, &arm->R_B3);
-  return true;
+  // V = R_B3ᵀ·R_BF·wrist_right = Rz(−q3)·step_3ᵀ·Rz(−q2)·N.
+  Matrix3 T = shoulder.N;
+  RotateRowsMinusZ(c2, s2, &T);
+  arm->V.noalias() = robot_->step_[2].R.transpose() * T;
+  RotateRowsMinusZ(c3, s3, &arm->V);
 }
 
-void InverseKinematics::SolveWrist(const PoseTarget& target, const ArmSolution& arm,
-                                   double q4_reference, BaseSolutions* out) const {
-  Matrix3 left;
-  left.noalias() = opw_.wrist_left * arm.R_B3.transpose();
+void InverseKinematics::SolveWrist(const ArmSolution& arm, double q4_reference,
+                                   BaseSolutions* out) const {
   Matrix3 H;
-  H.noalias() = left * target.R_right;
+  H.noalias() = opw_.wrist_left * arm.V;
   // H = Rz(a)·Ry(b)·Rz(c): third column (ca·sb, sa·sb, cb).
-  const double sin_b = std::hypot(H(0, 2), H(1, 2));
+  const double sin_b = std::sqrt(H(0, 2) * H(0, 2) + H(1, 2) * H(1, 2));
   const double cos_b = H(2, 2);
-  const double b = std::atan2(sin_b, cos_b);
+  const double b = internal::FastAtan2(sin_b, cos_b);
   const bool singular = sin_b < kWristSingular;
   double a, ca, sa;
   if (singular) {
@@ -335,16 +359,17 @@ void InverseKinematics::SolveWrist(const PoseTarget& target, const ArmSolution& 
     ca = std::cos(a);
     sa = std::sin(a);
   } else {
-    ca = H(0, 2) / sin_b;
-    sa = H(1, 2) / sin_b;
-    a = std::atan2(sa, ca);
+    const double inverse = 1.0 / sin_b;
+    ca = H(0, 2) * inverse;
+    sa = H(1, 2) * inverse;
+    a = internal::FastAtan2(sa, ca);
   }
   // c from the residual Rz(c) = Ry(−b)·Rz(−a)·H, so the pose is exact whatever a's rounding.
-  const double nb = std::hypot(sin_b, cos_b);
-  const double cb = cos_b / nb, sb = sin_b / nb;
+  // (sin_b, cos_b) is a unit vector to rounding: H is a rotation.
+  const double cb = cos_b, sb = sin_b;
   const double n00 = cb * (ca * H(0, 0) + sa * H(1, 0)) - sb * H(2, 0);
   const double n10 = -sa * H(0, 0) + ca * H(1, 0);
-  const double c = std::atan2(n10, n00);
+  const double c = internal::FastAtan2(n10, n00);
 
   const auto add = [&](double q4, double q5, double q6, int8_t wrist) {
     IkSolution& s = out->solutions[out->count++];
@@ -359,9 +384,11 @@ void InverseKinematics::SolveWrist(const PoseTarget& target, const ArmSolution& 
 
 void InverseKinematics::SolveBranches(const PoseTarget& target, int shoulder, int elbow,
                                       const Joints& reference, BaseSolutions* out) const {
+  ShoulderSolution shoulder_solution;
+  if (!SolveShoulder(target, shoulder, reference[0], &shoulder_solution)) return;
   ArmSolution arm;
-  if (!SolveArm(target, shoulder, elbow, reference[0], &arm)) return;
-  SolveWrist(target, arm, reference[3], out);
+  SolveElbow(shoulder_solution, elbow, &arm);
+  SolveWrist(arm, reference[3], out);
 }
 
 void InverseKinematics::ArmConfiguration(const Joints& q, Configuration* configuration, double* x_w,
@@ -419,19 +446,17 @@ void InverseKinematics::SolveAll(const Isometry3& X_BF, IkSolutions* solutions) 
   const Joints reference = Joints::Zero();
   BaseSolutions base;
   const double r2 = target.p_AW.x() * target.p_AW.x() + target.p_AW.y() * target.p_AW.y();
+  // At x_w = 0 (shoulder) or sin(β + δ) = 0 (stretched or folded elbow) both branches coincide.
   const bool one_shoulder = r2 - opw_.b * opw_.b <= kDuplicate * kDuplicate;
   for (int shoulder : {1, -1}) {
     if (shoulder == -1 && one_shoulder) break;
+    ShoulderSolution shoulder_solution;
+    if (!SolveShoulder(target, shoulder, reference[0], &shoulder_solution)) break;
     for (int elbow : {1, -1}) {
+      if (elbow == -1 && shoulder_solution.sin_abs <= kDuplicate) break;
       ArmSolution arm;
-      if (!SolveArm(target, shoulder, elbow, reference[0], &arm)) break;
-      SolveWrist(target, arm, reference[3], &base);
-      // At the stretched/folded elbow both elbow branches coincide.
-      const double L2 = opw_.upper_arm_length, L3 = opw_.forearm_length;
-      const double x_w = std::sqrt(std::max(r2 - opw_.b * opw_.b, 0.0)) * shoulder;
-      const double dz = target.p_AW.z() - opw_.shoulder.re, dx = x_w - opw_.shoulder.im;
-      const double k = (dz * dz + dx * dx - L2 * L2 - L3 * L3) / (2.0 * L2 * L3);
-      if (1.0 - std::min(std::abs(k), 1.0) <= kDuplicate) break;
+      SolveElbow(shoulder_solution, elbow, &arm);
+      SolveWrist(arm, reference[3], &base);
     }
   }
 

@@ -94,6 +94,7 @@ class InverseKinematics {
     Planar e_i_delta;                // unit, forearm direction relative to the upper arm
     double upper_arm_length = 0;
     double forearm_length = 0;
+    double inverse_two_l2_l3 = 0;   // 1 / (2·upper_arm_length·forearm_length)
     double sigma2 = 1, sigma3 = 1;  // ±1: sense of joints 2 and 3 about +y_A
     double up = 1;                  // ±1: z_A (+1) or −z_A (−1) is "up" for the elbow flag
     double lambda = 0;              // angle of axis 6 from axis 4 about axis 5 at q = 0 [rad]
@@ -105,10 +106,19 @@ class InverseKinematics {
     Vector3 p_AW;     // wrist centre in A
     Matrix3 R_right;  // R_BF·wrist_right
   };
-  // q1..q3 of one (shoulder, elbow) branch and the rotation of the frame after joint 3.
+  // What both elbows of one shoulder branch share.
+  struct ShoulderSolution {
+    double q1 = 0;
+    double x_w = 0;      // wrist centre along x_A(q1) [m]
+    Planar d;            // wrist centre − shoulder in the arm plane [m]
+    double k = 0;        // cos(β + δ) from the law of cosines
+    double sin_abs = 0;  // |sin(β + δ)|
+    Matrix3 N;           // (step_[0]·Rz(q1)·step_[1])ᵀ·R_BF·wrist_right
+  };
+  // q1..q3 of one (shoulder, elbow) branch and R_B3ᵀ·R_BF·wrist_right.
   struct ArmSolution {
     double q1 = 0, q2 = 0, q3 = 0;
-    Matrix3 R_B3;
+    Matrix3 V;
     Configuration configuration;  // shoulder and elbow flags
   };
   // Up to 8 wrapped solutions before 2π copies.
@@ -118,13 +128,13 @@ class InverseKinematics {
   };
 
   PoseTarget MakeTarget(const Isometry3& X_BF) const;
-  // False when the branch has no solution (wrist centre out of reach).
-  bool SolveArm(const PoseTarget& target, int shoulder, int elbow, double q1_reference,
-                ArmSolution* arm) const;
+  // False when the shoulder branch has no solution (wrist centre out of reach).
+  bool SolveShoulder(const PoseTarget& target, int shoulder, double q1_reference,
+                     ShoulderSolution* out) const;
+  void SolveElbow(const ShoulderSolution& shoulder, int elbow, ArmSolution* arm) const;
   // Appends the one or two wrist solutions of an arm branch (one at the wrist singularity,
   // where q4 = q4_reference).
-  void SolveWrist(const PoseTarget& target, const ArmSolution& arm, double q4_reference,
-                  BaseSolutions* out) const;
+  void SolveWrist(const ArmSolution& arm, double q4_reference, BaseSolutions* out) const;
   void SolveBranches(const PoseTarget& target, int shoulder, int elbow, const Joints& reference,
                      BaseSolutions* out) const;
   // Position-part flags of q and how close q is to the shoulder and elbow singularities.
