@@ -37,15 +37,16 @@ const Fixture& GetFixture() {
   return *f;
 }
 
-// A dense 5-axis finishing pass: a 10,000-move zig-zag of 1 mm chords over a 40 × 30 mm
-// patch around the paper's poses, with the tool axis tilting smoothly.
-Toolpath DensePath(int moves) {
+// A dense 5-axis finishing pass: a zig-zag of `chord_mm` chords over a 40 mm wide, 30 mm
+// long patch around the paper's poses, the tip rising and falling and the tool axis tilting
+// smoothly, at `feed_mm_per_s`.
+Toolpath DensePath(int moves, double chord_mm, double feed_mm_per_s) {
   Toolpath t;
   t.source = "dense";
-  const int per_row = 40;
+  const int per_row = static_cast<int>(40 / chord_mm);
   for (int i = 0; i <= moves; ++i) {
     const int row = i / per_row, col = i % per_row;
-    const double x = 550 + (row % 2 == 0 ? col : per_row - col);
+    const double x = 550 + chord_mm * (row % 2 == 0 ? col : per_row - col);
     const double y = 10 + 30.0 * row * per_row / moves;
     const double z = 704 + 2 * std::sin(0.05 * i);
     Waypoint w;
@@ -55,7 +56,7 @@ Toolpath DensePath(int moves) {
     w.source_line = i + 1;
     t.waypoints.push_back(w);
   }
-  t.feed = 0.1;
+  t.feed = feed_mm_per_s * 1e-3;
   t.tolerance = 0.05e-3;
   return t;
 }
@@ -104,8 +105,16 @@ void BM_Table3PlanAndSample(benchmark::State& state) {
 }
 BENCHMARK(BM_Table3PlanAndSample)->Unit(benchmark::kMillisecond);
 
-void BM_Dense10kPlanAndSample(benchmark::State& state) { Run(state, DensePath(10000)); }
+// 10,000 moves of 2 mm at 50 mm/s: 10 samples per move at 4 ms.
+void BM_Dense10kPlanAndSample(benchmark::State& state) { Run(state, DensePath(10000, 2.0, 50)); }
 BENCHMARK(BM_Dense10kPlanAndSample)->Unit(benchmark::kMillisecond);
+
+// The extreme: 10,000 moves of 1 mm at 100 mm/s, a corner every 2.5 samples, so the
+// planner's per-corner work (two IK boundary states, the FK tolerance check) dominates.
+void BM_Dense10kShortChordsPlanAndSample(benchmark::State& state) {
+  Run(state, DensePath(10000, 1.0, 100));
+}
+BENCHMARK(BM_Dense10kShortChordsPlanAndSample)->Unit(benchmark::kMillisecond);
 
 void BM_Table3SampleOnly(benchmark::State& state) {
   const Fixture& f = GetFixture();

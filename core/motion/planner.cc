@@ -26,7 +26,7 @@ constexpr double kMaxJointStep = 10.0 * kDeg;
 constexpr int kScanPoints = 16;
 constexpr int kRefinedMaxima = 2;
 constexpr double kRefineRatio = 0.5;
-constexpr int kGoldenIterations = 20;
+constexpr int kGoldenIterations = 14;
 constexpr int kMaxShrinkSteps = 60;
 
 std::string Line(int line) { return line > 0 ? absl::StrCat(" (line ", line, ")") : ""; }
@@ -328,25 +328,25 @@ class Planner {
     // Normalized error: the larger of the two ratios to their tolerances. The axis error is
     // searched as a chord (monotone in the angle, no trigonometry) and converted at the end.
     const double chord_tolerance = 2.0 * std::sin(0.5 * blend.angular_tolerance);
-    auto score = [&](double t) {
-      double d, e;
-      errors(t, &d, &e);
-      return std::max(d / blend.tolerance, e / chord_tolerance);
-    };
-    const double t0 = blend.t_start(), T = blend.duration;
-    std::array<double, kScanPoints + 1> scores;
+    const double t0 = blend.t_start(), T = blend.duration, h = T / kScanPoints;
+    std::array<double, kScanPoints + 1> scores, d_scan, e_scan;
     *deviation = 0;
     *angular_deviation = 0;
+    double slope_d = 0, slope_e = 0;  // Lipschitz estimates of d(t), e(t) [per s]
     for (int i = 0; i <= kScanPoints; ++i) {
-      double d, e;
-      errors(t0 + T * i / kScanPoints, &d, &e);
-      *deviation = std::max(*deviation, d);
-      *angular_deviation = std::max(*angular_deviation, e);
-      scores[i] = std::max(d / blend.tolerance, e / chord_tolerance);
+      errors(t0 + h * i, &d_scan[i], &e_scan[i]);
+      *deviation = std::max(*deviation, d_scan[i]);
+      *angular_deviation = std::max(*angular_deviation, e_scan[i]);
+      scores[i] = std::max(d_scan[i] / blend.tolerance, e_scan[i] / chord_tolerance);
+      if (i > 0) {
+        slope_d = std::max(slope_d, 2.0 * std::abs(d_scan[i] - d_scan[i - 1]) / h);
+        slope_e = std::max(slope_e, 2.0 * std::abs(e_scan[i] - e_scan[i - 1]) / h);
+      }
     }
     // Golden-section refinement around the largest local maxima of the scan (the error is
     // smooth in t but for kinks where the nearer segment changes, which golden section
-    // also finds).
+    // also finds). What the last bracket may still hide is bounded by the slope estimate
+    // times its half-width and added: the result is an upper bound of the maximum.
     std::array<int, kRefinedMaxima> peaks;
     int peak_count = 0;
     for (int i = 0; i <= kScanPoints; ++i) {
@@ -369,8 +369,16 @@ class Planner {
     for (int p = 0; p < peak_count; ++p) {
       const int worst = peaks[p];
       if (scores[worst] < kRefineRatio * top) continue;
-      double lo = t0 + T * std::max(0, worst - 1) / kScanPoints;
-      double hi = t0 + T * std::min(kScanPoints, worst + 1) / kScanPoints;
+      double best_d = d_scan[worst], best_e = e_scan[worst];
+      auto score = [&](double t) {
+        double d, e;
+        errors(t, &d, &e);
+        best_d = std::max(best_d, d);
+        best_e = std::max(best_e, e);
+        return std::max(d / blend.tolerance, e / chord_tolerance);
+      };
+      double lo = t0 + h * std::max(0, worst - 1);
+      double hi = t0 + h * std::min(kScanPoints, worst + 1);
       double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
       double f1 = score(x1), f2 = score(x2);
       for (int i = 0; i < kGoldenIterations; ++i) {
@@ -380,10 +388,8 @@ class Planner {
           lo = x1, x1 = x2, f1 = f2, x2 = lo + g * (hi - lo), f2 = score(x2);
         }
       }
-      double d, e;
-      errors(f1 > f2 ? x1 : x2, &d, &e);
-      *deviation = std::max(*deviation, d);
-      *angular_deviation = std::max(*angular_deviation, e);
+      *deviation = std::max(*deviation, best_d + slope_d * (hi - lo) / 2);
+      *angular_deviation = std::max(*angular_deviation, best_e + slope_e * (hi - lo) / 2);
     }
     *angular_deviation = 2.0 * std::asin(std::min(1.0, 0.5 * *angular_deviation));
   }
