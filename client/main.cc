@@ -48,10 +48,9 @@ struct PlanArgs {
 
 // Parses `--name value` pairs; returns an error message or empty.
 std::string ParsePlanArgs(int argc, char** argv, PlanArgs* args) {
-  std::map<std::string, std::optional<double>*> numbers = {
-      {"--feed", &args->feed_mm_per_s},
-      {"--tolerance", &args->tolerance_mm},
-      {"--period", &args->period_s}};
+  std::map<std::string, std::optional<double>*> numbers = {{"--feed", &args->feed_mm_per_s},
+                                                           {"--tolerance", &args->tolerance_mm},
+                                                           {"--period", &args->period_s}};
   std::map<std::string, std::string*> strings = {
       {"--cell", &args->cell}, {"--toolpath", &args->toolpath}, {"--out", &args->out}};
   for (int i = 0; i < argc; ++i) {
@@ -87,8 +86,10 @@ bool WriteCsv(const std::string& path, const core::MotionPlan& plan,
   for (const char* suffix : {"_deg", "_deg_per_s", "_deg_per_s2"}) {
     for (int j = 1; j <= kDof; ++j) std::fprintf(f, ",j%d%s", j, suffix);
   }
-  std::fputs(",x_mm,y_mm,z_mm,i,j,k,qw,qx,qy,qz,feed_mm_per_s,deviation_mm,move,line,blend,"
-             "flags\n", f);
+  std::fputs(
+      ",x_mm,y_mm,z_mm,i,j,k,qw,qx,qy,qz,feed_mm_per_s,deviation_mm,move,line,blend,"
+      "flags\n",
+      f);
   for (const core::JointSample& s : samples) {
     std::fprintf(f, "%.6f", s.t);
     for (const core::Joints* v : {&s.joints.q, &s.joints.v, &s.joints.a}) {
@@ -99,8 +100,8 @@ bool WriteCsv(const std::string& path, const core::MotionPlan& plan,
     std::fprintf(f, ",%.6f,%.6f,%.6f,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,%.6f,%.6g,%d,%d,%d,%u\n",
                  s.p.x() * 1e3, s.p.y() * 1e3, s.p.z() * 1e3, axis.x(), axis.y(), axis.z(),
                  s.orientation.w(), s.orientation.x(), s.orientation.y(), s.orientation.z(),
-                 s.feed * 1e3, s.deviation * 1e3, target.source_index, target.source_line,
-                 s.blend, s.flags);
+                 s.feed * 1e3, s.deviation * 1e3, target.source_index, target.source_line, s.blend,
+                 s.flags);
   }
   const bool ok = std::fclose(f) == 0;
   if (!ok) *error = absl::StrFormat("cannot write %s", path);
@@ -116,10 +117,9 @@ void PrintSummary(const core::MotionPlan& plan, const core::TrajectorySummary& s
     std::printf("  %8s %6s %10s %12s %12s %14s %12s  %s\n", "waypoint", "line", "T_C [ms]",
                 "Eq.17 [ms]", "Eq.16 [mm]", "deviation [mm]", "axis [deg]", "");
     for (const core::CornerSummary& c : s.corners) {
-      std::printf("  %8d %6d %10.2f %12.2f %12.4f %14.4f %12.4f  %s\n", c.waypoint,
-                  c.source_line, c.duration * 1e3, c.duration_eq17 * 1e3, c.estimate * 1e3,
-                  c.deviation * 1e3, c.angular_deviation * kDeg,
-                  c.within_tolerance ? "ok" : "OVER TOLERANCE");
+      std::printf("  %8d %6d %10.2f %12.2f %12.4f %14.4f %12.4f  %s\n", c.waypoint, c.source_line,
+                  c.duration * 1e3, c.duration_eq17 * 1e3, c.estimate * 1e3, c.deviation * 1e3,
+                  c.angular_deviation * kDeg, c.within_tolerance ? "ok" : "OVER TOLERANCE");
     }
   }
   std::printf("straight sections deviation %.3g mm\n", s.straight_deviation * 1e3);

@@ -50,6 +50,8 @@ motion:
   angular_feed_deg_per_s: 120
   path_acceleration_mm_per_s2: 1000
   path_jerk_mm_per_s3: 10000
+  angular_acceleration_deg_per_s2: 1440
+  angular_jerk_deg_per_s3: 14400
   period_s: 0.004
 
 toolpaths:

@@ -414,12 +414,15 @@ class CellLoader {
         {"angular_feed_deg_per_s", kDegToRad, &m.angular_feed},
         {"path_acceleration_mm_per_s2", kMmToM, &m.path_acceleration},
         {"path_jerk_mm_per_s3", kMmToM, &m.path_jerk},
+        {"angular_acceleration_deg_per_s2", kDegToRad, &m.angular_acceleration},
+        {"angular_jerk_deg_per_s3", kDegToRad, &m.angular_jerk},
         {"period_s", 1.0, &m.period},
     };
     if (absl::Status s = CheckKeys(
             motion, "motion",
             {"feed_mm_per_s", "tolerance_mm", "angular_tolerance_deg", "angular_feed_deg_per_s",
-             "path_acceleration_mm_per_s2", "path_jerk_mm_per_s3", "period_s"});
+             "path_acceleration_mm_per_s2", "path_jerk_mm_per_s3",
+             "angular_acceleration_deg_per_s2", "angular_jerk_deg_per_s3", "period_s"});
         !s.ok()) {
       return s;
     }

@@ -21,7 +21,8 @@
 ///   tcp: {xyz_mm?: [0, 0, 200], rpy_deg?: [180, 0, 0]}      # X_FT on the flange
 ///   parts?: [{name: holder, mesh: package://cellpath_meshes/tools/h.stl, role: holder}]
 /// motion?: {feed_mm_per_s?, tolerance_mm?, angular_tolerance_deg?, angular_feed_deg_per_s?,
-///           path_acceleration_mm_per_s2?, path_jerk_mm_per_s3?, period_s?}   # all > 0
+///           path_acceleration_mm_per_s2?, path_jerk_mm_per_s3?,
+///           angular_acceleration_deg_per_s2?, angular_jerk_deg_per_s3?, period_s?}   # all > 0
 /// toolpaths?: [{name: table3, file: toolpaths/table3.csv, description?: text}]
 /// ```
 /// rpy_deg is URDF roll-pitch-yaw, R = Rz(yaw)·Ry(pitch)·Rx(roll). Tool part meshes are in

@@ -46,10 +46,10 @@ PoseVector VectorFromPose(const Isometry3& X) {
 
 Isometry3 TransformFromXyzRpy(const Vector3& xyz, const Vector3& rpy) {
   Isometry3 X = Isometry3::Identity();
-  X.linear() = (Eigen::AngleAxisd(rpy[2], Vector3::UnitZ()) *
-                Eigen::AngleAxisd(rpy[1], Vector3::UnitY()) *
-                Eigen::AngleAxisd(rpy[0], Vector3::UnitX()))
-                   .toRotationMatrix();
+  X.linear() =
+      (Eigen::AngleAxisd(rpy[2], Vector3::UnitZ()) * Eigen::AngleAxisd(rpy[1], Vector3::UnitY()) *
+       Eigen::AngleAxisd(rpy[0], Vector3::UnitX()))
+          .toRotationMatrix();
   X.translation() = xyz;
   return X;
 }

@@ -65,13 +65,14 @@ FeedProfile::FeedProfile(double nominal_duration, double max_acceleration, doubl
     : nominal_duration_(nominal_duration) {
   ramp_ = SCurveRamp(1.0, max_acceleration, max_jerk);
   if (2.0 * ramp_.distance() > nominal_duration_) {
-    ramp_ = SCurveRamp(
-        SCurveRamp::PeakForDistance(nominal_duration_ / 2, max_acceleration, max_jerk),
-        max_acceleration, max_jerk);
+    ramp_ =
+        SCurveRamp(SCurveRamp::PeakForDistance(nominal_duration_ / 2, max_acceleration, max_jerk),
+                   max_acceleration, max_jerk);
   }
   cruise_speed_ = ramp_.peak();
   const double cruise = nominal_duration_ - 2.0 * ramp_.distance();
-  duration_ = 2.0 * ramp_.duration() + (cruise_speed_ > 0 ? std::max(0.0, cruise) / cruise_speed_ : 0);
+  duration_ =
+      2.0 * ramp_.duration() + (cruise_speed_ > 0 ? std::max(0.0, cruise) / cruise_speed_ : 0);
 }
 
 void FeedProfile::Evaluate(double t, double* tau, double* tau_dot, double* tau_ddot) const {

@@ -31,9 +31,11 @@ Eigen::Matrix<double, N, 3> ThreeSegmentJerks(const AxisState<N>& start, const A
   const double T2 = T_C * T_C;
   const double k = 1.0 / (2.0 * T2 * T_C);
   Eigen::Matrix<double, N, 3> J;
-  J.col(0) = k * (54.0 * D - 18.0 * T_C * (2.0 * start.v + end.v) + T2 * (2.0 * end.a - 11.0 * start.a));
+  J.col(0) =
+      k * (54.0 * D - 18.0 * T_C * (2.0 * start.v + end.v) + T2 * (2.0 * end.a - 11.0 * start.a));
   J.col(1) = k * (-108.0 * D + 54.0 * T_C * (start.v + end.v) + 7.0 * T2 * (start.a - end.a));
-  J.col(2) = k * (54.0 * D - 18.0 * T_C * (start.v + 2.0 * end.v) + T2 * (11.0 * end.a - 2.0 * start.a));
+  J.col(2) =
+      k * (54.0 * D - 18.0 * T_C * (start.v + 2.0 * end.v) + T2 * (11.0 * end.a - 2.0 * start.a));
   return J;
 }
 

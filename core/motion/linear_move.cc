@@ -13,9 +13,7 @@ Matrix3 RotZ(double angle) { return AxisAngle(Vector3::UnitZ(), angle); }
 
 }  // namespace
 
-Vector3 LinearMove::Axis(double u) const {
-  return AxisAngle(normal, axis_angle * u) * R1.col(2);
-}
+Vector3 LinearMove::Axis(double u) const { return AxisAngle(normal, axis_angle * u) * R1.col(2); }
 
 void LinearMove::Pose(double u, Vector3* p, Matrix3* R) const {
   *p = p1 + (p2 - p1) * u;
@@ -38,14 +36,13 @@ void LinearMove::Motion(double u, double u_dot, double u_ddot, Vector3* p, Matri
 absl::StatusOr<LinearMove> MakeLinearMove(const Waypoint& from, const Waypoint& to, int to_index,
                                           double feed, double angular_feed) {
   if (!(feed > 0.0) || !std::isfinite(feed)) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("waypoint ", to_index, " (line ", to.source_line, "): feed must be > 0, got ",
-                     feed * 1e3, " mm/s"));
+    return absl::InvalidArgumentError(absl::StrCat("waypoint ", to_index, " (line ", to.source_line,
+                                                   "): feed must be > 0, got ", feed * 1e3,
+                                                   " mm/s"));
   }
   if (!(angular_feed > 0.0) || !std::isfinite(angular_feed)) {
-    return absl::InvalidArgumentError(absl::StrCat("angular feed must be > 0, got ",
-                                                   angular_feed * 180 / std::numbers::pi,
-                                                   " deg/s"));
+    return absl::InvalidArgumentError(absl::StrCat(
+        "angular feed must be > 0, got ", angular_feed * 180 / std::numbers::pi, " deg/s"));
   }
   LinearMove m;
   m.p1 = from.p;
@@ -82,8 +79,8 @@ absl::StatusOr<LinearMove> MakeLinearMove(const Waypoint& from, const Waypoint& 
   m.rotation_angle = std::max(m.rotation_angle, m.axis_angle);
   m.duration = std::max(m.length / feed, m.rotation_angle / angular_feed);
   if (!(m.duration > 0.0)) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "waypoint ", to_index, " (line ", to.source_line, ") repeats the previous pose"));
+    return absl::InvalidArgumentError(absl::StrCat("waypoint ", to_index, " (line ", to.source_line,
+                                                   ") repeats the previous pose"));
   }
   return m;
 }

@@ -20,7 +20,7 @@ namespace cellpath::core {
 struct LinearMove {
   Vector3 p1 = Vector3::Zero(), p2 = Vector3::Zero();  ///< tip at start / end [m]
   Matrix3 R1 = Matrix3::Identity(), R2 = Matrix3::Identity();
-  double length = 0;                   ///< L = ‖P2 − P1‖ [m]
+  double length = 0;                    ///< L = ‖P2 − P1‖ [m]
   Vector3 direction = Vector3::Zero();  ///< t = (P2 − P1)/L, zero when L = 0
   Vector3 normal = Vector3::UnitZ();    ///< n, unit normal of the tool-axis great circle
   double axis_angle = 0;                ///< φ [rad], angle O1→O2

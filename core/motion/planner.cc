@@ -16,7 +16,7 @@ namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
 // Sub-step of the path walk that tracks the IK branch: at most this much tip travel or
 // rotation between two IK solutions.
-constexpr double kWalkStep = 2e-3;        // [m]
+constexpr double kWalkStep = 2e-3;         // [m]
 constexpr double kWalkAngle = 2.0 * kDeg;  // [rad]
 // A joint step above this between two walk points is subdivided before it counts as a jump.
 constexpr double kMaxJointStep = 10.0 * kDeg;
@@ -83,7 +83,8 @@ double ChordToArc(const Vector3& o, const LinearMove& m) {
   const double p_norm = p.norm();
   if (p_norm < 1e-15) return std::sqrt(2.0);  // o is a pole of the circle
   const bool after_start = o1.cross(p).dot(m.normal) >= 0.0;
-  const bool before_end = m.axis_angle >= std::numbers::pi - 1e-12 || p.cross(o2).dot(m.normal) >= 0.0;
+  const bool before_end =
+      m.axis_angle >= std::numbers::pi - 1e-12 || p.cross(o2).dot(m.normal) >= 0.0;
   if (after_start && before_end) return (o - p / p_norm).norm();
   return std::min((o - o1).norm(), (o - o2).norm());
 }
@@ -146,9 +147,9 @@ class Planner {
       sources_.push_back(&w);
     }
     if (plan_.waypoints.size() < 2) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          toolpath.source, ": a toolpath needs at least two distinct poses, got ",
-          plan_.waypoints.size()));
+      return absl::InvalidArgumentError(
+          absl::StrCat(toolpath.source, ": a toolpath needs at least two distinct poses, got ",
+                       plan_.waypoints.size()));
     }
     return absl::OkStatus();
   }
@@ -158,8 +159,8 @@ class Planner {
     plan_.moves.reserve(plan_.waypoints.size());
     for (size_t k = 0; k + 1 < plan_.waypoints.size(); ++k) {
       const Waypoint& target = *sources_[k + 1];
-      double feed = o.feed_override ? *o.feed_override
-                                    : target.feed.value_or(toolpath.feed.value_or(o.feed));
+      double feed =
+          o.feed_override ? *o.feed_override : target.feed.value_or(toolpath.feed.value_or(o.feed));
       Waypoint from = *sources_[k], to = target;
       from.p = plan_.waypoints[k].p, from.R = plan_.waypoints[k].R;
       to.p = plan_.waypoints[k + 1].p, to.R = plan_.waypoints[k + 1].R;
@@ -206,8 +207,8 @@ class Planner {
   absl::Status Follow(int k, double u_from, const IkSolution& from, double u_to, IkSolution* to,
                       bool record) {
     const LinearMove& m = plan_.moves[k];
-    const int steps = std::max(
-        1, static_cast<int>(std::ceil(std::abs(u_to - u_from) * WalkSteps(m))));
+    const int steps =
+        std::max(1, static_cast<int>(std::ceil(std::abs(u_to - u_from) * WalkSteps(m))));
     IkSolution current = from;
     for (int i = 1; i <= steps; ++i) {
       const double u = u_from + (u_to - u_from) * i / steps;
@@ -232,13 +233,15 @@ class Planner {
         }
         if (ok) next = refined;
         const double refined_step = (next.q - current.q).cwiseAbs().maxCoeff();
-        if (record && refined_step > kMaxJointStep) Note(k, absl::StrFormat(
-            "joint jump of %.1f deg within move %d (near a singularity or a joint limit)",
-            refined_step / kDeg, k + 1));
+        if (record && refined_step > kMaxJointStep)
+          Note(k, absl::StrFormat(
+                      "joint jump of %.1f deg within move %d (near a singularity or a joint limit)",
+                      refined_step / kDeg, k + 1));
       }
       if (record && !(next.configuration == current.configuration)) {
-        Note(k, absl::StrCat("configuration changes from ", ConfigurationName(current.configuration),
-                             " to ", ConfigurationName(next.configuration), " in move ", k + 1));
+        Note(k,
+             absl::StrCat("configuration changes from ", ConfigurationName(current.configuration),
+                          " to ", ConfigurationName(next.configuration), " in move ", k + 1));
       }
       current = next;
     }
@@ -256,8 +259,8 @@ class Planner {
 
   void Note(int k, std::string message) {
     const PlanWaypoint& w = plan_.waypoints[k + 1];
-    plan_.notes.push_back({w.source_index, w.source_line,
-                           absl::StrCat(message, Line(w.source_line))});
+    plan_.notes.push_back(
+        {w.source_index, w.source_line, absl::StrCat(message, Line(w.source_line))});
   }
 
   absl::Status WalkAnchors() {
@@ -474,8 +477,8 @@ void MotionPlan::EvaluatePath(double t, int* move_hint, PathState* state) const 
            &state->A);
 }
 
-bool JointDerivatives(const PlanContext& context, const Twist& V, const Twist& A,
-                      JointState* state, Isometry3* X_BT) {
+bool JointDerivatives(const PlanContext& context, const Twist& V, const Twist& A, JointState* state,
+                      Isometry3* X_BT) {
   const RobotModel& robot = *context.robot;
   Jacobian J = robot.TcpJacobian(state->q, context.X_FT);
   Eigen::PartialPivLU<Eigen::Matrix<double, 6, 6>> lu(J);

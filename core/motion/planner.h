@@ -45,12 +45,12 @@ struct JointState {
 /// One smoothed corner: the unblended trajectory on [t_center − T_C/2, t_center + T_C/2]
 /// is replaced per joint by a 3-segment constant-jerk profile.
 struct CornerBlend {
-  int waypoint = 0;          ///< index of the corner waypoint in the (cleaned) toolpath
-  double t_center = 0;       ///< [s] time the unblended path reaches the corner
-  double duration = 0;       ///< T_C [s]
-  double duration_eq17 = 0;  ///< T_C from Eq. 17 (tip and axis), before any limit [s]
-  double estimate = 0;       ///< Eq. 16 deviation for the final T_C [m]
-  double deviation = 0;      ///< measured max tip deviation from the polyline, by FK [m]
+  int waypoint = 0;              ///< index of the corner waypoint in the (cleaned) toolpath
+  double t_center = 0;           ///< [s] time the unblended path reaches the corner
+  double duration = 0;           ///< T_C [s]
+  double duration_eq17 = 0;      ///< T_C from Eq. 17 (tip and axis), before any limit [s]
+  double estimate = 0;           ///< Eq. 16 deviation for the final T_C [m]
+  double deviation = 0;          ///< measured max tip deviation from the polyline, by FK [m]
   double angular_deviation = 0;  ///< measured max tool-axis deviation [rad]
   double tolerance = 0;          ///< [m]
   double angular_tolerance = 0;  ///< [rad]
@@ -112,15 +112,14 @@ absl::StatusOr<MotionPlan> PlanToolpath(const PlanContext& context, const Toolpa
 /// q̇ = J⁻¹V and q̈ = J⁻¹(A − J̇q̇) at state->q for the TCP twist V and its derivative A
 /// (base frame); optionally the TCP pose by FK. Returns false when J is numerically
 /// singular and a damped least-squares solve was used instead.
-bool JointDerivatives(const PlanContext& context, const Twist& V, const Twist& A,
-                      JointState* state, Isometry3* X_BT = nullptr);
+bool JointDerivatives(const PlanContext& context, const Twist& V, const Twist& A, JointState* state,
+                      Isometry3* X_BT = nullptr);
 
 /// The joint state that realizes a Cartesian TCP state: IK nearest to q_previous (seeded at
 /// q_seed), q̇ = J⁻¹V, q̈ = J⁻¹(A − J̇q̇). Returns false when no IK solution exists.
 /// `singular` (optional) is set when J is (numerically) singular and a damped solve was used.
 bool JointStateFromPath(const PlanContext& context, const Isometry3& X_BT, const Twist& V,
                         const Twist& A, const Joints& q_previous, const Joints& q_seed,
-                        JointState* state, Configuration* configuration,
-                        bool* singular = nullptr);
+                        JointState* state, Configuration* configuration, bool* singular = nullptr);
 
 }  // namespace cellpath::core

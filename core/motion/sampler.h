@@ -15,18 +15,18 @@ namespace cellpath::core {
 
 /// Flags of a sample.
 enum SampleFlag : uint32_t {
-  kSampleInBlend = 1u << 0,      ///< inside a corner blend
-  kSampleSingular = 1u << 1,     ///< J was numerically singular (damped solve)
-  kSampleUnreachable = 1u << 2,  ///< no IK solution: q held from the previous sample
+  kSampleInBlend = 1u << 0,              ///< inside a corner blend
+  kSampleSingular = 1u << 1,             ///< J was numerically singular (damped solve)
+  kSampleUnreachable = 1u << 2,          ///< no IK solution: q held from the previous sample
   kSampleConfigurationChange = 1u << 3,  ///< the IK branch differs from the previous sample
 };
 
 struct JointSample {
-  double t = 0;    ///< [s]
+  double t = 0;  ///< [s]
   JointState joints;
-  Vector3 p = Vector3::Zero();          ///< TCP position by FK of q, base frame [m]
+  Vector3 p = Vector3::Zero();                      ///< TCP position by FK of q, base frame [m]
   Quaternion orientation = Quaternion::Identity();  ///< TCP orientation by FK of q
-  double feed = 0;                      ///< TCP speed ‖J_v q̇‖ [m/s]
+  double feed = 0;                                  ///< TCP speed ‖J_v q̇‖ [m/s]
   /// Deviation of the FK tip from the commanded polyline [m]: from the current move's
   /// segment on linear sections, from the nearer of the corner's two segments in a blend.
   double deviation = 0;

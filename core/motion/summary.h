@@ -13,10 +13,10 @@ namespace cellpath::core {
 struct CornerSummary {
   int waypoint = 0;  ///< index in the input toolpath
   int source_line = 0;
-  double duration = 0;       ///< T_C [s]
-  double duration_eq17 = 0;  ///< T_C of Eq. 17 [s]
-  double estimate = 0;       ///< Eq. 16 for T_C [m]
-  double deviation = 0;      ///< max FK tip deviation: the planner's scan and the samples [m]
+  double duration = 0;           ///< T_C [s]
+  double duration_eq17 = 0;      ///< T_C of Eq. 17 [s]
+  double estimate = 0;           ///< Eq. 16 for T_C [m]
+  double deviation = 0;          ///< max FK tip deviation: the planner's scan and the samples [m]
   double angular_deviation = 0;  ///< [rad]
   double tolerance = 0, angular_tolerance = 0;
   bool within_tolerance = true;

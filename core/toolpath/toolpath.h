@@ -13,8 +13,8 @@ namespace cellpath::core {
 /// One commanded tool pose: the tip position and the TCP orientation, whose z axis is the
 /// tool axis O (cutter tip → spindle). Frame: as Toolpath::frame says.
 struct Waypoint {
-  Vector3 p = Vector3::Zero();           ///< tip position [m]
-  Matrix3 R = Matrix3::Identity();       ///< TCP orientation; R·e_z = tool axis O
+  Vector3 p = Vector3::Zero();      ///< tip position [m]
+  Matrix3 R = Matrix3::Identity();  ///< TCP orientation; R·e_z = tool axis O
   /// Spin about the tool axis as the paper's γ [rad] when the source gave one (pose vectors);
   /// used to keep a spin of more than half a turn as the user wrote it.
   std::optional<double> gamma;
@@ -25,13 +25,13 @@ struct Waypoint {
 };
 
 struct Toolpath {
-  std::string source;  ///< file name (or a label) for messages
+  std::string source;          ///< file name (or a label) for messages
   std::string frame = "base";  ///< frame of the poses: "base" (robot base) or "workpiece"
   std::vector<Waypoint> waypoints;
   /// File-level settings (directives in the file); unset: the cell's or the options'.
-  std::optional<double> feed;                 ///< [m/s]
-  std::optional<double> tolerance;            ///< cornering tolerance [m]
-  std::optional<double> angular_tolerance;    ///< cornering tolerance of the tool axis [rad]
+  std::optional<double> feed;               ///< [m/s]
+  std::optional<double> tolerance;          ///< cornering tolerance [m]
+  std::optional<double> angular_tolerance;  ///< cornering tolerance of the tool axis [rad]
 };
 
 }  // namespace cellpath::core

@@ -42,7 +42,8 @@ std::string TempFile(const std::string& name, const std::string& content) {
 
 TEST(CliTest, PlanTable3WritesTrajectoryAndSummary) {
   const std::string out = (std::filesystem::temp_directory_path() / "cellpath_t3.csv").string();
-  const Result r = RunCli("plan --cell " + kCell + " --toolpath " + kToolpaths + "table3.csv --out " + out);
+  const Result r =
+      RunCli("plan --cell " + kCell + " --toolpath " + kToolpaths + "table3.csv --out " + out);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("cycle time"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("corners           6"), std::string::npos) << r.output;
@@ -60,16 +61,16 @@ TEST(CliTest, PlanTable3WritesTrajectoryAndSummary) {
 }
 
 TEST(CliTest, OverridesChangeThePlan) {
-  const Result slow = RunCli("plan --cell " + kCell + " --toolpath " + kToolpaths + "table3.csv --feed 40");
-  const Result fast = RunCli("plan --cell " + kCell + " --toolpath " + kToolpaths + "table3.csv --feed 80");
+  const Result slow =
+      RunCli("plan --cell " + kCell + " --toolpath " + kToolpaths + "table3.csv --feed 40");
+  const Result fast =
+      RunCli("plan --cell " + kCell + " --toolpath " + kToolpaths + "table3.csv --feed 80");
   ASSERT_EQ(slow.exit_code, 0) << slow.output;
   ASSERT_EQ(fast.exit_code, 0) << fast.output;
-  auto cycle = [](const std::string& s) {
-    return std::stod(s.substr(s.find("cycle time") + 10));
-  };
+  auto cycle = [](const std::string& s) { return std::stod(s.substr(s.find("cycle time") + 10)); };
   EXPECT_GT(cycle(slow.output), 1.5 * cycle(fast.output));
   const Result tight = RunCli("plan --cell " + kCell + " --toolpath " + kToolpaths +
-                           "table3.csv --tolerance 0.1 --period 0.002");
+                              "table3.csv --tolerance 0.1 --period 0.002");
   ASSERT_EQ(tight.exit_code, 0) << tight.output;
   EXPECT_NE(tight.output.find("tolerance 0.100 mm"), std::string::npos) << tight.output;
   EXPECT_NE(tight.output.find("at 2.0 ms"), std::string::npos) << tight.output;
@@ -79,10 +80,13 @@ TEST(CliTest, BadInputIsOneMessageAndExitTwo) {
   struct Case {
     std::string arguments, fragment;
   };
-  const std::string malformed = TempFile("cellpath_bad.csv", "550,10,700,5,-25,10\n590,10,abc,5,-45,10\n");
+  const std::string malformed =
+      TempFile("cellpath_bad.csv", "550,10,700,5,-25,10\n590,10,abc,5,-45,10\n");
   const std::string columns = TempFile("cellpath_cols.csv", "550,10,700,5,-25\n");
-  const std::string nan = TempFile("cellpath_nan.csv", "550,10,700,5,-25,10\n590,nan,704,5,-45,10\n");
-  const std::string feed = TempFile("cellpath_feed.csv", "550,10,700,5,-25,10,80\n590,10,704,5,-45,10,-5\n");
+  const std::string nan =
+      TempFile("cellpath_nan.csv", "550,10,700,5,-25,10\n590,nan,704,5,-45,10\n");
+  const std::string feed =
+      TempFile("cellpath_feed.csv", "550,10,700,5,-25,10,80\n590,10,704,5,-45,10,-5\n");
   const Case cases[] = {
       {"plan --cell " + kCell + " --toolpath /nonexistent.csv", "nonexistent.csv"},
       {"plan --cell " + kCell + " --toolpath " + malformed, "cellpath_bad.csv:2"},
@@ -90,8 +94,10 @@ TEST(CliTest, BadInputIsOneMessageAndExitTwo) {
       {"plan --cell " + kCell + " --toolpath " + nan, "cellpath_nan.csv:2"},
       {"plan --cell " + kCell + " --toolpath " + feed, "cellpath_feed.csv:2"},
       {"plan --cell /nonexistent --toolpath " + malformed, "nonexistent"},
-      {"plan --cell " + kCell + " --toolpath " + kToolpaths + "table3.csv --feed -5", "--feed must be > 0"},
-      {"plan --cell " + kCell + " --toolpath " + kToolpaths + "table3.csv --period x", "--period must be a number"},
+      {"plan --cell " + kCell + " --toolpath " + kToolpaths + "table3.csv --feed -5",
+       "--feed must be > 0"},
+      {"plan --cell " + kCell + " --toolpath " + kToolpaths + "table3.csv --period x",
+       "--period must be a number"},
       {"plan --cell " + kCell, "--toolpath is required"},
       {"frobnicate", "unknown command"},
   };

@@ -105,6 +105,8 @@ TEST(CellTest, LoadsThePaperCell) {
   EXPECT_DOUBLE_EQ(cell->motion.angular_feed, 120 * kDeg);
   EXPECT_DOUBLE_EQ(cell->motion.path_acceleration, 1.0);
   EXPECT_DOUBLE_EQ(cell->motion.path_jerk, 10.0);
+  EXPECT_DOUBLE_EQ(cell->motion.angular_acceleration, 1440 * kDeg);
+  EXPECT_DOUBLE_EQ(cell->motion.angular_jerk, 14400 * kDeg);
   EXPECT_DOUBLE_EQ(cell->motion.period, 0.004);
   EXPECT_FALSE(cell->motion.feed_override.has_value());
 

@@ -93,10 +93,10 @@ TEST(PoseTest, WrapAngle) {
 
 TEST(PoseTest, UrdfRpyConvention) {
   const Isometry3 X = TransformFromXyzRpy(Vector3(1, 2, 3), Vector3(0.1, 0.2, 0.3));
-  const Matrix3 expected = (Eigen::AngleAxisd(0.3, Vector3::UnitZ()) *
-                            Eigen::AngleAxisd(0.2, Vector3::UnitY()) *
-                            Eigen::AngleAxisd(0.1, Vector3::UnitX()))
-                               .toRotationMatrix();
+  const Matrix3 expected =
+      (Eigen::AngleAxisd(0.3, Vector3::UnitZ()) * Eigen::AngleAxisd(0.2, Vector3::UnitY()) *
+       Eigen::AngleAxisd(0.1, Vector3::UnitX()))
+          .toRotationMatrix();
   EXPECT_LT((X.linear() - expected).norm(), 1e-15);
   EXPECT_EQ(X.translation(), Vector3(1, 2, 3));
 }

@@ -25,8 +25,8 @@ void Eq10Residuals(const State1& S, const State1& E, double T_C, double J1, doub
   *ra = As + J1 * T + J2 * T + J3 * T - E.a[0];
   *rv = Vs + As * T + J1 / 2 * T * T + (As + J1 * T) * T + J2 / 2 * T * T +
         (As + J1 * T + J2 * T) * T + J3 / 2 * T * T - E.v[0];
-  *rs = Ss + Vs * T + As / 2 * T * T + J1 / 6 * T * T * T +
-        (Vs + As * T + J1 / 2 * T * T) * T + (As + J1 * T) / 2 * T * T + J2 / 6 * T * T * T +
+  *rs = Ss + Vs * T + As / 2 * T * T + J1 / 6 * T * T * T + (Vs + As * T + J1 / 2 * T * T) * T +
+        (As + J1 * T) / 2 * T * T + J2 / 6 * T * T * T +
         (Vs + As * T + J1 / 2 * T * T + (As + J1 * T) * T + J2 / 2 * T * T) * T +
         (As + J1 * T + J2 * T) / 2 * T * T + J3 / 6 * T * T * T - E.s[0];
 }
@@ -66,12 +66,13 @@ TEST(JerkProfileTest, PrintedEq11ViolatesEq10) {
   // Eq. 11 as printed: + signs on the velocity and acceleration terms of J1 and J3.
   const State1 S = Make(0.0, 0.1, 0.5), E = Make(0.03, 0.2, -0.4);
   const double T_C = 0.2, D = E.s[0] - S.s[0], T3 = 2 * T_C * T_C * T_C;
-  const double J1 = (54 * D + 18 * (2 * S.v[0] + E.v[0]) * T_C +
-                     (11 * S.a[0] - 2 * E.a[0]) * T_C * T_C) / T3;
+  const double J1 =
+      (54 * D + 18 * (2 * S.v[0] + E.v[0]) * T_C + (11 * S.a[0] - 2 * E.a[0]) * T_C * T_C) / T3;
   const double J2 = (108 * (S.s[0] - E.s[0]) + 54 * (S.v[0] + E.v[0]) * T_C +
-                     (7 * S.a[0] - 7 * E.a[0]) * T_C * T_C) / T3;
-  const double J3 = (54 * D + 18 * (S.v[0] + 2 * E.v[0]) * T_C +
-                     (2 * S.a[0] - 11 * E.a[0]) * T_C * T_C) / T3;
+                     (7 * S.a[0] - 7 * E.a[0]) * T_C * T_C) /
+                    T3;
+  const double J3 =
+      (54 * D + 18 * (S.v[0] + 2 * E.v[0]) * T_C + (2 * S.a[0] - 11 * E.a[0]) * T_C * T_C) / T3;
   double ra, rv, rs;
   Eq10Residuals(S, E, T_C, J1, J2, J3, &ra, &rv, &rs);
   EXPECT_GT(std::abs(ra) + std::abs(rv) + std::abs(rs), 1e-3);
@@ -94,8 +95,10 @@ TEST(JerkProfileTest, CartesianBlendMidPointIsAtEq16Distance) {
   std::uniform_real_distribution<double> component(-1, 1), feed(0.01, 0.3), duration(0.01, 0.5);
   for (int i = 0; i < 1000; ++i) {
     const Eigen::Vector3d C(component(rng), component(rng), component(rng));
-    const Eigen::Vector3d t1 = Eigen::Vector3d(component(rng), component(rng), component(rng)).normalized();
-    const Eigen::Vector3d t2 = Eigen::Vector3d(component(rng), component(rng), component(rng)).normalized();
+    const Eigen::Vector3d t1 =
+        Eigen::Vector3d(component(rng), component(rng), component(rng)).normalized();
+    const Eigen::Vector3d t2 =
+        Eigen::Vector3d(component(rng), component(rng), component(rng)).normalized();
     const double F1 = feed(rng), F2 = feed(rng), T_C = duration(rng);
     const Eigen::Vector3d V1 = F1 * t1, V2 = F2 * t2;
     AxisState<3> start{C - V1 * T_C / 2, V1, Eigen::Vector3d::Zero()};

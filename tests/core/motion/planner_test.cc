@@ -118,10 +118,12 @@ TEST(PlannerTest, Table3SixCornersWithinHalfMillimetreExactElsewhere) {
 
 TEST(PlannerTest, BlendBoundariesMatchTheUnblendedTrajectory) {
   const Toolpath toolpath = PaperToolpath("table3.csv");
-  absl::StatusOr<MotionPlan> plan = PlanToolpath(PaperCell().context, toolpath, OptionsFor(toolpath));
+  absl::StatusOr<MotionPlan> plan =
+      PlanToolpath(PaperCell().context, toolpath, OptionsFor(toolpath));
   ASSERT_TRUE(plan.ok()) << plan.status();
   for (const CornerBlend& b : plan->blends) {
-    for (const auto& [t, expected] : {std::pair{b.t_start(), b.start}, std::pair{b.t_end(), b.end}}) {
+    for (const auto& [t, expected] :
+         {std::pair{b.t_start(), b.start}, std::pair{b.t_end(), b.end}}) {
       // The unblended state at the boundary, computed independently here.
       PathState path;
       int hint = 0;
@@ -131,8 +133,8 @@ TEST(PlannerTest, BlendBoundariesMatchTheUnblendedTrajectory) {
       X.translation() = path.p;
       JointState unblended;
       Configuration c;
-      ASSERT_TRUE(JointStateFromPath(PaperCell().context, X, path.V, path.A, expected.q,
-                                     expected.q, &unblended, &c));
+      ASSERT_TRUE(JointStateFromPath(PaperCell().context, X, path.V, path.A, expected.q, expected.q,
+                                     &unblended, &c));
       Joints q, v, a;
       b.profile.Evaluate(t - b.t_start(), &q, &v, &a);
       EXPECT_LT((q - unblended.q).cwiseAbs().maxCoeff(), 1e-9);
@@ -154,8 +156,10 @@ TEST(PlannerTest, JointDerivativesConsistentAndJerkBounded) {
   for (size_t i = 1; i + 1 < r.samples.size() - 1; ++i) {
     const JointSample &a = r.samples[i - 1], &s = r.samples[i], &b = r.samples[i + 1];
     // q̇ and q̈ are the derivatives of q: central differences agree to O(dt²).
-    worst_v = std::max(worst_v, ((b.joints.q - a.joints.q) / (2 * dt) - s.joints.v).cwiseAbs().maxCoeff());
-    worst_a = std::max(worst_a, ((b.joints.v - a.joints.v) / (2 * dt) - s.joints.a).cwiseAbs().maxCoeff());
+    worst_v = std::max(worst_v,
+                       ((b.joints.q - a.joints.q) / (2 * dt) - s.joints.v).cwiseAbs().maxCoeff());
+    worst_a = std::max(worst_a,
+                       ((b.joints.v - a.joints.v) / (2 * dt) - s.joints.a).cwiseAbs().maxCoeff());
     max_jerk = std::max(max_jerk, ((b.joints.a - s.joints.a) / dt).cwiseAbs().maxCoeff());
   }
   EXPECT_LT(worst_v, 1e-5);
@@ -268,10 +272,9 @@ TEST(PlannerTest, PureReorientationAtOnePointRunsAtAngularFeed) {
 TEST(PlannerTest, RepeatedPointsAreDroppedWithANote) {
   Toolpath toolpath;
   toolpath.source = "repeat";
-  toolpath.waypoints = {PaperWaypoint(570, 20, 710, 5, -25, -5, 1),
-                        PaperWaypoint(590, 20, 710, 5, -25, -5, 2),
-                        PaperWaypoint(590, 20, 710, 5, -25, -5, 3),
-                        PaperWaypoint(604.1, 34.1, 710, 5, -25, -5, 4)};
+  toolpath.waypoints = {
+      PaperWaypoint(570, 20, 710, 5, -25, -5, 1), PaperWaypoint(590, 20, 710, 5, -25, -5, 2),
+      PaperWaypoint(590, 20, 710, 5, -25, -5, 3), PaperWaypoint(604.1, 34.1, 710, 5, -25, -5, 4)};
   const Planned r = PlanAndSample(toolpath, PaperCell().cell->motion, 0.001);
   ExpectAllFinite(r.samples);
   EXPECT_EQ(r.plan.waypoints.size(), 3u);
@@ -355,8 +358,9 @@ TEST(PlannerTest, DegenerateInputsAreClearErrors) {
   plan = PlanToolpath(PaperCell().context, PaperToolpath("table3.csv"), bad);
   ASSERT_FALSE(plan.ok());
   EXPECT_NE(plan.status().message().find("tolerance must be > 0"), std::string::npos);
-  EXPECT_FALSE(SampleTrajectory(*PlanToolpath(PaperCell().context, PaperToolpath("table1.csv"),
-                                              options), 0.0).ok());
+  EXPECT_FALSE(SampleTrajectory(
+                   *PlanToolpath(PaperCell().context, PaperToolpath("table1.csv"), options), 0.0)
+                   .ok());
 }
 
 }  // namespace
