@@ -76,6 +76,22 @@ inline bool CopyRange(double value, const JointLimits& limits, int* k_min, int* 
   return *k_min <= *k_max;
 }
 
+// CopyRange for a joint narrower than a turn and value in (−π, π]: at most one of value,
+// value ± 2π fits.
+inline bool NarrowCopy(double value, const JointLimits& limits, int* k) {
+  const double lower = limits.lower - kLimitTolerance, upper = limits.upper + kLimitTolerance;
+  if (value >= lower && value <= upper) {
+    *k = 0;
+  } else if (value + kTwoPi >= lower && value + kTwoPi <= upper) {
+    *k = 1;
+  } else if (value - kTwoPi >= lower && value - kTwoPi <= upper) {
+    *k = -1;
+  } else {
+    return false;
+  }
+  return true;
+}
+
 inline double Clamp(double value, const JointLimits& limits) {
   return std::clamp(value, limits.lower, limits.upper);
 }
@@ -84,8 +100,9 @@ inline double Clamp(double value, const JointLimits& limits) {
 inline bool NearestCopy(double value, double reference, const JointLimits& limits, double* out) {
   int k_min, k_max;
   if (!CopyRange(value, limits, &k_min, &k_max)) return false;
-  const int k =
-      std::clamp(static_cast<int>(std::lround((reference - value) * kInverseTwoPi)), k_min, k_max);
+  // floor(x + 0.5) inlines; std::lround is a library call.
+  const int nearest = static_cast<int>(std::floor((reference - value) * kInverseTwoPi + 0.5));
+  const int k = std::clamp(nearest, k_min, k_max);
   *out = Clamp(value + kTwoPi * k, limits);
   return true;
 }
@@ -216,6 +233,15 @@ InverseKinematics::InverseKinematics(const RobotModel& robot) : robot_(&robot) {
       const Matrix3 R_y_lambda = Eigen::AngleAxisd(g.lambda, Vector3::UnitY()).toRotationMatrix();
       g.wrist_left = P.transpose() * T4.transpose();
       g.wrist_right = TF.transpose() * (T5 * T6).transpose() * P * R_y_lambda;
+      const Matrix3& S2 = robot.step_[2].R;
+      g.axis3_flipped = S2(2, 2) < 0;
+      const double phi0 = std::atan2(S2(1, 0), S2(0, 0));
+      g.e_i_phi0 = {std::cos(phi0), std::sin(phi0)};
+      g.wrist_left_f = g.wrist_left;
+      if (g.axis3_flipped) {
+        g.wrist_left_f.col(1) = -g.wrist_left_f.col(1);
+        g.wrist_left_f.col(2) = -g.wrist_left_f.col(2);
+      }
     }
   }
   if (reason.empty()) {
@@ -223,6 +249,11 @@ InverseKinematics::InverseKinematics(const RobotModel& robot) : robot_(&robot) {
   } else {
     analytic_ = false;
     numeric_reason_ = prefix + reason;
+  }
+
+  for (int i = 0; i < kDof; ++i) {
+    const JointLimits& limits = robot.joints()[i].limits;
+    narrow_[i] = limits.upper - limits.lower + 2 * kLimitTolerance < kTwoPi;
   }
 
   // A fixed seed set for the numeric SolveAll: the zero pose, then uniform samples inside
@@ -245,7 +276,8 @@ InverseKinematics::PoseTarget InverseKinematics::MakeTarget(const Isometry3& X_B
   PoseTarget target;
   const Vector3 p_BW = X_BF.translation() + X_BF.linear() * opw_.p_FW;
   target.p_AW = opw_.R_BA.transpose() * (p_BW - opw_.p_BO);
-  target.R_right.noalias() = X_BF.linear() * opw_.wrist_right;
+  const Matrix3 R_right = X_BF.linear() * opw_.wrist_right;
+  target.M0.noalias() = robot_->step_[0].R.transpose() * R_right;
   return target;
 }
 
@@ -298,12 +330,10 @@ bool InverseKinematics::SolveShoulder(const PoseTarget& target, int shoulder, do
   out->d = d;
   out->k = k;
   out->sin_abs = std::sqrt(1.0 - k * k);
-  const auto& step = robot_->step_;
-  Matrix3 R1 = step[0].R;
-  RotateColumnsZ(c1, s1, &R1);
-  Matrix3 R1S1;
-  R1S1.noalias() = R1 * step[1].R;
-  out->N.noalias() = R1S1.transpose() * target.R_right;
+  // N = step_[1]ᵀ·Rz(−q1)·M0.
+  Matrix3 T = target.M0;
+  RotateRowsMinusZ(c1, s1, &T);
+  out->N.noalias() = robot_->step_[1].R.transpose() * T;
   return true;
 }
 
@@ -337,21 +367,32 @@ void InverseKinematics::SolveElbow(const ShoulderSolution& shoulder, int elbow,
   arm->q3 = internal::FastAtan2(s3, c3);
   arm->configuration.shoulder = Sign(shoulder.x_w);
   arm->configuration.elbow = Sign(sin_bd * g.up);
-  // V = R_B3ᵀ·R_BF·wrist_right = Rz(−q3)·step_3ᵀ·Rz(−q2)·N.
-  Matrix3 T = shoulder.N;
-  RotateRowsMinusZ(c2, s2, &T);
-  arm->V.noalias() = robot_->step_[2].R.transpose() * T;
-  RotateRowsMinusZ(c3, s3, &arm->V);
+  // V = Rz(γ)·N: e^{iγ} = conj(e^{i(q2 + q3 + φ0)}) or e^{iq3}·conj(e^{i(q2 + φ0)}).
+  const Planar& f = g.e_i_phi0;
+  const double c20 = c2 * f.re - s2 * f.im, s20 = c2 * f.im + s2 * f.re;  // e^{i(q2 + φ0)}
+  double cg, sg;
+  if (g.axis3_flipped) {
+    cg = c3 * c20 + s3 * s20;
+    sg = s3 * c20 - c3 * s20;
+  } else {
+    cg = c20 * c3 - s20 * s3;
+    sg = -(c20 * s3 + s20 * c3);
+  }
+  arm->V = shoulder.N;
+  RotateRowsMinusZ(cg, -sg, &arm->V);
 }
 
 void InverseKinematics::SolveWrist(const ArmSolution& arm, double q4_reference,
                                    BaseSolutions* out) const {
   Matrix3 H;
-  H.noalias() = opw_.wrist_left * arm.V;
+  H.noalias() = opw_.wrist_left_f * arm.V;
   // H = Rz(a)·Ry(b)·Rz(c): third column (ca·sb, sa·sb, cb).
   const double sin_b = std::sqrt(H(0, 2) * H(0, 2) + H(1, 2) * H(1, 2));
   const double cos_b = H(2, 2);
-  const double b = internal::FastAtan2(sin_b, cos_b);
+  // b = atan2(sin_b, cos_b) ∈ [0, π], from acos or asin where each is well conditioned.
+  const double b = std::abs(cos_b) < 0.7 ? std::acos(cos_b)
+                   : cos_b > 0           ? std::asin(std::min(sin_b, 1.0))
+                                         : kPi - std::asin(std::min(sin_b, 1.0));
   const bool singular = sin_b < kWristSingular;
   double a, ca, sa;
   if (singular) {
@@ -465,10 +506,19 @@ void InverseKinematics::SolveAll(const Isometry3& X_BF, IkSolutions* solutions) 
   // present even when the copies overflow IkSolutions.
   std::array<std::array<int, kDof>, 8> k_min, k_max;
   std::array<bool, 8> valid;
+  std::array<bool, 8> single;  // one copy per joint
   for (int s = 0; s < base.count; ++s) {
     valid[s] = true;
+    single[s] = true;
     for (int i = 0; i < kDof && valid[s]; ++i) {
-      valid[s] = CopyRange(base.solutions[s].q[i], joints[i].limits, &k_min[s][i], &k_max[s][i]);
+      const double value = base.solutions[s].q[i];
+      if (narrow_[i]) {
+        valid[s] = NarrowCopy(value, joints[i].limits, &k_min[s][i]);
+        k_max[s][i] = k_min[s][i];
+      } else {
+        valid[s] = CopyRange(value, joints[i].limits, &k_min[s][i], &k_max[s][i]);
+        single[s] = single[s] && k_min[s][i] == k_max[s][i];
+      }
     }
   }
   const auto emit = [&](int s, const std::array<int, kDof>& k) {
@@ -486,7 +536,7 @@ void InverseKinematics::SolveAll(const Isometry3& X_BF, IkSolutions* solutions) 
     emit(s, primary[s]);
   }
   for (int s = 0; s < base.count; ++s) {
-    if (!valid[s]) continue;
+    if (!valid[s] || single[s]) continue;
     std::array<int, kDof> k = k_min[s];
     while (true) {
       if (k != primary[s]) {
@@ -523,7 +573,13 @@ bool InverseKinematics::SolveNearestAnalytic(const Isometry3& X_BF, const Joints
       Joints q;
       bool ok = true;
       for (int i = 0; i < kDof && ok; ++i) {
-        ok = NearestCopy(candidate.q[i], q_previous[i], joints[i].limits, &q[i]);
+        int k = 0;
+        if (narrow_[i]) {
+          ok = NarrowCopy(candidate.q[i], joints[i].limits, &k);
+          q[i] = Clamp(candidate.q[i] + kTwoPi * k, joints[i].limits);
+        } else {
+          ok = NearestCopy(candidate.q[i], q_previous[i], joints[i].limits, &q[i]);
+        }
       }
       if (!ok) continue;
       const double distance = (q - q_previous).squaredNorm();

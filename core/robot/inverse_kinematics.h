@@ -100,11 +100,17 @@ class InverseKinematics {
     double lambda = 0;              // angle of axis 6 from axis 4 about axis 5 at q = 0 [rad]
     Matrix3 wrist_left = Matrix3::Identity();
     Matrix3 wrist_right = Matrix3::Identity();
+    // Axes 2 and 3 are parallel, so step_[2] = Rz(φ0)·F with F = I (same sense) or Rx(π):
+    // R_B3ᵀ·R = F·Rz(γ)·(step_[0]·Rz(q1)·step_[1])ᵀ·R with γ = −(q2 + q3 + φ0) (F = I) or
+    // q3 − q2 − φ0 (F = Rx(π)). wrist_left_f = wrist_left·F.
+    Planar e_i_phi0;
+    bool axis3_flipped = false;
+    Matrix3 wrist_left_f = Matrix3::Identity();
   };
   // Per-pose data shared by the branches.
   struct PoseTarget {
-    Vector3 p_AW;     // wrist centre in A
-    Matrix3 R_right;  // R_BF·wrist_right
+    Vector3 p_AW;  // wrist centre in A
+    Matrix3 M0;    // step_[0]ᵀ·R_BF·wrist_right
   };
   // What both elbows of one shoulder branch share.
   struct ShoulderSolution {
@@ -115,7 +121,7 @@ class InverseKinematics {
     double sin_abs = 0;  // |sin(β + δ)|
     Matrix3 N;           // (step_[0]·Rz(q1)·step_[1])ᵀ·R_BF·wrist_right
   };
-  // q1..q3 of one (shoulder, elbow) branch and R_B3ᵀ·R_BF·wrist_right.
+  // q1..q3 of one (shoulder, elbow) branch and Rz(γ)·N (so R_B3ᵀ·R_BF·wrist_right = F·V).
   struct ArmSolution {
     double q1 = 0, q2 = 0, q3 = 0;
     Matrix3 V;
@@ -150,6 +156,7 @@ class InverseKinematics {
   std::string numeric_reason_;
   OpwGeometry opw_;
   std::vector<Joints> numeric_seeds_;  // fixed seed set of the numeric SolveAll
+  std::array<bool, kDof> narrow_;      // joint range below one turn: at most one 2π copy
 };
 
 }  // namespace cellpath::core

@@ -174,6 +174,19 @@ TEST(InverseKinematicsTest, ForwardThenInverseRecoversPoseRotatedBaseAndFlange) 
   RoundTrip(*robot, 20000, 2);
 }
 
+TEST(InverseKinematicsTest, ForwardThenInverseRecoversPoseWithAxis3Flipped) {
+  // Axis 3 against axis 2 (and axis 5 flipped): step 2→3 is Rz(φ0)·Rx(π) internally.
+  RobotSpec spec = testing::Kr6Spec();
+  spec.joints[2].axis = {0, -1, 0};
+  std::swap(spec.joints[2].lower, spec.joints[2].upper);
+  spec.joints[2].lower = -spec.joints[2].lower;
+  spec.joints[2].upper = -spec.joints[2].upper;
+  spec.joints[4].axis = {0, -1, 0};
+  auto robot = Load(spec);
+  ASSERT_TRUE(robot);
+  RoundTrip(*robot, 20000, 4);
+}
+
 TEST(InverseKinematicsTest, ForwardThenInverseRecoversPoseIrb2400) {
   auto robot = LoadIrb();
   if (!robot) GTEST_SKIP() << "fixture absent: " << testing::IrbPath();
