@@ -254,6 +254,8 @@ InverseKinematics::InverseKinematics(const RobotModel& robot) : robot_(&robot) {
   for (int i = 0; i < kDof; ++i) {
     const JointLimits& limits = robot.joints()[i].limits;
     narrow_[i] = limits.upper - limits.lower + 2 * kLimitTolerance < kTwoPi;
+    k_first_[i] = static_cast<int>(std::ceil((limits.lower - kLimitTolerance - kPi) / kTwoPi));
+    k_last_[i] = static_cast<int>(std::floor((limits.upper + kLimitTolerance + kPi) / kTwoPi));
   }
 
   // A fixed seed set for the numeric SolveAll: the zero pose, then uniform samples inside
@@ -313,9 +315,8 @@ bool InverseKinematics::SolveShoulder(const PoseTarget& target, int shoulder, do
 
   // e^{i·q1} = (X + iY) / (x_w + i·b).
   double c1, s1;
-  if (r2 < 1e-24) {
-    // Wrist centre on axis 1 (b = 0): q1 is free; keep the reference.
-    out->q1 = q1_reference;
+  out->q1_free = r2 < 1e-24;  // wrist centre on axis 1 (b = 0): q1 is free, keep the reference
+  if (out->q1_free) {
     c1 = std::cos(q1_reference);
     s1 = std::sin(q1_reference);
   } else {
@@ -324,8 +325,9 @@ bool InverseKinematics::SolveShoulder(const PoseTarget& target, int shoulder, do
     const double inverse = 1.0 / std::sqrt(re * re + im * im);
     c1 = re * inverse;
     s1 = im * inverse;
-    out->q1 = internal::FastAtan2(s1, c1);
   }
+  out->c1 = c1;
+  out->s1 = s1;
   out->x_w = x_w;
   out->d = d;
   out->k = k;
@@ -362,9 +364,10 @@ void InverseKinematics::SolveElbow(const ShoulderSolution& shoulder, int elbow,
   }
   const double c2 = ca, s2 = g.sigma2 * sa;
   const double c3 = e_b.re, s3 = g.sigma3 * e_b.im;
-  arm->q1 = shoulder.q1;
-  arm->q2 = internal::FastAtan2(s2, c2);
-  arm->q3 = internal::FastAtan2(s3, c3);
+  arm->c2 = c2;
+  arm->s2 = s2;
+  arm->c3 = c3;
+  arm->s3 = s3;
   arm->configuration.shoulder = Sign(shoulder.x_w);
   arm->configuration.elbow = Sign(sin_bd * g.up);
   // V = Rz(γ)·N: e^{iγ} = conj(e^{i(q2 + q3 + φ0)}) or e^{iq3}·conj(e^{i(q2 + φ0)}).
@@ -382,54 +385,79 @@ void InverseKinematics::SolveElbow(const ShoulderSolution& shoulder, int elbow,
   RotateRowsMinusZ(cg, -sg, &arm->V);
 }
 
-void InverseKinematics::SolveWrist(const ArmSolution& arm, double q4_reference,
-                                   BaseSolutions* out) const {
+void InverseKinematics::PrepareWrist(double q4_reference, ArmSolution* arm) const {
   Matrix3 H;
-  H.noalias() = opw_.wrist_left_f * arm.V;
+  H.noalias() = opw_.wrist_left_f * arm->V;
   // H = Rz(a)·Ry(b)·Rz(c): third column (ca·sb, sa·sb, cb).
   const double sin_b = std::sqrt(H(0, 2) * H(0, 2) + H(1, 2) * H(1, 2));
   const double cos_b = H(2, 2);
   // b = atan2(sin_b, cos_b) ∈ [0, π], from acos or asin where each is well conditioned.
-  const double b = std::abs(cos_b) < 0.7 ? std::acos(cos_b)
-                   : cos_b > 0           ? std::asin(std::min(sin_b, 1.0))
-                                         : kPi - std::asin(std::min(sin_b, 1.0));
-  const bool singular = sin_b < kWristSingular;
-  double a, ca, sa;
-  if (singular) {
-    a = q4_reference;
-    ca = std::cos(a);
-    sa = std::sin(a);
+  arm->b = std::abs(cos_b) < 0.7 ? std::acos(cos_b)
+           : cos_b > 0           ? std::asin(std::min(sin_b, 1.0))
+                                 : kPi - std::asin(std::min(sin_b, 1.0));
+  arm->singular = sin_b < kWristSingular;
+  double ca, sa;
+  if (arm->singular) {
+    arm->a = q4_reference;
+    ca = std::cos(q4_reference);
+    sa = std::sin(q4_reference);
   } else {
     const double inverse = 1.0 / sin_b;
     ca = H(0, 2) * inverse;
     sa = H(1, 2) * inverse;
-    a = internal::FastAtan2(sa, ca);
   }
+  arm->ca = ca;
+  arm->sa = sa;
   // c from the residual Rz(c) = Ry(−b)·Rz(−a)·H, so the pose is exact whatever a's rounding.
   // (sin_b, cos_b) is a unit vector to rounding: H is a rotation.
-  const double cb = cos_b, sb = sin_b;
-  const double n00 = cb * (ca * H(0, 0) + sa * H(1, 0)) - sb * H(2, 0);
-  const double n10 = -sa * H(0, 0) + ca * H(1, 0);
-  const double c = internal::FastAtan2(n10, n00);
-
-  const auto add = [&](double q4, double q5, double q6, int8_t wrist) {
-    IkSolution& s = out->solutions[out->count++];
-    s.q << Wrap(arm.q1), arm.q2, arm.q3, Wrap(q4), Wrap(q5), Wrap(q6);
-    s.configuration = arm.configuration;
-    s.configuration.wrist = wrist;
-  };
-  add(a, b - opw_.lambda, c, 1);
-  // Rz(a + π)·Ry(−b)·Rz(c + π) = Rz(a)·Ry(b)·Rz(c): the other wrist.
-  if (!singular) add(a + kPi, -b - opw_.lambda, c + kPi, -1);
+  arm->n00 = cos_b * (ca * H(0, 0) + sa * H(1, 0)) - sin_b * H(2, 0);
+  arm->n10 = -sa * H(0, 0) + ca * H(1, 0);
 }
 
-void InverseKinematics::SolveBranches(const PoseTarget& target, int shoulder, int elbow,
-                                      const Joints& reference, BaseSolutions* out) const {
-  ShoulderSolution shoulder_solution;
-  if (!SolveShoulder(target, shoulder, reference[0], &shoulder_solution)) return;
-  ArmSolution arm;
-  SolveElbow(shoulder_solution, elbow, &arm);
-  SolveWrist(arm, reference[3], out);
+void InverseKinematics::SolveBranches(const PoseTarget& target, const int (*branches)[2], int count,
+                                      const Joints& reference, bool skip_duplicates,
+                                      BaseSolutions* out) const {
+  std::array<ShoulderSolution, 2> shoulders;
+  std::array<int, 2> state = {0, 0};  // 0: not solved, 1: solved, −1: out of reach
+  std::array<ArmSolution, 4> arms;
+  int n = 0;
+  for (int i = 0; i < count; ++i) {
+    const int shoulder = branches[i][0], elbow = branches[i][1];
+    const int index = shoulder < 0 ? 1 : 0;
+    if (state[index] == 0)
+      state[index] = SolveShoulder(target, shoulder, reference[0], &shoulders[index]) ? 1 : -1;
+    if (state[index] < 0) continue;
+    // At the stretched or folded elbow both elbow branches coincide.
+    if (skip_duplicates && elbow < 0 && shoulders[index].sin_abs <= kDuplicate) continue;
+    ArmSolution& arm = arms[n++];
+    arm.shoulder_index = index;
+    SolveElbow(shoulders[index], elbow, &arm);
+    PrepareWrist(reference[3], &arm);
+  }
+  std::array<double, 2> q1 = {reference[0], reference[0]};
+  for (int index = 0; index < 2; ++index) {
+    if (state[index] > 0 && !shoulders[index].q1_free) {
+      q1[index] = Wrap(internal::FastAtan2(shoulders[index].s1, shoulders[index].c1));
+    }
+  }
+  for (int i = 0; i < n; ++i) {
+    const ArmSolution& arm = arms[i];
+    const double q2 = internal::FastAtan2(arm.s2, arm.c2);
+    const double q3 = internal::FastAtan2(arm.s3, arm.c3);
+    const double a = arm.singular ? arm.a : internal::FastAtan2(arm.sa, arm.ca);
+    const double c = internal::FastAtan2(arm.n10, arm.n00);
+    IkSolution& first = out->solutions[out->count++];
+    first.q << q1[arm.shoulder_index], q2, q3, Wrap(a), Wrap(arm.b - opw_.lambda), c;
+    first.configuration = arm.configuration;
+    first.configuration.wrist = 1;
+    if (arm.singular) continue;
+    // Rz(a + π)·Ry(−b)·Rz(c + π) = Rz(a)·Ry(b)·Rz(c): the other wrist.
+    IkSolution& second = out->solutions[out->count++];
+    second.q << q1[arm.shoulder_index], q2, q3, Wrap(a + kPi), Wrap(-arm.b - opw_.lambda),
+        Wrap(c + kPi);
+    second.configuration = arm.configuration;
+    second.configuration.wrist = -1;
+  }
 }
 
 void InverseKinematics::ArmConfiguration(const Joints& q, Configuration* configuration, double* x_w,
@@ -487,69 +515,69 @@ void InverseKinematics::SolveAll(const Isometry3& X_BF, IkSolutions* solutions) 
   const Joints reference = Joints::Zero();
   BaseSolutions base;
   const double r2 = target.p_AW.x() * target.p_AW.x() + target.p_AW.y() * target.p_AW.y();
-  // At x_w = 0 (shoulder) or sin(β + δ) = 0 (stretched or folded elbow) both branches coincide.
+  // At x_w = 0 both shoulder branches coincide (and at sin(β + δ) = 0 both elbows).
   const bool one_shoulder = r2 - opw_.b * opw_.b <= kDuplicate * kDuplicate;
-  for (int shoulder : {1, -1}) {
-    if (shoulder == -1 && one_shoulder) break;
-    ShoulderSolution shoulder_solution;
-    if (!SolveShoulder(target, shoulder, reference[0], &shoulder_solution)) break;
-    for (int elbow : {1, -1}) {
-      if (elbow == -1 && shoulder_solution.sin_abs <= kDuplicate) break;
-      ArmSolution arm;
-      SolveElbow(shoulder_solution, elbow, &arm);
-      SolveWrist(arm, reference[3], &base);
-    }
-  }
+  static constexpr int kAllBranches[4][2] = {{1, 1}, {1, -1}, {-1, 1}, {-1, -1}};
+  SolveBranches(target, kAllBranches, one_shoulder ? 2 : 4, reference, true, &base);
 
-  // Each joint's copies inside its limits. Pass 1 emits, per branch, the copy of every joint
-  // nearest zero; pass 2 the remaining combinations while capacity lasts, so every branch is
-  // present even when the copies overflow IkSolutions.
-  std::array<std::array<int, kDof>, 8> k_min, k_max;
-  std::array<bool, 8> valid;
-  std::array<bool, 8> single;  // one copy per joint
+  // Each joint's copies inside its limits, by comparisons over the precomputed k range. Pass 1
+  // emits, per branch, the copy of every joint nearest zero; pass 2 the other combinations
+  // while capacity lasts, so every branch is present even when copies overflow IkSolutions.
+  struct Copies {
+    std::array<double, 6> values;
+    int count = 0;
+    int primary = 0;
+  };
+  std::array<std::array<Copies, kDof>, 8> copies;
+  std::array<bool, 8> valid, single;
   for (int s = 0; s < base.count; ++s) {
     valid[s] = true;
     single[s] = true;
     for (int i = 0; i < kDof && valid[s]; ++i) {
+      const JointLimits& limits = joints[i].limits;
+      const double lower = limits.lower - kLimitTolerance, upper = limits.upper + kLimitTolerance;
+      Copies& list = copies[s][i];
       const double value = base.solutions[s].q[i];
-      if (narrow_[i]) {
-        valid[s] = NarrowCopy(value, joints[i].limits, &k_min[s][i]);
-        k_max[s][i] = k_min[s][i];
-      } else {
-        valid[s] = CopyRange(value, joints[i].limits, &k_min[s][i], &k_max[s][i]);
-        single[s] = single[s] && k_min[s][i] == k_max[s][i];
+      double best = std::numeric_limits<double>::infinity();
+      for (int k = k_first_[i]; k <= k_last_[i] && list.count < 6; ++k) {
+        const double x = value + kTwoPi * k;
+        if (x < lower || x > upper) continue;
+        if (std::abs(x) < best) {
+          best = std::abs(x);
+          list.primary = list.count;
+        }
+        list.values[list.count++] = Clamp(x, limits);
       }
+      valid[s] = list.count > 0;
+      single[s] = single[s] && list.count == 1;
     }
   }
-  const auto emit = [&](int s, const std::array<int, kDof>& k) {
-    IkSolution& out = solutions->solutions[solutions->count++];
-    out.configuration = base.solutions[s].configuration;
-    for (int i = 0; i < kDof; ++i) {
-      out.q[i] = Clamp(base.solutions[s].q[i] + kTwoPi * k[i], joints[i].limits);
-    }
-  };
-  std::array<std::array<int, kDof>, 8> primary;
   for (int s = 0; s < base.count; ++s) {
     if (!valid[s]) continue;
-    for (int i = 0; i < kDof; ++i) primary[s][i] = std::clamp(0, k_min[s][i], k_max[s][i]);
     if (solutions->count == IkSolutions::kCapacity) return;
-    emit(s, primary[s]);
+    IkSolution& out = solutions->solutions[solutions->count++];
+    out.configuration = base.solutions[s].configuration;
+    for (int i = 0; i < kDof; ++i) out.q[i] = copies[s][i].values[copies[s][i].primary];
   }
   for (int s = 0; s < base.count; ++s) {
     if (!valid[s] || single[s]) continue;
-    std::array<int, kDof> k = k_min[s];
+    std::array<int, kDof> index = {0, 0, 0, 0, 0, 0};
     while (true) {
-      if (k != primary[s]) {
+      bool primary = true;
+      for (int i = 0; i < kDof; ++i) primary = primary && index[i] == copies[s][i].primary;
+      if (!primary) {
         if (solutions->count == IkSolutions::kCapacity) return;
-        emit(s, k);
+        IkSolution& out = solutions->solutions[solutions->count++];
+        out.configuration = base.solutions[s].configuration;
+        for (int i = 0; i < kDof; ++i) out.q[i] = copies[s][i].values[index[i]];
       }
       int i = 0;
-      while (i < kDof && k[i] == k_max[s][i]) {
-        k[i] = k_min[s][i];
+      while (i < kDof && index[i] == copies[s][i].count - 1) {
+        index[i] = 0;
         ++i;
       }
       if (i == kDof) break;
-      ++k[i];
+      ++index[i];
     }
   }
 }
@@ -593,15 +621,21 @@ bool InverseKinematics::SolveNearestAnalytic(const Isometry3& X_BF, const Joints
   // The shoulder/elbow branch of q_previous with both wrists (so θ5 may pass through zero);
   // every branch when that one has no solution within limits or would jump, as happens when
   // the wrist centre passes through axis 1.
-  SolveBranches(target, preferred.shoulder, preferred.elbow, q_previous, &base);
+  const int preferred_branch[1][2] = {{preferred.shoulder, preferred.elbow}};
+  SolveBranches(target, preferred_branch, 1, q_previous, false, &base);
   compare();
   if (best < 0 || (best_q - q_previous).cwiseAbs().maxCoeff() > kBranchJump) {
+    int others[3][2];
+    int count = 0;
     for (int s : {1, -1}) {
       for (int e : {1, -1}) {
         if (s == preferred.shoulder && e == preferred.elbow) continue;
-        SolveBranches(target, s, e, q_previous, &base);
+        others[count][0] = s;
+        others[count][1] = e;
+        ++count;
       }
     }
+    SolveBranches(target, others, count, q_previous, false, &base);
     compare();
   }
   if (best < 0) return false;

@@ -114,18 +114,28 @@ class InverseKinematics {
   };
   // What both elbows of one shoulder branch share.
   struct ShoulderSolution {
-    double q1 = 0;
-    double x_w = 0;      // wrist centre along x_A(q1) [m]
-    Planar d;            // wrist centre − shoulder in the arm plane [m]
-    double k = 0;        // cos(β + δ) from the law of cosines
-    double sin_abs = 0;  // |sin(β + δ)|
-    Matrix3 N;           // (step_[0]·Rz(q1)·step_[1])ᵀ·R_BF·wrist_right
+    double c1 = 1, s1 = 0;  // e^{i·q1}
+    bool q1_free = false;   // wrist centre on axis 1 (b = 0): q1 is the reference
+    double x_w = 0;         // wrist centre along x_A(q1) [m]
+    Planar d;               // wrist centre − shoulder in the arm plane [m]
+    double k = 0;           // cos(β + δ) from the law of cosines
+    double sin_abs = 0;     // |sin(β + δ)|
+    Matrix3 N;              // (step_[0]·Rz(q1)·step_[1])ᵀ·R_BF·wrist_right
   };
-  // q1..q3 of one (shoulder, elbow) branch and Rz(γ)·N (so R_B3ᵀ·R_BF·wrist_right = F·V).
+  // One (shoulder, elbow) branch up to the angles: every atan2 is left for the end, where
+  // the branches' independent division chains overlap in the pipeline.
   struct ArmSolution {
-    double q1 = 0, q2 = 0, q3 = 0;
-    Matrix3 V;
+    int shoulder_index = 0;       // 0: shoulder +1, 1: shoulder −1
+    double c2 = 1, s2 = 0;        // e^{i·q2}
+    double c3 = 1, s3 = 0;        // e^{i·q3}
+    Matrix3 V;                    // Rz(γ)·N, so that R_B3ᵀ·R_BF·wrist_right = F·V
     Configuration configuration;  // shoulder and elbow flags
+    // Wrist H = wrist_left_f·V = Rz(a)·Ry(b)·Rz(c).
+    double b = 0;
+    double ca = 1, sa = 0;    // e^{i·a}
+    double a = 0;             // a when singular (the reference)
+    double n00 = 1, n10 = 0;  // Rz(c) = Ry(−b)·Rz(−a)·H
+    bool singular = false;
   };
   // Up to 8 wrapped solutions before 2π copies.
   struct BaseSolutions {
@@ -138,11 +148,12 @@ class InverseKinematics {
   bool SolveShoulder(const PoseTarget& target, int shoulder, double q1_reference,
                      ShoulderSolution* out) const;
   void SolveElbow(const ShoulderSolution& shoulder, int elbow, ArmSolution* arm) const;
-  // Appends the one or two wrist solutions of an arm branch (one at the wrist singularity,
-  // where q4 = q4_reference).
-  void SolveWrist(const ArmSolution& arm, double q4_reference, BaseSolutions* out) const;
-  void SolveBranches(const PoseTarget& target, int shoulder, int elbow, const Joints& reference,
-                     BaseSolutions* out) const;
+  // The wrist of an arm branch; at the wrist singularity a = q4_reference.
+  void PrepareWrist(double q4_reference, ArmSolution* arm) const;
+  // Appends the solutions of the listed {shoulder, elbow} branches (one or two wrists each).
+  // skip_duplicates drops the elbow −1 branch where it coincides with +1.
+  void SolveBranches(const PoseTarget& target, const int (*branches)[2], int count,
+                     const Joints& reference, bool skip_duplicates, BaseSolutions* out) const;
   // Position-part flags of q and how close q is to the shoulder and elbow singularities.
   void ArmConfiguration(const Joints& q, Configuration* configuration, double* x_w,
                         double* sin_elbow) const;
@@ -157,6 +168,8 @@ class InverseKinematics {
   OpwGeometry opw_;
   std::vector<Joints> numeric_seeds_;  // fixed seed set of the numeric SolveAll
   std::array<bool, kDof> narrow_;      // joint range below one turn: at most one 2π copy
+  // k range such that some value in (−π, π] has value + 2πk inside joint i's limits.
+  std::array<int, kDof> k_first_, k_last_;
 };
 
 }  // namespace cellpath::core
