@@ -15,13 +15,19 @@
 
 namespace cellpath::core {
 
-/// The configuration (branch) of an IK solution, as a robot pendant names it.
+/// The configuration (branch) of an IK solution, as a robot pendant names it. Flags change
+/// only where the arm passes a singularity. For the analytic solver, with frame A of the arm
+/// (z_A = axis 1, x_A ⟂ axis 2 pointing to the wrist centre at q = 0):
 struct Configuration {
-  /// +1: wrist centre in front of axis 1, −1: behind (overhead).
+  /// +1: wrist centre in front of axis 1 (x_A(q1)·(W − axis 1) ≥ 0), −1: behind (overhead).
   int8_t shoulder = 0;
-  /// +1: elbow up, −1: elbow down.
+  /// +1: elbow up, −1: elbow down: the side of the shoulder→wrist-centre line the elbow is
+  /// on, as seen in the front configuration with "up" = along axis 1 from the base origin
+  /// toward the shoulder. Depends on q3 only (like KUKA's and ABB's elbow bits); it flips
+  /// where the arm is stretched or folded.
   int8_t elbow = 0;
-  /// +1 / −1: the two wrist solutions (sign of sin θ5 relative to its zero).
+  /// +1 / −1: the two wrist solutions, sign of sin(θ5 + λ) with λ the angle of axis 6 from
+  /// axis 4 at q = 0 (λ = 0 for the usual wrist: sign of sin θ5).
   int8_t wrist = 0;
   friend bool operator==(const Configuration&, const Configuration&) = default;
 };
@@ -31,7 +37,8 @@ struct IkSolution {
   Configuration configuration;
 };
 
-/// A fixed-capacity list of solutions: solving allocates nothing.
+/// A fixed-capacity list of solutions: solving allocates nothing. When 2π copies would
+/// exceed the capacity, every branch's copy nearest zero is kept first.
 struct IkSolutions {
   static constexpr int kCapacity = 64;
   std::array<IkSolution, kCapacity> solutions;
@@ -41,8 +48,10 @@ struct IkSolutions {
 class InverseKinematics {
  public:
   /// Derives the solver from the robot: analytic when the chain is ortho-parallel with a
-  /// spherical wrist (checked numerically at q = 0 to 1e-9), numeric otherwise; the reason
-  /// is in numeric_reason(). The robot must outlive the solver.
+  /// spherical wrist (checked numerically at q = 0 to 1e-9: axis 1 ⟂ axis 2, axis 2 ∥ axis 3,
+  /// axis 4 ⟂ axis 5 ⟂ axis 6, axes 4, 5, 6 through one point), numeric otherwise; the
+  /// reason names the failed check and its value. A URDF that is only nearly OPW (e.g. rpy
+  /// written as 1.5708) gets the numeric solver. The robot must outlive the solver.
   explicit InverseKinematics(const RobotModel& robot);
 
   bool analytic() const { return analytic_; }
@@ -50,15 +59,21 @@ class InverseKinematics {
   const std::string& numeric_reason() const { return numeric_reason_; }
 
   /// Every solution for the flange pose X_BF inside the joint limits: up to 8 branches,
-  /// each with its ±2π copies for joints whose range exceeds a turn. Near θ5 = 0 the
-  /// wrist is resolved with θ4 = 0. Numeric robots: the distinct solutions found from a
-  /// fixed set of seeds.
+  /// each with its ±2π copies for joints whose range exceeds a turn. Near θ5 = 0
+  /// (|sin(θ5 + λ)| < 1e-10) the wrist is resolved with θ4 = 0 and one wrist branch; at the
+  /// shoulder and elbow singularities coinciding branches are reported once. Numeric robots:
+  /// the distinct solutions (1e-6 rad apart) found by Levenberg–Marquardt from 64 fixed
+  /// seeds, each joint at its copy nearest zero (no further copies), configuration {0,0,0}.
   void SolveAll(const Isometry3& X_BF, IkSolutions* solutions) const;
 
   /// Path-following IK: the solution nearest to q_previous (Euclidean in joint space, each
-  /// joint's 2π copy chosen nearest), preferring the configuration of q_previous. Near
-  /// θ5 = 0 θ4 is kept from q_previous so θ4 and θ6 stay continuous. Numeric robots: DLS
-  /// seeded from q_seed (e.g. q_previous + q̇·dt).
+  /// joint's 2π copy chosen nearest), preferring the configuration of q_previous: its
+  /// shoulder/elbow branch is solved with both wrists (so θ5 may cross zero), and all
+  /// branches only when that one has no solution within limits or would move a joint by
+  /// more than 0.5 rad (e.g. the wrist centre passing through axis 1). Near θ5 = 0 θ4 is
+  /// kept from q_previous so θ4 and θ6 stay continuous. Numeric robots: Levenberg–Marquardt
+  /// with the analytic Jacobian seeded from q_seed (e.g. q_previous + q̇·dt), then from
+  /// q_previous, converged to 1e-12 m and 1e-12 rad (1e-10 if rounding stalls it).
   /// @returns false when no solution within limits exists (q untouched).
   bool SolveNearest(const Isometry3& X_BF, const Joints& q_previous, const Joints& q_seed,
                     IkSolution* solution) const;
@@ -66,7 +81,8 @@ class InverseKinematics {
     return SolveNearest(X_BF, q_previous, q_previous, solution);
   }
 
-  /// The configuration flags of a joint vector (the same definitions SolveAll tags with).
+  /// The configuration flags of a joint vector (the same definitions SolveAll tags with);
+  /// {0, 0, 0} for numeric robots, whose branches have no such definition.
   Configuration ConfigurationOf(const Joints& q) const;
 
  private:

@@ -52,8 +52,10 @@ struct LinkAttachment {
 };
 
 struct RobotModelOptions {
-  std::string base_link;    ///< empty: the URDF root link
-  std::string flange_link;  ///< empty: the unique leaf after the 6th revolute joint
+  std::string base_link;  ///< empty: the URDF root link
+  /// Empty: the leaf below the base with the most movable joints on its path; among several
+  /// such leaves a link named "tool0", else "flange", else InvalidArgumentError naming them.
+  std::string flange_link;
   /// Defaults for joint acceleration [rad/s²] and jerk [rad/s³] where the cell is silent.
   double default_acceleration = 10.0;
   double default_jerk = 100.0;
@@ -64,6 +66,16 @@ class RobotModel {
   /// Loads a URDF file. Errors (InvalidArgumentError / NotFoundError / UnimplementedError)
   /// name the file and the joint or link: not 6 revolute joints between base and flange,
   /// prismatic joints, missing limits, unknown links.
+  ///
+  /// Fixed joints fold into X_PJ of the next movable joint and into X_6F. Mimic joints are
+  /// treated as fixed at 0 (their offset is ignored) and do not count among the 6; joints off
+  /// the chain are likewise taken at 0 when placing links(). Continuous joints get position
+  /// limits [−4π, 4π] (two turns each way), so that IK's 2π copies stay finite. Every joint
+  /// needs `<limit velocity>` > 0. Axes are normalized; a zero axis is an error.
+  /// NotFoundError: unreadable file, unknown base or flange link. InvalidArgumentError: XML
+  /// or URDF that urdfdom rejects (its messages are included), lower ≥ upper, missing
+  /// velocity, zero axis, ambiguous flange, options.default_* ≤ 0. UnimplementedError:
+  /// prismatic/floating/planar joints in the chain, or not exactly 6 revolute joints.
   static absl::StatusOr<RobotModel> FromUrdfFile(const std::string& path,
                                                  const RobotModelOptions& options = {});
   /// As FromUrdfFile, from XML text; `source` names it in messages.
@@ -80,10 +92,11 @@ class RobotModel {
   /// Pose of the flange in the frame after joint 6 (fixed joints after it folded in).
   const Isometry3& X_6F() const { return X_6F_; }
 
-  /// Replaces acceleration and jerk limits of joint `index` (cell data). Values must be > 0.
+  /// Replaces acceleration and jerk limits of joint `index` (cell data). Values must be > 0
+  /// and index in [0, 6); otherwise nothing changes (and a debug build asserts).
   void SetDynamicLimits(int index, double acceleration, double jerk);
 
-  /// Pose of the flange in the base frame, X_BF(q).
+  /// Pose of the flange in the base frame, X_BF(q). Allocation-free.
   Isometry3 ForwardKinematics(const Joints& q) const;
 
   /// The poses in the base frame of the 6 frames after each joint (X_B1 … X_B6).
