@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -282,6 +281,7 @@ struct PathResult {
   double max_jump = 0;
   double max_path_step = 0;
   bool all_solved = true;
+  std::string first_deviation;  // the first sample off the path by more than 1e-7, if any
 };
 
 PathResult FollowPath(const RobotModel& robot, const InverseKinematics& ik,
@@ -303,10 +303,10 @@ PathResult FollowPath(const RobotModel& robot, const InverseKinematics& ik,
     EXPECT_LT(PositionError(robot.ForwardKinematics(solution.q), X), 1e-9) << i;
     EXPECT_LT(AngleError(robot.ForwardKinematics(solution.q), X), 1e-9) << i;
     if (exact(static_cast<int>(i))) {
-      if (std::getenv("IK_DEBUG") && (solution.q - path[i]).cwiseAbs().maxCoeff() > 1e-7 &&
-          result.max_deviation <= 1e-7) {
-        std::printf("sample %zu\n prev %s\n path %s\n sol  %s\n", i, ToString(previous).c_str(),
-                    ToString(path[i]).c_str(), ToString(solution.q).c_str());
+      if ((solution.q - path[i]).cwiseAbs().maxCoeff() > 1e-7 && result.first_deviation.empty()) {
+        result.first_deviation = "sample " + std::to_string(i) + ": previous " +
+                                 ToString(previous) + "path " + ToString(path[i]) + "solution " +
+                                 ToString(solution.q);
       }
       result.max_deviation =
           std::max(result.max_deviation, (solution.q - path[i]).cwiseAbs().maxCoeff());
@@ -379,7 +379,8 @@ TEST(InverseKinematicsTest, SolveNearestFollowsSmoothPath) {
       const std::vector<Joints> path = SmoothPathInOneArmConfiguration(*robot, ik, 20000, &seed);
       const PathResult result = FollowPath(*robot, ik, path, false, [](int) { return true; });
       EXPECT_TRUE(result.all_solved);
-      EXPECT_LT(result.max_deviation, 1e-7) << robot->name() << " trial " << trial;
+      EXPECT_LT(result.max_deviation, 1e-7)
+          << robot->name() << " trial " << trial << " " << result.first_deviation;
       EXPECT_LT(result.max_jump, result.max_path_step + 1e-7) << robot->name();
     }
   }
@@ -425,7 +426,7 @@ TEST(InverseKinematicsTest, SolveNearestCrossesPiOnWideJointWithoutJump) {
     }
     const PathResult result = FollowPath(*robot, ik, path, false, [](int) { return true; });
     EXPECT_TRUE(result.all_solved) << robot->name();
-    EXPECT_LT(result.max_deviation, 1e-7) << robot->name();
+    EXPECT_LT(result.max_deviation, 1e-7) << robot->name() << " " << result.first_deviation;
     EXPECT_LT(result.max_jump, result.max_path_step + 1e-7) << robot->name();
   }
 }

@@ -1,0 +1,68 @@
+// Counts heap allocations (replaced global operator new) around the kinematics calls that
+// promise to allocate nothing. Eigen's fixed-size types never reach the heap; std containers
+// and strings would come through operator new.
+
+#include <atomic>
+#include <cstdlib>
+#include <memory>
+#include <new>
+#include <string>
+
+#include <gtest/gtest.h>
+#include "core/robot/inverse_kinematics.h"
+#include "tests/core/robot/test_robots.h"
+
+namespace {
+std::atomic<long> allocations{0};
+}  // namespace
+
+void* operator new(std::size_t size) {
+  allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+// GCC cannot see that the replaced operator new above allocates with malloc.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#pragma GCC diagnostic pop
+
+namespace cellpath::core {
+namespace {
+
+TEST(KinematicsAllocationTest, SolversAndKinematicsAllocateNothing) {
+  {
+    const long start = allocations.load();
+    auto probe = std::make_unique<std::string>(64, 'x');  // the counter is live
+    EXPECT_GT(allocations.load(), start);
+  }
+  for (const testing::RobotSpec& spec : {testing::Kr6Spec(), testing::Ur5Spec()}) {
+    auto loaded = RobotModel::FromUrdfString(testing::ToUrdf(spec), spec.name);
+    ASSERT_TRUE(loaded.ok()) << loaded.status();
+    const RobotModel robot = *std::move(loaded);
+    const InverseKinematics ik(robot);
+    const Joints q = (Joints() << 0.3, -0.6, 0.4, 0.5, 0.7, -0.2).finished();
+    const Joints v = Joints::Constant(0.4);
+    auto solutions = std::make_unique<IkSolutions>();
+    IkSolution solution;
+    Isometry3 X_BT;
+    Jacobian J;
+    Twist bias;
+    std::array<Isometry3, kDof> frames;
+    const long before = allocations.load();
+    const Isometry3 X = robot.ForwardKinematics(q);
+    robot.JointFrames(q, &frames);
+    robot.Kinematics(q, v, Isometry3::Identity(), &X_BT, &J, &bias);
+    J = robot.TcpJacobian(q, Isometry3::Identity());
+    ik.SolveAll(X, solutions.get());
+    const bool found = ik.SolveNearest(X, Joints(q + Joints::Constant(1e-3)), &solution);
+    const long after = allocations.load();
+    EXPECT_EQ(after - before, 0) << spec.name;
+    EXPECT_TRUE(found) << spec.name;
+    EXPECT_GT(solutions->count, 0) << spec.name;
+  }
+}
+
+}  // namespace
+}  // namespace cellpath::core
