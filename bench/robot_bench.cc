@@ -109,7 +109,7 @@ struct Setup {
   std::unique_ptr<InverseKinematics> ik;
   std::vector<Joints> random_q;     // uniform within limits
   std::vector<Isometry3> random_x;  // their flange poses
-  std::vector<Joints> path_q;       // a closed smooth joint path, ≈ 1 mrad per sample
+  std::vector<Joints> path_q;       // a closed smooth joint path, ≤ 1.5 mrad per sample
   std::vector<Isometry3> path_x;
 };
 
