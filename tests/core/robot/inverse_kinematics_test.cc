@@ -254,6 +254,48 @@ TEST(InverseKinematicsTest, StretchedElbowHasNoNan) {
   EXPECT_LT(nearest, 1e-6);
 }
 
+TEST(InverseKinematicsTest, WristCentreOnAxisOneKeepsQ1) {
+  auto robot = LoadIrb();
+  if (!robot) GTEST_SKIP() << "fixture absent: " << testing::IrbPath();
+  const InverseKinematics ik(*robot);
+  // The IRB 2400's wrist centre is the origin of the frame after joint 5; with q1 = 0 it
+  // stays in the xz plane (b = 0). Bisect q2 until it lies on axis 1 (x = 0).
+  Joints q = (Joints() << 0.0, 0.0, 0.5, 0.3, 0.6, -0.4).finished();
+  const auto wrist_x = [&](double q2) {
+    Joints p = q;
+    p[1] = q2;
+    std::array<Isometry3, kDof> frames;
+    robot->JointFrames(p, &frames);
+    return frames[4].translation().x();
+  };
+  double lo = -1.7, hi = 0.0;
+  ASSERT_LT(wrist_x(lo) * wrist_x(hi), 0.0);
+  for (int n = 0; n < 200; ++n) {
+    const double mid = 0.5 * (lo + hi);
+    (wrist_x(mid) * wrist_x(lo) > 0 ? lo : hi) = mid;
+  }
+  q[1] = 0.5 * (lo + hi);
+  ASSERT_LT(std::abs(wrist_x(q[1])), 1e-14);
+  const Isometry3 X = robot->ForwardKinematics(q);
+  IkSolutions solutions;
+  ik.SolveAll(X, &solutions);
+  ASSERT_GT(solutions.count, 0);
+  for (int s = 0; s < solutions.count; ++s) {
+    const Joints& qs = solutions.solutions[s].q;
+    ASSERT_TRUE(qs.allFinite());
+    EXPECT_LT(PositionError(robot->ForwardKinematics(qs), X), 1e-9);
+    EXPECT_LT(AngleError(robot->ForwardKinematics(qs), X), 1e-9);
+  }
+  // q1 is free here: SolveNearest keeps q_previous's q1 and still meets the pose.
+  Joints previous = q;
+  previous[0] = 0.7;
+  IkSolution solution;
+  ASSERT_TRUE(ik.SolveNearest(X, previous, &solution));
+  EXPECT_LT(PositionError(robot->ForwardKinematics(solution.q), X), 1e-9);
+  EXPECT_LT(AngleError(robot->ForwardKinematics(solution.q), X), 1e-9);
+  EXPECT_NEAR(solution.q[0], 0.7, 1e-9);
+}
+
 TEST(InverseKinematicsTest, UnreachablePoseHasNoSolution) {
   auto robot = Load(testing::Kr6Spec());
   ASSERT_TRUE(robot);
