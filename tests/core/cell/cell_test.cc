@@ -488,6 +488,9 @@ struct CellErrorCase {
   const char* message;
 };
 
+// Names the case in test listings (ctest shows the parameter).
+void PrintTo(const CellErrorCase& c, std::ostream* os) { *os << c.name; }
+
 class CellErrorTest : public CellFolderTest, public ::testing::WithParamInterface<CellErrorCase> {};
 
 TEST_P(CellErrorTest, FailsWithCodeAndMessage) {

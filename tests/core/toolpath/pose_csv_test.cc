@@ -210,6 +210,9 @@ struct ErrorCase {
   const char* message;
 };
 
+// Names the case in test listings (ctest shows the parameter).
+void PrintTo(const ErrorCase& c, std::ostream* os) { *os << c.name; }
+
 class PoseCsvErrorTest : public ::testing::TestWithParam<ErrorCase> {};
 
 TEST_P(PoseCsvErrorTest, FailsWithCodeAndMessage) {
