@@ -4,6 +4,14 @@
 function(cellpath_module name)
   cmake_parse_arguments(ARG "" "" "DEPS;LIBS" ${ARGN})
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cc)
+  if(NOT sources)
+    # Header-only so far: an interface library, so dependents configure.
+    add_library(cellpath_${name} INTERFACE)
+    target_include_directories(cellpath_${name} INTERFACE ${PROJECT_SOURCE_DIR})
+    target_link_libraries(cellpath_${name} INTERFACE Eigen3::Eigen absl::status absl::statusor
+                          absl::strings ${ARG_DEPS})
+    return()
+  endif()
   add_library(cellpath_${name} STATIC ${sources})
   target_include_directories(cellpath_${name} PUBLIC ${PROJECT_SOURCE_DIR})
   target_link_libraries(cellpath_${name} PUBLIC Eigen3::Eigen absl::status absl::statusor
@@ -14,9 +22,11 @@ cellpath_module(geometry)
 cellpath_module(robot DEPS cellpath_geometry LIBS urdfdom::urdfdom_model)
 cellpath_module(toolpath DEPS cellpath_geometry)
 cellpath_module(motion DEPS cellpath_robot cellpath_toolpath)
-cellpath_module(cell DEPS cellpath_motion LIBS yaml-cpp)
+cellpath_module(scene DEPS cellpath_robot LIBS assimp::assimp fcl ${OCTOMAP_LIBRARIES})
+cellpath_module(validate DEPS cellpath_motion cellpath_scene)
+cellpath_module(cell DEPS cellpath_validate LIBS yaml-cpp)
 
 add_library(cellpath_core INTERFACE)
 target_link_libraries(cellpath_core INTERFACE cellpath_geometry cellpath_robot cellpath_toolpath
-                      cellpath_motion cellpath_cell)
+                      cellpath_motion cellpath_scene cellpath_validate cellpath_cell)
 add_library(cellpath::core ALIAS cellpath_core)

@@ -5,6 +5,9 @@ set(CELLPATH_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH
 function(cellpath_test name)
   cmake_parse_arguments(ARG "" "" "DIR;LIBS" ${ARGN})
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${ARG_DIR}/*_test.cc)
+  if(NOT sources)
+    return()  # no tests in this folder yet
+  endif()
   add_executable(${name} ${sources})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main
                         cellpath_warnings)
@@ -17,6 +20,8 @@ cellpath_test(core_geometry_test DIR core/geometry LIBS cellpath_geometry)
 cellpath_test(core_robot_test DIR core/robot LIBS cellpath_robot)
 cellpath_test(core_toolpath_test DIR core/toolpath LIBS cellpath_toolpath)
 cellpath_test(core_motion_test DIR core/motion LIBS cellpath_motion cellpath_cell)
+cellpath_test(core_scene_test DIR core/scene LIBS cellpath_scene)
+cellpath_test(core_validate_test DIR core/validate LIBS cellpath_validate cellpath_cell)
 cellpath_test(core_cell_test DIR core/cell LIBS cellpath_cell)
 if(CELLPATH_BUILD_CLI)
   cellpath_test(client_test DIR client LIBS cellpath_core)

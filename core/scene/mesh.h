@@ -1,0 +1,49 @@
+#pragma once
+/// Triangle meshes for collision checking: loaded with assimp (STL ASCII and binary, OBJ,
+/// PLY, COLLADA with node transforms and its <unit> applied), or made as primitives (URDF
+/// box, cylinder, sphere). Always in metres, in the frame of the file's root (COLLADA: after
+/// its node matrices).
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "core/geometry/pose.h"
+
+namespace cellpath::core {
+
+struct TriangleMesh {
+  std::vector<Vector3> vertices;               ///< [m]
+  std::vector<std::array<int, 3>> triangles;   ///< indices into vertices
+  std::string source;                          ///< file name or primitive description
+
+  /// Axis-aligned bounds of the vertices (min, max) [m]; both zero for an empty mesh.
+  std::array<Vector3, 2> Bounds() const;
+  /// The mesh with every vertex mapped by X.
+  TriangleMesh Transformed(const Isometry3& X) const;
+};
+
+struct MeshLoadOptions {
+  /// Metres per file unit for formats that state none (STL, OBJ, PLY), e.g. 0.001 for mm.
+  /// COLLADA states its own unit (<unit meter="…">, default 1 m) and ignores this unless
+  /// `override_collada_unit` is set.
+  double unit = 1.0;
+  bool override_collada_unit = false;
+  /// Per-axis scale applied after the unit (URDF <mesh scale="…">).
+  Vector3 scale = Vector3::Ones();
+};
+
+/// Loads a mesh file. Errors (InvalidArgumentError / NotFoundError) name the file: missing,
+/// empty, truncated or corrupt, no triangles, non-finite vertices, unsupported format.
+/// Cameras, lights, points and lines in the file are ignored.
+absl::StatusOr<TriangleMesh> LoadMesh(const std::string& path, const MeshLoadOptions& options = {});
+
+/// Closed primitives centred at the origin, as URDF defines them: a box of full side
+/// lengths, a cylinder of radius and length along z, a sphere. `segments` sets the
+/// tessellation of round surfaces.
+TriangleMesh MakeBox(const Vector3& size);
+TriangleMesh MakeCylinder(double radius, double length, int segments = 32);
+TriangleMesh MakeSphere(double radius, int segments = 24);
+
+}  // namespace cellpath::core
