@@ -1,0 +1,139 @@
+#pragma once
+/// Collision and clearance queries of a robot cell with FCL: robot links against each other,
+/// the tool (holder, cutter), the workpiece, fixtures and a scanned environment (OctoMap).
+/// A CollisionWorld is built once per cell and is read-only (shared between requests); each
+/// request checks with its own CollisionChecker (pinocchio's Model/Data split). FCL stays
+/// behind pimpl: no FCL type appears in this header.
+///
+/// Nothing slips between samples: CheckMotion bounds how far any point of a body can move
+/// between two states (joint path length × the body's reach from each axis) and subdivides
+/// where that bound does not clear the last distance, so a thin obstacle passed between two
+/// samples is found. The same bound lets it skip exact distance queries while a pair is far.
+
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "core/robot/robot_model.h"
+#include "core/scene/mesh.h"
+
+namespace cellpath::core {
+
+/// What a body is; decides which pairs are checked.
+enum class BodyKind {
+  kRobotLink,    ///< a link of the robot (moves with its joint frame)
+  kToolHolder,   ///< spindle, holder: may touch nothing
+  kToolCutter,   ///< may touch the workpiece (that is cutting), nothing else
+  kWorkpiece,
+  kFixture,
+  kEnvironment,  ///< the scanned environment (OctoMap)
+};
+
+/// The frame a body rides on: kWorldFrame (static), kBaseFrame (robot base), or 0..5 for
+/// the frame after joint 1..6 (RobotModel::JointFrames).
+inline constexpr int kWorldFrame = -2;
+inline constexpr int kBaseFrame = -1;
+
+struct BodyDescription {
+  std::string name;  ///< unique, e.g. "link_3", "tool/holder", "workpiece", "fixture/vise"
+  BodyKind kind = BodyKind::kFixture;
+  int frame = kWorldFrame;
+  Isometry3 X_FB = Isometry3::Identity();  ///< pose of the body in its frame
+  TriangleMesh mesh;                       ///< [m], in the body frame
+};
+
+struct SceneDescription {
+  std::vector<BodyDescription> bodies;
+  /// Optional OctoMap (.bt or .ot) of the scanned environment, placed in the world.
+  std::string octomap_path;
+  Isometry3 X_WO = Isometry3::Identity();  ///< pose of the OctoMap in the world
+  /// Pairs of body names that may touch (adjacent links are allowed without listing).
+  std::vector<std::pair<std::string, std::string>> allowed_pairs;
+  Isometry3 X_WB = Isometry3::Identity();  ///< robot base in the world
+};
+
+/// Two bodies closer than the query's margin, or touching (distance ≤ 0).
+struct Contact {
+  int body_a = -1, body_b = -1;  ///< indices into CollisionWorld::bodies()
+  double distance = 0;           ///< [m]; 0 when in contact (FCL gives no depth for meshes)
+  Vector3 p_a = Vector3::Zero(), p_b = Vector3::Zero();  ///< witness points, world [m]
+};
+
+struct BodyInfo {
+  std::string name;
+  BodyKind kind;
+  int frame;
+  int triangles;
+};
+
+class CollisionWorld {
+ public:
+  /// Builds BVH models once. Errors name the body (empty mesh, non-finite vertices) or the
+  /// OctoMap file (missing, unreadable). `robot` must outlive the world.
+  static absl::StatusOr<std::unique_ptr<CollisionWorld>> Create(const RobotModel& robot,
+                                                                const SceneDescription& scene);
+  ~CollisionWorld();
+
+  const std::vector<BodyInfo>& bodies() const;
+  /// Index of the body with that name, or −1.
+  int FindBody(const std::string& name) const;
+  /// The pairs that are checked (kinds and allowed pairs applied), as body indices.
+  const std::vector<std::pair<int, int>>& checked_pairs() const;
+  /// Memory of the collision models (BVHs, octree) [bytes].
+  size_t memory_bytes() const;
+
+  struct Impl;
+  const Impl& impl() const { return *impl_; }
+
+ private:
+  explicit CollisionWorld(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+/// A state of the trajectory to check: time [s] and joint positions [rad].
+struct CheckedState {
+  double t = 0;
+  Joints q = Joints::Zero();
+};
+
+/// The trajectory between checked states, for subdivision: the joint positions at time t.
+/// Must be exact (the planned trajectory), not an interpolation of the samples.
+using StateFunction = Joints (*)(const void* context, double t);
+
+struct MotionCheckResult {
+  /// Contacts found (distance ≤ 0) and clearances below the margin, each with the time
+  /// they were found at [s]. One entry per pair and state where it holds.
+  struct Finding {
+    double t = 0;
+    Contact contact;
+  };
+  std::vector<Finding> findings;
+  /// The smallest distance seen and its pair (bounded below by the checks done: where a
+  /// bound proved more than the margin, exact distances were not computed).
+  Contact closest;
+  size_t exact_queries = 0, skipped_by_bound = 0, subdivisions = 0;
+};
+
+/// Per-request scratch of collision queries: allocation-free per state after warm-up.
+class CollisionChecker {
+ public:
+  explicit CollisionChecker(const CollisionWorld& world);
+  ~CollisionChecker();
+
+  /// Contacts and clearances below `margin` [m] at one state.
+  void CheckState(const Joints& q, double margin, std::vector<Contact>* contacts);
+
+  /// Checks the motion through `states` (sorted by t): every state and everything between
+  /// consecutive states, with `margin` [m] for clearance. `state_at(context, t)` gives exact
+  /// intermediate states for subdivision.
+  void CheckMotion(const std::vector<CheckedState>& states, StateFunction state_at,
+                   const void* context, double margin, MotionCheckResult* result);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace cellpath::core
