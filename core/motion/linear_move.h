@@ -29,6 +29,8 @@ struct LinearMove {
   double feed = 0;                      ///< commanded tip feed F [m/s]
   double duration = 0;                  ///< nominal duration D = max(L/F, θ/Ω) [s] (Eq. 4)
   int waypoint = 0;                     ///< index of the target waypoint in the toolpath
+  /// Set by the planner: the IK walk found solutions within limits along the whole move.
+  bool reachable = true;
 
   /// Tip position and orientation at progress u.
   void Pose(double u, Vector3* p, Matrix3* R) const;

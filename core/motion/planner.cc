@@ -111,8 +111,9 @@ class Planner {
     if (absl::Status s = BuildMoves(toolpath); !s.ok()) return s;
     plan_.blends.reserve(plan_.moves.size());
     BuildFeed();
-    if (absl::Status s = WalkAnchors(); !s.ok()) return s;
+    WalkAnchors();
     for (int k = 1; k + 1 < static_cast<int>(plan_.waypoints.size()); ++k) {
+      if (!plan_.moves[k - 1].reachable || !plan_.moves[k].reachable) continue;
       if (absl::Status s = BlendCorner(k); !s.ok()) return s;
     }
     return std::move(plan_);
@@ -137,7 +138,7 @@ class Planner {
       if (!plan_.waypoints.empty()) {
         const PlanWaypoint& last = plan_.waypoints.back();
         if ((pw.p - last.p).norm() < 1e-9 && RotationAngle(pw.R, last.R) < 1e-9) {
-          plan_.notes.push_back({i, w.source_line,
+          plan_.notes.push_back({PlanNoteKind::kDroppedPose, i, w.source_line, -1, 0.0,
                                  absl::StrCat("waypoint ", i, Line(w.source_line),
                                               " repeats the previous pose; dropped")});
           continue;
@@ -233,13 +234,15 @@ class Planner {
         }
         if (ok) next = refined;
         const double refined_step = (next.q - current.q).cwiseAbs().maxCoeff();
-        if (record && refined_step > kMaxJointStep)
-          Note(k, absl::StrFormat(
-                      "joint jump of %.1f deg within move %d (near a singularity or a joint limit)",
-                      refined_step / kDeg, k + 1));
+        if (record && refined_step > kMaxJointStep) {
+          Note(PlanNoteKind::kJointJump, k, refined_step,
+               absl::StrFormat(
+                   "joint jump of %.1f deg within move %d (near a singularity or a joint limit)",
+                   refined_step / kDeg, k + 1));
+        }
       }
       if (record && !(next.configuration == current.configuration)) {
-        Note(k,
+        Note(PlanNoteKind::kConfigurationChange, k, u,
              absl::StrCat("configuration changes from ", ConfigurationName(current.configuration),
                           " to ", ConfigurationName(next.configuration), " in move ", k + 1));
       }
@@ -257,38 +260,60 @@ class Planner {
     return plan_.context.ik->SolveNearest(X_BF, q_previous, solution);
   }
 
-  void Note(int k, std::string message) {
+  void Note(PlanNoteKind kind, int k, double value, std::string message) {
     const PlanWaypoint& w = plan_.waypoints[k + 1];
-    plan_.notes.push_back(
-        {w.source_index, w.source_line, absl::StrCat(message, Line(w.source_line))});
+    plan_.notes.push_back({kind, w.source_index, w.source_line, k, value,
+                           absl::StrCat(message, Line(w.source_line))});
   }
 
-  absl::Status WalkAnchors() {
+  // The IK solution of waypoint i nearest to `reference`, if any.
+  bool SolveWaypoint(int i, const Joints& reference, IkSolution* solution) {
     const PlanContext& c = plan_.context;
-    PlanWaypoint& first = plan_.waypoints[0];
+    const PlanWaypoint& w = plan_.waypoints[i];
     IkSolutions solutions;
-    c.ik->SolveAll(MakePose(first.p, first.R) * c.X_FT.inverse(), &solutions);
-    if (solutions.count == 0) {
-      return absl::FailedPreconditionError(
-          absl::StrCat("waypoint ", first.source_index, Line(first.source_line),
-                       ": the first pose has no IK solution within joint limits"));
-    }
+    c.ik->SolveAll(MakePose(w.p, w.R) * c.X_FT.inverse(), &solutions);
+    if (solutions.count == 0) return false;
     int best = 0;
-    for (int i = 1; i < solutions.count; ++i) {
-      if ((solutions.solutions[i].q - c.q_home).squaredNorm() <
-          (solutions.solutions[best].q - c.q_home).squaredNorm()) {
-        best = i;
+    for (int j = 1; j < solutions.count; ++j) {
+      if ((solutions.solutions[j].q - reference).squaredNorm() <
+          (solutions.solutions[best].q - reference).squaredNorm()) {
+        best = j;
       }
     }
-    first.anchor = solutions.solutions[best];
-    for (int k = 0; k < static_cast<int>(plan_.moves.size()); ++k) {
-      if (absl::Status s = Follow(k, 0.0, plan_.waypoints[k].anchor, 1.0,
-                                  &plan_.waypoints[k + 1].anchor, /*record=*/true);
-          !s.ok()) {
-        return s;
+    *solution = solutions.solutions[best];
+    return true;
+  }
+
+  // Walks the path with IK, tracking the branch from the start configuration (nearest
+  // q_home). A move whose walk fails is marked unreachable with a note; tracking restarts
+  // at the next waypoint that has a solution (nearest the last good configuration).
+  void WalkAnchors() {
+    Joints reference = plan_.context.q_home;
+    const int n = static_cast<int>(plan_.waypoints.size());
+    for (int i = 0; i < n; ++i) {
+      PlanWaypoint& w = plan_.waypoints[i];
+      if (i > 0 && plan_.waypoints[i - 1].reachable) {
+        const int k = i - 1;
+        absl::Status s = Follow(k, 0.0, plan_.waypoints[k].anchor, 1.0, &w.anchor, true);
+        if (s.ok()) {
+          reference = w.anchor.q;
+          continue;
+        }
+        plan_.moves[k].reachable = false;
+        Note(PlanNoteKind::kUnreachable, k, 0.0, std::string(s.message()));
+      } else if (i > 0) {
+        plan_.moves[i - 1].reachable = false;
+      }
+      w.reachable = SolveWaypoint(i, reference, &w.anchor);
+      if (w.reachable) {
+        reference = w.anchor.q;
+      } else {
+        plan_.notes.push_back({PlanNoteKind::kUnreachable, w.source_index, w.source_line,
+                               i > 0 ? i - 1 : -1, 1.0,
+                               absl::StrCat("waypoint ", w.source_index, Line(w.source_line),
+                                            " has no IK solution within joint limits")});
       }
     }
-    return absl::OkStatus();
   }
 
   // Joint state of the unblended trajectory at time t inside move k, following the branch
@@ -441,10 +466,11 @@ class Planner {
       if (ratio <= 1.0) break;
       if (iteration == kMaxShrinkSteps) {
         blend.within_tolerance = false;
-        Note(k - 1, absl::StrFormat(
-                        "corner at waypoint %d cannot be blended within tolerance: deviation "
-                        "%.4f mm, %.4f deg",
-                        w.source_index, blend.deviation * 1e3, blend.angular_deviation / kDeg));
+        Note(
+            PlanNoteKind::kToleranceNotMet, k - 1, blend.deviation,
+            absl::StrFormat("corner at waypoint %d cannot be blended within tolerance: deviation "
+                            "%.4f mm, %.4f deg",
+                            w.source_index, blend.deviation * 1e3, blend.angular_deviation / kDeg));
         break;
       }
       // The deviation grows about linearly with T_C: aim a little inside the tolerance.

@@ -62,10 +62,23 @@ struct CornerBlend {
   double t_end() const { return t_center + 0.5 * duration; }
 };
 
-/// Something the planner did that the user should know (not an error).
+/// What a note is about.
+enum class PlanNoteKind {
+  kDroppedPose,          ///< a waypoint repeating the previous pose was dropped
+  kUnreachable,          ///< part of a move (or a waypoint) has no IK solution within limits
+  kConfigurationChange,  ///< the IK branch changes along a move (continuously)
+  kJointJump,            ///< a joint jumps along a move (a discontinuous branch change)
+  kToleranceNotMet,      ///< a corner could not be blended within tolerance
+};
+
+/// Something the planner found that the user must know. Violations are results, not
+/// errors: the rest of the program is still planned where it can be.
 struct PlanNote {
-  int waypoint = 0;
+  PlanNoteKind kind = PlanNoteKind::kDroppedPose;
+  int waypoint = 0;  ///< index in the input toolpath (the move's target)
   int source_line = 0;
+  int move = -1;     ///< index into MotionPlan::moves, −1 when about a waypoint only
+  double value = 0;  ///< jump [rad], deviation [m], or the unreachable move fraction
   std::string message;
 };
 
@@ -74,10 +87,11 @@ struct PlanWaypoint {
   Vector3 p;
   Matrix3 R;
   int source_line = 0;
-  int source_index = 0;  ///< index in the input toolpath
-  double tau = 0;        ///< nominal time [s]
-  double time = 0;       ///< real time of the unblended path [s]
-  IkSolution anchor;     ///< the joint solution the path follows here (unblended)
+  int source_index = 0;   ///< index in the input toolpath
+  double tau = 0;         ///< nominal time [s]
+  double time = 0;        ///< real time of the unblended path [s]
+  IkSolution anchor;      ///< the joint solution the path follows here (unblended)
+  bool reachable = true;  ///< false: no IK solution within limits here (anchor unset)
 };
 
 /// Cartesian state of the unblended path at one instant (base frame).
@@ -103,9 +117,10 @@ struct MotionPlan {
   void EvaluatePath(double t, int* move_hint, PathState* state) const;
 };
 
-/// Plans a toolpath. Errors: InvalidArgumentError for bad options or fewer than two distinct
-/// poses (naming the value and the line); FailedPreconditionError when a pose has no IK
-/// solution within limits (naming the waypoint and line).
+/// Plans a toolpath. Errors: InvalidArgumentError for bad options, non-finite poses or fewer
+/// than two distinct poses (naming the value and the line). Poses without an IK solution
+/// within limits are not errors: their moves are marked unreachable (LinearMove::reachable,
+/// a kUnreachable note with the line) and the rest is planned.
 absl::StatusOr<MotionPlan> PlanToolpath(const PlanContext& context, const Toolpath& toolpath,
                                         const MotionOptions& options);
 

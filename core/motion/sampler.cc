@@ -13,7 +13,8 @@ TrajectorySampler::TrajectorySampler(const MotionPlan& plan, double period)
   // Samples at i·period for i·period < T (minus a hair), then T itself.
   const double n = std::ceil(T / period - 1e-9);
   count_ = static_cast<size_t>(std::max(0.0, n)) + 1;
-  previous_.q = plan.waypoints.front().anchor.q;
+  previous_.q =
+      plan.waypoints.front().reachable ? plan.waypoints.front().anchor.q : plan.context.q_home;
   previous_configuration_ = plan.waypoints.front().anchor.configuration;
 }
 
@@ -29,6 +30,7 @@ bool TrajectorySampler::Next(JointSample* s) {
     SampleLinear(t, s);
   }
   if (!(s->configuration == previous_configuration_)) s->flags |= kSampleConfigurationChange;
+  previous_unreachable_ = (s->flags & kSampleUnreachable) != 0;
   previous_ = s->joints;
   previous_configuration_ = s->configuration;
   return true;
@@ -40,6 +42,11 @@ void TrajectorySampler::SampleLinear(double t, JointSample* s) {
   Isometry3 X_BT = Isometry3::Identity();
   X_BT.linear() = path.R;
   X_BT.translation() = path.p;
+  if (previous_unreachable_ && plan_.waypoints[path.move].reachable) {
+    // Back on a reachable stretch: follow the planner's branch from the move's start.
+    previous_ = JointState{plan_.waypoints[path.move].anchor.q, Joints::Zero(), Joints::Zero()};
+    previous_configuration_ = plan_.waypoints[path.move].anchor.configuration;
+  }
   const Joints seed = previous_.q + previous_.v * period_;
   s->t = t;
   s->flags = 0;

@@ -56,6 +56,7 @@ class TrajectorySampler {
   size_t count_ = 0, index_ = 0;
   int move_hint_ = 0, blend_ = 0;
   JointState previous_;
+  bool previous_unreachable_ = false;
   Configuration previous_configuration_;
 };
 

@@ -29,8 +29,11 @@ void PlanSquareAround(const RobotModel& robot, const Joints& q_comfort) {
   Toolpath toolpath;
   toolpath.source = robot.name();
   const double half = 0.02;
-  const Vector3 corners[] = {{-half, -half, 0}, {half, -half, 0}, {half, half, 0.005},
-                             {-half, half, 0.005}, {-half, -half, 0}};
+  const Vector3 corners[] = {{-half, -half, 0},
+                             {half, -half, 0},
+                             {half, half, 0.005},
+                             {-half, half, 0.005},
+                             {-half, -half, 0}};
   for (int i = 0; i < 5; ++i) {
     Waypoint w;
     w.p = X_center * corners[i];
@@ -62,8 +65,8 @@ void PlanSquareAround(const RobotModel& robot, const Joints& q_comfort) {
       Joints q, v, a;
       b.profile.Evaluate(b.duration * i / 1000, &q, &v, &a);
       const Vector3 p = (robot.ForwardKinematics(q) * context.X_FT).translation();
-      worst = std::max(worst, std::min(DistanceToSegment(p, m1.p1, m1.p2),
-                                       DistanceToSegment(p, m2.p1, m2.p2)));
+      worst = std::max(
+          worst, std::min(DistanceToSegment(p, m1.p1, m1.p2), DistanceToSegment(p, m2.p1, m2.p2)));
     }
     EXPECT_LE(worst, options.tolerance) << robot.name() << " corner " << b.waypoint;
     EXPECT_LE(worst, b.deviation + 1e-12);

@@ -328,6 +328,51 @@ TEST(PlannerTest, FeedChangeOnAStraightLineIsSmoothed) {
   EXPECT_LT(Summarize(r.plan, r.samples).corners[0].deviation, 1e-6);
 }
 
+TEST(PlannerTest, UnreachablePosesAreResultsAndTheRestIsPlanned) {
+  // Waypoints 2 and 3 are out of reach; the path comes back at waypoint 4.
+  Toolpath toolpath;
+  toolpath.source = "far.csv";
+  toolpath.waypoints = {
+      PaperWaypoint(570, 20, 705, 5, -25, 0, 1), PaperWaypoint(590, 20, 705, 5, -25, 0, 2),
+      PaperWaypoint(3000, 0, 700, 0, 0, 0, 3),   PaperWaypoint(3000, 100, 700, 0, 0, 0, 4),
+      PaperWaypoint(590, 40, 705, 5, -25, 0, 5), PaperWaypoint(570, 40, 705, 5, -25, 0, 6),
+      PaperWaypoint(570, 25, 705, 5, -25, 0, 7)};
+  absl::StatusOr<MotionPlan> plan =
+      PlanToolpath(PaperCell().context, toolpath, PaperCell().cell->motion);
+  ASSERT_TRUE(plan.ok()) << plan.status();
+  EXPECT_TRUE(plan->moves[0].reachable);
+  EXPECT_FALSE(plan->moves[1].reachable);
+  EXPECT_FALSE(plan->moves[2].reachable);
+  EXPECT_FALSE(plan->moves[3].reachable);
+  EXPECT_TRUE(plan->moves[4].reachable);
+  EXPECT_FALSE(plan->waypoints[2].reachable);
+  EXPECT_TRUE(plan->waypoints[4].reachable);
+  int unreachable_notes = 0;
+  for (const PlanNote& n : plan->notes) {
+    if (n.kind == PlanNoteKind::kUnreachable) {
+      ++unreachable_notes;
+      EXPECT_TRUE(n.source_line == 3 || n.source_line == 4) << n.message;
+    }
+  }
+  EXPECT_GE(unreachable_notes, 2);
+  // Only the corner between the two reachable moves at the end is blended.
+  ASSERT_EQ(plan->blends.size(), 1u);
+  EXPECT_EQ(plan->blends[0].waypoint, 5);
+  absl::StatusOr<std::vector<JointSample>> samples = SampleTrajectory(*plan, 0.004);
+  ASSERT_TRUE(samples.ok());
+  int unreachable = 0;
+  for (const JointSample& s : *samples) {
+    ASSERT_TRUE(s.joints.q.allFinite());
+    if (s.flags & kSampleUnreachable) {
+      ++unreachable;
+      EXPECT_TRUE(s.move >= 1 && s.move <= 3) << s.t;
+    } else if (s.blend < 0 && (s.move == 4 || s.move == 5 || s.move == 0)) {
+      EXPECT_LT(s.deviation, 1e-6) << s.t;
+    }
+  }
+  EXPECT_GT(unreachable, 10);
+}
+
 TEST(PlannerTest, DegenerateInputsAreClearErrors) {
   const MotionOptions options = PaperCell().cell->motion;
   Toolpath one;
@@ -341,13 +386,6 @@ TEST(PlannerTest, DegenerateInputsAreClearErrors) {
   Toolpath same = one;
   same.waypoints.push_back(same.waypoints[0]);
   EXPECT_FALSE(PlanToolpath(PaperCell().context, same, options).ok());
-
-  Toolpath far = one;
-  far.waypoints.push_back(PaperWaypoint(3000, 0, 700, 0, 0, 0, 9));
-  plan = PlanToolpath(PaperCell().context, far, options);
-  ASSERT_FALSE(plan.ok());
-  EXPECT_EQ(plan.status().code(), absl::StatusCode::kFailedPrecondition);
-  EXPECT_NE(plan.status().message().find("line 9"), std::string::npos) << plan.status();
 
   Toolpath nan = one;
   nan.waypoints.push_back(PaperWaypoint(NAN, 0, 700, 0, 0, 0, 5));
