@@ -19,6 +19,12 @@ enum SampleFlag : uint32_t {
   kSampleSingular = 1u << 1,             ///< J was numerically singular (damped solve)
   kSampleUnreachable = 1u << 2,          ///< no IK solution: q held from the previous sample
   kSampleConfigurationChange = 1u << 3,  ///< the IK branch differs from the previous sample
+  // Set by validation (core/validate):
+  kSampleJointLimit = 1u << 4,   ///< a position, velocity, acceleration or jerk limit
+  kSampleSingularity = 1u << 5,  ///< near a named singularity or low manipulability
+  kSampleCollision = 1u << 6,    ///< bodies touch at or right after this sample
+  kSampleClearance = 1u << 7,    ///< bodies closer than the clearance margin
+  kSampleDeviation = 1u << 8,    ///< the tip is outside the cornering tolerance
 };
 
 struct JointSample {

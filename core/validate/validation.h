@@ -1,0 +1,100 @@
+#pragma once
+/// Validation of a planned, sampled trajectory: joint limits (position with a margin,
+/// velocity, acceleration, jerk), singularities (wrist, shoulder, elbow by name, and the
+/// smallest singular value of the Jacobian), reachability, configuration changes, corner
+/// deviations and, given a CollisionWorld, collisions and clearance along the motion with
+/// nothing missed between samples. Violations are results: events with the move, the source
+/// line, the joint or the two bodies, the worst value and its limit.
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "core/motion/sampler.h"
+#include "core/scene/collision_world.h"
+
+namespace cellpath::core {
+
+enum class EventKind {
+  kCollision,            ///< two bodies touch (error)
+  kClearance,            ///< two bodies closer than the clearance margin (warning)
+  kPositionLimit,        ///< beyond a joint's range (error) or inside its margin (warning)
+  kVelocityLimit,        ///< |q̇| above the joint's limit (error)
+  kAccelerationLimit,    ///< |q̈| above the joint's limit (error)
+  kJerkLimit,            ///< |q⃛| above the joint's limit (error)
+  kWristSingularity,     ///< axes 4 and 6 within the threshold of parallel (error)
+  kShoulderSingularity,  ///< wrist centre within the threshold of axis 1 (error)
+  kElbowSingularity,     ///< arm within the threshold of stretched or folded (error)
+  kLowManipulability,    ///< smallest singular value of J below the threshold (error)
+  kUnreachable,          ///< no IK solution within limits (error)
+  kConfigurationChange,  ///< the IK branch changes continuously along a move (warning)
+  kJointJump,            ///< a joint jumps: the branch changes discontinuously (error)
+  kDeviation,            ///< a corner leaves its tolerance (error)
+};
+inline constexpr int kEventKindCount = 14;
+
+/// Stable lower-case name of an event kind ("collision", "velocity_limit", ...).
+const char* EventKindName(EventKind kind);
+
+enum class Severity { kError, kWarning };
+
+struct Event {
+  EventKind kind = EventKind::kCollision;
+  Severity severity = Severity::kError;
+  double t_start = 0, t_end = 0;  ///< [s]
+  int move = 0;         ///< index in the input toolpath of the move's target waypoint
+  int source_line = 0;  ///< its line in the toolpath file (0: unknown)
+  int joint = -1;       ///< 0-based joint index for joint events, −1 otherwise
+  std::string body_a, body_b;  ///< for collision and clearance
+  double value = 0;  ///< worst value (SI: rad, rad/s, m, …; distances for bodies)
+  double limit = 0;  ///< the limit it is compared with (same unit)
+  Vector3 p_a = Vector3::Zero(), p_b = Vector3::Zero();  ///< witness points, world [m]
+  std::string message;  ///< one sentence in the API's units (mm, deg)
+};
+
+struct ValidationOptions {
+  double position_margin = 0;                     ///< [rad] warn this close to a limit
+  double wrist_singularity = 5 * 0.017453292519943295;     ///< [rad]
+  double shoulder_singularity = 0.05;                      ///< [m]
+  double elbow_singularity = 5 * 0.017453292519943295;     ///< [rad]
+  double min_singular_value = 0.01;  ///< of J with angular rows × 1 m (dimensionless)
+  double clearance = 0.005;          ///< [m] clearance margin
+};
+
+struct ValidationSummary {
+  bool pass = true;  ///< no error events
+  double cycle_time = 0;
+  double max_deviation = 0;          ///< tip deviation from the polyline [m]
+  double max_angular_deviation = 0;  ///< tool-axis deviation in blends [rad]
+  /// Smallest distance between checked bodies found (infinity without collision checks or
+  /// when every pair stayed provably beyond the margin) and its bodies.
+  double min_clearance = 0;
+  std::string clearance_body_a, clearance_body_b;
+  /// Worst ratio to each joint's limit: position as the fraction of the half range used
+  /// (|q − mid| / half range; > 1 is outside), velocity, acceleration, jerk.
+  std::array<double, kDof> position_ratio{}, velocity_ratio{}, acceleration_ratio{},
+      jerk_ratio{};
+  std::array<int, kEventKindCount> counts{};
+  int errors = 0, warnings = 0;
+  size_t exact_collision_queries = 0, skipped_by_bound = 0, subdivisions = 0;
+};
+
+struct ValidationReport {
+  std::vector<Event> events;  ///< sorted by start time
+  ValidationSummary summary;
+};
+
+/// Validates `samples` of `plan` (as SampleTrajectory made them) and sets their status
+/// flags. `world` may be null (no collision checks). InvalidArgumentError when the samples
+/// are empty or not sorted in time.
+absl::StatusOr<ValidationReport> ValidateTrajectory(const MotionPlan& plan,
+                                                    std::vector<JointSample>* samples,
+                                                    const CollisionWorld* world,
+                                                    const ValidationOptions& options);
+
+/// The planned joint positions at time t, exactly (blend profile or path IK), following the
+/// branch of `q_near` (a joint state close in time). False when t is in an unreachable stretch.
+bool PlannedJointsAt(const MotionPlan& plan, double t, const Joints& q_near, Joints* q);
+
+}  // namespace cellpath::core

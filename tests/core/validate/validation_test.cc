@@ -1,0 +1,145 @@
+#include "core/validate/validation.h"
+
+#include <gtest/gtest.h>
+#include "tests/core/motion/paper_cell.h"
+
+namespace cellpath::core {
+namespace {
+
+using testing::kDeg;
+using testing::OptionsFor;
+using testing::PaperCell;
+using testing::PaperToolpath;
+using testing::PaperWaypoint;
+
+struct Validated {
+  MotionPlan plan;
+  std::vector<JointSample> samples;
+  ValidationReport report;
+};
+
+Validated PlanAndValidate(const Toolpath& toolpath, const MotionOptions& options,
+                          const ValidationOptions& validation = {}) {
+  Validated v;
+  absl::StatusOr<MotionPlan> plan = PlanToolpath(PaperCell().context, toolpath, options);
+  EXPECT_TRUE(plan.ok()) << plan.status();
+  if (!plan.ok()) return v;
+  v.plan = std::move(*plan);
+  absl::StatusOr<std::vector<JointSample>> samples = SampleTrajectory(v.plan, options.period);
+  EXPECT_TRUE(samples.ok());
+  v.samples = std::move(*samples);
+  absl::StatusOr<ValidationReport> report =
+      ValidateTrajectory(v.plan, &v.samples, nullptr, validation);
+  EXPECT_TRUE(report.ok()) << report.status();
+  if (report.ok()) v.report = std::move(*report);
+  return v;
+}
+
+int Count(const ValidationReport& r, EventKind kind) {
+  return r.summary.counts[static_cast<int>(kind)];
+}
+
+TEST(ValidationTest, PaperTable3PassesJointAndSingularityChecks) {
+  const Toolpath toolpath = PaperToolpath("table3.csv");
+  const Validated v = PlanAndValidate(toolpath, OptionsFor(toolpath));
+  for (const Event& e : v.report.events) ADD_FAILURE() << EventKindName(e.kind) << ": " << e.message;
+  EXPECT_TRUE(v.report.summary.pass);
+  EXPECT_LE(v.report.summary.max_deviation, 0.5e-3);
+  for (int j = 0; j < kDof; ++j) {
+    EXPECT_GT(v.report.summary.velocity_ratio[j], 0.0);
+    EXPECT_LT(v.report.summary.velocity_ratio[j], 1.0);
+  }
+}
+
+TEST(ValidationTest, HighFeedExceedsVelocityLimitAtTheMoveAndLine) {
+  Toolpath toolpath = PaperToolpath("table3.csv");
+  MotionOptions options = OptionsFor(toolpath);
+  options.feed_override = 2.0;  // 2000 mm/s
+  options.path_acceleration = 50;
+  options.path_jerk = 5000;
+  const Validated v = PlanAndValidate(toolpath, options);
+  ASSERT_GT(Count(v.report, EventKind::kVelocityLimit), 0);
+  EXPECT_FALSE(v.report.summary.pass);
+  for (const Event& e : v.report.events) {
+    if (e.kind != EventKind::kVelocityLimit) continue;
+    EXPECT_EQ(e.severity, Severity::kError);
+    EXPECT_GE(e.joint, 0);
+    EXPECT_GT(e.value, e.limit);
+    EXPECT_GE(e.source_line, 8);  // the poses are on lines 8-15 of table3.csv
+    EXPECT_NE(e.message.find("line"), std::string::npos) << e.message;
+    EXPECT_GE(e.t_end, e.t_start);
+  }
+}
+
+TEST(ValidationTest, PathThroughTheWristSingularityIsNamed) {
+  // Tool axis swung so that joint 5 passes through zero: find a pose with q5 ≈ 0 by FK and
+  // cross it.
+  const RobotModel& robot = PaperCell().cell->robot;
+  Joints q;
+  q << 0.1, -1.2, 1.6, 0.0, 0.0, 0.3;
+  const Isometry3 X_mid = robot.ForwardKinematics(q) * PaperCell().context.X_FT;
+  Joints q_a = q, q_b = q;
+  q_a[4] = 15 * kDeg;
+  q_b[4] = -15 * kDeg;
+  Toolpath toolpath;
+  toolpath.source = "wrist.csv";
+  for (const Joints* qq : {&q_a, &q_b}) {
+    const Isometry3 X = robot.ForwardKinematics(*qq) * PaperCell().context.X_FT;
+    Waypoint w;
+    w.p = X_mid.translation() + (X.translation() - X_mid.translation());
+    w.R = X.linear();
+    w.source_line = qq == &q_a ? 3 : 4;
+    toolpath.waypoints.push_back(w);
+  }
+  const Validated v = PlanAndValidate(toolpath, PaperCell().cell->motion);
+  ASSERT_EQ(Count(v.report, EventKind::kWristSingularity), 1);
+  for (const Event& e : v.report.events) {
+    if (e.kind != EventKind::kWristSingularity) continue;
+    EXPECT_EQ(e.source_line, 4);
+    EXPECT_LT(e.value, 1 * kDeg);
+    EXPECT_GT(e.t_end, e.t_start);
+  }
+}
+
+TEST(ValidationTest, UnreachablePoseIsAnErrorEventWithItsLine) {
+  Toolpath toolpath;
+  toolpath.source = "far.csv";
+  toolpath.waypoints = {PaperWaypoint(570, 20, 705, 5, -25, 0, 2),
+                        PaperWaypoint(3000, 20, 705, 5, -25, 0, 3),
+                        PaperWaypoint(590, 40, 705, 5, -25, 0, 4)};
+  const Validated v = PlanAndValidate(toolpath, PaperCell().cell->motion);
+  ASSERT_GT(Count(v.report, EventKind::kUnreachable), 0);
+  EXPECT_FALSE(v.report.summary.pass);
+  bool line3 = false;
+  for (const Event& e : v.report.events) {
+    if (e.kind == EventKind::kUnreachable) line3 = line3 || e.source_line == 3;
+  }
+  EXPECT_TRUE(line3);
+}
+
+TEST(ValidationTest, PositionMarginWarns) {
+  const Toolpath toolpath = PaperToolpath("table3.csv");
+  ValidationOptions options;
+  options.position_margin = 150 * kDeg;  // larger than some joints' distance to a limit
+  const Validated v = PlanAndValidate(toolpath, OptionsFor(toolpath), options);
+  ASSERT_GT(Count(v.report, EventKind::kPositionLimit), 0);
+  for (const Event& e : v.report.events) {
+    if (e.kind == EventKind::kPositionLimit) EXPECT_EQ(e.severity, Severity::kWarning);
+  }
+}
+
+TEST(ValidationTest, UnsortedSamplesAreAnError) {
+  const Toolpath toolpath = PaperToolpath("table1.csv");
+  absl::StatusOr<MotionPlan> plan = PlanToolpath(PaperCell().context, toolpath, OptionsFor(toolpath));
+  ASSERT_TRUE(plan.ok());
+  std::vector<JointSample> samples = *SampleTrajectory(*plan, 0.004);
+  std::swap(samples[3], samples[4]);
+  absl::StatusOr<ValidationReport> r = ValidateTrajectory(*plan, &samples, nullptr, {});
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("samples[4].t"), std::string::npos) << r.status();
+  std::vector<JointSample> none;
+  EXPECT_FALSE(ValidateTrajectory(*plan, &none, nullptr, {}).ok());
+}
+
+}  // namespace
+}  // namespace cellpath::core
