@@ -110,6 +110,79 @@ Matrix3 AlignZTo(const Vector3& axis) {
   return A;
 }
 
+// The <collision> elements of `link` as data. urdfdom keeps them all in collision_array
+// (`collision` is its first element); an element without usable geometry is an error.
+absl::Status CollectCollisions(const urdf::Link& link, const std::string& where,
+                               std::vector<CollisionGeometry>* out) {
+  std::vector<urdf::CollisionSharedPtr> elements = link.collision_array;
+  if (elements.empty() && link.collision != nullptr) elements.push_back(link.collision);
+  for (std::size_t i = 0; i < elements.size(); ++i) {
+    const std::string element =
+        absl::StrCat(where, ": link '", link.name, "' <collision> #", i + 1);
+    const urdf::Collision* collision = elements[i].get();
+    if (collision == nullptr || collision->geometry == nullptr) {
+      return absl::InvalidArgumentError(absl::StrCat(element, " has no geometry"));
+    }
+    CollisionGeometry geometry;
+    geometry.X_LG = ToIsometry(collision->origin);
+    const urdf::Geometry& shape = *collision->geometry;
+    const auto positive = [](double value) { return value > 0 && std::isfinite(value); };
+    switch (shape.type) {
+      case urdf::Geometry::MESH: {
+        const auto& mesh = static_cast<const urdf::Mesh&>(shape);
+        geometry.type = CollisionGeometry::Type::kMesh;
+        geometry.filename = mesh.filename;
+        geometry.scale = Vector3(mesh.scale.x, mesh.scale.y, mesh.scale.z);
+        if (geometry.filename.empty()) {
+          return absl::InvalidArgumentError(absl::StrCat(element, " has an empty mesh filename"));
+        }
+        if (!geometry.scale.allFinite() || (geometry.scale.array() == 0).any()) {
+          return absl::InvalidArgumentError(
+              absl::StrCat(element, " has a mesh scale that is zero or not finite"));
+        }
+        break;
+      }
+      case urdf::Geometry::BOX: {
+        const auto& box = static_cast<const urdf::Box&>(shape);
+        geometry.type = CollisionGeometry::Type::kBox;
+        geometry.size = Vector3(box.dim.x, box.dim.y, box.dim.z);
+        if (!positive(box.dim.x) || !positive(box.dim.y) || !positive(box.dim.z)) {
+          return absl::InvalidArgumentError(
+              absl::StrCat(element, " has a box size that is not > 0: ", box.dim.x, " ", box.dim.y,
+                           " ", box.dim.z, " m"));
+        }
+        break;
+      }
+      case urdf::Geometry::CYLINDER: {
+        const auto& cylinder = static_cast<const urdf::Cylinder&>(shape);
+        geometry.type = CollisionGeometry::Type::kCylinder;
+        geometry.radius = cylinder.radius;
+        geometry.length = cylinder.length;
+        if (!positive(cylinder.radius) || !positive(cylinder.length)) {
+          return absl::InvalidArgumentError(absl::StrCat(
+              element, " has a cylinder radius or length that is not > 0: ", cylinder.radius,
+              " m, ", cylinder.length, " m"));
+        }
+        break;
+      }
+      case urdf::Geometry::SPHERE: {
+        const auto& sphere = static_cast<const urdf::Sphere&>(shape);
+        geometry.type = CollisionGeometry::Type::kSphere;
+        geometry.radius = sphere.radius;
+        if (!positive(sphere.radius)) {
+          return absl::InvalidArgumentError(
+              absl::StrCat(element, " has a sphere radius that is not > 0: ", sphere.radius, " m"));
+        }
+        break;
+      }
+      default:
+        return absl::InvalidArgumentError(absl::StrCat(element, " has an unknown geometry type"));
+    }
+    out->push_back(std::move(geometry));
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace
 
 // Turns a parsed urdfdom model into a RobotModel (a friend, so it can fill the members).
@@ -323,6 +396,10 @@ absl::StatusOr<RobotModel> RobotModelBuilder::Build(const urdf::ModelInterface& 
     attachment.name = link->name;
     attachment.frame = frame;
     attachment.X_FL = X_root_frame[frame + 1].inverse(Eigen::Isometry) * X_root_link[link->name];
+    if (absl::Status status = CollectCollisions(*link, where, &attachment.collisions);
+        !status.ok()) {
+      return status;
+    }
     robot.links_.push_back(std::move(attachment));
   }
   return robot;

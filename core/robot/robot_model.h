@@ -42,13 +42,30 @@ struct ChainJoint {
   JointLimits limits;
 };
 
-/// A link of the URDF tree with the movable frame it is attached to (for collision later).
+/// One URDF `<collision>` element of a link, as data: the geometry is not loaded here (mesh
+/// files are read by the scene module). Visual geometry is not kept.
+struct CollisionGeometry {
+  enum class Type { kMesh, kBox, kCylinder, kSphere };
+  Type type = Type::kMesh;
+  /// kMesh: the file name as written in the URDF (e.g. `package://pkg/meshes/link_1.stl`).
+  std::string filename;
+  Vector3 scale = Vector3::Ones();         ///< kMesh: per-axis `<mesh scale>`
+  Vector3 size = Vector3::Zero();          ///< kBox: full side lengths [m]
+  double radius = 0;                       ///< kCylinder, kSphere [m]
+  double length = 0;                       ///< kCylinder, along its z axis [m]
+  Isometry3 X_LG = Isometry3::Identity();  ///< `<origin>`: the geometry in the link frame
+};
+
+/// A link of the URDF tree with the movable frame it is attached to and its collision
+/// geometry.
 struct LinkAttachment {
   std::string name;
   /// Index of the chain joint whose child frame carries the link: −1 for the base, 0..5
   /// for the frames after joint 1..6.
   int frame = -1;
   Isometry3 X_FL = Isometry3::Identity();  ///< pose of the link in that frame
+  /// The link's `<collision>` elements in URDF order (empty when it has none).
+  std::vector<CollisionGeometry> collisions;
 };
 
 struct RobotModelOptions {
@@ -74,7 +91,9 @@ class RobotModel {
   /// needs `<limit velocity>` > 0. Axes are normalized; a zero axis is an error.
   /// NotFoundError: unreadable file, unknown base or flange link. InvalidArgumentError: XML
   /// or URDF that urdfdom rejects (its messages are included), lower ≥ upper, missing
-  /// velocity, zero axis, ambiguous flange, options.default_* ≤ 0. UnimplementedError:
+  /// velocity, zero axis, ambiguous flange, options.default_* ≤ 0, a `<collision>` with an
+  /// empty mesh filename, a zero or non-finite mesh scale, or a box size, cylinder or sphere
+  /// dimension that is not > 0 (naming the link and the element). UnimplementedError:
   /// prismatic/floating/planar joints in the chain, or not exactly 6 revolute joints.
   static absl::StatusOr<RobotModel> FromUrdfFile(const std::string& path,
                                                  const RobotModelOptions& options = {});

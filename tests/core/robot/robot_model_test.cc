@@ -297,6 +297,134 @@ TEST(RobotModelTest, RejectsMissingVelocityNamingJoint) {
               "joint 'joint_a6' needs a velocity limit");
 }
 
+// The URDF of Kr6Spec() with `<link name="name"/>` replaced by a link holding `body`.
+std::string Kr6WithLinkBody(const std::string& name, const std::string& body) {
+  std::string xml = testing::ToUrdf(testing::Kr6Spec());
+  const std::string empty = "<link name=\"" + name + "\"/>";
+  const std::size_t at = xml.find(empty);
+  EXPECT_NE(at, std::string::npos) << name;
+  if (at == std::string::npos) return xml;
+  xml.replace(at, empty.size(), "<link name=\"" + name + "\">" + body + "</link>");
+  return xml;
+}
+
+const LinkAttachment* FindLink(const RobotModel& robot, const std::string& name) {
+  for (const LinkAttachment& link : robot.links()) {
+    if (link.name == name) return &link;
+  }
+  return nullptr;
+}
+
+TEST(RobotModelTest, KeepsEveryCollisionElementAsData) {
+  const std::string body = R"(
+    <visual><geometry><box size="9 9 9"/></geometry></visual>
+    <collision>
+      <origin xyz="0.1 0.2 0.3" rpy="0 0 1.5707963267948966"/>
+      <geometry><mesh filename="package://pkg/meshes/link_3.stl" scale="0.001 0.002 0.003"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 -0.05" rpy="0.5 0 0"/>
+      <geometry><box size="0.1 0.2 0.3"/></geometry>
+    </collision>
+    <collision>
+      <geometry><cylinder radius="0.04" length="0.25"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="1 2 3"/>
+      <geometry><sphere radius="0.07"/></geometry>
+    </collision>)";
+  auto robot = RobotModel::FromUrdfString(Kr6WithLinkBody("link_3", body), "collision.urdf");
+  ASSERT_TRUE(robot.ok()) << robot.status();
+  const LinkAttachment* link = FindLink(*robot, "link_3");
+  ASSERT_NE(link, nullptr);
+  ASSERT_EQ(link->collisions.size(), 4u);  // the visual box is not kept
+  using Type = CollisionGeometry::Type;
+
+  const CollisionGeometry& mesh = link->collisions[0];
+  EXPECT_EQ(mesh.type, Type::kMesh);
+  EXPECT_EQ(mesh.filename, "package://pkg/meshes/link_3.stl");
+  EXPECT_TRUE(mesh.scale.isApprox(Vector3(0.001, 0.002, 0.003), 1e-15));
+  const Isometry3 X_mesh =
+      TransformFromXyzRpy(Vector3(0.1, 0.2, 0.3), Vector3(0, 0, 1.5707963267948966));
+  EXPECT_LT(PositionError(mesh.X_LG, X_mesh), 1e-15);
+  EXPECT_LT(AngleError(mesh.X_LG, X_mesh), 1e-12);
+
+  const CollisionGeometry& box = link->collisions[1];
+  EXPECT_EQ(box.type, Type::kBox);
+  EXPECT_TRUE(box.filename.empty());
+  EXPECT_TRUE(box.size.isApprox(Vector3(0.1, 0.2, 0.3), 1e-15));
+  const Isometry3 X_box = TransformFromXyzRpy(Vector3(0, 0, -0.05), Vector3(0.5, 0, 0));
+  EXPECT_LT(PositionError(box.X_LG, X_box), 1e-15);
+  EXPECT_LT(AngleError(box.X_LG, X_box), 1e-12);
+
+  const CollisionGeometry& cylinder = link->collisions[2];
+  EXPECT_EQ(cylinder.type, Type::kCylinder);
+  EXPECT_EQ(cylinder.radius, 0.04);
+  EXPECT_EQ(cylinder.length, 0.25);
+  EXPECT_TRUE(cylinder.X_LG.isApprox(Isometry3::Identity(), 1e-15));
+
+  const CollisionGeometry& sphere = link->collisions[3];
+  EXPECT_EQ(sphere.type, Type::kSphere);
+  EXPECT_EQ(sphere.radius, 0.07);
+  EXPECT_LT(PositionError(sphere.X_LG, TransformFromXyzRpy(Vector3(1, 2, 3), Vector3::Zero())),
+            1e-15);
+
+  // A mesh without scale gets 1 1 1; links without <collision> have none.
+  auto plain = RobotModel::FromUrdfString(
+      Kr6WithLinkBody("link_1",
+                      "<collision><geometry><mesh filename=\"m.stl\"/></geometry></collision>"),
+      "plain.urdf");
+  ASSERT_TRUE(plain.ok()) << plain.status();
+  const LinkAttachment* link_1 = FindLink(*plain, "link_1");
+  const LinkAttachment* link_2 = FindLink(*plain, "link_2");
+  ASSERT_TRUE(link_1 != nullptr && link_2 != nullptr);
+  ASSERT_EQ(link_1->collisions.size(), 1u);
+  EXPECT_EQ(link_1->collisions[0].scale, Vector3::Ones());
+  EXPECT_TRUE(link_2->collisions.empty());
+}
+
+TEST(RobotModelTest, RejectsDegenerateCollisionGeometryNamingTheLink) {
+  ExpectError(Kr6WithLinkBody("link_2", R"(<collision><geometry><box size="0.1 0 0.1"/>
+                                          </geometry></collision>)"),
+              absl::StatusCode::kInvalidArgument, "link 'link_2' <collision> #1 has a box size");
+  ExpectError(Kr6WithLinkBody("link_4", R"(<collision><geometry><sphere radius="0.1"/></geometry>
+                                          </collision><collision><geometry>
+                                          <cylinder radius="-1" length="0.2"/></geometry>
+                                          </collision>)"),
+              absl::StatusCode::kInvalidArgument, "link 'link_4' <collision> #2 has a cylinder");
+  ExpectError(Kr6WithLinkBody("link_5", R"(<collision><geometry>
+                                          <mesh filename="m.stl" scale="1 0 1"/></geometry>
+                                          </collision>)"),
+              absl::StatusCode::kInvalidArgument, "link 'link_5' <collision> #1 has a mesh scale");
+}
+
+TEST(RobotModelTest, Irb2400FixtureKeepsCollisionMeshes) {
+  const std::string path = testing::IrbPath();
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "fixture absent: " << path;
+  auto robot = RobotModel::FromUrdfFile(path);
+  ASSERT_TRUE(robot.ok()) << robot.status();
+  const std::string prefix = "package://abb_irb2400_support/meshes/irb2400/collision/";
+  const std::pair<const char*, const char*> expected[] = {
+      {"base_link", "base_link.stl"}, {"link_1", "link_1.stl"}, {"link_2", "link_2_whole.stl"},
+      {"link_3", "link_3.stl"},       {"link_4", "link_4.stl"}, {"link_5", "link_5.stl"},
+      {"link_6", "link_6.stl"},
+  };
+  for (const auto& [name, file] : expected) {
+    SCOPED_TRACE(name);
+    const LinkAttachment* link = FindLink(*robot, name);
+    ASSERT_NE(link, nullptr);
+    ASSERT_EQ(link->collisions.size(), 1u);
+    const CollisionGeometry& geometry = link->collisions[0];
+    EXPECT_EQ(geometry.type, CollisionGeometry::Type::kMesh);
+    EXPECT_EQ(geometry.filename, prefix + file);
+    EXPECT_EQ(geometry.scale, Vector3::Ones());
+    EXPECT_TRUE(geometry.X_LG.isApprox(Isometry3::Identity(), 1e-15));
+  }
+  int with_collision = 0;
+  for (const LinkAttachment& link : robot->links()) with_collision += !link.collisions.empty();
+  EXPECT_EQ(with_collision, 7);  // tool0 and base have none
+}
+
 TEST(RobotModelTest, RejectsZeroAxisAndInvertedLimits) {
   RobotSpec spec = testing::Kr6Spec();
   spec.joints[1].axis = Vector3::Zero();
