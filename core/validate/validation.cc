@@ -19,7 +19,7 @@ const char* const kEventKindNames[kEventKindCount] = {
     "collision",          "clearance",           "position_limit",      "velocity_limit",
     "acceleration_limit", "jerk_limit",          "wrist_singularity",   "shoulder_singularity",
     "elbow_singularity",  "low_manipulability",  "unreachable",         "configuration_change",
-    "joint_jump",         "deviation"};
+    "deviation"};
 
 // Merges per-sample violations into events: one open event per key (kind, joint, pair),
 // extended while consecutive samples violate, keeping the worst value.
@@ -388,7 +388,7 @@ absl::StatusOr<ValidationReport> ValidateTrajectory(const MotionPlan& plan,
         e.severity = Severity::kWarning;
         break;
       case PlanNoteKind::kJointJump:
-        e.kind = EventKind::kJointJump;
+        e.kind = EventKind::kConfigurationChange;
         e.value = note.value;
         break;
       case PlanNoteKind::kToleranceNotMet:

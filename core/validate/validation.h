@@ -28,11 +28,12 @@ enum class EventKind {
   kElbowSingularity,     ///< arm within the threshold of stretched or folded (error)
   kLowManipulability,    ///< smallest singular value of J below the threshold (error)
   kUnreachable,          ///< no IK solution within limits (error)
-  kConfigurationChange,  ///< the IK branch changes continuously along a move (warning)
-  kJointJump,            ///< a joint jumps: the branch changes discontinuously (error)
-  kDeviation,            ///< a corner leaves its tolerance (error)
+  /// The IK branch changes along a move: a warning when continuous (through a singularity,
+  /// which is its own event), an error when a joint jumps (the robot would leave the path).
+  kConfigurationChange,
+  kDeviation,  ///< a corner leaves its tolerance (error)
 };
-inline constexpr int kEventKindCount = 14;
+inline constexpr int kEventKindCount = 13;
 
 /// Stable lower-case name of an event kind ("collision", "velocity_limit", ...).
 const char* EventKindName(EventKind kind);

@@ -55,6 +55,9 @@ TEST(ValidationTest, HighFeedExceedsVelocityLimitAtTheMoveAndLine) {
   Toolpath toolpath = PaperToolpath("table3.csv");
   MotionOptions options = OptionsFor(toolpath);
   options.feed_override = 2.0;  // 2000 mm/s
+  options.angular_feed = 40.0;  // rad/s: let the rotation follow the feed
+  options.angular_acceleration = 2000;
+  options.angular_jerk = 1e6;
   options.path_acceleration = 50;
   options.path_jerk = 5000;
   const Validated v = PlanAndValidate(toolpath, options);
