@@ -1,111 +1,38 @@
-// cellpath: the command-line client. For now it plans in-process (core/); issue 4 turns it
-// into a gRPC client of cellpathd with the same commands and output.
+// cellpath: the command-line client. For now it plans and validates in-process (core/);
+// issue 4 turns it into a gRPC client of cellpathd with the same commands and output.
 //
 //   cellpath plan --cell DIR --toolpath FILE [--out traj.csv] [--feed MM_PER_S]
 //                 [--tolerance MM] [--period S]
+//   cellpath validate --cell DIR --toolpath FILE [--json report.json] [--out traj.csv]
+//                 [--feed MM_PER_S] [--tolerance MM] [--period S]
 //
-// Exit codes: 0 planned (every corner within tolerance), 1 planned with a violation,
-// 2 bad input (one message naming the file, line and field).
+// Exit codes: 0 pass, 1 violations (plan: a corner out of tolerance or an unreachable pose;
+// validate: any error event), 2 bad input (one message naming the file, line and field).
 
-#include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <iostream>
-#include <map>
 #include <numbers>
-#include <optional>
 #include <string>
-#include <vector>
 
-#include "absl/strings/numbers.h"
-#include "absl/strings/str_format.h"
-#include "core/cell/cell.h"
-#include "core/motion/planner.h"
-#include "core/motion/sampler.h"
+#include "client/job.h"
+#include "client/validate_command.h"
 #include "core/motion/summary.h"
-#include "core/toolpath/pose_csv.h"
 
 namespace cellpath::client {
 namespace {
 
 using core::kDof;
 constexpr double kDeg = 180.0 / std::numbers::pi;
-constexpr int kExitViolation = 1, kExitBadInput = 2;
 
 constexpr char kUsage[] =
     "usage: cellpath plan --cell DIR --toolpath FILE [--out traj.csv] [--feed MM_PER_S]\n"
-    "                     [--tolerance MM] [--period S]\n";
+    "                     [--tolerance MM] [--period S]\n"
+    "       cellpath validate --cell DIR --toolpath FILE [--json report.json] [--out traj.csv]\n"
+    "                     [--feed MM_PER_S] [--tolerance MM] [--period S]\n";
 
 int BadInput(const std::string& message) {
   std::cerr << "cellpath: " << message << "\n";
   return kExitBadInput;
-}
-
-struct PlanArgs {
-  std::string cell, toolpath, out;
-  std::optional<double> feed_mm_per_s, tolerance_mm, period_s;
-};
-
-// Parses `--name value` pairs; returns an error message or empty.
-std::string ParsePlanArgs(int argc, char** argv, PlanArgs* args) {
-  std::map<std::string, std::optional<double>*> numbers = {{"--feed", &args->feed_mm_per_s},
-                                                           {"--tolerance", &args->tolerance_mm},
-                                                           {"--period", &args->period_s}};
-  std::map<std::string, std::string*> strings = {
-      {"--cell", &args->cell}, {"--toolpath", &args->toolpath}, {"--out", &args->out}};
-  for (int i = 0; i < argc; ++i) {
-    const std::string flag = argv[i];
-    if (i + 1 >= argc) return absl::StrFormat("%s needs a value", flag);
-    const std::string value = argv[++i];
-    if (auto it = strings.find(flag); it != strings.end()) {
-      *it->second = value;
-    } else if (auto jt = numbers.find(flag); jt != numbers.end()) {
-      double x;
-      if (!absl::SimpleAtod(value, &x) || !std::isfinite(x)) {
-        return absl::StrFormat("%s must be a number, got '%s'", flag, value);
-      }
-      if (!(x > 0)) return absl::StrFormat("%s must be > 0, got %s", flag, value);
-      *jt->second = x;
-    } else {
-      return absl::StrFormat("unknown option '%s'", flag);
-    }
-  }
-  if (args->cell.empty()) return "--cell is required";
-  if (args->toolpath.empty()) return "--toolpath is required";
-  return "";
-}
-
-bool WriteCsv(const std::string& path, const core::MotionPlan& plan,
-              const std::vector<core::JointSample>& samples, std::string* error) {
-  FILE* f = std::fopen(path.c_str(), "w");
-  if (f == nullptr) {
-    *error = absl::StrFormat("cannot write %s", path);
-    return false;
-  }
-  std::fputs("t_s", f);
-  for (const char* suffix : {"_deg", "_deg_per_s", "_deg_per_s2"}) {
-    for (int j = 1; j <= kDof; ++j) std::fprintf(f, ",j%d%s", j, suffix);
-  }
-  std::fputs(
-      ",x_mm,y_mm,z_mm,i,j,k,qw,qx,qy,qz,feed_mm_per_s,deviation_mm,move,line,blend,"
-      "flags\n",
-      f);
-  for (const core::JointSample& s : samples) {
-    std::fprintf(f, "%.6f", s.t);
-    for (const core::Joints* v : {&s.joints.q, &s.joints.v, &s.joints.a}) {
-      for (int j = 0; j < kDof; ++j) std::fprintf(f, ",%.9g", (*v)[j] * kDeg);
-    }
-    const core::Vector3 axis = s.orientation * core::Vector3::UnitZ();
-    const core::PlanWaypoint& target = plan.waypoints[plan.moves[s.move].waypoint];
-    std::fprintf(f, ",%.6f,%.6f,%.6f,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,%.6f,%.6g,%d,%d,%d,%u\n",
-                 s.p.x() * 1e3, s.p.y() * 1e3, s.p.z() * 1e3, axis.x(), axis.y(), axis.z(),
-                 s.orientation.w(), s.orientation.x(), s.orientation.y(), s.orientation.z(),
-                 s.feed * 1e3, s.deviation * 1e3, target.source_index, target.source_line, s.blend,
-                 s.flags);
-  }
-  const bool ok = std::fclose(f) == 0;
-  if (!ok) *error = absl::StrFormat("cannot write %s", path);
-  return ok;
 }
 
 void PrintSummary(const core::MotionPlan& plan, const core::TrajectorySummary& s) {
@@ -138,59 +65,57 @@ void PrintSummary(const core::MotionPlan& plan, const core::TrajectorySummary& s
 }
 
 int Plan(int argc, char** argv) {
-  PlanArgs args;
-  if (std::string error = ParsePlanArgs(argc, argv, &args); !error.empty()) {
+  JobArgs args;
+  if (std::string error = ParseJobArgs(
+          argc, argv, {"--cell", "--toolpath", "--out", "--feed", "--tolerance", "--period"},
+          &args);
+      !error.empty()) {
     std::cerr << kUsage;
     return BadInput(error);
   }
-  absl::StatusOr<core::Cell> cell = core::LoadCell(args.cell);
-  if (!cell.ok()) return BadInput(std::string(cell.status().message()));
-  absl::StatusOr<core::Toolpath> toolpath = core::ReadPoseCsv(args.toolpath);
-  if (!toolpath.ok()) return BadInput(std::string(toolpath.status().message()));
-
-  core::MotionOptions options = cell->motion;
-  if (toolpath->feed) options.feed = *toolpath->feed;
-  if (toolpath->tolerance) options.tolerance = *toolpath->tolerance;
-  if (toolpath->angular_tolerance) options.angular_tolerance = *toolpath->angular_tolerance;
-  if (args.feed_mm_per_s) options.feed_override = *args.feed_mm_per_s * 1e-3;
-  if (args.tolerance_mm) options.tolerance = *args.tolerance_mm * 1e-3;
-  if (args.period_s) options.period = *args.period_s;
-
-  const core::InverseKinematics ik(cell->robot);
-  core::PlanContext context;
-  context.robot = &cell->robot;
-  context.ik = &ik;
-  context.X_FT = cell->tool.X_FT;
-  if (!ik.analytic()) {
-    std::fprintf(stderr, "cellpath: note: numeric IK (%s)\n", ik.numeric_reason().c_str());
-  }
-  absl::StatusOr<core::MotionPlan> plan = core::PlanToolpath(context, *toolpath, options);
-  if (!plan.ok()) return BadInput(std::string(plan.status().message()));
-  absl::StatusOr<std::vector<core::JointSample>> samples =
-      core::SampleTrajectory(*plan, options.period);
-  if (!samples.ok()) return BadInput(std::string(samples.status().message()));
-  const core::TrajectorySummary summary = core::Summarize(*plan, *samples);
-  PrintSummary(*plan, summary);
+  Job job;
+  if (std::string error = RunJob(args, &job); !error.empty()) return BadInput(error);
+  const core::TrajectorySummary summary = core::Summarize(job.plan, job.samples);
+  PrintSummary(job.plan, summary);
   if (!args.out.empty()) {
     std::string error;
-    if (!WriteCsv(args.out, *plan, *samples, &error)) return BadInput(error);
+    if (!WriteTrajectoryCsv(args.out, job, &error)) return BadInput(error);
     std::printf("wrote %s\n", args.out.c_str());
   }
   bool ok = summary.unreachable_samples == 0;
   for (const core::CornerSummary& c : summary.corners) ok = ok && c.within_tolerance;
-  return ok ? 0 : kExitViolation;
+  return ok ? kExitPass : kExitViolation;
+}
+
+int Validate(int argc, char** argv) {
+  JobArgs args;
+  if (std::string error = ParseJobArgs(
+          argc, argv,
+          {"--cell", "--toolpath", "--out", "--json", "--feed", "--tolerance", "--period"}, &args);
+      !error.empty()) {
+    std::cerr << kUsage;
+    return BadInput(error);
+  }
+  Job job;
+  if (std::string error = RunJob(args, &job); !error.empty()) return BadInput(error);
+  std::string error;
+  const int code = RunValidation(args, &job, &error);
+  if (code == kExitBadInput) return BadInput(error);
+  return code;
 }
 
 }  // namespace
 }  // namespace cellpath::client
 
 int main(int argc, char** argv) {
+  using cellpath::client::kUsage;
   if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
-    std::cerr << cellpath::client::kUsage;
+    std::cerr << kUsage;
     return argc < 2 ? 2 : 0;
   }
   const std::string command = argv[1];
   if (command == "plan") return cellpath::client::Plan(argc - 2, argv + 2);
-  std::cerr << cellpath::client::kUsage;
+  if (command == "validate") return cellpath::client::Validate(argc - 2, argv + 2);
+  std::cerr << kUsage;
   return cellpath::client::BadInput("unknown command '" + command + "'");
 }

@@ -16,9 +16,9 @@ namespace {
 constexpr double kDeg = 180.0 / std::numbers::pi;
 
 const char* const kEventKindNames[kEventKindCount] = {
-    "collision",          "clearance",           "position_limit",      "velocity_limit",
-    "acceleration_limit", "jerk_limit",          "wrist_singularity",   "shoulder_singularity",
-    "elbow_singularity",  "low_manipulability",  "unreachable",         "configuration_change",
+    "collision",          "clearance",          "position_limit",    "velocity_limit",
+    "acceleration_limit", "jerk_limit",         "wrist_singularity", "shoulder_singularity",
+    "elbow_singularity",  "low_manipulability", "unreachable",       "configuration_change",
     "deviation"};
 
 // Merges per-sample violations into events: one open event per key (kind, joint, pair),
@@ -148,9 +148,9 @@ class EventBuilder {
             e->value * kDeg, e->limit * kDeg, where);
         break;
       case EventKind::kLowManipulability:
-        e->message = absl::StrFormat(
-            "smallest singular value of the Jacobian %.4f below %.4f at %s", e->value, e->limit,
-            where);
+        e->message =
+            absl::StrFormat("smallest singular value of the Jacobian %.4f below %.4f at %s",
+                            e->value, e->limit, where);
         break;
       case EventKind::kDeviation:
         e->message = absl::StrFormat("tip deviates %.4f mm from the path (tolerance %.4f mm) at %s",
@@ -269,9 +269,9 @@ absl::StatusOr<ValidationReport> ValidateTrajectory(const MotionPlan& plan,
   if (samples.empty()) return absl::InvalidArgumentError("the trajectory has no samples");
   for (size_t i = 1; i < samples.size(); ++i) {
     if (!(samples[i].t > samples[i - 1].t)) {
-      return absl::InvalidArgumentError(absl::StrFormat(
-          "samples[%zu].t must be after samples[%zu].t, got %g s after %g s", i, i - 1,
-          samples[i].t, samples[i - 1].t));
+      return absl::InvalidArgumentError(
+          absl::StrFormat("samples[%zu].t must be after samples[%zu].t, got %g s after %g s", i,
+                          i - 1, samples[i].t, samples[i - 1].t));
     }
   }
   const RobotModel& robot = *plan.context.robot;
@@ -295,9 +295,9 @@ absl::StatusOr<ValidationReport> ValidateTrajectory(const MotionPlan& plan,
         events.Violation(i, EventKind::kPositionLimit, Severity::kError, j, -1, -1, q,
                          q < l.lower ? l.lower : l.upper, q < l.lower);
         s.flags |= kSampleJointLimit;
-      } else if (options.position_margin > 0 &&
-                 (q < l.lower + options.position_margin || q > l.upper - options.position_margin)) {
-        const bool low = q < l.lower + options.position_margin;
+      } else if (const double margin = options.position_margins[j];
+                 margin > 0 && (q < l.lower + margin || q > l.upper - margin)) {
+        const bool low = q < l.lower + margin;
         events.Violation(i, EventKind::kPositionLimit, Severity::kWarning, j, -1, -1, q,
                          low ? l.lower : l.upper, low);
       }
@@ -324,8 +324,7 @@ absl::StatusOr<ValidationReport> ValidateTrajectory(const MotionPlan& plan,
         jerk = std::abs(jj[j]);
       } else if (i + 1 < samples.size() && samples[i + 1].blend < 0 &&
                  samples[i + 1].move == s.move && !(samples[i + 1].flags & kSampleUnreachable)) {
-        jerk = std::abs(samples[i + 1].joints.a[j] - s.joints.a[j]) /
-               (samples[i + 1].t - s.t);
+        jerk = std::abs(samples[i + 1].joints.a[j] - s.joints.a[j]) / (samples[i + 1].t - s.t);
       }
       summary.jerk_ratio[j] = std::max(summary.jerk_ratio[j], jerk / l.jerk);
       if (jerk > l.jerk * (1 + 1e-9)) {
@@ -354,8 +353,8 @@ absl::StatusOr<ValidationReport> ValidateTrajectory(const MotionPlan& plan,
       }
     }
     if (!named && m.sigma_min < options.min_singular_value) {
-      events.Violation(i, EventKind::kLowManipulability, Severity::kError, -1, -1, -1,
-                       m.sigma_min, options.min_singular_value, true);
+      events.Violation(i, EventKind::kLowManipulability, Severity::kError, -1, -1, -1, m.sigma_min,
+                       options.min_singular_value, true);
       named = true;
     }
     if (named) s.flags |= kSampleSingularity;

@@ -44,21 +44,22 @@ struct Event {
   EventKind kind = EventKind::kCollision;
   Severity severity = Severity::kError;
   double t_start = 0, t_end = 0;  ///< [s]
-  int move = 0;         ///< index in the input toolpath of the move's target waypoint
-  int source_line = 0;  ///< its line in the toolpath file (0: unknown)
-  int joint = -1;       ///< 0-based joint index for joint events, −1 otherwise
-  std::string body_a, body_b;  ///< for collision and clearance
-  double value = 0;  ///< worst value (SI: rad, rad/s, m, …; distances for bodies)
-  double limit = 0;  ///< the limit it is compared with (same unit)
+  int move = 0;                   ///< index in the input toolpath of the move's target waypoint
+  int source_line = 0;            ///< its line in the toolpath file (0: unknown)
+  int joint = -1;                 ///< 0-based joint index for joint events, −1 otherwise
+  std::string body_a, body_b;     ///< for collision and clearance
+  double value = 0;               ///< worst value (SI: rad, rad/s, m, …; distances for bodies)
+  double limit = 0;               ///< the limit it is compared with (same unit)
   Vector3 p_a = Vector3::Zero(), p_b = Vector3::Zero();  ///< witness points, world [m]
   std::string message;  ///< one sentence in the API's units (mm, deg)
 };
 
 struct ValidationOptions {
-  double position_margin = 0;                     ///< [rad] warn this close to a limit
-  double wrist_singularity = 5 * 0.017453292519943295;     ///< [rad]
-  double shoulder_singularity = 0.05;                      ///< [m]
-  double elbow_singularity = 5 * 0.017453292519943295;     ///< [rad]
+  /// [rad] per joint: warn this close to a position limit (0: no warning).
+  std::array<double, kDof> position_margins{};
+  double wrist_singularity = 5 * 0.017453292519943295;  ///< [rad]
+  double shoulder_singularity = 0.05;                   ///< [m]
+  double elbow_singularity = 5 * 0.017453292519943295;  ///< [rad]
   double min_singular_value = 0.01;  ///< of J with angular rows × 1 m (dimensionless)
   double clearance = 0.005;          ///< [m] clearance margin
 };
@@ -74,8 +75,7 @@ struct ValidationSummary {
   std::string clearance_body_a, clearance_body_b;
   /// Worst ratio to each joint's limit: position as the fraction of the half range used
   /// (|q − mid| / half range; > 1 is outside), velocity, acceleration, jerk.
-  std::array<double, kDof> position_ratio{}, velocity_ratio{}, acceleration_ratio{},
-      jerk_ratio{};
+  std::array<double, kDof> position_ratio{}, velocity_ratio{}, acceleration_ratio{}, jerk_ratio{};
   std::array<int, kEventKindCount> counts{};
   int errors = 0, warnings = 0;
   size_t exact_collision_queries = 0, skipped_by_bound = 0, subdivisions = 0;

@@ -109,3 +109,38 @@ TEST(CliTest, BadInputIsOneMessageAndExitTwo) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(CliTest, ValidateTable3PassesAndWritesJson) {
+  const std::string json = (std::filesystem::temp_directory_path() / "cellpath_t3.json").string();
+  const Result r = RunCli("validate --cell " + kCell + " --toolpath " + kToolpaths +
+                          "table3.csv --json " + json);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("verdict           PASS"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("min clearance"), std::string::npos) << r.output;
+  std::ifstream f(json);
+  std::stringstream text;
+  text << f.rdbuf();
+  EXPECT_NE(text.str().find("\"verdict\": \"pass\""), std::string::npos) << text.str();
+  EXPECT_NE(text.str().find("\"min_clearance_mm\""), std::string::npos);
+}
+
+TEST(CliTest, ValidateTooFastIsAViolation) {
+  const Result r =
+      RunCli("validate --cell " + kCell + " --toolpath " + kToolpaths + "table3.csv --feed 3000");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("verdict           FAIL"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("error"), std::string::npos);
+}
+
+TEST(CliTest, ValidateBadInputExitsTwo) {
+  const Result r = RunCli("validate --cell " + kCell + " --toolpath /nonexistent.csv");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  const Result s = RunCli("validate --cell " + kCell + " --toolpath " + kToolpaths +
+                          "table3.csv --json /nonexistent/dir/r.json");
+  EXPECT_EQ(s.exit_code, 2) << s.output;
+  EXPECT_NE(s.output.find("cannot write"), std::string::npos) << s.output;
+}
+
+}  // namespace

@@ -42,7 +42,8 @@ int Count(const ValidationReport& r, EventKind kind) {
 TEST(ValidationTest, PaperTable3PassesJointAndSingularityChecks) {
   const Toolpath toolpath = PaperToolpath("table3.csv");
   const Validated v = PlanAndValidate(toolpath, OptionsFor(toolpath));
-  for (const Event& e : v.report.events) ADD_FAILURE() << EventKindName(e.kind) << ": " << e.message;
+  for (const Event& e : v.report.events)
+    ADD_FAILURE() << EventKindName(e.kind) << ": " << e.message;
   EXPECT_TRUE(v.report.summary.pass);
   EXPECT_LE(v.report.summary.max_deviation, 0.5e-3);
   for (int j = 0; j < kDof; ++j) {
@@ -123,7 +124,7 @@ TEST(ValidationTest, UnreachablePoseIsAnErrorEventWithItsLine) {
 TEST(ValidationTest, PositionMarginWarns) {
   const Toolpath toolpath = PaperToolpath("table3.csv");
   ValidationOptions options;
-  options.position_margin = 150 * kDeg;  // larger than some joints' distance to a limit
+  options.position_margins.fill(150 * kDeg);  // larger than some joints' distance to a limit
   const Validated v = PlanAndValidate(toolpath, OptionsFor(toolpath), options);
   ASSERT_GT(Count(v.report, EventKind::kPositionLimit), 0);
   for (const Event& e : v.report.events) {
@@ -133,7 +134,8 @@ TEST(ValidationTest, PositionMarginWarns) {
 
 TEST(ValidationTest, UnsortedSamplesAreAnError) {
   const Toolpath toolpath = PaperToolpath("table1.csv");
-  absl::StatusOr<MotionPlan> plan = PlanToolpath(PaperCell().context, toolpath, OptionsFor(toolpath));
+  absl::StatusOr<MotionPlan> plan =
+      PlanToolpath(PaperCell().context, toolpath, OptionsFor(toolpath));
   ASSERT_TRUE(plan.ok());
   std::vector<JointSample> samples = *SampleTrajectory(*plan, 0.004);
   std::swap(samples[3], samples[4]);
