@@ -3,6 +3,10 @@
 /// PLY, COLLADA with node transforms and its <unit> applied), or made as primitives (URDF
 /// box, cylinder, sphere). Always in metres, in the frame of the file's root (COLLADA: after
 /// its node matrices).
+///
+/// COLLADA <up_axis> is not applied: like rviz and MoveIt (the URDF convention), a mesh is used
+/// in its file frame with its node matrices and its unit. (assimp 5.2 would turn Z_UP and X_UP
+/// files to Y_UP; that turn is switched off. Y_UP files were never turned.)
 
 #include <array>
 #include <string>
@@ -14,9 +18,9 @@
 namespace cellpath::core {
 
 struct TriangleMesh {
-  std::vector<Vector3> vertices;               ///< [m]
-  std::vector<std::array<int, 3>> triangles;   ///< indices into vertices
-  std::string source;                          ///< file name or primitive description
+  std::vector<Vector3> vertices;              ///< [m]
+  std::vector<std::array<int, 3>> triangles;  ///< indices into vertices
+  std::string source;                         ///< file name or primitive description
 
   /// Axis-aligned bounds of the vertices (min, max) [m]; both zero for an empty mesh.
   std::array<Vector3, 2> Bounds() const;
@@ -37,11 +41,27 @@ struct MeshLoadOptions {
 /// Loads a mesh file. Errors (InvalidArgumentError / NotFoundError) name the file: missing,
 /// empty, truncated or corrupt, no triangles, non-finite vertices, unsupported format.
 /// Cameras, lights, points and lines in the file are ignored.
+///
+/// The format comes from the extension (case-insensitive): .stl (ASCII or binary; binary when
+/// the size is exactly 84 + 50 · facet count, whatever the header says), .obj, .ply, .dae.
+/// Identical vertices are welded (per mesh of the file, with normals, UVs and colours dropped),
+/// polygons triangulated, and triangles that name one vertex twice dropped; the winding of the
+/// file is kept (and restored where a node matrix or `options.scale` mirrors). A mesh that
+/// several COLLADA nodes instance appears once per instance.
+/// @returns the mesh with `source` = the file name (no directory); NotFoundError if the file
+///          does not exist; InvalidArgumentError, "<file name>: <reason>", for the rest,
+///          including options.unit not finite and > 0 or a zero or non-finite options.scale.
 absl::StatusOr<TriangleMesh> LoadMesh(const std::string& path, const MeshLoadOptions& options = {});
 
 /// Closed primitives centred at the origin, as URDF defines them: a box of full side
 /// lengths, a cylinder of radius and length along z, a sphere. `segments` sets the
 /// tessellation of round surfaces.
+///
+/// Triangles wind counter-clockwise seen from outside (outward normals); every edge is shared
+/// by exactly two triangles. Vertices lie on the true surface, so round shapes are inscribed.
+/// Sizes in [m], finite and > 0 (asserted: the caller validates input). The cylinder has
+/// `segments` sides (at least 3); the sphere `segments` meridians (at least 3) and
+/// max(segments / 2, 2) bands between its poles.
 TriangleMesh MakeBox(const Vector3& size);
 TriangleMesh MakeCylinder(double radius, double length, int segments = 32);
 TriangleMesh MakeSphere(double radius, int segments = 24);
