@@ -8,6 +8,7 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_format.h"
 #include "core/toolpath/pose_csv.h"
+#include "core/validate/feed_adaptation.h"
 
 namespace cellpath::client {
 namespace {
@@ -31,6 +32,10 @@ std::string ParseJobArgs(int argc, char** argv, const std::vector<std::string>& 
     bool known = false;
     for (const std::string& a : allowed) known = known || a == flag;
     if (!known) return absl::StrFormat("unknown option '%s'", flag);
+    if (flag == "--adapt-feed") {
+      args->adapt_feed = true;
+      continue;
+    }
     if (i + 1 >= argc) return absl::StrFormat("%s needs a value", flag);
     const std::string value = argv[++i];
     if (auto it = strings.find(flag); it != strings.end()) {
@@ -74,6 +79,15 @@ std::string RunJob(const JobArgs& args, Job* job) {
   job->context.X_FT = job->cell->tool.X_FT;
   if (!job->ik->analytic()) {
     std::fprintf(stderr, "cellpath: note: numeric IK (%s)\n", job->ik->numeric_reason().c_str());
+  }
+  if (args.adapt_feed) options.adapt_feed = true;
+  if (options.adapt_feed) {
+    absl::StatusOr<core::AdaptedTrajectory> adapted =
+        core::PlanWithFeedAdaptation(job->context, job->toolpath, options);
+    if (!adapted.ok()) return std::string(adapted.status().message());
+    job->plan = std::move(adapted->plan);
+    job->samples = std::move(adapted->samples);
+    return "";
   }
   absl::StatusOr<core::MotionPlan> plan = core::PlanToolpath(job->context, job->toolpath, options);
   if (!plan.ok()) return std::string(plan.status().message());

@@ -18,6 +18,7 @@ inline constexpr int kExitPass = 0, kExitViolation = 1, kExitBadInput = 2;
 struct JobArgs {
   std::string cell, toolpath, out, json;
   std::optional<double> feed_mm_per_s, tolerance_mm, period_s;
+  bool adapt_feed = false;  ///< --adapt-feed
 };
 
 /// Parses `--name value` pairs; `allowed` lists the flags the command takes. Returns an

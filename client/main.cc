@@ -4,7 +4,7 @@
 //   cellpath plan --cell DIR --toolpath FILE [--out traj.csv] [--feed MM_PER_S]
 //                 [--tolerance MM] [--period S]
 //   cellpath validate --cell DIR --toolpath FILE [--json report.json] [--out traj.csv]
-//                 [--feed MM_PER_S] [--tolerance MM] [--period S]
+//                 [--feed MM_PER_S] [--tolerance MM] [--period S] [--adapt-feed]
 //
 // Exit codes: 0 pass, 1 violations (plan: a corner out of tolerance or an unreachable pose;
 // validate: any error event), 2 bad input (one message naming the file, line and field).
@@ -28,7 +28,7 @@ constexpr char kUsage[] =
     "usage: cellpath plan --cell DIR --toolpath FILE [--out traj.csv] [--feed MM_PER_S]\n"
     "                     [--tolerance MM] [--period S]\n"
     "       cellpath validate --cell DIR --toolpath FILE [--json report.json] [--out traj.csv]\n"
-    "                     [--feed MM_PER_S] [--tolerance MM] [--period S]\n";
+    "                     [--feed MM_PER_S] [--tolerance MM] [--period S] [--adapt-feed]\n";
 
 int BadInput(const std::string& message) {
   std::cerr << "cellpath: " << message << "\n";
@@ -89,9 +89,10 @@ int Plan(int argc, char** argv) {
 
 int Validate(int argc, char** argv) {
   JobArgs args;
-  if (std::string error = ParseJobArgs(
-          argc, argv,
-          {"--cell", "--toolpath", "--out", "--json", "--feed", "--tolerance", "--period"}, &args);
+  if (std::string error = ParseJobArgs(argc, argv,
+                                       {"--cell", "--toolpath", "--out", "--json", "--feed",
+                                        "--tolerance", "--period", "--adapt-feed"},
+                                       &args);
       !error.empty()) {
     std::cerr << kUsage;
     return BadInput(error);

@@ -26,6 +26,10 @@ struct MotionOptions {
   /// ramp obeys both these and the path limits).
   double angular_acceleration = 25.132741228718345;  // 1440 deg/s²
   double angular_jerk = 251.32741228718345;          // 14400 deg/s³
+  /// Feed adaptation (off by default): where the joint velocity or acceleration limits
+  /// would be exceeded, lower the feed of those moves until they hold (see
+  /// core/validate/feed_adaptation.h); each slow-down is reported.
+  bool adapt_feed = false;
   /// Controller period [s] of the sampled trajectory.
   double period = 0.004;
 };

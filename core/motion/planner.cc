@@ -165,8 +165,8 @@ class Planner {
       Waypoint from = *sources_[k], to = target;
       from.p = plan_.waypoints[k].p, from.R = plan_.waypoints[k].R;
       to.p = plan_.waypoints[k + 1].p, to.R = plan_.waypoints[k + 1].R;
-      absl::StatusOr<LinearMove> move =
-          MakeLinearMove(from, to, static_cast<int>(k + 1), feed, o.angular_feed);
+      absl::StatusOr<LinearMove> move = MakeLinearMove(
+          from, to, static_cast<int>(k + 1), feed, target.angular_feed.value_or(o.angular_feed));
       if (!move.ok()) {
         return absl::Status(move.status().code(),
                             absl::StrCat(toolpath.source, ": ", move.status().message()));

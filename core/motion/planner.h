@@ -69,6 +69,7 @@ enum class PlanNoteKind {
   kConfigurationChange,  ///< the IK branch changes along a move (continuously)
   kJointJump,            ///< a joint jumps along a move (a discontinuous branch change)
   kToleranceNotMet,      ///< a corner could not be blended within tolerance
+  kFeedReduced,          ///< feed adaptation lowered a move's feed (value: the feed reached)
 };
 
 /// Something the planner found that the user must know. Violations are results, not

@@ -21,6 +21,9 @@ struct Waypoint {
   /// Feed of the move that arrives at this waypoint [m/s]; unset: the toolpath or cell
   /// default. Ignored on the first waypoint.
   std::optional<double> feed;
+  /// Angular feed of that move [rad/s] (the tool's rotation speed cap, used where the
+  /// rotation sets the duration); unset: MotionOptions::angular_feed.
+  std::optional<double> angular_feed;
   int source_line = 0;  ///< 1-based line in the source file (0: not from a file)
 };
 

@@ -19,7 +19,8 @@ const char* const kEventKindNames[kEventKindCount] = {
     "collision",          "clearance",          "position_limit",    "velocity_limit",
     "acceleration_limit", "jerk_limit",         "wrist_singularity", "shoulder_singularity",
     "elbow_singularity",  "low_manipulability", "unreachable",       "configuration_change",
-    "deviation"};
+    "deviation",          "feed_reduced"};
+static_assert(sizeof(kEventKindNames) / sizeof(kEventKindNames[0]) == kEventKindCount);
 
 // Merges per-sample violations into events: one open event per key (kind, joint, pair),
 // extended while consecutive samples violate, keeping the worst value.
@@ -394,6 +395,11 @@ absl::StatusOr<ValidationReport> ValidateTrajectory(const MotionPlan& plan,
         e.kind = EventKind::kDeviation;
         e.value = note.value;
         e.limit = plan.options.tolerance;
+        break;
+      case PlanNoteKind::kFeedReduced:
+        e.kind = EventKind::kFeedReduced;
+        e.severity = Severity::kWarning;
+        e.value = note.value;
         break;
       case PlanNoteKind::kDroppedPose:
         continue;

@@ -31,9 +31,10 @@ enum class EventKind {
   /// The IK branch changes along a move: a warning when continuous (through a singularity,
   /// which is its own event), an error when a joint jumps (the robot would leave the path).
   kConfigurationChange,
-  kDeviation,  ///< a corner leaves its tolerance (error)
+  kDeviation,    ///< a corner leaves its tolerance (error)
+  kFeedReduced,  ///< feed adaptation slowed a move down to hold the joint limits (warning)
 };
-inline constexpr int kEventKindCount = 13;
+inline constexpr int kEventKindCount = 14;
 
 /// Stable lower-case name of an event kind ("collision", "velocity_limit", ...).
 const char* EventKindName(EventKind kind);

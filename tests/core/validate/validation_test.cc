@@ -1,5 +1,7 @@
 #include "core/validate/validation.h"
 
+#include "core/validate/feed_adaptation.h"
+
 #include <gtest/gtest.h>
 #include "tests/core/motion/paper_cell.h"
 
@@ -144,6 +146,54 @@ TEST(ValidationTest, UnsortedSamplesAreAnError) {
   EXPECT_NE(r.status().message().find("samples[4].t"), std::string::npos) << r.status();
   std::vector<JointSample> none;
   EXPECT_FALSE(ValidateTrajectory(*plan, &none, nullptr, {}).ok());
+}
+
+}  // namespace
+}  // namespace cellpath::core
+
+namespace cellpath::core {
+namespace {
+
+TEST(FeedAdaptationTest, SlowsDownWhereLimitsWouldBreakAndReportsIt) {
+  Toolpath toolpath = PaperToolpath("table3.csv");
+  MotionOptions options = OptionsFor(toolpath);
+  options.feed_override = 3.0;  // far beyond what the joints can follow in the corners
+  const Validated fast = PlanAndValidate(toolpath, options);
+  ASSERT_FALSE(fast.report.summary.pass);
+
+  absl::StatusOr<AdaptedTrajectory> adapted =
+      PlanWithFeedAdaptation(PaperCell().context, toolpath, options);
+  ASSERT_TRUE(adapted.ok()) << adapted.status();
+  EXPECT_GT(adapted->iterations, 1);
+  absl::StatusOr<ValidationReport> report =
+      ValidateTrajectory(adapted->plan, &adapted->samples, nullptr, {});
+  ASSERT_TRUE(report.ok());
+  for (const Event& e : report->events) {
+    if (e.severity == Severity::kError) ADD_FAILURE() << e.message;
+  }
+  EXPECT_TRUE(report->summary.pass);
+  EXPECT_GT(report->summary.counts[static_cast<int>(EventKind::kFeedReduced)], 0);
+  for (int j = 0; j < kDof; ++j) {
+    EXPECT_LE(report->summary.velocity_ratio[j], 1.0);
+    EXPECT_LE(report->summary.acceleration_ratio[j], 1.0);
+  }
+  // The geometry is untouched: corners still within tolerance, straight sections exact.
+  EXPECT_LE(report->summary.max_deviation, options.tolerance);
+  for (const Event& e : report->events) {
+    if (e.kind != EventKind::kFeedReduced) continue;
+    EXPECT_EQ(e.severity, Severity::kWarning);
+    EXPECT_GT(e.source_line, 0);
+    EXPECT_LT(e.value, 3.0);
+  }
+}
+
+TEST(FeedAdaptationTest, LeavesAFeasibleProgramAlone) {
+  const Toolpath toolpath = PaperToolpath("table3.csv");
+  absl::StatusOr<AdaptedTrajectory> adapted =
+      PlanWithFeedAdaptation(PaperCell().context, toolpath, OptionsFor(toolpath));
+  ASSERT_TRUE(adapted.ok());
+  EXPECT_EQ(adapted->iterations, 1);
+  for (const PlanNote& n : adapted->plan.notes) EXPECT_NE(n.kind, PlanNoteKind::kFeedReduced);
 }
 
 }  // namespace

@@ -1,0 +1,102 @@
+#include "core/validate/feed_adaptation.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "absl/strings/str_format.h"
+
+namespace cellpath::core {
+
+absl::StatusOr<AdaptedTrajectory> PlanWithFeedAdaptation(const PlanContext& context,
+                                                         const Toolpath& toolpath,
+                                                         const MotionOptions& options,
+                                                         int max_iterations) {
+  // Work on explicit per-waypoint feeds so single moves can be slowed.
+  Toolpath adapted = toolpath;
+  MotionOptions o = options;
+  for (Waypoint& w : adapted.waypoints) {
+    if (o.feed_override) {
+      w.feed = *o.feed_override;
+    } else if (!w.feed) {
+      w.feed = toolpath.feed.value_or(o.feed);
+    }
+    if (!w.angular_feed) w.angular_feed = o.angular_feed;
+  }
+  o.feed_override.reset();
+  const auto& joints = context.robot->joints();
+  std::vector<double> original(adapted.waypoints.size());
+  for (size_t i = 0; i < original.size(); ++i) original[i] = *adapted.waypoints[i].feed;
+
+  AdaptedTrajectory result;
+  std::vector<double> first_speed;  // tip speed of each move in the first plan [m/s]
+  for (int iteration = 1;; ++iteration) {
+    absl::StatusOr<MotionPlan> plan = PlanToolpath(context, adapted, o);
+    if (!plan.ok()) return plan.status();
+    absl::StatusOr<std::vector<JointSample>> samples = SampleTrajectory(*plan, o.period);
+    if (!samples.ok()) return samples.status();
+    result.plan = std::move(*plan);
+    result.samples = std::move(*samples);
+    result.iterations = iteration;
+    if (iteration == 1) {
+      for (const LinearMove& m : result.plan.moves) first_speed.push_back(m.length / m.duration);
+    }
+    // Worst ratio to the limits per move (a blend sample counts for both of its moves).
+    // Velocity scales with the feed, acceleration with its square, jerk with its cube.
+    std::vector<double> ratio(result.plan.moves.size(), 0.0);
+    const std::vector<JointSample>& all = result.samples;
+    for (size_t i = 0; i < all.size(); ++i) {
+      const JointSample& s = all[i];
+      if (s.flags & kSampleUnreachable) continue;
+      Joints jerk = Joints::Zero();
+      if (s.blend >= 0) {
+        const CornerBlend& b = result.plan.blends[s.blend];
+        Joints q, v, a;
+        b.profile.Evaluate(s.t - b.t_start(), &q, &v, &a, &jerk);
+      } else if (i + 1 < all.size() && all[i + 1].blend < 0 && all[i + 1].move == s.move) {
+        jerk = (all[i + 1].joints.a - s.joints.a) / (all[i + 1].t - s.t);
+      }
+      double r = 0;
+      for (int j = 0; j < kDof; ++j) {
+        const JointLimits& l = joints[j].limits;
+        r = std::max(r, std::abs(s.joints.v[j]) / l.velocity);
+        r = std::max(r, std::sqrt(std::abs(s.joints.a[j]) / l.acceleration));
+        r = std::max(r, std::cbrt(std::abs(jerk[j]) / l.jerk));
+      }
+      ratio[s.move] = std::max(ratio[s.move], r);
+      if (s.blend >= 0) {
+        const int corner = result.plan.blends[s.blend].waypoint;  // between moves corner−1, corner
+        const int other = s.move == corner ? corner - 1 : corner;
+        ratio[other] = std::max(ratio[other], r);
+      }
+    }
+    bool changed = false;
+    for (size_t k = 0; k < ratio.size(); ++k) {
+      if (ratio[k] <= 1.0) continue;
+      // Slow the whole move: tip feed and angular feed together (either may set its time).
+      Waypoint& target = adapted.waypoints[result.plan.waypoints[k + 1].source_index];
+      *target.feed = *target.feed / ratio[k] * 0.98;
+      *target.angular_feed = *target.angular_feed / ratio[k] * 0.98;
+      changed = true;
+    }
+    if (!changed || iteration >= max_iterations) break;
+  }
+  // Report every move that was slowed, with the tip feed reached.
+  for (size_t k = 0; k < result.plan.moves.size(); ++k) {
+    const PlanWaypoint& w = result.plan.waypoints[k + 1];
+    const LinearMove& m = result.plan.moves[k];
+    const double before = first_speed[k];
+    const double after = m.length / m.duration;
+    if (m.feed < original[w.source_index] * (1 - 1e-12)) {
+      result.plan.notes.push_back(
+          {PlanNoteKind::kFeedReduced, w.source_index, w.source_line, static_cast<int>(k), after,
+           absl::StrFormat("move %d%s slowed from %.1f to %.1f mm/s tip feed to hold the joint "
+                           "limits",
+                           w.source_index,
+                           w.source_line > 0 ? absl::StrFormat(" (line %d)", w.source_line) : "",
+                           before * 1e3, after * 1e3)});
+    }
+  }
+  return result;
+}
+
+}  // namespace cellpath::core

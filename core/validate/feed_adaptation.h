@@ -1,0 +1,32 @@
+#pragma once
+/// Feed adaptation: where the paper's profile would exceed a joint's velocity or
+/// acceleration (or jerk) limit, lower the feed of the moves concerned (a time scaling along the
+/// path: the geometry, the corners' tolerance and the tool's path stay; only the speed
+/// changes) and plan again, until every sample holds the limits. Each slow-down is a
+/// kFeedReduced note on the plan (a warning event after validation) with the feed reached.
+
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "core/motion/planner.h"
+#include "core/motion/sampler.h"
+
+namespace cellpath::core {
+
+struct AdaptedTrajectory {
+  MotionPlan plan;
+  std::vector<JointSample> samples;
+  int iterations = 0;  ///< plans made
+};
+
+/// Plans, samples at options.period, and lowers feeds where joint velocity or acceleration
+/// limits are exceeded (by the worst ratio: square root for accelerations, cube root for
+/// jerks), up to `max_iterations` plans; a move's tip feed and angular feed are lowered
+/// together. What is still over after the last plan stays a violation that validation
+/// reports. Errors as PlanToolpath and SampleTrajectory.
+absl::StatusOr<AdaptedTrajectory> PlanWithFeedAdaptation(const PlanContext& context,
+                                                         const Toolpath& toolpath,
+                                                         const MotionOptions& options,
+                                                         int max_iterations = 12);
+
+}  // namespace cellpath::core
