@@ -24,6 +24,7 @@ if(CELLPATH_ENABLE_SANITIZERS)
 endif()
 
 add_subdirectory(core)
+add_subdirectory(tools)
 if(CELLPATH_BUILD_CLI)
   add_subdirectory(client)
 endif()
