@@ -3,6 +3,7 @@
 //
 //   build/bench/motion_bench --benchmark_counters_tabular=true
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <numbers>
@@ -89,6 +90,12 @@ void Run(benchmark::State& state, const Toolpath& toolpath) {
   }
   state.counters["samples"] = static_cast<double>(out.size());
   state.counters["blends"] = static_cast<double>(blends);
+  // Memory: what the caller keeps (samples) and what the plan holds, per item.
+  state.counters["sample_bytes"] = static_cast<double>(sizeof(JointSample));
+  state.counters["plan_bytes_per_move"] =
+      static_cast<double>(sizeof(LinearMove) + sizeof(PlanWaypoint) +
+                          sizeof(CornerBlend) * static_cast<double>(blends) /
+                              std::max<size_t>(1, toolpath.waypoints.size()));
   state.counters["shrink_steps"] = static_cast<double>(shrinks);
   state.counters["samples_per_s"] =
       benchmark::Counter(static_cast<double>(samples), benchmark::Counter::kIsRate);
