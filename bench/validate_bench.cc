@@ -1,0 +1,97 @@
+// Whole-path validation on the paper cell (realistic link meshes, the spindle, the workpiece
+// and the vise): joint limits, singularities, collisions and clearance along the motion with
+// nothing missed between samples. Reports trajectory states per second (one core).
+//
+//   build/bench/validate_bench --benchmark_counters_tabular=true
+
+#include <memory>
+#include <string>
+
+#include <benchmark/benchmark.h>
+#include "core/cell/cell.h"
+#include "core/motion/planner.h"
+#include "core/motion/sampler.h"
+#include "core/scene/collision_world.h"
+#include "core/toolpath/pose_csv.h"
+#include "core/validate/validation.h"
+
+namespace cellpath::core {
+namespace {
+
+struct Fixture {
+  std::unique_ptr<Cell> cell;
+  std::unique_ptr<InverseKinematics> ik;
+  std::unique_ptr<CollisionWorld> world;
+  PlanContext context;
+  std::string error;
+  Fixture() {
+    absl::StatusOr<Cell> c = LoadCell(std::string(CELLPATH_SOURCE_DIR) + "/cells/paper");
+    if (!c.ok()) {
+      error = std::string(c.status().message());
+      return;
+    }
+    cell = std::make_unique<Cell>(std::move(*c));
+    ik = std::make_unique<InverseKinematics>(cell->robot);
+    context.robot = &cell->robot;
+    context.ik = ik.get();
+    context.X_FT = cell->tool.X_FT;
+    absl::StatusOr<SceneDescription> scene = BuildScene(*cell);
+    if (!scene.ok()) {
+      error = std::string(scene.status().message());
+      return;
+    }
+    absl::StatusOr<std::unique_ptr<CollisionWorld>> w = CollisionWorld::Create(cell->robot, *scene);
+    if (!w.ok()) {
+      error = std::string(w.status().message());
+      return;
+    }
+    world = std::move(*w);
+  }
+};
+
+const Fixture& GetFixture() {
+  static const Fixture* f = new Fixture;
+  return *f;
+}
+
+// Table 3 lowered by `drop_mm` toward the workpiece (the paper's path runs about 5 mm above
+// the stock; lowered 3 mm the cutter tip passes within 2 mm of it).
+void BM_ValidateTable3(benchmark::State& state) {
+  const Fixture& f = GetFixture();
+  if (!f.world) return state.SkipWithError(f.error.c_str());
+  absl::StatusOr<Toolpath> t =
+      ReadPoseCsv(std::string(CELLPATH_SOURCE_DIR) + "/cells/paper/toolpaths/table3.csv");
+  if (!t.ok()) return state.SkipWithError("table3.csv did not load");
+  for (Waypoint& w : t->waypoints) w.p.z() -= state.range(0) * 1e-3;
+  MotionOptions options = f.cell->motion;
+  options.tolerance = t->tolerance.value_or(options.tolerance);
+  options.feed = t->feed.value_or(options.feed);
+  absl::StatusOr<MotionPlan> plan = PlanToolpath(f.context, *t, options);
+  if (!plan.ok()) return state.SkipWithError("plan failed");
+  const std::vector<JointSample> samples = *SampleTrajectory(*plan, options.period);
+  ValidationOptions v;
+  v.clearance = f.cell->validation.clearance;
+  size_t states = 0;
+  double min_clearance = 0;
+  size_t exact = 0, skipped = 0;
+  for (auto _ : state) {
+    std::vector<JointSample> copy = samples;
+    absl::StatusOr<ValidationReport> report = ValidateTrajectory(*plan, &copy, f.world.get(), v);
+    if (!report.ok()) return state.SkipWithError("validation failed");
+    states += copy.size();
+    min_clearance = report->summary.min_clearance;
+    exact = report->summary.exact_collision_queries;
+    skipped = report->summary.skipped_by_bound;
+  }
+  state.counters["states"] = static_cast<double>(samples.size());
+  state.counters["min_clearance_mm"] = min_clearance * 1e3;
+  state.counters["exact_queries"] = static_cast<double>(exact);
+  state.counters["skipped_by_bound"] = static_cast<double>(skipped);
+  state.counters["states_per_s"] =
+      benchmark::Counter(static_cast<double>(states), benchmark::Counter::kIsRate);
+  state.counters["collision_model_bytes"] = static_cast<double>(f.world->memory_bytes());
+}
+BENCHMARK(BM_ValidateTable3)->Arg(0)->Arg(3)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace cellpath::core
