@@ -19,16 +19,19 @@ robot:
   placement:
     xyz_mm: [0, 0, 0]
     rpy_deg: [0, 0, 0]
-  # Limits the URDF lacks. Velocities and positions come from the URDF (KUKA data sheet);
-  # these are conservative machining values for the KR AGILUS (about 0.25 s from rest to
-  # full speed on A1-A3, jerk ramps of about 0.1 s).
+  # Limits the URDF lacks. Velocities and positions come from the URDF (KUKA data sheet).
+  # Accelerations and jerks are estimates, not KUKA data (KUKA does not publish them): about
+  # 0.1 s from rest to the rated speed of each axis (acceleration = velocity / 0.1 s) and jerk
+  # ramps of 0.02 s (jerk = acceleration / 0.02 s), in line with what a KR AGILUS reaches. The
+  # paper's Table 3 at 80 mm/s and 0.5 mm peaks at 642, 270, 750, 2694, 1731, 1167 deg/s² on
+  # A1-A6, inside these.
   joints:
-    joint_a1: {acceleration_deg_per_s2: 1400, jerk_deg_per_s3: 14000}
-    joint_a2: {acceleration_deg_per_s2: 1200, jerk_deg_per_s3: 12000}
-    joint_a3: {acceleration_deg_per_s2: 1400, jerk_deg_per_s3: 14000}
-    joint_a4: {acceleration_deg_per_s2: 1600, jerk_deg_per_s3: 16000}
-    joint_a5: {acceleration_deg_per_s2: 1600, jerk_deg_per_s3: 16000}
-    joint_a6: {acceleration_deg_per_s2: 2500, jerk_deg_per_s3: 25000}
+    joint_a1: {acceleration_deg_per_s2: 3600, jerk_deg_per_s3: 180000}
+    joint_a2: {acceleration_deg_per_s2: 3000, jerk_deg_per_s3: 150000}
+    joint_a3: {acceleration_deg_per_s2: 3600, jerk_deg_per_s3: 180000}
+    joint_a4: {acceleration_deg_per_s2: 3810, jerk_deg_per_s3: 190500}
+    joint_a5: {acceleration_deg_per_s2: 3880, jerk_deg_per_s3: 194000}
+    joint_a6: {acceleration_deg_per_s2: 6150, jerk_deg_per_s3: 307500}
 
 tool:
   name: spindle_d10_ball_nose
@@ -41,6 +44,43 @@ tool:
   parts:
     - {name: holder, mesh: package://cellpath_meshes/tools/spindle_holder.stl, role: holder}
     - {name: cutter, mesh: package://cellpath_meshes/tools/spindle_cutter.stl, role: cutter}
+
+# The stock: a 120 x 80 x 40 mm aluminium blank (mesh frame: centre of its top face). Its top
+# face lies at z 695 mm under the footprint of the paper's paths (x 550-604, y 10-42 mm, tool
+# tip at z 700-710 mm), so the tip stays at least 5 mm above it: the paper's paths are air cuts
+# a few millimetres above the stock.
+workpiece:
+  name: aluminium_blank
+  mesh: package://cellpath_meshes/workpieces/paper_blank.stl
+  length_unit: m
+  placement:
+    xyz_mm: [577, 26, 695]
+    rpy_deg: [0, 0, 0]
+
+# The vise holding the blank, on a riser standing on the floor (mesh frame: centre of the
+# clamping face, which is the blank's bottom face at z 655 mm).
+fixtures:
+  - name: vise
+    mesh: package://cellpath_meshes/fixtures/paper_vise.stl
+    length_unit: m
+    placement:
+      xyz_mm: [577, 26, 655]
+      rpy_deg: [0, 0, 0]
+
+# Body pairs that may touch besides adjacent links (names: link names, tool/<part>,
+# workpiece, fixture/<name>, environment). None are needed here.
+allowed_collisions: []
+
+# Clearance margin between bodies that must not touch.
+clearance_mm: 5
+
+# Validation thresholds (these are the defaults).
+validation:
+  wrist_singularity_deg: 5
+  shoulder_singularity_mm: 50
+  elbow_singularity_deg: 5
+  min_singular_value: 0.01
+  position_margin_deg: 0
 
 # Planner defaults; a toolpath's directives (feed, tolerances) and the request override them.
 motion:

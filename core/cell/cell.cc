@@ -1,5 +1,6 @@
 #include "core/cell/cell.h"
 
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <exception>
@@ -17,6 +18,7 @@
 #include "absl/strings/escaping.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "core/cell/cell_internal.h"
 
 namespace cellpath::core {
 namespace {
@@ -52,8 +54,10 @@ class CellLoader {
 
   absl::Status Load(const YAML::Node& root) {
     if (!root.IsMap()) return Error(root, "", "the file must be a mapping of keys");
-    if (absl::Status s =
-            CheckKeys(root, "", {"name", "description", "robot", "tool", "motion", "toolpaths"});
+    if (absl::Status s = CheckKeys(
+            root, "",
+            {"name", "description", "robot", "tool", "workpiece", "fixtures", "environment",
+             "allowed_collisions", "clearance_mm", "validation", "motion", "toolpaths"});
         !s.ok()) {
       return s;
     }
@@ -69,11 +73,38 @@ class CellLoader {
     if (const YAML::Node tool = root["tool"]) {
       if (absl::Status s = LoadTool(tool); !s.ok()) return s;
     }
+    if (const YAML::Node workpiece = root["workpiece"]) {
+      if (absl::Status s = LoadWorkpiece(workpiece); !s.ok()) return s;
+    }
+    if (const YAML::Node fixtures = root["fixtures"]) {
+      if (absl::Status s = LoadFixtures(fixtures); !s.ok()) return s;
+    }
+    if (const YAML::Node environment = root["environment"]) {
+      if (absl::Status s = LoadEnvironment(environment); !s.ok()) return s;
+    }
+    if (const YAML::Node clearance = root["clearance_mm"]) {
+      if (absl::Status s = NonNegative(clearance, "clearance_mm", &cell_->validation.clearance);
+          !s.ok()) {
+        return s;
+      }
+      cell_->validation.clearance *= kMmToM;
+    }
+    if (const YAML::Node validation = root["validation"]) {
+      if (absl::Status s = LoadValidation(validation); !s.ok()) return s;
+    }
+    for (int i = 0; i < kDof; ++i) {
+      cell_->validation.joint_position_margins[i] =
+          joint_position_margins_[i].value_or(cell_->validation.position_margin);
+    }
     if (const YAML::Node motion = root["motion"]) {
       if (absl::Status s = LoadMotion(motion); !s.ok()) return s;
     }
     if (const YAML::Node toolpaths = root["toolpaths"]) {
       if (absl::Status s = LoadToolpaths(toolpaths); !s.ok()) return s;
+    }
+    // Last: the pairs name bodies of everything above.
+    if (const YAML::Node allowed = root["allowed_collisions"]) {
+      if (absl::Status s = LoadAllowedCollisions(allowed); !s.ok()) return s;
     }
     return absl::OkStatus();
   }
@@ -189,6 +220,41 @@ class CellLoader {
   static absl::Status Positive(const YAML::Node& node, const std::string& path, double* out) {
     if (absl::Status s = Number(node, path, out); !s.ok()) return s;
     if (!(*out > 0.0)) return Error(node, path, absl::StrCat("must be > 0, got ", node.Scalar()));
+    return absl::OkStatus();
+  }
+
+  static absl::Status NonNegative(const YAML::Node& node, const std::string& path, double* out) {
+    if (absl::Status s = Number(node, path, out); !s.ok()) return s;
+    if (!(*out >= 0.0)) return Error(node, path, absl::StrCat("must be >= 0, got ", node.Scalar()));
+    return absl::OkStatus();
+  }
+
+  // length_unit: mm | m | in → metres per file unit.
+  static absl::Status LengthUnit(const YAML::Node& node, const std::string& path, double* out) {
+    std::string unit;
+    if (absl::Status s = String(node, path, &unit); !s.ok()) return s;
+    if (unit == "m") {
+      *out = kMetre;
+    } else if (unit == "mm") {
+      *out = kMillimetre;
+    } else if (unit == "in") {
+      *out = kInch;
+    } else {
+      return Error(node, path, absl::StrCat("must be 'mm', 'm' or 'in', got ", Quote(unit)));
+    }
+    return absl::OkStatus();
+  }
+
+  // The optional length_unit and placement of a mesh-carrying entry.
+  static absl::Status MeshUnitAndPlacement(const YAML::Node& entry, const std::string& path,
+                                           double* unit, bool* unit_given, Isometry3* X) {
+    if (const YAML::Node n = entry["length_unit"]) {
+      if (absl::Status s = LengthUnit(n, Join(path, "length_unit"), unit); !s.ok()) return s;
+      *unit_given = true;
+    }
+    if (const YAML::Node n = entry["placement"]) {
+      if (absl::Status s = Placement(n, Join(path, "placement"), X); !s.ok()) return s;
+    }
     return absl::OkStatus();
   }
 
@@ -330,9 +396,17 @@ class CellLoader {
       }
       const YAML::Node limits = it->second;
       if (absl::Status s = ExpectMap(limits, path); !s.ok()) return s;
-      if (absl::Status s = CheckKeys(limits, path, {"acceleration_deg_per_s2", "jerk_deg_per_s3"});
+      if (absl::Status s = CheckKeys(
+              limits, path, {"acceleration_deg_per_s2", "jerk_deg_per_s3", "position_margin_deg"});
           !s.ok()) {
         return s;
+      }
+      if (const YAML::Node n = limits["position_margin_deg"]) {
+        double margin = 0;
+        if (absl::Status s = NonNegative(n, Join(path, "position_margin_deg"), &margin); !s.ok()) {
+          return s;
+        }
+        joint_position_margins_[index] = margin * kDegToRad;
       }
       const JointLimits& current = cell_->robot.joints()[index].limits;
       double acceleration = current.acceleration, jerk = current.jerk;
@@ -371,7 +445,11 @@ class CellLoader {
       const YAML::Node part = parts[i];
       const std::string path = absl::StrCat("tool.parts[", i, "]");
       if (absl::Status s = ExpectMap(part, path); !s.ok()) return s;
-      if (absl::Status s = CheckKeys(part, path, {"name", "mesh", "role"}); !s.ok()) return s;
+      if (absl::Status s =
+              CheckKeys(part, path, {"name", "mesh", "role", "length_unit", "placement"});
+          !s.ok()) {
+        return s;
+      }
       ToolPart tool_part;
       if (absl::Status s = RequiredString(part, "name", path + ".name", &tool_part.name); !s.ok()) {
         return s;
@@ -394,9 +472,215 @@ class CellLoader {
       const YAML::Node mesh = part["mesh"];
       if (!mesh) return Error(part, "", absl::StrCat("missing required key '", path, ".mesh'"));
       if (absl::Status s = ExistingFile(mesh, path + ".mesh", &tool_part.mesh); !s.ok()) return s;
+      if (absl::Status s = MeshUnitAndPlacement(part, path, &tool_part.length_unit,
+                                                &tool_part.length_unit_given, &tool_part.X_FP);
+          !s.ok()) {
+        return s;
+      }
       out.parts.push_back(std::move(tool_part));
     }
     return absl::OkStatus();
+  }
+
+  absl::Status LoadWorkpiece(const YAML::Node& node) {
+    if (absl::Status s = ExpectMap(node, "workpiece"); !s.ok()) return s;
+    if (absl::Status s = CheckKeys(node, "workpiece", {"name", "mesh", "length_unit", "placement"});
+        !s.ok()) {
+      return s;
+    }
+    Workpiece& out = cell_->workpiece;
+    if (absl::Status s = RequiredString(node, "name", "workpiece.name", &out.name); !s.ok()) {
+      return s;
+    }
+    if (out.name.empty()) return Error(node["name"], "workpiece.name", "must not be empty");
+    const YAML::Node mesh = node["mesh"];
+    if (!mesh) return Error(node, "", "missing required key 'workpiece.mesh'");
+    if (absl::Status s = ExistingFile(mesh, "workpiece.mesh", &out.mesh); !s.ok()) return s;
+    return MeshUnitAndPlacement(node, "workpiece", &out.length_unit, &out.length_unit_given,
+                                &out.X_WP);
+  }
+
+  absl::Status LoadFixtures(const YAML::Node& fixtures) {
+    if (!fixtures.IsSequence()) {
+      return Error(fixtures, "fixtures", absl::StrCat("must be a list, got ", TypeName(fixtures)));
+    }
+    std::set<std::string> names;
+    for (std::size_t i = 0; i < fixtures.size(); ++i) {
+      const YAML::Node entry = fixtures[i];
+      const std::string path = absl::StrCat("fixtures[", i, "]");
+      if (absl::Status s = ExpectMap(entry, path); !s.ok()) return s;
+      if (absl::Status s =
+              CheckKeys(entry, path,
+                        {"name", "mesh", "length_unit", "box", "cylinder", "sphere", "placement"});
+          !s.ok()) {
+        return s;
+      }
+      Fixture fixture;
+      if (absl::Status s = RequiredString(entry, "name", path + ".name", &fixture.name); !s.ok()) {
+        return s;
+      }
+      if (fixture.name.empty()) return Error(entry["name"], path + ".name", "must not be empty");
+      if (!names.insert(fixture.name).second) {
+        return Error(entry["name"], path + ".name",
+                     absl::StrCat("is not unique: ", Quote(fixture.name)));
+      }
+      int shapes = 0;
+      for (const char* key : {"mesh", "box", "cylinder", "sphere"}) shapes += entry[key] ? 1 : 0;
+      if (shapes != 1) {
+        return Error(entry, path,
+                     absl::StrCat("must have exactly one of 'mesh', 'box', 'cylinder', 'sphere', "
+                                  "got ",
+                                  shapes));
+      }
+      if (entry["length_unit"] && !entry["mesh"]) {
+        return Error(entry["length_unit"], Join(path, "length_unit"),
+                     "applies only to a mesh fixture");
+      }
+      if (const YAML::Node mesh = entry["mesh"]) {
+        fixture.shape = FixtureShape::kMesh;
+        if (absl::Status s = ExistingFile(mesh, path + ".mesh", &fixture.mesh); !s.ok()) return s;
+      } else if (const YAML::Node box = entry["box"]) {
+        fixture.shape = FixtureShape::kBox;
+        const std::string box_path = path + ".box";
+        if (absl::Status s = ExpectMap(box, box_path); !s.ok()) return s;
+        if (absl::Status s = CheckKeys(box, box_path, {"size_mm"}); !s.ok()) return s;
+        const YAML::Node size = box["size_mm"];
+        if (!size) {
+          return Error(box, "", absl::StrCat("missing required key '", box_path, ".size_mm'"));
+        }
+        if (absl::Status s = Vector(size, box_path + ".size_mm", &fixture.size); !s.ok()) return s;
+        for (int k = 0; k < 3; ++k) {
+          if (!(fixture.size[k] > 0)) {
+            return Error(size, box_path + ".size_mm",
+                         absl::StrCat("must be > 0 in x, y and z, got ", fixture.size[k], " in ",
+                                      std::string(1, "xyz"[k])));
+          }
+        }
+        fixture.size *= kMmToM;
+      } else if (const YAML::Node cylinder = entry["cylinder"]) {
+        fixture.shape = FixtureShape::kCylinder;
+        const std::string cylinder_path = path + ".cylinder";
+        if (absl::Status s = ExpectMap(cylinder, cylinder_path); !s.ok()) return s;
+        if (absl::Status s = CheckKeys(cylinder, cylinder_path, {"radius_mm", "length_mm"});
+            !s.ok()) {
+          return s;
+        }
+        for (const auto& [key, target] :
+             {std::pair{"radius_mm", &fixture.radius}, std::pair{"length_mm", &fixture.length}}) {
+          const YAML::Node n = cylinder[key];
+          if (!n) {
+            return Error(cylinder, "",
+                         absl::StrCat("missing required key '", cylinder_path, ".", key, "'"));
+          }
+          if (absl::Status s = Positive(n, Join(cylinder_path, key), target); !s.ok()) return s;
+          *target *= kMmToM;
+        }
+      } else {
+        const YAML::Node sphere = entry["sphere"];
+        fixture.shape = FixtureShape::kSphere;
+        const std::string sphere_path = path + ".sphere";
+        if (absl::Status s = ExpectMap(sphere, sphere_path); !s.ok()) return s;
+        if (absl::Status s = CheckKeys(sphere, sphere_path, {"radius_mm"}); !s.ok()) return s;
+        const YAML::Node n = sphere["radius_mm"];
+        if (!n) {
+          return Error(sphere, "",
+                       absl::StrCat("missing required key '", sphere_path, ".radius_mm'"));
+        }
+        if (absl::Status s = Positive(n, sphere_path + ".radius_mm", &fixture.radius); !s.ok()) {
+          return s;
+        }
+        fixture.radius *= kMmToM;
+      }
+      if (absl::Status s = MeshUnitAndPlacement(entry, path, &fixture.length_unit,
+                                                &fixture.length_unit_given, &fixture.X_WF);
+          !s.ok()) {
+        return s;
+      }
+      cell_->fixtures.push_back(std::move(fixture));
+    }
+    return absl::OkStatus();
+  }
+
+  absl::Status LoadEnvironment(const YAML::Node& node) {
+    if (absl::Status s = ExpectMap(node, "environment"); !s.ok()) return s;
+    if (absl::Status s = CheckKeys(node, "environment", {"octomap", "placement"}); !s.ok()) {
+      return s;
+    }
+    const YAML::Node octomap = node["octomap"];
+    if (!octomap) return Error(node, "", "missing required key 'environment.octomap'");
+    std::string file;
+    if (absl::Status s = String(octomap, "environment.octomap", &file); !s.ok()) return s;
+    const std::string extension = fs::path(file).extension().string();
+    if (extension != ".bt" && extension != ".ot") {
+      return Error(octomap, "environment.octomap",
+                   absl::StrCat("must be an OctoMap file (.bt or .ot), got ", Quote(file)));
+    }
+    if (absl::Status s = ExistingFile(octomap, "environment.octomap", &cell_->environment.octomap);
+        !s.ok()) {
+      return s;
+    }
+    if (const YAML::Node placement = node["placement"]) {
+      return Placement(placement, "environment.placement", &cell_->environment.X_WO);
+    }
+    return absl::OkStatus();
+  }
+
+  absl::Status LoadValidation(const YAML::Node& node) {
+    if (absl::Status s = ExpectMap(node, "validation"); !s.ok()) return s;
+    struct Field {
+      const char* key;
+      double scale;
+      double* target;
+    };
+    ValidationSettings& v = cell_->validation;
+    const Field fields[] = {
+        {"wrist_singularity_deg", kDegToRad, &v.wrist_singularity},
+        {"shoulder_singularity_mm", kMmToM, &v.shoulder_singularity},
+        {"elbow_singularity_deg", kDegToRad, &v.elbow_singularity},
+        {"min_singular_value", 1.0, &v.min_singular_value},
+        {"position_margin_deg", kDegToRad, &v.position_margin},
+    };
+    if (absl::Status s =
+            CheckKeys(node, "validation",
+                      {"wrist_singularity_deg", "shoulder_singularity_mm", "elbow_singularity_deg",
+                       "min_singular_value", "position_margin_deg"});
+        !s.ok()) {
+      return s;
+    }
+    for (const Field& field : fields) {
+      const YAML::Node n = node[field.key];
+      if (!n) continue;
+      double value = 0;
+      if (absl::Status s = NonNegative(n, Join("validation", field.key), &value); !s.ok()) {
+        return s;
+      }
+      *field.target = value * field.scale;
+    }
+    return absl::OkStatus();
+  }
+
+  absl::Status LoadAllowedCollisions(const YAML::Node& pairs) {
+    if (!pairs.IsSequence()) {
+      return Error(pairs, "allowed_collisions",
+                   absl::StrCat("must be a list of [body_a, body_b] pairs, got ", TypeName(pairs)));
+    }
+    for (std::size_t i = 0; i < pairs.size(); ++i) {
+      const YAML::Node pair = pairs[i];
+      const std::string path = absl::StrCat("allowed_collisions[", i, "]");
+      if (!pair.IsSequence() || pair.size() != 2) {
+        return Error(pair, path,
+                     absl::StrCat("must be a pair [body_a, body_b], got ",
+                                  pair.IsSequence() ? absl::StrCat("a list of ", pair.size())
+                                                    : TypeName(pair)));
+      }
+      AllowedCollision allowed;
+      allowed.line = LineOf(pair);
+      if (absl::Status s = String(pair[0], path + "[0]", &allowed.body_a); !s.ok()) return s;
+      if (absl::Status s = String(pair[1], path + "[1]", &allowed.body_b); !s.ok()) return s;
+      cell_->allowed_collisions.push_back(std::move(allowed));
+    }
+    // The names must be bodies of the cell (as BuildScene names them).
+    return internal::CheckAllowedCollisions(*cell_);
   }
 
   absl::Status LoadMotion(const YAML::Node& motion) {
@@ -472,6 +756,7 @@ class CellLoader {
   }
 
   Cell* cell_;
+  std::array<std::optional<double>, kDof> joint_position_margins_;  // [rad] where given
 };
 
 }  // namespace

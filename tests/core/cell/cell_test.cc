@@ -73,7 +73,7 @@ TEST(CellTest, LoadsThePaperCell) {
   const double velocity_deg[kDof] = {360, 300, 360, 381, 388, 615};
   const double lower_deg[kDof] = {-170, -190, -120, -185, -120, -350};
   const double upper_deg[kDof] = {170, 45, 156, 185, 120, 350};
-  const double acceleration_deg[kDof] = {1400, 1200, 1400, 1600, 1600, 2500};
+  const double acceleration_deg[kDof] = {3600, 3000, 3600, 3810, 3880, 6150};
   for (int i = 0; i < kDof; ++i) {
     SCOPED_TRACE(i);
     const ChainJoint& joint = robot.joints()[i];
@@ -82,7 +82,7 @@ TEST(CellTest, LoadsThePaperCell) {
     EXPECT_NEAR(joint.limits.upper, upper_deg[i] * kDeg, 1e-12);
     EXPECT_NEAR(joint.limits.velocity, velocity_deg[i] * kDeg, 1e-12);
     EXPECT_NEAR(joint.limits.acceleration, acceleration_deg[i] * kDeg, 1e-12);
-    EXPECT_NEAR(joint.limits.jerk, 10 * acceleration_deg[i] * kDeg, 1e-12);
+    EXPECT_NEAR(joint.limits.jerk, acceleration_deg[i] / 0.02 * kDeg, 1e-9);
   }
 
   // Tool: TCP 200 mm out on the flange z axis, its z axis opposite to the flange's.
@@ -354,18 +354,38 @@ robot:
     xyz_mm: [100, 0, 0]
     rpy_deg: [0, 0, 90]
   joints:
-    joint_a1: {acceleration_deg_per_s2: 100, jerk_deg_per_s3: 1000}
+    joint_a1: {acceleration_deg_per_s2: 100, jerk_deg_per_s3: 1000, position_margin_deg: 2}
 tool:
   name: t
   tcp:
     xyz_mm: [0, 0, 200]
     rpy_deg: [180, 0, 0]
   parts:
-    - {name: holder, mesh: package://cellpath_meshes/tools/spindle_holder.stl, role: holder}
+    - {name: holder, mesh: package://cellpath_meshes/tools/spindle_holder.stl, length_unit: m, placement: {xyz_mm: [0, 0, 1]}, role: holder}
 motion:
   feed_mm_per_s: 50
 toolpaths:
   - {name: t, file: t.csv}
+workpiece:
+  name: blank
+  mesh: package://cellpath_meshes/workpieces/paper_blank.stl
+  length_unit: m
+  placement: {xyz_mm: [577, 26, 695], rpy_deg: [0, 0, 0]}
+fixtures:
+  - {name: vise, mesh: package://cellpath_meshes/fixtures/paper_vise.stl, length_unit: mm, placement: {xyz_mm: [577, 26, 655]}}
+  - {name: table, box: {size_mm: [400, 300, 20]}, placement: {xyz_mm: [577, 26, -10]}}
+  - {name: post, cylinder: {radius_mm: 50, length_mm: 300}, placement: {xyz_mm: [-500, 0, 150]}}
+  - {name: ball, sphere: {radius_mm: 25}, placement: {xyz_mm: [-500, 0, 400]}}
+allowed_collisions:
+  - [link_1, fixture/post]
+  - [tool/holder, workpiece]
+clearance_mm: 3
+validation:
+  wrist_singularity_deg: 4
+  shoulder_singularity_mm: 40
+  elbow_singularity_deg: 3
+  min_singular_value: 0.02
+  position_margin_deg: 1
 )";
 
 class CellFolderTest : public ::testing::Test {
@@ -417,6 +437,67 @@ TEST_F(CellFolderTest, GoodCellLoads) {
   ASSERT_EQ(cell->toolpaths.size(), 1u);
   EXPECT_EQ(cell->toolpaths[0].file, (directory_ / "t.csv").string());
   EXPECT_TRUE(cell->toolpaths[0].description.empty());
+
+  // Tool part unit and placement on the flange.
+  ASSERT_EQ(cell->tool.parts.size(), 1u);
+  EXPECT_EQ(cell->tool.parts[0].length_unit, 1.0);
+  EXPECT_TRUE(cell->tool.parts[0].length_unit_given);
+  EXPECT_LT((cell->tool.parts[0].X_FP.translation() - Vector3(0, 0, 0.001)).norm(), 1e-15);
+
+  // Workpiece, fixtures (mesh and primitives, in SI), allowed pairs, clearance, validation.
+  EXPECT_EQ(cell->workpiece.name, "blank");
+  EXPECT_EQ(cell->workpiece.mesh, SourceDir() + "/meshes/workpieces/paper_blank.stl");
+  EXPECT_LT((cell->workpiece.X_WP.translation() - Vector3(0.577, 0.026, 0.695)).norm(), 1e-15);
+  ASSERT_EQ(cell->fixtures.size(), 4u);
+  EXPECT_EQ(cell->fixtures[0].name, "vise");
+  EXPECT_EQ(cell->fixtures[0].shape, FixtureShape::kMesh);
+  EXPECT_EQ(cell->fixtures[0].length_unit, 1e-3);
+  EXPECT_TRUE(cell->fixtures[0].length_unit_given);
+  EXPECT_EQ(cell->fixtures[1].shape, FixtureShape::kBox);
+  EXPECT_TRUE(cell->fixtures[1].size.isApprox(Vector3(0.4, 0.3, 0.02), 1e-15));
+  EXPECT_LT((cell->fixtures[1].X_WF.translation() - Vector3(0.577, 0.026, -0.01)).norm(), 1e-15);
+  EXPECT_EQ(cell->fixtures[2].shape, FixtureShape::kCylinder);
+  EXPECT_DOUBLE_EQ(cell->fixtures[2].radius, 0.05);
+  EXPECT_DOUBLE_EQ(cell->fixtures[2].length, 0.3);
+  EXPECT_EQ(cell->fixtures[3].shape, FixtureShape::kSphere);
+  EXPECT_DOUBLE_EQ(cell->fixtures[3].radius, 0.025);
+  EXPECT_TRUE(cell->environment.octomap.empty());
+  ASSERT_EQ(cell->allowed_collisions.size(), 2u);
+  EXPECT_EQ(cell->allowed_collisions[0].body_a, "link_1");
+  EXPECT_EQ(cell->allowed_collisions[0].body_b, "fixture/post");
+  EXPECT_EQ(cell->allowed_collisions[0].line, 35);
+  EXPECT_EQ(cell->allowed_collisions[1].body_b, "workpiece");
+  const ValidationSettings& v = cell->validation;
+  EXPECT_DOUBLE_EQ(v.clearance, 0.003);
+  EXPECT_DOUBLE_EQ(v.wrist_singularity, 4 * kDeg);
+  EXPECT_DOUBLE_EQ(v.shoulder_singularity, 0.04);
+  EXPECT_DOUBLE_EQ(v.elbow_singularity, 3 * kDeg);
+  EXPECT_DOUBLE_EQ(v.min_singular_value, 0.02);
+  EXPECT_DOUBLE_EQ(v.position_margin, 1 * kDeg);
+  EXPECT_DOUBLE_EQ(v.joint_position_margins[0], 2 * kDeg);  // the joint's own margin
+  for (int i = 1; i < kDof; ++i) EXPECT_DOUBLE_EQ(v.joint_position_margins[i], 1 * kDeg);
+}
+
+TEST_F(CellFolderTest, ValidationDefaultsAndOctomap) {
+  std::ofstream(directory_ / "scan.bt") << "not read by LoadCell";
+  const std::string text = "name: bare\nrobot:\n  urdf: " + PaperDir() +
+                           "/robot/kr6_r900.urdf\nenvironment:\n  octomap: scan.bt\n"
+                           "  placement: {xyz_mm: [0, 0, 10]}\n"
+                           "allowed_collisions: [[base_link, environment]]\n";
+  absl::StatusOr<Cell> cell = LoadText(text);
+  ASSERT_TRUE(cell.ok()) << cell.status();
+  EXPECT_EQ(cell->environment.octomap, (directory_ / "scan.bt").string());
+  EXPECT_LT((cell->environment.X_WO.translation() - Vector3(0, 0, 0.01)).norm(), 1e-15);
+  EXPECT_TRUE(cell->workpiece.name.empty());
+  EXPECT_TRUE(cell->fixtures.empty());
+  const ValidationSettings v = cell->validation;
+  EXPECT_DOUBLE_EQ(v.clearance, 0.005);
+  EXPECT_DOUBLE_EQ(v.wrist_singularity, 5 * kDeg);
+  EXPECT_DOUBLE_EQ(v.shoulder_singularity, 0.05);
+  EXPECT_DOUBLE_EQ(v.elbow_singularity, 5 * kDeg);
+  EXPECT_DOUBLE_EQ(v.min_singular_value, 0.01);
+  EXPECT_EQ(v.position_margin, 0.0);
+  for (int i = 0; i < kDof; ++i) EXPECT_EQ(v.joint_position_margins[i], 0.0);
 }
 
 TEST_F(CellFolderTest, CellWithoutToolMotionOrToolpaths) {
@@ -578,7 +659,8 @@ INSTANTIATE_TEST_SUITE_P(
                       "cell.yaml:12: robot.joints.joint_a7 is not a joint of the robot's chain in "
                       "kr6_r900.urdf (joints: joint_a1, joint_a2"},
         CellErrorCase{"JointsNotAMapping",
-                      "    joint_a1: {acceleration_deg_per_s2: 100, jerk_deg_per_s3: 1000}",
+                      "    joint_a1: {acceleration_deg_per_s2: 100, jerk_deg_per_s3: 1000, "
+                      "position_margin_deg: 2}",
                       "    - joint_a1", kInvalid,
                       "cell.yaml:12: robot.joints must be a mapping, got a list"},
         CellErrorCase{"UrdfMissing", "kr6_r900.urdf", "none.urdf", kNotFound,
@@ -614,7 +696,96 @@ INSTANTIATE_TEST_SUITE_P(
                       "cell.yaml:23: toolpaths must be a list, got a mapping"},
         CellErrorCase{"ToolpathUnknownKey", "{name: t, file: t.csv}",
                       "{name: t, file: t.csv, feed: 3}", kInvalid,
-                      "cell.yaml:23: toolpaths[0]: unknown key 'feed'"}),
+                      "cell.yaml:23: toolpaths[0]: unknown key 'feed'"},
+        CellErrorCase{"UnknownWorkpieceKey", "  length_unit: m\n", "  units: m\n", kInvalid,
+                      "cell.yaml:27: workpiece: unknown key 'units'"},
+        CellErrorCase{"WorkpieceMeshMissing", "workpieces/paper_blank.stl", "workpieces/none.stl",
+                      kNotFound,
+                      "cell.yaml:26: workpiece.mesh file not found: "
+                      "'package://cellpath_meshes/workpieces/none.stl'"},
+        CellErrorCase{"WorkpieceWithoutMesh",
+                      "  mesh: package://cellpath_meshes/workpieces/paper_blank.stl\n", "",
+                      kInvalid, "missing required key 'workpiece.mesh'"},
+        CellErrorCase{"FixtureMeshMissing", "fixtures/paper_vise.stl", "fixtures/none.stl",
+                      kNotFound,
+                      "cell.yaml:30: fixtures[0].mesh file not found: "
+                      "'package://cellpath_meshes/fixtures/none.stl'"},
+        CellErrorCase{"WrongLengthUnit", "  length_unit: m\n", "  length_unit: cm\n", kInvalid,
+                      "cell.yaml:27: workpiece.length_unit must be 'mm', 'm' or 'in', got 'cm'"},
+        CellErrorCase{"LengthUnitNotAString", "  length_unit: m\n", "  length_unit: [m]\n",
+                      kInvalid, "cell.yaml:27: workpiece.length_unit must be a string, got a list"},
+        CellErrorCase{"ToolPartWrongLengthUnit", "length_unit: m,", "length_unit: ft,", kInvalid,
+                      "cell.yaml:19: tool.parts[0].length_unit must be 'mm', 'm' or 'in', got "
+                      "'ft'"},
+        CellErrorCase{"ToolPartPlacementUnknownKey", "placement: {xyz_mm: [0, 0, 1]}",
+                      "placement: {xyz: [0, 0, 1]}", kInvalid,
+                      "cell.yaml:19: tool.parts[0].placement: unknown key 'xyz'"},
+        CellErrorCase{"FixtureTwoShapes",
+                      "{name: table, box:", "{name: table, sphere: {radius_mm: 1}, box:", kInvalid,
+                      "cell.yaml:31: fixtures[1] must have exactly one of 'mesh', 'box', "
+                      "'cylinder', 'sphere', got 2"},
+        CellErrorCase{"FixtureNoShape", "box: {size_mm: [400, 300, 20]}, ", "", kInvalid,
+                      "cell.yaml:31: fixtures[1] must have exactly one of"},
+        CellErrorCase{"FixtureUnknownKey", "{name: table, box:", "{name: table, colour: red, box:",
+                      kInvalid, "cell.yaml:31: fixtures[1]: unknown key 'colour'"},
+        CellErrorCase{"BoxSizeZero", "[400, 300, 20]", "[400, 0, 20]", kInvalid,
+                      "cell.yaml:31: fixtures[1].box.size_mm must be > 0 in x, y and z, got 0 "
+                      "in y"},
+        CellErrorCase{"BoxUnknownKey", "box: {size_mm:", "box: {size:", kInvalid,
+                      "cell.yaml:31: fixtures[1].box: unknown key 'size'"},
+        CellErrorCase{"CylinderMissingLength", ", length_mm: 300", "", kInvalid,
+                      "missing required key 'fixtures[2].cylinder.length_mm'"},
+        CellErrorCase{"SphereRadiusNegative", "radius_mm: 25", "radius_mm: -25", kInvalid,
+                      "cell.yaml:33: fixtures[3].sphere.radius_mm must be > 0, got -25"},
+        CellErrorCase{"DuplicateFixture", "{name: ball,", "{name: vise,", kInvalid,
+                      "cell.yaml:33: fixtures[3].name is not unique: 'vise'"},
+        CellErrorCase{"LengthUnitOnPrimitive",
+                      "{name: table, box:", "{name: table, length_unit: mm, box:", kInvalid,
+                      "cell.yaml:31: fixtures[1].length_unit applies only to a mesh fixture"},
+        CellErrorCase{"AllowedPairUnknownBody", "[link_1, fixture/post]",
+                      "[link_1, fixture/nothing]", kInvalid,
+                      "cell.yaml:35: allowed_collisions[0] ['link_1', 'fixture/nothing'] names an "
+                      "unknown body 'fixture/nothing' (bodies: "},
+        CellErrorCase{"AllowedPairNotAPair", "[tool/holder, workpiece]", "[tool/holder]", kInvalid,
+                      "cell.yaml:36: allowed_collisions[1] must be a pair [body_a, body_b], got a "
+                      "list of 1"},
+        CellErrorCase{"AllowedPairSameBody", "[tool/holder, workpiece]", "[workpiece, workpiece]",
+                      kInvalid,
+                      "cell.yaml:36: allowed_collisions[1] ['workpiece', 'workpiece'] "
+                      "names the same body twice"},
+        CellErrorCase{"AllowedEnvironmentWithoutOctomap", "[tool/holder, workpiece]",
+                      "[tool/holder, environment]", kInvalid,
+                      "cell.yaml:36: allowed_collisions[1] ['tool/holder', 'environment'] names "
+                      "an unknown body 'environment'"},
+        CellErrorCase{"AllowedCollisionsNotAList",
+                      "allowed_collisions:\n  - [link_1, fixture/post]\n"
+                      "  - [tool/holder, workpiece]\n",
+                      "allowed_collisions: {a: b}\n", kInvalid,
+                      "cell.yaml:34: allowed_collisions must be a list of [body_a, body_b] pairs, "
+                      "got a mapping"},
+        CellErrorCase{"NegativeClearance", "clearance_mm: 3", "clearance_mm: -1", kInvalid,
+                      "cell.yaml:37: clearance_mm must be >= 0, got -1"},
+        CellErrorCase{"ClearanceNotANumber", "clearance_mm: 3", "clearance_mm: [3]", kInvalid,
+                      "cell.yaml:37: clearance_mm must be a number, got a list"},
+        CellErrorCase{"UnknownValidationKey", "  min_singular_value: 0.02", "  min_sv: 0.02",
+                      kInvalid, "cell.yaml:42: validation: unknown key 'min_sv'"},
+        CellErrorCase{"ValidationNegative", "wrist_singularity_deg: 4", "wrist_singularity_deg: -4",
+                      kInvalid,
+                      "cell.yaml:39: validation.wrist_singularity_deg must be >= 0, got -4"},
+        CellErrorCase{"JointMarginNegative", "position_margin_deg: 2}", "position_margin_deg: -2}",
+                      kInvalid,
+                      "cell.yaml:12: robot.joints.joint_a1.position_margin_deg must be >= 0, got "
+                      "-2"},
+        CellErrorCase{"OctomapWrongExtension", "clearance_mm: 3\n",
+                      "clearance_mm: 3\nenvironment: {octomap: scan.pcd}\n", kInvalid,
+                      "cell.yaml:38: environment.octomap must be an OctoMap file (.bt or .ot), "
+                      "got 'scan.pcd'"},
+        CellErrorCase{"OctomapMissing", "clearance_mm: 3\n",
+                      "clearance_mm: 3\nenvironment: {octomap: scan.bt}\n", kNotFound,
+                      "cell.yaml:38: environment.octomap file not found: 'scan.bt'"},
+        CellErrorCase{"UnknownEnvironmentKey", "clearance_mm: 3\n",
+                      "clearance_mm: 3\nenvironment: {octomap: scan.bt, frame: x}\n", kInvalid,
+                      "cell.yaml:38: environment: unknown key 'frame'"}),
     [](const ::testing::TestParamInfo<CellErrorCase>& param) {
       return std::string(param.param.name);
     });
