@@ -23,9 +23,9 @@ namespace cellpath::core {
 
 /// What a body is; decides which pairs are checked.
 enum class BodyKind {
-  kRobotLink,    ///< a link of the robot (moves with its joint frame)
-  kToolHolder,   ///< spindle, holder: may touch nothing
-  kToolCutter,   ///< may touch the workpiece (that is cutting), nothing else
+  kRobotLink,   ///< a link of the robot (moves with its joint frame)
+  kToolHolder,  ///< spindle, holder: may touch nothing
+  kToolCutter,  ///< may touch the workpiece (that is cutting), nothing else
   kWorkpiece,
   kFixture,
   kEnvironment,  ///< the scanned environment (OctoMap)
@@ -72,6 +72,11 @@ class CollisionWorld {
  public:
   /// Builds BVH models once. Errors name the body (empty mesh, non-finite vertices) or the
   /// OctoMap file (missing, unreadable). `robot` must outlive the world.
+  /// InvalidArgumentError: empty or duplicate name, frame outside {kWorldFrame, kBaseFrame,
+  /// 0..5}, empty mesh, non-finite vertex or pose, triangle index out of range, OctoMap file
+  /// that is not a .bt/.ot occupancy tree or has no occupied voxel. NotFoundError: missing
+  /// OctoMap file, allowed_pairs naming an unknown body. The OctoMap becomes one kEnvironment
+  /// body named "environment" on kWorldFrame (BodyInfo::triangles = occupied leaves).
   static absl::StatusOr<std::unique_ptr<CollisionWorld>> Create(const RobotModel& robot,
                                                                 const SceneDescription& scene);
   ~CollisionWorld();
@@ -79,7 +84,14 @@ class CollisionWorld {
   const std::vector<BodyInfo>& bodies() const;
   /// Index of the body with that name, or −1.
   int FindBody(const std::string& name) const;
-  /// The pairs that are checked (kinds and allowed pairs applied), as body indices.
+  /// The pairs that are checked (kinds and allowed pairs applied), as body indices a < b.
+  /// Frames count along the chain as world/base → −1, frame i → i; two frames are adjacent
+  /// when they differ by at most one. Checked: robot link–link on non-adjacent frames;
+  /// links, holders and cutters against workpiece, fixtures and environment (except cutter–
+  /// workpiece: that is cutting); holder/cutter against links on non-adjacent frames (a tool
+  /// on frame 5 is mounted on link 6 and sits next to link 5, so links on frames 4 and 5 are
+  /// not checked against it). Never: workpiece/fixture/environment among themselves, tool
+  /// parts among themselves, anything listed in allowed_pairs.
   const std::vector<std::pair<int, int>>& checked_pairs() const;
   /// Memory of the collision models (BVHs, octree) [bytes].
   size_t memory_bytes() const;
@@ -122,12 +134,18 @@ class CollisionChecker {
   explicit CollisionChecker(const CollisionWorld& world);
   ~CollisionChecker();
 
-  /// Contacts and clearances below `margin` [m] at one state.
+  /// Contacts and clearances below `margin` [m] at one state; replaces *contacts. Witness
+  /// points and distances are exact (FCL mesh distance; a body entirely inside another
+  /// without intersecting triangles is not seen, FCL has no volume test for meshes).
   void CheckState(const Joints& q, double margin, std::vector<Contact>* contacts);
 
   /// Checks the motion through `states` (sorted by t): every state and everything between
   /// consecutive states, with `margin` [m] for clearance. `state_at(context, t)` gives exact
-  /// intermediate states for subdivision.
+  /// intermediate states for subdivision and for the midpoint of each interval (the joint
+  /// path length bound is |q_m − q_0| + |q_1 − q_m| + ½|q_0 − 2q_m + q_1| per joint); null
+  /// means the joints move linearly between states. Contacts are guaranteed between states
+  /// (down to 1e-5 s or 1 µm of motion, where a possible contact is reported as one); the
+  /// clearance margin is checked at the states. Replaces *result.
   void CheckMotion(const std::vector<CheckedState>& states, StateFunction state_at,
                    const void* context, double margin, MotionCheckResult* result);
 

@@ -1,0 +1,741 @@
+#include "core/scene/collision_world.h"
+
+#include <algorithm>
+#include <cmath>
+#include <exception>
+#include <fstream>
+#include <limits>
+#include <memory>
+#include <string>
+#include <unordered_map>
+#include <utility>
+#include <vector>
+
+#include <fcl/geometry/bvh/BVH_model.h>
+#include <fcl/geometry/octree/octree.h>
+#include <fcl/math/bv/OBBRSS.h>
+#include <fcl/narrowphase/distance.h>
+#include <octomap/AbstractOcTree.h>
+#include <octomap/OcTree.h>
+
+#include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
+#include "core/scene/fcl_conversions_internal.h"
+
+namespace cellpath::core {
+
+namespace {
+
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
+// Bisection stops below this time step [s] or this pair displacement bound [m] and reports a
+// contact there: the bound cannot prove the gap and the remaining motion is µm-level.
+constexpr double kMinSubdivisionTime = 1e-5;
+constexpr double kMinSubdivisionDisplacement = 1e-6;
+// An exact query looks this far beyond the margin (at least) [m], so that its lower bound
+// lasts for several states; beyond it FCL prunes (the result is then only a lower bound).
+constexpr double kQuerySlack = 0.05;
+// ... or this many times the pair's displacement bound of the last interval.
+constexpr double kQuerySlackSteps = 32.0;
+// Relative error of the first, bounding query of a pair (see CollisionChecker::Impl::Measure).
+constexpr double kRelativeError = 0.25;
+// Clearances below the margin are measured within this [m] (then exactly near contact).
+constexpr double kDistanceTolerance = 1e-4;
+
+using Geometry = fcl::CollisionGeometryd;
+using Mesh = fcl::BVHModel<fcl::OBBRSSd>;
+
+// Frames as an ordinal along the chain: static (world, base) → −1, frame i → i.
+int ChainOrdinal(int frame) { return frame < 0 ? -1 : frame; }
+
+bool IsToolKind(BodyKind kind) {
+  return kind == BodyKind::kToolHolder || kind == BodyKind::kToolCutter;
+}
+
+// Order of kinds in PairChecked: robot links, then tool parts, then static bodies.
+int KindRank(BodyKind kind) {
+  if (kind == BodyKind::kRobotLink) return 0;
+  return IsToolKind(kind) ? 1 : 2;
+}
+
+// The pair rules of CollisionWorld (see checked_pairs() in collision_world.h).
+bool PairChecked(const BodyInfo& a, const BodyInfo& b) {
+  const bool swap = KindRank(a.kind) > KindRank(b.kind);
+  const BodyInfo& first = swap ? b : a;
+  const BodyInfo& second = swap ? a : b;
+  const int first_rank = KindRank(first.kind), second_rank = KindRank(second.kind);
+  if (first_rank == 2) return false;                      // static against static
+  if (first_rank == 1 && second_rank == 1) return false;  // parts of one tool assembly
+  if (second_rank < 2) {
+    // Link–link or link–tool: not on the same or adjacent frames along the chain.
+    return std::abs(ChainOrdinal(first.frame) - ChainOrdinal(second.frame)) > 1;
+  }
+  // A link or a tool part against a static body; cutting the workpiece is legal.
+  return !(first.kind == BodyKind::kToolCutter && second.kind == BodyKind::kWorkpiece);
+}
+
+double PointAabbDistance(const Vector3& p, const Vector3& lo, const Vector3& hi) {
+  const Vector3 d = (lo - p).cwiseMax(p - hi).cwiseMax(Vector3::Zero());
+  return d.norm();
+}
+
+double AabbAabbDistance(const Vector3& lo_a, const Vector3& hi_a, const Vector3& lo_b,
+                        const Vector3& hi_b) {
+  const Vector3 d = (lo_b - hi_a).cwiseMax(lo_a - hi_b).cwiseMax(Vector3::Zero());
+  return d.norm();
+}
+
+}  // namespace
+
+struct CollisionWorld::Impl {
+  struct Body {
+    int frame = kWorldFrame;
+    bool moving = false;  // rides on a joint frame (0..5)
+    Isometry3 X_FB = Isometry3::Identity();
+    Isometry3 X_WB_static = Isometry3::Identity();  // world pose of static bodies
+    std::shared_ptr<Geometry> geometry;
+    Vector3 center_F = Vector3::Zero();  // bounding-sphere centre in its frame [m]
+    double radius = 0;                   // bounding-sphere radius [m]
+    Vector3 lo_W = Vector3::Zero(), hi_W = Vector3::Zero();  // static: world AABB [m]
+    // r_i: bound of the distance of any body point from joint i's axis, any q [m].
+    std::array<double, kDof> axis_reach{};
+  };
+  struct Pair {
+    int a = -1, b = -1;
+    // The relative displacement of the pair along a path is ≤ Σ_i coefficient_i·ℓ_i, ℓ_i the
+    // path length of joint i [rad]: only joints between the two frames move one relative
+    // to the other, and the later body's points are at most r_i from axis i.
+    std::array<double, kDof> coefficient{};
+  };
+
+  const RobotModel* robot = nullptr;
+  Isometry3 X_WRobotBase = Isometry3::Identity();
+  std::vector<Body> bodies;
+  std::vector<BodyInfo> infos;
+  std::vector<Pair> pairs;
+  std::vector<std::pair<int, int>> checked_pairs;
+  std::unordered_map<std::string, int> index_by_name;
+  size_t memory_bytes = 0;
+};
+
+namespace {
+
+using WorldImpl = CollisionWorld::Impl;
+
+absl::Status ValidateMesh(const BodyDescription& body, int index) {
+  const std::string where = absl::StrCat("bodies[", index, "] '", body.name, "'");
+  if (body.mesh.vertices.empty() || body.mesh.triangles.empty()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        where, " has an empty mesh (", body.mesh.vertices.size(), " vertices, ",
+        body.mesh.triangles.size(), " triangles); every body needs at least one triangle"));
+  }
+  for (size_t v = 0; v < body.mesh.vertices.size(); ++v) {
+    if (!body.mesh.vertices[v].allFinite()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(where, " has a non-finite vertex at index ", v));
+    }
+  }
+  const int n = static_cast<int>(body.mesh.vertices.size());
+  for (size_t t = 0; t < body.mesh.triangles.size(); ++t) {
+    for (int corner : body.mesh.triangles[t]) {
+      if (corner < 0 || corner >= n) {
+        return absl::InvalidArgumentError(absl::StrCat(where, " triangle ", t, " refers to vertex ",
+                                                       corner, ", outside [0, ", n, ")"));
+      }
+    }
+  }
+  if (!body.X_FB.matrix().allFinite()) {
+    return absl::InvalidArgumentError(absl::StrCat(where, " has a non-finite pose X_FB"));
+  }
+  return absl::OkStatus();
+}
+
+// Bounding sphere, axis reach and (static) world AABB of body points given in its frame F.
+void ComputeBounds(const RobotModel& robot, const std::vector<Vector3>& points_F,
+                   WorldImpl::Body* body) {
+  Vector3 lo = Vector3::Constant(kInfinity), hi = Vector3::Constant(-kInfinity);
+  for (const Vector3& p : points_F) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  body->center_F = 0.5 * (lo + hi);
+  double radius = 0, origin_radius = 0, axis_radius = 0;
+  const int frame = body->frame;
+  const Vector3 axis = frame >= 0 ? robot.joints()[frame].axis.normalized() : Vector3::UnitZ();
+  for (const Vector3& p : points_F) {
+    radius = std::max(radius, (p - body->center_F).norm());
+    origin_radius = std::max(origin_radius, p.norm());
+    axis_radius = std::max(axis_radius, (p - p.dot(axis) * axis).norm());
+  }
+  body->radius = radius;
+  body->axis_reach.fill(0.0);
+  if (frame >= 0) {
+    // Joint i's axis passes through the origin of frame i; frame j's origin is |t_j| from
+    // frame j−1's (t_j the translation of X_PJ of joint j), whatever q is.
+    double chain = 0;
+    body->axis_reach[frame] = axis_radius;
+    for (int i = frame - 1; i >= 0; --i) {
+      chain += robot.joints()[i + 1].X_PJ.translation().norm();
+      body->axis_reach[i] = chain + origin_radius;
+    }
+  } else {
+    Vector3 lo_W = Vector3::Constant(kInfinity), hi_W = Vector3::Constant(-kInfinity);
+    for (const Vector3& p : points_F) {
+      // points_F are in F; X_WB_static = X_WF·X_FB, so X_WF = X_WB_static·X_FB⁻¹.
+      const Vector3 p_W = body->X_WB_static * (body->X_FB.inverse() * p);
+      lo_W = lo_W.cwiseMin(p_W);
+      hi_W = hi_W.cwiseMax(p_W);
+    }
+    body->lo_W = lo_W;
+    body->hi_W = hi_W;
+  }
+}
+
+absl::StatusOr<std::shared_ptr<const octomap::OcTree>> ReadOctomap(const std::string& path) {
+  if (!std::ifstream(path).good()) {
+    return absl::NotFoundError(
+        absl::StrCat("octomap_path '", path, "' does not exist or cannot be read"));
+  }
+  const bool binary = path.size() >= 3 && path.compare(path.size() - 3, 3, ".bt") == 0;
+  const bool full = path.size() >= 3 && path.compare(path.size() - 3, 3, ".ot") == 0;
+  try {
+    if (binary) {
+      auto tree = std::make_shared<octomap::OcTree>(0.1);
+      if (!tree->readBinary(path)) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("octomap_path '", path, "' is not a readable binary OctoMap (.bt)"));
+      }
+      return std::shared_ptr<const octomap::OcTree>(std::move(tree));
+    }
+    if (full) {
+      std::unique_ptr<octomap::AbstractOcTree> abstract(octomap::AbstractOcTree::read(path));
+      if (abstract == nullptr) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("octomap_path '", path, "' is not a readable OctoMap (.ot)"));
+      }
+      auto* tree = dynamic_cast<octomap::OcTree*>(abstract.get());
+      if (tree == nullptr) {
+        return absl::InvalidArgumentError(absl::StrCat("octomap_path '", path, "' holds a ",
+                                                       abstract->getTreeType(),
+                                                       ", not an occupancy OcTree"));
+      }
+      abstract.release();
+      return std::shared_ptr<const octomap::OcTree>(tree);
+    }
+  } catch (const std::exception& e) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("octomap_path '", path, "' could not be read: ", e.what()));
+  }
+  return absl::InvalidArgumentError(
+      absl::StrCat("octomap_path '", path, "' must end in .bt or .ot"));
+}
+
+}  // namespace
+
+CollisionWorld::CollisionWorld(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+CollisionWorld::~CollisionWorld() = default;
+
+const std::vector<BodyInfo>& CollisionWorld::bodies() const { return impl_->infos; }
+
+int CollisionWorld::FindBody(const std::string& name) const {
+  auto it = impl_->index_by_name.find(name);
+  return it == impl_->index_by_name.end() ? -1 : it->second;
+}
+
+const std::vector<std::pair<int, int>>& CollisionWorld::checked_pairs() const {
+  return impl_->checked_pairs;
+}
+
+size_t CollisionWorld::memory_bytes() const { return impl_->memory_bytes; }
+
+absl::StatusOr<std::unique_ptr<CollisionWorld>> CollisionWorld::Create(
+    const RobotModel& robot, const SceneDescription& scene) {
+  auto impl = std::make_unique<Impl>();
+  impl->robot = &robot;
+  impl->X_WRobotBase = scene.X_WB;
+  if (!scene.X_WB.matrix().allFinite() || !scene.X_WO.matrix().allFinite()) {
+    return absl::InvalidArgumentError("scene X_WB and X_WO must be finite poses");
+  }
+
+  for (size_t index = 0; index < scene.bodies.size(); ++index) {
+    const BodyDescription& description = scene.bodies[index];
+    const int i = static_cast<int>(index);
+    if (description.name.empty()) {
+      return absl::InvalidArgumentError(absl::StrCat("bodies[", i, "] has an empty name"));
+    }
+    if (impl->index_by_name.count(description.name) != 0) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("bodies[", i, "] name '", description.name, "' is used twice"));
+    }
+    if (description.frame != kWorldFrame && description.frame != kBaseFrame &&
+        (description.frame < 0 || description.frame >= kDof)) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "bodies[", i, "] '", description.name, "' frame must be kWorldFrame (", kWorldFrame,
+          "), kBaseFrame (", kBaseFrame, ") or 0..5, got ", description.frame));
+    }
+    if (absl::Status status = ValidateMesh(description, i); !status.ok()) return status;
+
+    Impl::Body body;
+    body.frame = description.frame;
+    body.moving = description.frame >= 0;
+    body.X_FB = description.X_FB;
+    if (description.frame == kBaseFrame) body.X_WB_static = scene.X_WB * description.X_FB;
+    if (description.frame == kWorldFrame) body.X_WB_static = description.X_FB;
+
+    std::vector<fcl::Vector3d> vertices;
+    std::vector<Vector3> points_F;
+    vertices.reserve(description.mesh.vertices.size());
+    points_F.reserve(description.mesh.vertices.size());
+    for (const Vector3& v : description.mesh.vertices) {
+      vertices.push_back(internal::ToFcl(v));
+      points_F.push_back(description.X_FB * v);
+    }
+    std::vector<fcl::Triangle> triangles;
+    triangles.reserve(description.mesh.triangles.size());
+    for (const auto& t : description.mesh.triangles) triangles.emplace_back(t[0], t[1], t[2]);
+    try {
+      auto mesh = std::make_shared<Mesh>();
+      if (mesh->beginModel(static_cast<int>(triangles.size()), static_cast<int>(vertices.size())) !=
+              fcl::BVH_OK ||
+          mesh->addSubModel(vertices, triangles) != fcl::BVH_OK ||
+          mesh->endModel() != fcl::BVH_OK) {
+        return absl::InternalError(absl::StrCat("bodies[", i, "] '", description.name,
+                                                "': building its bounding-volume tree failed"));
+      }
+      mesh->computeLocalAABB();
+      // BVHModel::memUsage returns a status in FCL 0.7, not the size: count it here (nodes,
+      // triangles, vertices, the builder's primitive index array, the model object).
+      const size_t bvs = static_cast<size_t>(mesh->getNumBVs());
+      impl->memory_bytes += bvs * sizeof(fcl::BVNode<fcl::OBBRSSd>) +
+                            triangles.size() * (sizeof(fcl::Triangle) + sizeof(unsigned int)) +
+                            vertices.size() * sizeof(fcl::Vector3d) + sizeof(Mesh);
+      body.geometry = std::move(mesh);
+    } catch (const std::exception& e) {
+      return absl::InternalError(
+          absl::StrCat("bodies[", i, "] '", description.name,
+                       "': building its bounding-volume tree failed: ", e.what()));
+    }
+    ComputeBounds(robot, points_F, &body);
+
+    impl->index_by_name[description.name] = i;
+    impl->infos.push_back(BodyInfo{description.name, description.kind, description.frame,
+                                   static_cast<int>(description.mesh.triangles.size())});
+    impl->bodies.push_back(std::move(body));
+  }
+
+  if (!scene.octomap_path.empty()) {
+    absl::StatusOr<std::shared_ptr<const octomap::OcTree>> tree = ReadOctomap(scene.octomap_path);
+    if (!tree.ok()) return tree.status();
+    std::vector<Vector3> points_O;  // occupied voxel corners, in the OctoMap frame
+    size_t occupied = 0;
+    for (auto it = (*tree)->begin_leafs(), end = (*tree)->end_leafs(); it != end; ++it) {
+      if (!(*tree)->isNodeOccupied(*it)) continue;
+      ++occupied;
+      const double half = 0.5 * it.getSize();
+      const Vector3 c(it.getX(), it.getY(), it.getZ());
+      for (int corner = 0; corner < 8; ++corner) {
+        points_O.push_back(
+            c + half * Vector3(corner & 1 ? 1 : -1, corner & 2 ? 1 : -1, corner & 4 ? 1 : -1));
+      }
+    }
+    if (occupied == 0) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("octomap_path '", scene.octomap_path, "' has no occupied voxels"));
+    }
+    std::string name = "environment";
+    while (impl->index_by_name.count(name) != 0) name += "_octomap";
+    Impl::Body body;
+    body.frame = kWorldFrame;
+    body.X_FB = scene.X_WO;
+    body.X_WB_static = scene.X_WO;
+    try {
+      auto octree = std::make_shared<fcl::OcTreed>(*tree);
+      octree->computeLocalAABB();
+      body.geometry = std::move(octree);
+    } catch (const std::exception& e) {
+      return absl::InternalError(
+          absl::StrCat("octomap_path '", scene.octomap_path,
+                       "': building the collision octree failed: ", e.what()));
+    }
+    // Honest size: octomap's own node count × node size, plus FCL's wrapper.
+    impl->memory_bytes += (*tree)->memoryUsage() + sizeof(fcl::OcTreed);
+    std::vector<Vector3> points_F;
+    points_F.reserve(points_O.size());
+    for (const Vector3& p : points_O) points_F.push_back(scene.X_WO * p);
+    ComputeBounds(robot, points_F, &body);
+    const int index = static_cast<int>(impl->bodies.size());
+    impl->index_by_name[name] = index;
+    impl->infos.push_back(
+        BodyInfo{name, BodyKind::kEnvironment, kWorldFrame, static_cast<int>(occupied)});
+    impl->bodies.push_back(std::move(body));
+  }
+
+  // Allowed pairs by name.
+  std::vector<std::pair<int, int>> allowed;
+  for (size_t k = 0; k < scene.allowed_pairs.size(); ++k) {
+    const auto& [first, second] = scene.allowed_pairs[k];
+    const int a = impl->index_by_name.count(first) ? impl->index_by_name[first] : -1;
+    const int b = impl->index_by_name.count(second) ? impl->index_by_name[second] : -1;
+    if (a < 0 || b < 0) {
+      return absl::NotFoundError(absl::StrCat("allowed_pairs[", k, "] names body '",
+                                              a < 0 ? first : second,
+                                              "', which the scene does not have"));
+    }
+    allowed.emplace_back(std::min(a, b), std::max(a, b));
+  }
+
+  const int n = static_cast<int>(impl->bodies.size());
+  for (int a = 0; a < n; ++a) {
+    for (int b = a + 1; b < n; ++b) {
+      if (!PairChecked(impl->infos[a], impl->infos[b])) continue;
+      if (std::find(allowed.begin(), allowed.end(), std::make_pair(a, b)) != allowed.end()) {
+        continue;
+      }
+      Impl::Pair pair;
+      pair.a = a;
+      pair.b = b;
+      const int oa = ChainOrdinal(impl->bodies[a].frame), ob = ChainOrdinal(impl->bodies[b].frame);
+      const Impl::Body& later = oa >= ob ? impl->bodies[a] : impl->bodies[b];
+      for (int i = std::min(oa, ob) + 1; i <= std::max(oa, ob); ++i) {
+        pair.coefficient[i] = later.axis_reach[i];
+      }
+      impl->pairs.push_back(pair);
+      impl->checked_pairs.emplace_back(a, b);
+    }
+  }
+  return std::unique_ptr<CollisionWorld>(new CollisionWorld(std::move(impl)));
+}
+
+// ---------------------------------------------------------------------------------------
+// CollisionChecker
+
+struct CollisionChecker::Impl {
+  explicit Impl(const CollisionWorld::Impl& w) : world(w) {
+    const size_t n = world.bodies.size();
+    X_W.resize(n);
+    center_W.resize(n);
+    for (size_t b = 0; b < n; ++b) {
+      X_W[b] = world.bodies[b].X_WB_static;
+      center_W[b] = X_W[b] * (world.bodies[b].X_FB.inverse() * world.bodies[b].center_F);
+    }
+    X_W_sub = X_W;
+    lower_bound.resize(world.pairs.size());
+    for (fcl::DistanceRequestd* request : {&bound_request, &tolerance_request, &exact_request}) {
+      request->enable_nearest_points = true;
+      request->enable_signed_distance = false;
+    }
+    // FCL prunes a pair of bounding volumes at distance c when c ≥ d − abs_err and
+    // c·(1 + rel_err) ≥ d (d the best so far): one condition is made always true.
+    bound_request.rel_err = kRelativeError;
+    bound_request.abs_err = kInfinity;
+    tolerance_request.rel_err = kInfinity;
+    tolerance_request.abs_err = kDistanceTolerance;
+  }
+
+  // World poses of every moving body at q into *X (static entries are left as they are).
+  void Poses(const Joints& q, std::vector<Isometry3>* X, std::vector<Vector3>* centers) {
+    world.robot->JointFrames(q, &X_Bj);
+    for (size_t b = 0; b < world.bodies.size(); ++b) {
+      const CollisionWorld::Impl::Body& body = world.bodies[b];
+      if (!body.moving) continue;
+      const Isometry3 X_WF = world.X_WRobotBase * X_Bj[body.frame];
+      (*X)[b] = X_WF * body.X_FB;
+      if (centers != nullptr) (*centers)[b] = X_WF * body.center_F;
+    }
+  }
+
+  // Lower bound of the distance of the pair from bounding spheres / static AABBs [m].
+  double CheapBound(const CollisionWorld::Impl::Pair& pair) const {
+    const auto& a = world.bodies[pair.a];
+    const auto& b = world.bodies[pair.b];
+    if (a.moving && b.moving) {
+      return (center_W[pair.a] - center_W[pair.b]).norm() - a.radius - b.radius;
+    }
+    if (a.moving) return PointAabbDistance(center_W[pair.a], b.lo_W, b.hi_W) - a.radius;
+    if (b.moving) return PointAabbDistance(center_W[pair.b], a.lo_W, a.hi_W) - b.radius;
+    return AabbAabbDistance(a.lo_W, a.hi_W, b.lo_W, b.hi_W);
+  }
+
+  // One FCL distance query into *result (which it only lowers). False when FCL threw.
+  bool Run(const CollisionWorld::Impl::Pair& pair, const std::vector<Isometry3>& X,
+           const fcl::DistanceRequestd& request, fcl::DistanceResultd* result) const {
+    try {
+      fcl::distance(world.bodies[pair.a].geometry.get(), internal::ToFcl(X[pair.a]),
+                    world.bodies[pair.b].geometry.get(), internal::ToFcl(X[pair.b]), request,
+                    *result);
+    } catch (const std::exception&) {
+      return false;
+    }
+    return true;
+  }
+
+  // A lower bound of the pair's distance at poses X [m]. FCL prunes everything at or beyond
+  // `cap` (the bound is then about cap). Staged with FCL's error bounds (a pruned bounding-
+  // volume pair is at least d/(1 + rel_err) and at least d − abs_err away): a query with
+  // kRelativeError answers pairs that are clearly beyond `margin`; otherwise one within
+  // kDistanceTolerance; when that is ≤ kDistanceTolerance (a contact is possible) or in the
+  // band just above the margin, an exact one (`exact_only` goes there at once). *measured
+  // tells whether *contact holds a measured pair of witness points (world) and its distance,
+  // at most kDistanceTolerance above the true distance and exact near contact; 0 is contact.
+  // FCL 0.7 gives 0 for intersecting mesh triangles and a negative value from GJK for an
+  // octree box penetrating a triangle; both count as 0. A throw inside FCL counts as a
+  // contact (conservative).
+  double Measure(const CollisionWorld::Impl::Pair& pair, const std::vector<Isometry3>& X,
+                 double cap, double margin, bool exact_only, Contact* contact, bool* measured) {
+    fcl::DistanceResultd result(cap);
+    contact->body_a = pair.a;
+    contact->body_b = pair.b;
+    *measured = true;
+    auto finish = [&](double d) {
+      contact->distance = d;
+      contact->p_a = internal::FromFcl(result.nearest_points[0]);
+      contact->p_b = internal::FromFcl(result.nearest_points[1]);
+      // The octree leaf may come back as o1 or o2: put each point on its own body.
+      if (result.o1 != world.bodies[pair.a].geometry.get()) std::swap(contact->p_a, contact->p_b);
+    };
+    auto failed = [&]() {
+      contact->distance = 0;
+      contact->p_a = X[pair.a].translation();
+      contact->p_b = X[pair.b].translation();
+      return 0.0;
+    };
+    if (!exact_only) {
+      if (!Run(pair, X, bound_request, &result)) return failed();
+      double d = std::max(result.min_distance, 0.0);
+      if (d <= 0) {
+        finish(0);
+        return 0;
+      }
+      const double bound = d / (1 + kRelativeError);
+      if (bound > margin) {
+        *measured = false;
+        return bound;
+      }
+      if (!Run(pair, X, tolerance_request, &result)) return failed();
+      d = std::max(result.min_distance, 0.0);
+      if (d > kDistanceTolerance && !(d >= margin && d < margin + kDistanceTolerance)) {
+        finish(d);
+        return d - kDistanceTolerance;
+      }
+    }
+    if (!Run(pair, X, exact_request, &result)) return failed();
+    const double d = std::max(result.min_distance, 0.0);
+    if (d >= cap) {
+      *measured = false;
+      return cap;
+    }
+    finish(d);
+    return d;
+  }
+
+  // Per-joint path length bound [rad] between q0 and q1 with midpoint qm: the two chords
+  // plus half the second difference (covers a turning point inside a locally quadratic path).
+  static Joints PathLength(const Joints& q0, const Joints& qm, const Joints& q1) {
+    return (qm - q0).cwiseAbs() + (q1 - qm).cwiseAbs() + 0.5 * (q0 - 2 * qm + q1).cwiseAbs();
+  }
+
+  static double Displacement(const CollisionWorld::Impl::Pair& pair, const Joints& length) {
+    double d = 0;
+    for (int i = 0; i < kDof; ++i) d += pair.coefficient[i] * length[i];
+    return d;
+  }
+
+  Joints StateAt(double t, const Joints& q0, double t0, const Joints& q1, double t1) const {
+    if (state_at != nullptr) return state_at(context, t);
+    const double u = t1 > t0 ? (t - t0) / (t1 - t0) : 0.0;
+    return q0 + u * (q1 - q0);
+  }
+
+  void AddFinding(double t, const Contact& contact) {
+    motion->findings.push_back(MotionCheckResult::Finding{t, contact});
+  }
+
+  void ConsiderClosest(double t, const Joints& q, double d, bool exact, const Contact& c,
+                       int pair) {
+    if (d < closest_value || (d == closest_value && exact && !closest_exact)) {
+      closest_value = d;
+      closest_exact = exact;
+      closest_contact = c;
+      closest_q = q;
+      closest_t = t;
+      closest_pair = pair;
+    }
+  }
+
+  // Measure() of pair p at state (t, q) with poses X, counted, with the closest pair and (when
+  // `margin` ≥ 0) the findings below the margin updated. Returns the lower bound.
+  double MeasureAt(int p, double t, const Joints& q, const std::vector<Isometry3>& X, double cap,
+                   double margin, bool exact_only) {
+    Contact contact;
+    bool measured = false;
+    const double bound =
+        Measure(world.pairs[p], X, cap, std::max(margin, 0.0), exact_only, &contact, &measured);
+    ++motion->exact_queries;
+    ConsiderClosest(t, q, measured ? contact.distance : bound, measured, contact, p);
+    if (measured && (contact.distance < margin || contact.distance <= 0)) AddFinding(t, contact);
+    return bound;
+  }
+
+  // Proves the pair apart on [t0, t1] (distances d0, d1 at the ends, qm the state at the
+  // midpoint) or finds a contact in it. Returns true when a contact was reported.
+  bool Subdivide(int p, double t0, const Joints& q0, double d0, double t1, const Joints& q1,
+                 double d1, const Joints& qm) {
+    const auto& pair = world.pairs[p];
+    const double tm = 0.5 * (t0 + t1);
+    ++motion->subdivisions;
+    Poses(qm, &X_W_sub, nullptr);
+    // Margin 0 here: between states only contacts are findings.
+    const double dm = MeasureAt(p, tm, qm, X_W_sub, kInfinity, 0.0, false);
+    if (dm <= 0) return true;
+    const double quarter = 0.25 * (t1 - t0);
+    const Joints q_left = StateAt(t0 + quarter, q0, t0, q1, t1);
+    const Joints q_right = StateAt(tm + quarter, q0, t0, q1, t1);
+    const double left = Displacement(pair, PathLength(q0, q_left, qm));
+    const double right = Displacement(pair, PathLength(qm, q_right, q1));
+    const bool stop = tm - t0 < kMinSubdivisionTime;
+    for (int half = 0; half < 2; ++half) {
+      const double da = half == 0 ? d0 : dm, db = half == 0 ? dm : d1;
+      const double displacement = half == 0 ? left : right;
+      if (da + db > displacement) continue;  // both ends' bounds overlap: no contact inside
+      if (stop || displacement < kMinSubdivisionDisplacement) {
+        // µm-level: report the contact at the closer end, with that query's witness points.
+        const double t = half == 0 ? (d0 < dm ? t0 : tm) : (dm < d1 ? tm : t1);
+        const Joints& q = half == 0 ? (d0 < dm ? q0 : qm) : (dm < d1 ? qm : q1);
+        Poses(q, &X_W_sub, nullptr);
+        Contact contact;
+        bool measured = false;
+        Measure(pair, X_W_sub, kInfinity, 0.0, true, &contact, &measured);
+        ++motion->exact_queries;
+        contact.distance = 0;
+        AddFinding(t, contact);
+        ConsiderClosest(t, q, 0, true, contact, p);
+        return true;
+      }
+      const bool found = half == 0 ? Subdivide(p, t0, q0, d0, tm, qm, dm, q_left)
+                                   : Subdivide(p, tm, qm, dm, t1, q1, d1, q_right);
+      if (found) return true;
+    }
+    return false;
+  }
+
+  const CollisionWorld::Impl& world;
+  std::array<Isometry3, kDof> X_Bj;
+  std::vector<Isometry3> X_W, X_W_sub;
+  std::vector<Vector3> center_W;
+  std::vector<double> lower_bound;
+  fcl::DistanceRequestd bound_request, tolerance_request, exact_request;
+
+  // Per CheckMotion call.
+  MotionCheckResult* motion = nullptr;
+  StateFunction state_at = nullptr;
+  const void* context = nullptr;
+  double closest_value = kInfinity, closest_t = 0;
+  bool closest_exact = false;
+  int closest_pair = -1;
+  Contact closest_contact;
+  Joints closest_q = Joints::Zero();
+};
+
+CollisionChecker::CollisionChecker(const CollisionWorld& world)
+    : impl_(std::make_unique<Impl>(world.impl())) {}
+CollisionChecker::~CollisionChecker() = default;
+
+void CollisionChecker::CheckState(const Joints& q, double margin, std::vector<Contact>* contacts) {
+  contacts->clear();
+  Impl& m = *impl_;
+  m.Poses(q, &m.X_W, &m.center_W);
+  // Exact below the margin is all a state check needs (a tiny cap for margin 0: contacts).
+  const double cap = std::max(margin, 1e-9);
+  for (const auto& pair : m.world.pairs) {
+    if (m.CheapBound(pair) > cap) continue;
+    Contact contact;
+    bool measured = false;
+    m.Measure(pair, m.X_W, cap, std::max(margin, 0.0), true, &contact, &measured);
+    if (measured && (contact.distance < margin || contact.distance <= 0)) {
+      contacts->push_back(contact);
+    }
+  }
+}
+
+void CollisionChecker::CheckMotion(const std::vector<CheckedState>& states, StateFunction state_at,
+                                   const void* context, double margin, MotionCheckResult* result) {
+  Impl& m = *impl_;
+  result->findings.clear();
+  result->closest = Contact{};
+  result->closest.distance = kInfinity;
+  result->exact_queries = result->skipped_by_bound = result->subdivisions = 0;
+  if (states.empty() || m.world.pairs.empty()) return;
+  m.motion = result;
+  m.state_at = state_at;
+  m.context = context;
+  m.closest_value = kInfinity;
+  m.closest_exact = false;
+  m.closest_pair = -1;
+
+  const size_t pair_count = m.world.pairs.size();
+  const double floor_margin = std::max(margin, 0.0);
+
+  // First state: every pair once.
+  m.Poses(states[0].q, &m.X_W, &m.center_W);
+  for (size_t p = 0; p < pair_count; ++p) {
+    const auto& pair = m.world.pairs[p];
+    const double cap = floor_margin + kQuerySlack;
+    const double cheap = m.CheapBound(pair);
+    if (cheap > cap) {
+      m.lower_bound[p] = cheap;
+      ++result->skipped_by_bound;
+      continue;
+    }
+    m.lower_bound[p] =
+        m.MeasureAt(static_cast<int>(p), states[0].t, states[0].q, m.X_W, cap, margin, false);
+  }
+
+  for (size_t k = 1; k < states.size(); ++k) {
+    const CheckedState& s0 = states[k - 1];
+    const CheckedState& s1 = states[k];
+    const Joints qm = m.StateAt(0.5 * (s0.t + s1.t), s0.q, s0.t, s1.q, s1.t);
+    const Joints length = Impl::PathLength(s0.q, qm, s1.q);
+    bool posed = false;
+    for (size_t p = 0; p < pair_count; ++p) {
+      const auto& pair = m.world.pairs[p];
+      const double displacement = Impl::Displacement(pair, length);
+      const double previous = m.lower_bound[p];
+      const double predicted = previous - displacement;
+      if (predicted > floor_margin && predicted > 0) {
+        m.lower_bound[p] = predicted;
+        ++result->skipped_by_bound;
+        continue;
+      }
+      if (!posed) {
+        m.Poses(s1.q, &m.X_W, &m.center_W);
+        posed = true;
+      }
+      const double cheap = m.CheapBound(pair);
+      if (cheap > floor_margin && cheap > 0 && previous + cheap > displacement) {
+        m.lower_bound[p] = std::max(predicted, cheap);
+        ++result->skipped_by_bound;
+        continue;
+      }
+      const double cap = floor_margin + std::max(kQuerySlack, kQuerySlackSteps * displacement);
+      const double d = m.MeasureAt(static_cast<int>(p), s1.t, s1.q, m.X_W, cap, margin, false);
+      m.lower_bound[p] = d;
+      // A contact at either end is reported already; otherwise prove the interval.
+      if (d > 0 && previous > 0 && previous + d <= displacement) {
+        m.Subdivide(static_cast<int>(p), s0.t, s0.q, previous, s1.t, s1.q, d, qm);
+      }
+    }
+  }
+
+  if (m.closest_pair >= 0) {
+    if (!m.closest_exact) {
+      // The smallest value was only a bound: measure that pair there once.
+      m.Poses(m.closest_q, &m.X_W_sub, nullptr);
+      bool measured = false;
+      m.Measure(m.world.pairs[m.closest_pair], m.X_W_sub, kInfinity, 0.0, true, &m.closest_contact,
+                &measured);
+      ++result->exact_queries;
+    }
+    result->closest = m.closest_contact;
+  }
+}
+
+}  // namespace cellpath::core
