@@ -41,4 +41,56 @@ inline double FastAtan2(double y, double x) {
   return std::copysign(angle, y);
 }
 
+/// FastAtan2 of two pairs at once, *angle0 = FastAtan2(y0, x0), *angle1 = FastAtan2(y1, x1):
+/// the same operations on both lanes (GCC/Clang vector extensions, SSE2 on x86-64) and no
+/// data-dependent branches, so that the divisions of independent angles overlap. A zero or
+/// non-finite max(|x|, |y|) in either lane (rare) redoes both with FastAtan2.
+inline void FastAtan2x2(double y0, double x0, double y1, double x1, double* angle0,
+                        double* angle1) {
+#if defined(__GNUC__)
+  using V = double __attribute__((vector_size(16)));
+  using M = long long __attribute__((vector_size(16)));
+  constexpr double kP0 = -8.750608600031904122785e-1, kP1 = -1.615753718733365076637e1,
+                   kP2 = -7.500855792314704667340e1, kP3 = -1.228866684490136173410e2,
+                   kP4 = -6.485021904942025371773e1;
+  constexpr double kQ0 = 2.485846490142306297962e1, kQ1 = 1.650270098316988542046e2,
+                   kQ2 = 4.328810604912902668951e2, kQ3 = 4.853903996359136964868e2,
+                   kQ4 = 1.945506571482613964425e2;
+  constexpr double kMoreBits = 6.123233995736765886130e-17;
+  constexpr double kPi = std::numbers::pi;
+  constexpr long long kSign = static_cast<long long>(0x8000000000000000ull);
+  const M sign_bit = {kSign, kSign};
+  const auto bits = [](V v) { return reinterpret_cast<M>(v); };
+  const auto value = [](M m) { return reinterpret_cast<V>(m); };
+  const auto select = [&](M mask, V a, V b) { return value((mask & bits(a)) | (~mask & bits(b))); };
+  const auto splat = [](double v) { return V{v, v}; };
+  const V vy = {y0, y1}, vx = {x0, x1};
+  const V ax = value(bits(vx) & ~sign_bit);
+  const V ay = value(bits(vy) & ~sign_bit);
+  const M swap = ay > ax;
+  const V numerator = select(swap, ax, ay);
+  const V denominator = select(swap, ay, ax);
+  const M big = numerator > splat(0.66) * denominator;
+  const V t = select(big, numerator - denominator, numerator) /
+              select(big, numerator + denominator, denominator);
+  const V base = value(big & bits(splat(0.25 * kPi)));
+  const V extra = value(big & bits(splat(0.5 * kMoreBits)));
+  const V z = t * t;
+  const V p = (((splat(kP0) * z + kP1) * z + kP2) * z + kP3) * z + kP4;
+  const V q = ((((z + kQ0) * z + kQ1) * z + kQ2) * z + kQ3) * z + kQ4;
+  V angle = base + (t + (t * z * p / q + extra));
+  angle = select(swap, (splat(0.5 * kPi) - angle) + kMoreBits, angle);
+  angle = select(vx < splat(0.0), (splat(kPi) - angle) + 2 * kMoreBits, angle);
+  angle = value((bits(angle) & ~sign_bit) | (bits(vy) & sign_bit));
+  const M regular = (denominator > splat(0.0)) & (denominator < splat(HUGE_VAL));
+  if (regular[0] & regular[1]) [[likely]] {
+    *angle0 = angle[0];
+    *angle1 = angle[1];
+    return;
+  }
+#endif
+  *angle0 = FastAtan2(y0, x0);
+  *angle1 = FastAtan2(y1, x1);
+}
+
 }  // namespace cellpath::core::internal

@@ -256,6 +256,7 @@ InverseKinematics::InverseKinematics(const RobotModel& robot) : robot_(&robot) {
     narrow_[i] = limits.upper - limits.lower + 2 * kLimitTolerance < kTwoPi;
     k_first_[i] = static_cast<int>(std::ceil((limits.lower - kLimitTolerance - kPi) / kTwoPi));
     k_last_[i] = static_cast<int>(std::floor((limits.upper + kLimitTolerance + kPi) / kTwoPi));
+    if (!narrow_[i]) wide_joints_[wide_count_++] = i;
   }
 
   // A fixed seed set for the numeric SolveAll: the zero pose, then uniform samples inside
@@ -276,22 +277,31 @@ InverseKinematics::InverseKinematics(const RobotModel& robot) : robot_(&robot) {
 
 InverseKinematics::PoseTarget InverseKinematics::MakeTarget(const Isometry3& X_BF) const {
   PoseTarget target;
-  const Vector3 p_BW = X_BF.translation() + X_BF.linear() * opw_.p_FW;
+  const Matrix3& R = X_BF.linear();
+  const Vector3 p_BW = X_BF.translation() + R * opw_.p_FW;
   target.p_AW = opw_.R_BA.transpose() * (p_BW - opw_.p_BO);
-  const Matrix3 R_right = X_BF.linear() * opw_.wrist_right;
-  target.M0.noalias() = robot_->step_[0].R.transpose() * R_right;
+  const Matrix3& S0 = robot_->step_[0].R;
+  target.m0.noalias() = S0.transpose() * (R * opw_.wrist_right.col(0));
+  target.m2.noalias() = S0.transpose() * (R * opw_.wrist_right.col(2));
   return target;
 }
 
-// M ← Rz(−angle)·M given cos and sin: mixes the first two rows.
-inline void RotateRowsMinusZ(double c, double s, Matrix3* M) {
-  for (int col = 0; col < 3; ++col) {
-    const double m0 = (*M)(0, col);
-    const double m1 = (*M)(1, col);
-    (*M)(0, col) = c * m0 + s * m1;
-    (*M)(1, col) = c * m1 - s * m0;
-  }
+namespace {
+
+// v ← Rz(−angle)·v given cos and sin: mixes the first two entries.
+inline Vector3 RotateMinusZ(double c, double s, const Vector3& v) {
+  return Vector3(c * v.x() + s * v.y(), c * v.y() - s * v.x(), v.z());
 }
+
+// Wrap for angles in (−3π, 3π], without branches (the sums of the wrist's second solution
+// fall on either side of ±π at random).
+inline double WrapNear(double angle) {
+  angle -= angle > kPi ? kTwoPi : 0.0;
+  angle += angle <= -kPi ? kTwoPi : 0.0;
+  return angle;
+}
+
+}  // namespace
 
 bool InverseKinematics::SolveShoulder(const PoseTarget& target, int shoulder, double q1_reference,
                                       ShoulderSolution* out) const {
@@ -302,7 +312,9 @@ bool InverseKinematics::SolveShoulder(const PoseTarget& target, int shoulder, do
   const double r2 = X * X + Y * Y;
   // x_w² + b² = X² + Y²: the wrist centre must be outside the cylinder of radius |b|.
   const double discriminant = r2 - g.b * g.b;
-  if (discriminant < -kReachTolerance * (std::sqrt(r2) + std::abs(g.b))) return false;
+  if (discriminant < 0 && discriminant < -kReachTolerance * (std::sqrt(r2) + std::abs(g.b))) {
+    return false;
+  }
   const double x_w = shoulder * std::sqrt(std::max(discriminant, 0.0));
 
   // Planar 2R in the arm plane: |upper + e^{iβ}·forearm| = |d|, d = wrist − shoulder.
@@ -332,15 +344,15 @@ bool InverseKinematics::SolveShoulder(const PoseTarget& target, int shoulder, do
   out->d = d;
   out->k = k;
   out->sin_abs = std::sqrt(1.0 - k * k);
-  // N = step_[1]ᵀ·Rz(−q1)·M0.
-  Matrix3 T = target.M0;
-  RotateRowsMinusZ(c1, s1, &T);
-  out->N.noalias() = robot_->step_[1].R.transpose() * T;
+  // N = step_[1]ᵀ·Rz(−q1)·M0, columns 0 and 2.
+  const Matrix3& S1 = robot_->step_[1].R;
+  out->n0.noalias() = S1.transpose() * RotateMinusZ(c1, s1, target.m0);
+  out->n2.noalias() = S1.transpose() * RotateMinusZ(c1, s1, target.m2);
   return true;
 }
 
-void InverseKinematics::SolveElbow(const ShoulderSolution& shoulder, int elbow,
-                                   ArmSolution* arm) const {
+void InverseKinematics::SolveArm(const ShoulderSolution& shoulder, int elbow, double q4_reference,
+                                 ArmSolution* arm) const {
   const OpwGeometry& g = opw_;
   const Planar& d = shoulder.d;
   // e^{i(β+δ)} with sin(β+δ) of sign up·elbow; e^{iβ} = e^{i(β+δ)}·conj(e^{iδ}).
@@ -381,41 +393,36 @@ void InverseKinematics::SolveElbow(const ShoulderSolution& shoulder, int elbow,
     cg = c20 * c3 - s20 * s3;
     sg = -(c20 * s3 + s20 * c3);
   }
-  arm->V = shoulder.N;
-  RotateRowsMinusZ(cg, -sg, &arm->V);
-}
-
-void InverseKinematics::PrepareWrist(double q4_reference, ArmSolution* arm) const {
-  Matrix3 H;
-  H.noalias() = opw_.wrist_left_f * arm->V;
+  // Columns 0 and 2 of H = wrist_left_f·V.
+  const Vector3 h0 = g.wrist_left_f * RotateMinusZ(cg, -sg, shoulder.n0);
+  const Vector3 h2 = g.wrist_left_f * RotateMinusZ(cg, -sg, shoulder.n2);
   // H = Rz(a)·Ry(b)·Rz(c): third column (ca·sb, sa·sb, cb).
-  const double sin_b = std::sqrt(H(0, 2) * H(0, 2) + H(1, 2) * H(1, 2));
-  const double cos_b = H(2, 2);
-  // b = atan2(sin_b, cos_b) ∈ [0, π], from acos or asin where each is well conditioned.
-  arm->b = std::abs(cos_b) < 0.7 ? std::acos(cos_b)
-           : cos_b > 0           ? std::asin(std::min(sin_b, 1.0))
-                                 : kPi - std::asin(std::min(sin_b, 1.0));
+  const double sin_b2 = h2.x() * h2.x() + h2.y() * h2.y();
+  const double sin_b = std::sqrt(sin_b2);
+  const double cos_b = h2.z();
+  arm->sin_b = sin_b;
+  arm->cos_b = cos_b;
   arm->singular = sin_b < kWristSingular;
-  double ca, sa;
   if (arm->singular) {
     arm->a = q4_reference;
-    ca = std::cos(q4_reference);
-    sa = std::sin(q4_reference);
+    const double c4 = std::cos(q4_reference), s4 = std::sin(q4_reference);
+    arm->a_x = c4;
+    arm->a_y = s4;
+    // c from the residual Rz(c) = Ry(−b)·Rz(−a)·H, so the pose is exact whatever a's
+    // rounding. (sin_b, cos_b) is a unit vector to rounding: H is a rotation.
+    arm->n00 = cos_b * (c4 * h0.x() + s4 * h0.y()) - sin_b * h0.z();
+    arm->n10 = -s4 * h0.x() + c4 * h0.y();
   } else {
-    const double inverse = 1.0 / sin_b;
-    ca = H(0, 2) * inverse;
-    sa = H(1, 2) * inverse;
+    // The same residual times sin b > 0 (e^{ia} = (h2.x, h2.y) / sin b): no division.
+    arm->a_x = h2.x();
+    arm->a_y = h2.y();
+    arm->n00 = cos_b * (h2.x() * h0.x() + h2.y() * h0.y()) - sin_b2 * h0.z();
+    arm->n10 = -h2.y() * h0.x() + h2.x() * h0.y();
   }
-  arm->ca = ca;
-  arm->sa = sa;
-  // c from the residual Rz(c) = Ry(−b)·Rz(−a)·H, so the pose is exact whatever a's rounding.
-  // (sin_b, cos_b) is a unit vector to rounding: H is a rotation.
-  arm->n00 = cos_b * (ca * H(0, 0) + sa * H(1, 0)) - sin_b * H(2, 0);
-  arm->n10 = -sa * H(0, 0) + ca * H(1, 0);
 }
 
 void InverseKinematics::SolveBranches(const PoseTarget& target, const int (*branches)[2], int count,
-                                      const Joints& reference, bool skip_duplicates,
+                                      const Joints& reference, bool skip_duplicates, bool paired,
                                       BaseSolutions* out) const {
   std::array<ShoulderSolution, 2> shoulders;
   std::array<int, 2> state = {0, 0};  // 0: not solved, 1: solved, −1: out of reach
@@ -431,30 +438,64 @@ void InverseKinematics::SolveBranches(const PoseTarget& target, const int (*bran
     if (skip_duplicates && elbow < 0 && shoulders[index].sin_abs <= kDuplicate) continue;
     ArmSolution& arm = arms[n++];
     arm.shoulder_index = index;
-    SolveElbow(shoulders[index], elbow, &arm);
-    PrepareWrist(reference[3], &arm);
+    SolveArm(shoulders[index], elbow, reference[3], &arm);
+  }
+  // Every atan2 at the end, two at a time: (q2, q3) and (a, b) per arm, then c of every arm
+  // and q1 of every solved shoulder, paired in turn.
+  std::array<double, 4> q2, q3, a, b;
+  // Along a path (SolveNearest: one branch, smoothly varying angles) the scalar FastAtan2's
+  // branches predict well and it is faster; over random poses the paired one is.
+  const auto atan2_pair = [paired](double y0, double x0, double y1, double x1, double* angle0,
+                                   double* angle1) {
+    if (paired) {
+      internal::FastAtan2x2(y0, x0, y1, x1, angle0, angle1);
+    } else {
+      *angle0 = internal::FastAtan2(y0, x0);
+      *angle1 = internal::FastAtan2(y1, x1);
+    }
+  };
+  for (int i = 0; i < n; ++i) {
+    const ArmSolution& arm = arms[i];
+    atan2_pair(arm.s2, arm.c2, arm.s3, arm.c3, &q2[i], &q3[i]);
+    atan2_pair(arm.a_y, arm.a_x, arm.sin_b, arm.cos_b, &a[i], &b[i]);
+  }
+  std::array<double, 6> ys, xs, rest;  // c of the arms, then q1
+  int m = 0;
+  for (int i = 0; i < n; ++i, ++m) {
+    ys[m] = arms[i].n10;
+    xs[m] = arms[i].n00;
+  }
+  std::array<int, 2> q1_lane = {-1, -1};
+  for (int index = 0; index < 2; ++index) {
+    if (state[index] <= 0 || shoulders[index].q1_free) continue;
+    q1_lane[index] = m;
+    ys[m] = shoulders[index].s1;
+    xs[m++] = shoulders[index].c1;
+  }
+  if (m % 2 != 0) {
+    ys[m] = 0.0;
+    xs[m] = 1.0;
+  }
+  for (int j = 0; j < m; j += 2) {
+    atan2_pair(ys[j], xs[j], ys[j + 1], xs[j + 1], &rest[j], &rest[j + 1]);
   }
   std::array<double, 2> q1 = {reference[0], reference[0]};
   for (int index = 0; index < 2; ++index) {
-    if (state[index] > 0 && !shoulders[index].q1_free) {
-      q1[index] = Wrap(internal::FastAtan2(shoulders[index].s1, shoulders[index].c1));
-    }
+    if (q1_lane[index] >= 0) q1[index] = WrapNear(rest[q1_lane[index]]);
   }
   for (int i = 0; i < n; ++i) {
     const ArmSolution& arm = arms[i];
-    const double q2 = internal::FastAtan2(arm.s2, arm.c2);
-    const double q3 = internal::FastAtan2(arm.s3, arm.c3);
-    const double a = arm.singular ? arm.a : internal::FastAtan2(arm.sa, arm.ca);
-    const double c = internal::FastAtan2(arm.n10, arm.n00);
+    const double q4 = arm.singular ? Wrap(arm.a) : WrapNear(a[i]);
+    const double c = rest[i];
     IkSolution& first = out->solutions[out->count++];
-    first.q << q1[arm.shoulder_index], q2, q3, Wrap(a), Wrap(arm.b - opw_.lambda), c;
+    first.q << q1[arm.shoulder_index], q2[i], q3[i], q4, WrapNear(b[i] - opw_.lambda), c;
     first.configuration = arm.configuration;
     first.configuration.wrist = 1;
     if (arm.singular) continue;
     // Rz(a + π)·Ry(−b)·Rz(c + π) = Rz(a)·Ry(b)·Rz(c): the other wrist.
     IkSolution& second = out->solutions[out->count++];
-    second.q << q1[arm.shoulder_index], q2, q3, Wrap(a + kPi), Wrap(-arm.b - opw_.lambda),
-        Wrap(c + kPi);
+    second.q << q1[arm.shoulder_index], q2[i], q3[i], WrapNear(a[i] + kPi),
+        WrapNear(-b[i] - opw_.lambda), WrapNear(c + kPi);
     second.configuration = arm.configuration;
     second.configuration.wrist = -1;
   }
@@ -518,66 +559,90 @@ void InverseKinematics::SolveAll(const Isometry3& X_BF, IkSolutions* solutions) 
   // At x_w = 0 both shoulder branches coincide (and at sin(β + δ) = 0 both elbows).
   const bool one_shoulder = r2 - opw_.b * opw_.b <= kDuplicate * kDuplicate;
   static constexpr int kAllBranches[4][2] = {{1, 1}, {1, -1}, {-1, 1}, {-1, -1}};
-  SolveBranches(target, kAllBranches, one_shoulder ? 2 : 4, reference, true, &base);
+  SolveBranches(target, kAllBranches, one_shoulder ? 2 : 4, reference, true, true, &base);
 
-  // Each joint's copies inside its limits, by comparisons over the precomputed k range. Pass 1
-  // emits, per branch, the copy of every joint nearest zero; pass 2 the other combinations
-  // while capacity lasts, so every branch is present even when copies overflow IkSolutions.
-  struct Copies {
-    std::array<double, 6> values;
-    int count = 0;
-    int primary = 0;
+  // Pass 1 emits, per branch, the copy of every joint nearest zero; pass 2 the other
+  // combinations while capacity lasts, so every branch is present even when copies overflow
+  // IkSolutions. A joint narrower than a turn has at most one copy (NarrowCopy, without
+  // branches); only the wide joints list theirs, by comparisons over the precomputed k range.
+  constexpr int kMaxCopies = 6;
+  struct WideCopies {
+    double values[kMaxCopies + 1];
+    int count;
+    int primary;
   };
-  std::array<std::array<Copies, kDof>, 8> copies;
-  std::array<bool, 8> valid, single;
+  WideCopies wide[8][kDof];  // [emitted solution][slot in wide_joints_], written before read
+  bool any_multiple[8];
+  int emitted = 0;
   for (int s = 0; s < base.count; ++s) {
-    valid[s] = true;
-    single[s] = true;
-    for (int i = 0; i < kDof && valid[s]; ++i) {
+    const IkSolution& source = base.solutions[s];
+    IkSolution& out = solutions->solutions[emitted];  // kept only when valid
+    bool valid = true;
+    for (int i = 0; i < kDof; ++i) {
+      if (!narrow_[i]) continue;
       const JointLimits& limits = joints[i].limits;
       const double lower = limits.lower - kLimitTolerance, upper = limits.upper + kLimitTolerance;
-      Copies& list = copies[s][i];
-      const double value = base.solutions[s].q[i];
-      double best = std::numeric_limits<double>::infinity();
-      for (int k = k_first_[i]; k <= k_last_[i] && list.count < 6; ++k) {
-        const double x = value + kTwoPi * k;
-        if (x < lower || x > upper) continue;
-        if (std::abs(x) < best) {
-          best = std::abs(x);
-          list.primary = list.count;
-        }
-        list.values[list.count++] = Clamp(x, limits);
-      }
-      valid[s] = list.count > 0;
-      single[s] = single[s] && list.count == 1;
+      const double value = source.q[i];
+      const double plus = value + kTwoPi, minus = value - kTwoPi;
+      const bool in0 = (value >= lower) & (value <= upper);
+      const bool in_plus = (plus >= lower) & (plus <= upper);
+      const bool in_minus = (minus >= lower) & (minus <= upper);
+      const double x = in0 ? value : in_plus ? plus : minus;
+      valid &= in0 | in_plus | in_minus;
+      out.q[i] = Clamp(x, limits);
     }
+    bool multiple = false;
+    for (int w = 0; w < wide_count_; ++w) {
+      const int i = wide_joints_[w];
+      const JointLimits& limits = joints[i].limits;
+      const double lower = limits.lower - kLimitTolerance, upper = limits.upper + kLimitTolerance;
+      WideCopies& list = wide[emitted][w];
+      const double value = source.q[i];
+      double best = std::numeric_limits<double>::infinity();
+      int count = 0, primary = 0;
+      for (int k = k_first_[i]; k <= k_last_[i]; ++k) {
+        const double x = value + kTwoPi * k;
+        const bool inside = (x >= lower) & (x <= upper) & (count < kMaxCopies);
+        const bool nearer = inside & (std::abs(x) < best);
+        best = nearer ? std::abs(x) : best;
+        primary = nearer ? count : primary;
+        list.values[count] = Clamp(x, limits);  // values has room for one past the last
+        count += inside ? 1 : 0;
+      }
+      list.count = count;
+      list.primary = primary;
+      valid &= count > 0;
+      multiple |= count > 1;
+      out.q[i] = count > 0 ? list.values[primary] : 0.0;
+    }
+    out.configuration = source.configuration;
+    any_multiple[emitted] = multiple;
+    emitted += valid ? 1 : 0;
   }
-  for (int s = 0; s < base.count; ++s) {
-    if (!valid[s]) continue;
-    if (solutions->count == IkSolutions::kCapacity) return;
-    IkSolution& out = solutions->solutions[solutions->count++];
-    out.configuration = base.solutions[s].configuration;
-    for (int i = 0; i < kDof; ++i) out.q[i] = copies[s][i].values[copies[s][i].primary];
-  }
-  for (int s = 0; s < base.count; ++s) {
-    if (!valid[s] || single[s]) continue;
-    std::array<int, kDof> index = {0, 0, 0, 0, 0, 0};
+  solutions->count = emitted;  // base.count ≤ 8 < kCapacity
+  for (int s = 0; s < emitted; ++s) {
+    if (!any_multiple[s]) continue;
+    const IkSolution primary_solution = solutions->solutions[s];
+    std::array<int, kDof> index;
+    for (int w = 0; w < wide_count_; ++w) index[w] = 0;
     while (true) {
       bool primary = true;
-      for (int i = 0; i < kDof; ++i) primary = primary && index[i] == copies[s][i].primary;
+      for (int w = 0; w < wide_count_; ++w) primary = primary && index[w] == wide[s][w].primary;
       if (!primary) {
         if (solutions->count == IkSolutions::kCapacity) return;
         IkSolution& out = solutions->solutions[solutions->count++];
-        out.configuration = base.solutions[s].configuration;
-        for (int i = 0; i < kDof; ++i) out.q[i] = copies[s][i].values[index[i]];
+        out = primary_solution;
+        for (int w = 0; w < wide_count_; ++w) {
+          out.q[wide_joints_[w]] = wide[s][w].values[index[w]];
+        }
       }
-      int i = 0;
-      while (i < kDof && index[i] == copies[s][i].count - 1) {
-        index[i] = 0;
-        ++i;
+      int w = 0;
+      while (w < wide_count_ && index[w] == wide[s][w].count - 1) {
+        index[w] = 0;
+        ++w;
       }
-      if (i == kDof) break;
-      ++index[i];
+      if (w == wide_count_) break;
+      ++index[w];
     }
   }
 }
@@ -622,7 +687,7 @@ bool InverseKinematics::SolveNearestAnalytic(const Isometry3& X_BF, const Joints
   // every branch when that one has no solution within limits or would jump, as happens when
   // the wrist centre passes through axis 1.
   const int preferred_branch[1][2] = {{preferred.shoulder, preferred.elbow}};
-  SolveBranches(target, preferred_branch, 1, q_previous, false, &base);
+  SolveBranches(target, preferred_branch, 1, q_previous, false, false, &base);
   compare();
   if (best < 0 || (best_q - q_previous).cwiseAbs().maxCoeff() > kBranchJump) {
     int others[3][2];
@@ -635,7 +700,7 @@ bool InverseKinematics::SolveNearestAnalytic(const Isometry3& X_BF, const Joints
         ++count;
       }
     }
-    SolveBranches(target, others, count, q_previous, false, &base);
+    SolveBranches(target, others, count, q_previous, false, false, &base);
     compare();
   }
   if (best < 0) return false;

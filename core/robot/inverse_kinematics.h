@@ -126,32 +126,35 @@ class InverseKinematics {
   // Per-pose data shared by the branches.
   struct PoseTarget {
     Vector3 p_AW;  // wrist centre in A
-    Matrix3 M0;    // step_[0]ᵀ·R_BF·wrist_right
+    // Columns 0 and 2 of M0 = step_[0]ᵀ·R_BF·wrist_right: the wrist reads no more of H.
+    Vector3 m0, m2;
   };
   // What both elbows of one shoulder branch share.
   struct ShoulderSolution {
-    double c1 = 1, s1 = 0;  // e^{i·q1}
-    bool q1_free = false;   // wrist centre on axis 1 (b = 0): q1 is the reference
-    double x_w = 0;         // wrist centre along x_A(q1) [m]
-    Planar d;               // wrist centre − shoulder in the arm plane [m]
-    double k = 0;           // cos(β + δ) from the law of cosines
-    double sin_abs = 0;     // |sin(β + δ)|
-    Matrix3 N;              // (step_[0]·Rz(q1)·step_[1])ᵀ·R_BF·wrist_right
+    double c1, s1;   // e^{i·q1}
+    bool q1_free;    // wrist centre on axis 1 (b = 0): q1 is the reference
+    double x_w;      // wrist centre along x_A(q1) [m]
+    Planar d;        // wrist centre − shoulder in the arm plane [m]
+    double k;        // cos(β + δ) from the law of cosines
+    double sin_abs;  // |sin(β + δ)|
+    // Columns 0 and 2 of N = (step_[0]·Rz(q1)·step_[1])ᵀ·R_BF·wrist_right.
+    Vector3 n0, n2;
   };
   // One (shoulder, elbow) branch up to the angles: every atan2 is left for the end, where
-  // the branches' independent division chains overlap in the pipeline.
+  // they run two at a time (FastAtan2x2) and the branches' division chains overlap.
   struct ArmSolution {
-    int shoulder_index = 0;       // 0: shoulder +1, 1: shoulder −1
-    double c2 = 1, s2 = 0;        // e^{i·q2}
-    double c3 = 1, s3 = 0;        // e^{i·q3}
-    Matrix3 V;                    // Rz(γ)·N, so that R_B3ᵀ·R_BF·wrist_right = F·V
+    int shoulder_index;           // 0: shoulder +1, 1: shoulder −1
+    double c2, s2;                // e^{i·q2}
+    double c3, s3;                // e^{i·q3}
     Configuration configuration;  // shoulder and elbow flags
-    // Wrist H = wrist_left_f·V = Rz(a)·Ry(b)·Rz(c).
-    double b = 0;
-    double ca = 1, sa = 0;    // e^{i·a}
-    double a = 0;             // a when singular (the reference)
-    double n00 = 1, n10 = 0;  // Rz(c) = Ry(−b)·Rz(−a)·H
-    bool singular = false;
+    // Wrist H = wrist_left_f·Rz(γ)·N = Rz(a)·Ry(b)·Rz(c): a = atan2(a_y, a_x) (unnormalized),
+    // b = atan2(sin_b, cos_b), c = atan2(n10, n00) with Rz(c) = Ry(−b)·Rz(−a)·H up to a
+    // positive factor (sin b).
+    double sin_b, cos_b;
+    double a_y, a_x;
+    double n10, n00;
+    double a;  // a when singular (the reference)
+    bool singular;
   };
   // Up to 8 wrapped solutions before 2π copies.
   struct BaseSolutions {
@@ -163,13 +166,15 @@ class InverseKinematics {
   // False when the shoulder branch has no solution (wrist centre out of reach).
   bool SolveShoulder(const PoseTarget& target, int shoulder, double q1_reference,
                      ShoulderSolution* out) const;
-  void SolveElbow(const ShoulderSolution& shoulder, int elbow, ArmSolution* arm) const;
-  // The wrist of an arm branch; at the wrist singularity a = q4_reference.
-  void PrepareWrist(double q4_reference, ArmSolution* arm) const;
+  // The elbow and the wrist of an arm branch; at the wrist singularity a = q4_reference.
+  void SolveArm(const ShoulderSolution& shoulder, int elbow, double q4_reference,
+                ArmSolution* arm) const;
   // Appends the solutions of the listed {shoulder, elbow} branches (one or two wrists each).
-  // skip_duplicates drops the elbow −1 branch where it coincides with +1.
+  // skip_duplicates drops the elbow −1 branch where it coincides with +1; paired computes
+  // the angles two at a time (FastAtan2x2) instead of with the scalar FastAtan2.
   void SolveBranches(const PoseTarget& target, const int (*branches)[2], int count,
-                     const Joints& reference, bool skip_duplicates, BaseSolutions* out) const;
+                     const Joints& reference, bool skip_duplicates, bool paired,
+                     BaseSolutions* out) const;
   // Position-part flags of q and how close q is to the shoulder and elbow singularities.
   void ArmConfiguration(const Joints& q, Configuration* configuration, double* x_w,
                         double* sin_elbow) const;
@@ -186,6 +191,9 @@ class InverseKinematics {
   std::array<bool, kDof> narrow_;      // joint range below one turn: at most one 2π copy
   // k range such that some value in (−π, π] has value + 2πk inside joint i's limits.
   std::array<int, kDof> k_first_, k_last_;
+  // Joints with a range of a turn or more (several copies possible), ascending.
+  std::array<int, kDof> wide_joints_;
+  int wide_count_ = 0;
 };
 
 }  // namespace cellpath::core
