@@ -130,7 +130,9 @@ TEST(ValidationTest, PositionMarginWarns) {
   const Validated v = PlanAndValidate(toolpath, OptionsFor(toolpath), options);
   ASSERT_GT(Count(v.report, EventKind::kPositionLimit), 0);
   for (const Event& e : v.report.events) {
-    if (e.kind == EventKind::kPositionLimit) EXPECT_EQ(e.severity, Severity::kWarning);
+    if (e.kind == EventKind::kPositionLimit) {
+      EXPECT_EQ(e.severity, Severity::kWarning);
+    }
   }
 }
 
