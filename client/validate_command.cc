@@ -226,6 +226,10 @@ int RunValidation(const JobArgs& args, Job* job, std::string* error) {
     return kExitBadInput;
   }
   PrintReport(*job, *report);
+  for (const auto& [a, b] : (*world)->always_colliding_pairs()) {
+    std::printf("note: %s - %s touch in every sampled pose (mesh overlap): not checked\n",
+                (*world)->bodies()[a].name.c_str(), (*world)->bodies()[b].name.c_str());
+  }
   if (!args.json.empty()) {
     FILE* f = std::fopen(args.json.c_str(), "w");
     const std::string json = JsonReport(*job, *report);

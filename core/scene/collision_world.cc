@@ -6,6 +6,8 @@
 #include <fstream>
 #include <limits>
 #include <memory>
+#include <numbers>
+#include <random>
 #include <string>
 #include <unordered_map>
 #include <utility>
@@ -113,6 +115,7 @@ struct CollisionWorld::Impl {
   std::vector<BodyInfo> infos;
   std::vector<Pair> pairs;
   std::vector<std::pair<int, int>> checked_pairs;
+  std::vector<std::pair<int, int>> always_colliding_pairs;
   std::unordered_map<std::string, int> index_by_name;
   size_t memory_bytes = 0;
 };
@@ -239,6 +242,10 @@ const std::vector<BodyInfo>& CollisionWorld::bodies() const { return impl_->info
 int CollisionWorld::FindBody(const std::string& name) const {
   auto it = impl_->index_by_name.find(name);
   return it == impl_->index_by_name.end() ? -1 : it->second;
+}
+
+const std::vector<std::pair<int, int>>& CollisionWorld::always_colliding_pairs() const {
+  return impl_->always_colliding_pairs;
 }
 
 const std::vector<std::pair<int, int>>& CollisionWorld::checked_pairs() const {
@@ -402,7 +409,50 @@ absl::StatusOr<std::unique_ptr<CollisionWorld>> CollisionWorld::Create(
       impl->checked_pairs.emplace_back(a, b);
     }
   }
-  return std::unique_ptr<CollisionWorld>(new CollisionWorld(std::move(impl)));
+  std::unique_ptr<CollisionWorld> world(new CollisionWorld(std::move(impl)));
+  if (scene.always_colliding_samples > 0) RemoveAlwaysColliding(scene, world.get());
+  return world;
+}
+
+void CollisionWorld::RemoveAlwaysColliding(const SceneDescription& scene, CollisionWorld* world) {
+  Impl& impl = *world->impl_;
+  const auto& joints = impl.robot->joints();
+  std::vector<int> hits(impl.pairs.size(), 0);
+  std::mt19937 rng(20261212);  // seeded: the same cell always gives the same pairs
+  {
+    CollisionChecker checker(*world);
+    std::vector<Contact> contacts;
+    for (int sample = 0; sample < scene.always_colliding_samples; ++sample) {
+      Joints q;
+      for (int j = 0; j < kDof; ++j) {
+        const double lower = std::max(joints[j].limits.lower, -2 * std::numbers::pi);
+        const double upper = std::min(joints[j].limits.upper, 2 * std::numbers::pi);
+        q[j] = std::uniform_real_distribution<double>(lower, upper)(rng);
+      }
+      contacts.clear();
+      checker.CheckState(q, 0.0, &contacts);
+      for (const Contact& c : contacts) {
+        const auto key = std::make_pair(std::min(c.body_a, c.body_b), std::max(c.body_a, c.body_b));
+        for (size_t p = 0; p < impl.pairs.size(); ++p) {
+          if (std::make_pair(impl.pairs[p].a, impl.pairs[p].b) == key) ++hits[p];
+        }
+      }
+    }
+  }
+  std::vector<Impl::Pair> kept;
+  std::vector<std::pair<int, int>> checked;
+  for (size_t p = 0; p < impl.pairs.size(); ++p) {
+    const Impl::Pair& pair = impl.pairs[p];
+    const bool self = impl.bodies[pair.a].moving && impl.bodies[pair.b].moving;
+    if (self && hits[p] == scene.always_colliding_samples) {
+      impl.always_colliding_pairs.emplace_back(pair.a, pair.b);
+      continue;
+    }
+    kept.push_back(pair);
+    checked.emplace_back(pair.a, pair.b);
+  }
+  impl.pairs = std::move(kept);
+  impl.checked_pairs = std::move(checked);
 }
 
 // ---------------------------------------------------------------------------------------

@@ -52,6 +52,12 @@ struct SceneDescription {
   /// Pairs of body names that may touch (adjacent links are allowed without listing).
   std::vector<std::pair<std::string, std::string>> allowed_pairs;
   Isometry3 X_WB = Isometry3::Identity();  ///< robot base in the world
+  /// Robot self-pairs (link–link, link–tool) that touch in every one of this many seeded
+  /// random configurations within the joint limits are mesh artefacts (e.g. a wrist link's
+  /// mesh reaching over the next link), as MoveIt's setup assistant finds its "always in
+  /// collision" pairs: they are not checked, and are listed in always_colliding_pairs().
+  /// 0 turns this off.
+  int always_colliding_samples = 64;
 };
 
 /// Two bodies closer than the query's margin, or touching (distance ≤ 0).
@@ -93,6 +99,9 @@ class CollisionWorld {
   /// not checked against it). Never: workpiece/fixture/environment among themselves, tool
   /// parts among themselves, anything listed in allowed_pairs.
   const std::vector<std::pair<int, int>>& checked_pairs() const;
+  /// Robot self-pairs found touching in every sampled configuration and therefore not
+  /// checked (SceneDescription::always_colliding_samples), as body indices a < b.
+  const std::vector<std::pair<int, int>>& always_colliding_pairs() const;
   /// Memory of the collision models (BVHs, octree) [bytes].
   size_t memory_bytes() const;
 
@@ -101,6 +110,7 @@ class CollisionWorld {
 
  private:
   explicit CollisionWorld(std::unique_ptr<Impl> impl);
+  static void RemoveAlwaysColliding(const SceneDescription& scene, CollisionWorld* world);
   std::unique_ptr<Impl> impl_;
 };
 

@@ -32,6 +32,9 @@ TEST(SceneCollisionTest, PaperTable3PosesAreCollisionFree) {
   absl::StatusOr<std::unique_ptr<CollisionWorld>> world =
       CollisionWorld::Create(cell.robot, *scene);
   ASSERT_TRUE(world.ok()) << world.status();
+  // The generated link meshes leave room between non-adjacent links: no pair is dropped
+  // as always colliding.
+  EXPECT_TRUE((*world)->always_colliding_pairs().empty());
   CollisionChecker checker(**world);
   const InverseKinematics ik(cell.robot);
   const TablePose poses[] = {

@@ -166,6 +166,7 @@ TEST_F(CollisionWorldTest, AdjacentAndSameFrameLinksAreNotChecked) {
   scene.bodies.push_back(
       Body("link_3b", BodyKind::kRobotLink, 2, Translation(0.01, 0, 0.02), size));
   scene.bodies.push_back(Body("link_4", BodyKind::kRobotLink, 3, Translation(0, 0, -0.015), size));
+  scene.always_colliding_samples = 0;  // these boxes overlap in every pose: keep the pair
   auto world = Create(scene);
   ASSERT_NE(world, nullptr);
   EXPECT_FALSE(Checked(*world, "link_2", "link_3"));   // frames 1, 2: adjacent
@@ -180,6 +181,20 @@ TEST_F(CollisionWorldTest, AdjacentAndSameFrameLinksAreNotChecked) {
   EXPECT_EQ(contacts[0].distance, 0.0);
   EXPECT_EQ(world->bodies()[contacts[0].body_a].name, "link_2");
   EXPECT_EQ(world->bodies()[contacts[0].body_b].name, "link_4");
+}
+
+TEST_F(CollisionWorldTest, PairTouchingInEveryPoseIsReportedNotChecked) {
+  SceneDescription scene;
+  const Vector3 size = Vector3::Constant(0.1);
+  scene.bodies.push_back(
+      Body("link_2", BodyKind::kRobotLink, 1, Translation(0.455, 0, 0.02), size));
+  scene.bodies.push_back(Body("link_4", BodyKind::kRobotLink, 3, Translation(0, 0, -0.015), size));
+  auto world = Create(scene);
+  ASSERT_NE(world, nullptr);
+  ASSERT_EQ(world->always_colliding_pairs().size(), 1u);
+  EXPECT_TRUE(world->checked_pairs().empty());
+  scene.always_colliding_samples = 0;
+  EXPECT_EQ(Create(scene)->checked_pairs().size(), 1u);
 }
 
 TEST_F(CollisionWorldTest, AllowedPairIsSkipped) {
