@@ -4,10 +4,12 @@
 #include <cmath>
 #include <exception>
 #include <fstream>
+#include <iostream>
 #include <limits>
 #include <memory>
 #include <numbers>
 #include <random>
+#include <sstream>
 #include <string>
 #include <unordered_map>
 #include <utility>
@@ -193,7 +195,22 @@ void ComputeBounds(const RobotModel& robot, const std::vector<Vector3>& points_F
   }
 }
 
+// OctoMap's library prints progress ("Reading binary octree type …") to std::cerr; keep the
+// tool's output clean while it reads.
+class QuietStandardError {
+ public:
+  QuietStandardError() : saved_(std::cerr.rdbuf(&sink_)) {}
+  ~QuietStandardError() { std::cerr.rdbuf(saved_); }
+  QuietStandardError(const QuietStandardError&) = delete;
+  QuietStandardError& operator=(const QuietStandardError&) = delete;
+
+ private:
+  std::stringbuf sink_;
+  std::streambuf* saved_;
+};
+
 absl::StatusOr<std::shared_ptr<const octomap::OcTree>> ReadOctomap(const std::string& path) {
+  const QuietStandardError quiet;
   if (!std::ifstream(path).good()) {
     return absl::NotFoundError(
         absl::StrCat("octomap_path '", path, "' does not exist or cannot be read"));

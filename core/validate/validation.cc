@@ -417,16 +417,41 @@ absl::StatusOr<ValidationReport> ValidateTrajectory(const MotionPlan& plan,
   }
 
   if (world != nullptr) {
-    std::vector<CheckedState> states;
-    states.reserve(samples.size());
-    for (const JointSample& s : samples) {
-      if (s.flags & kSampleUnreachable) continue;
-      states.push_back({s.t, s.joints.q});
-    }
+    // The motion is swept between consecutive samples, except across a joint jump (a
+    // discontinuous branch change, reported as configuration_change): there is no motion
+    // to sweep, and subdividing it would report every pair in the jump's reach.
+    constexpr double kJumpBetweenSamples = 0.5;  // [rad] in one sample step
     MotionContext context{&plan, &samples};
     MotionCheckResult result;
     CollisionChecker checker(*world);
-    checker.CheckMotion(states, &StateAtTime, &context, options.clearance, &result);
+    std::vector<CheckedState> states;
+    states.reserve(samples.size());
+    auto check_run = [&] {
+      if (states.empty()) return;
+      MotionCheckResult run;
+      checker.CheckMotion(states, &StateAtTime, &context, options.clearance, &run);
+      result.exact_queries += run.exact_queries;
+      result.skipped_by_bound += run.skipped_by_bound;
+      result.subdivisions += run.subdivisions;
+      result.findings.insert(result.findings.end(), run.findings.begin(), run.findings.end());
+      if (run.closest.body_a >= 0 &&
+          (result.closest.body_a < 0 || run.closest.distance < result.closest.distance)) {
+        result.closest = run.closest;
+      }
+      states.clear();
+    };
+    for (const JointSample& s : samples) {
+      if (s.flags & kSampleUnreachable) {
+        check_run();
+        continue;
+      }
+      if (!states.empty() &&
+          (s.joints.q - states.back().q).cwiseAbs().maxCoeff() > kJumpBetweenSamples) {
+        check_run();
+      }
+      states.push_back({s.t, s.joints.q});
+    }
+    check_run();
     summary.exact_collision_queries = result.exact_queries;
     summary.skipped_by_bound = result.skipped_by_bound;
     summary.subdivisions = result.subdivisions;
