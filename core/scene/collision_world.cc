@@ -30,6 +30,10 @@ namespace cellpath::core {
 
 namespace {
 
+// States on each side of the closest pair's measured minimum that are measured again
+// exactly at the end of CheckMotion.
+constexpr ptrdiff_t kClosestWindow = 25;
+
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 // Bisection stops below this time step [s] or this pair displacement bound [m] and reports a
 // contact there: the bound cannot prove the gap and the remaining motion is µm-level.
@@ -800,6 +804,27 @@ void CollisionChecker::CheckMotion(const std::vector<CheckedState>& states, Stat
       m.Measure(m.world.pairs[m.closest_pair], m.X_W_sub, kInfinity, 0.0, true, &m.closest_contact,
                 &measured);
       ++result->exact_queries;
+    }
+    // Skipped states may hide the true minimum of that pair near where it was found: measure
+    // the pair exactly at the states around it, so the reported clearance is the minimum
+    // over the samples (not only over the states that needed a query).
+    if (m.closest_contact.distance > 0) {
+      const auto at =
+          std::lower_bound(states.begin(), states.end(), m.closest_t,
+                           [](const CheckedState& state, double t) { return state.t < t; });
+      const ptrdiff_t center = at - states.begin();
+      const ptrdiff_t first = std::max<ptrdiff_t>(0, center - kClosestWindow);
+      const ptrdiff_t last =
+          std::min<ptrdiff_t>(static_cast<ptrdiff_t>(states.size()) - 1, center + kClosestWindow);
+      for (ptrdiff_t k = first; k <= last; ++k) {
+        m.Poses(states[k].q, &m.X_W_sub, nullptr);
+        Contact contact;
+        bool measured = false;
+        m.Measure(m.world.pairs[m.closest_pair], m.X_W_sub, kInfinity, 0.0, true, &contact,
+                  &measured);
+        ++result->exact_queries;
+        if (measured && contact.distance < m.closest_contact.distance) m.closest_contact = contact;
+      }
     }
     result->closest = m.closest_contact;
   }

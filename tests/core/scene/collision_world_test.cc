@@ -359,10 +359,11 @@ TEST_F(CollisionWorldTest, MotionFiftyMillimetresClearIsMostlySkippedByBound) {
   EXPECT_TRUE(result.findings.empty());
   EXPECT_EQ(result.subdivisions, 0u);
   const size_t checks = states.size() * world->checked_pairs().size();
-  // Every pair at every state is either queried or skipped; one more query may measure the
-  // closest pair at the end when its smallest value was only a bound.
+  // Every pair at every state is either queried or skipped; at the end the closest pair is
+  // measured again at up to 2·25 + 1 states around its minimum (plus one when that minimum
+  // was only a bound).
   EXPECT_GE(result.exact_queries + result.skipped_by_bound, checks);
-  EXPECT_LE(result.exact_queries + result.skipped_by_bound, checks + 1);
+  EXPECT_LE(result.exact_queries + result.skipped_by_bound, checks + 52);
   EXPECT_GT(result.skipped_by_bound, 8 * checks / 10)
       << "exact " << result.exact_queries << " of " << checks;
   EXPECT_NEAR(result.closest.distance, 0.055, 1e-9);
