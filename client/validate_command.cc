@@ -175,9 +175,15 @@ void PrintReport(const Job& job, const core::ValidationReport& report) {
   std::printf("cycle time        %.3f s (%zu samples)\n", s.cycle_time, job.samples.size());
   std::printf("max deviation     %.4f mm, tool axis %.4f deg\n", s.max_deviation * 1e3,
               s.max_angular_deviation * kDeg);
-  if (std::isfinite(s.min_clearance)) {
+  const double margin = job.cell->validation.clearance;
+  if (std::isfinite(s.min_clearance) && s.min_clearance <= margin) {
     std::printf("min clearance     %.3f mm (%s - %s)\n", s.min_clearance * 1e3,
                 s.clearance_body_a.c_str(), s.clearance_body_b.c_str());
+  } else if (std::isfinite(s.min_clearance)) {
+    // Beyond the margin the bound proved it without exact distances everywhere.
+    std::printf("min clearance     > %.3f mm margin (closest measured %.3f mm, %s - %s)\n",
+                margin * 1e3, s.min_clearance * 1e3, s.clearance_body_a.c_str(),
+                s.clearance_body_b.c_str());
   } else {
     std::printf("min clearance     > %.3f mm everywhere\n", job.cell->validation.clearance * 1e3);
   }

@@ -30,9 +30,11 @@ namespace cellpath::core {
 
 namespace {
 
-// States on each side of the closest pair's measured minimum that are measured again
-// exactly at the end of CheckMotion.
-constexpr ptrdiff_t kClosestWindow = 25;
+// States on each side of a candidate closest pair's smallest value that are measured
+// exactly at the end of CheckMotion (for the reported minimum clearance).
+constexpr ptrdiff_t kClosestWindow = 5;
+// At most this many candidate pairs are measured for the reported minimum clearance.
+constexpr int kClosestCandidates = 3;
 
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 // Bisection stops below this time step [s] or this pair displacement bound [m] and reports a
@@ -41,9 +43,9 @@ constexpr double kMinSubdivisionTime = 1e-5;
 constexpr double kMinSubdivisionDisplacement = 1e-6;
 // An exact query looks this far beyond the margin (at least) [m], so that its lower bound
 // lasts for several states; beyond it FCL prunes (the result is then only a lower bound).
-constexpr double kQuerySlack = 0.05;
+constexpr double kQuerySlack = 0.002;
 // ... or this many times the pair's displacement bound of the last interval.
-constexpr double kQuerySlackSteps = 32.0;
+constexpr double kQuerySlackSteps = 4.0;
 // Relative error of the first, bounding query of a pair (see CollisionChecker::Impl::Measure).
 constexpr double kRelativeError = 0.25;
 // Clearances below the margin are measured within this [m] (then exactly near contact).
@@ -490,6 +492,8 @@ struct CollisionChecker::Impl {
     }
     X_W_sub = X_W;
     lower_bound.resize(world.pairs.size());
+    pair_minimum.resize(world.pairs.size());
+    closest_order.reserve(world.pairs.size());
     for (fcl::DistanceRequestd* request : {&bound_request, &tolerance_request, &exact_request}) {
       request->enable_nearest_points = true;
       request->enable_signed_distance = false;
@@ -569,8 +573,15 @@ struct CollisionChecker::Impl {
       contact->p_b = X[pair.b].translation();
       return 0.0;
     };
+    // A result at the cap means FCL pruned everything: the pair is at least `cap` apart,
+    // nothing was measured.
+    auto pruned = [&]() {
+      *measured = false;
+      return cap;
+    };
     if (!exact_only) {
       if (!Run(pair, X, bound_request, &result)) return failed();
+      if (result.min_distance >= cap) return pruned();
       double d = std::max(result.min_distance, 0.0);
       if (d <= 0) {
         finish(0);
@@ -582,6 +593,7 @@ struct CollisionChecker::Impl {
         return bound;
       }
       if (!Run(pair, X, tolerance_request, &result)) return failed();
+      if (result.min_distance >= cap) return pruned();
       d = std::max(result.min_distance, 0.0);
       if (d > kDistanceTolerance && !(d >= margin && d < margin + kDistanceTolerance)) {
         finish(d);
@@ -589,11 +601,8 @@ struct CollisionChecker::Impl {
       }
     }
     if (!Run(pair, X, exact_request, &result)) return failed();
+    if (result.min_distance >= cap) return pruned();
     const double d = std::max(result.min_distance, 0.0);
-    if (d >= cap) {
-      *measured = false;
-      return cap;
-    }
     finish(d);
     return d;
   }
@@ -620,15 +629,26 @@ struct CollisionChecker::Impl {
     motion->findings.push_back(MotionCheckResult::Finding{t, contact});
   }
 
+  // Keeps, per pair, the smallest value seen (an exact distance or a lower bound) and when.
   void ConsiderClosest(double t, const Joints& q, double d, bool exact, const Contact& c,
                        int pair) {
-    if (d < closest_value || (d == closest_value && exact && !closest_exact)) {
-      closest_value = d;
-      closest_exact = exact;
-      closest_contact = c;
-      closest_q = q;
-      closest_t = t;
-      closest_pair = pair;
+    PairMinimum& m = pair_minimum[pair];
+    if (d < m.value || (d == m.value && exact && !m.exact)) {
+      m.value = d;
+      m.exact = exact;
+      m.t = t;
+      m.q = q;
+      if (exact) m.contact = c;
+    }
+  }
+  // A lower bound that skipped a pair at state (t, q) (no query).
+  void ConsiderBound(double t, const Joints& q, double bound, int pair) {
+    PairMinimum& m = pair_minimum[pair];
+    if (bound < m.value) {
+      m.value = bound;
+      m.exact = false;
+      m.t = t;
+      m.q = q;
     }
   }
 
@@ -699,11 +719,15 @@ struct CollisionChecker::Impl {
   MotionCheckResult* motion = nullptr;
   StateFunction state_at = nullptr;
   const void* context = nullptr;
-  double closest_value = kInfinity, closest_t = 0;
-  bool closest_exact = false;
-  int closest_pair = -1;
-  Contact closest_contact;
-  Joints closest_q = Joints::Zero();
+  struct PairMinimum {
+    double value = kInfinity;
+    bool exact = false;
+    double t = 0;
+    Joints q = Joints::Zero();
+    Contact contact;
+  };
+  std::vector<PairMinimum> pair_minimum;
+  std::vector<int> closest_order;  // scratch of the closest-pair search
 };
 
 CollisionChecker::CollisionChecker(const CollisionWorld& world)
@@ -738,9 +762,7 @@ void CollisionChecker::CheckMotion(const std::vector<CheckedState>& states, Stat
   m.motion = result;
   m.state_at = state_at;
   m.context = context;
-  m.closest_value = kInfinity;
-  m.closest_exact = false;
-  m.closest_pair = -1;
+  m.pair_minimum.assign(m.world.pairs.size(), Impl::PairMinimum{});
 
   const size_t pair_count = m.world.pairs.size();
   const double floor_margin = std::max(margin, 0.0);
@@ -753,6 +775,7 @@ void CollisionChecker::CheckMotion(const std::vector<CheckedState>& states, Stat
     const double cheap = m.CheapBound(pair);
     if (cheap > cap) {
       m.lower_bound[p] = cheap;
+      m.ConsiderBound(states[0].t, states[0].q, cheap, static_cast<int>(p));
       ++result->skipped_by_bound;
       continue;
     }
@@ -773,6 +796,7 @@ void CollisionChecker::CheckMotion(const std::vector<CheckedState>& states, Stat
       const double predicted = previous - displacement;
       if (predicted > floor_margin && predicted > 0) {
         m.lower_bound[p] = predicted;
+        m.ConsiderBound(s1.t, s1.q, predicted, static_cast<int>(p));
         ++result->skipped_by_bound;
         continue;
       }
@@ -783,6 +807,7 @@ void CollisionChecker::CheckMotion(const std::vector<CheckedState>& states, Stat
       const double cheap = m.CheapBound(pair);
       if (cheap > floor_margin && cheap > 0 && previous + cheap > displacement) {
         m.lower_bound[p] = std::max(predicted, cheap);
+        m.ConsiderBound(s1.t, s1.q, m.lower_bound[p], static_cast<int>(p));
         ++result->skipped_by_bound;
         continue;
       }
@@ -796,37 +821,58 @@ void CollisionChecker::CheckMotion(const std::vector<CheckedState>& states, Stat
     }
   }
 
-  if (m.closest_pair >= 0) {
-    if (!m.closest_exact) {
-      // The smallest value was only a bound: measure that pair there once.
-      m.Poses(m.closest_q, &m.X_W_sub, nullptr);
+  // The closest pair. Below the margin the findings are exact; above it the check saw lower
+  // bounds (the margin was proven without measuring). Take up to kClosestCandidates pairs by
+  // their smallest value, measure each exactly where that value was seen and at the states
+  // around it, and stop early when the next pair's bound cannot beat the best distance
+  // found. Above the margin the result is thus the smallest exact distance measured near
+  // each candidate's closest approach: an upper estimate of the true minimum.
+  std::vector<int>& order = m.closest_order;
+  order.clear();
+  for (size_t p = 0; p < pair_count; ++p) {
+    if (std::isfinite(m.pair_minimum[p].value)) order.push_back(static_cast<int>(p));
+  }
+  std::sort(order.begin(), order.end(),
+            [&](int a, int b) { return m.pair_minimum[a].value < m.pair_minimum[b].value; });
+  Contact best;
+  best.distance = kInfinity;
+  int candidates = 0;
+  for (const int p : order) {
+    const Impl::PairMinimum& seen = m.pair_minimum[p];
+    if (seen.value >= best.distance) break;
+    if (seen.exact && seen.value <= 0) {
+      best = seen.contact;
+      break;
+    }
+    if (seen.exact && seen.contact.distance < best.distance) best = seen.contact;
+    auto measure = [&](const Joints& q) {
+      m.Poses(q, &m.X_W_sub, nullptr);
+      Contact contact;
       bool measured = false;
-      m.Measure(m.world.pairs[m.closest_pair], m.X_W_sub, kInfinity, 0.0, true, &m.closest_contact,
-                &measured);
+      m.Measure(m.world.pairs[p], m.X_W_sub, kInfinity, 0.0, true, &contact, &measured);
       ++result->exact_queries;
+      if (measured && contact.distance < best.distance) best = contact;
+      return measured ? contact.distance : kInfinity;
+    };
+    // Where its smallest value was seen (a state or a subdivision point), and the states
+    // around it.
+    measure(seen.q);
+    const auto at =
+        std::lower_bound(states.begin(), states.end(), seen.t,
+                         [](const CheckedState& state, double t) { return state.t < t; });
+    const ptrdiff_t n = static_cast<ptrdiff_t>(states.size());
+    const ptrdiff_t center = std::min<ptrdiff_t>(at - states.begin(), n - 1);
+    for (ptrdiff_t k = std::max<ptrdiff_t>(0, center - kClosestWindow);
+         k <= std::min<ptrdiff_t>(n - 1, center + kClosestWindow); ++k) {
+      measure(states[k].q);
     }
-    // Skipped states may hide the true minimum of that pair near where it was found: measure
-    // the pair exactly at the states around it, so the reported clearance is the minimum
-    // over the samples (not only over the states that needed a query).
-    if (m.closest_contact.distance > 0) {
-      const auto at =
-          std::lower_bound(states.begin(), states.end(), m.closest_t,
-                           [](const CheckedState& state, double t) { return state.t < t; });
-      const ptrdiff_t center = at - states.begin();
-      const ptrdiff_t first = std::max<ptrdiff_t>(0, center - kClosestWindow);
-      const ptrdiff_t last =
-          std::min<ptrdiff_t>(static_cast<ptrdiff_t>(states.size()) - 1, center + kClosestWindow);
-      for (ptrdiff_t k = first; k <= last; ++k) {
-        m.Poses(states[k].q, &m.X_W_sub, nullptr);
-        Contact contact;
-        bool measured = false;
-        m.Measure(m.world.pairs[m.closest_pair], m.X_W_sub, kInfinity, 0.0, true, &contact,
-                  &measured);
-        ++result->exact_queries;
-        if (measured && contact.distance < m.closest_contact.distance) m.closest_contact = contact;
-      }
+    if (++candidates == kClosestCandidates) break;
+  }
+  if (std::isfinite(best.distance)) result->closest = best;
+  for (const MotionCheckResult::Finding& f : result->findings) {
+    if (f.contact.distance < result->closest.distance || result->closest.body_a < 0) {
+      result->closest = f.contact;
     }
-    result->closest = m.closest_contact;
   }
 }
 

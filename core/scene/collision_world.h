@@ -132,8 +132,11 @@ struct MotionCheckResult {
     Contact contact;
   };
   std::vector<Finding> findings;
-  /// The smallest distance seen and its pair (bounded below by the checks done: where a
-  /// bound proved more than the margin, exact distances were not computed).
+  /// The closest pair and its distance. Exact when it is within the margin (then it is a
+  /// finding). Above the margin exact distances were not computed where bounds proved the
+  /// margin: it is then the smallest exact distance measured near the closest approach of a
+  /// few candidate pairs, an estimate from above (it may name another pair than the truly
+  /// closest one, which is still beyond the margin).
   Contact closest;
   size_t exact_queries = 0, skipped_by_bound = 0, subdivisions = 0;
 };

@@ -70,8 +70,9 @@ struct ValidationSummary {
   double cycle_time = 0;
   double max_deviation = 0;          ///< tip deviation from the polyline [m]
   double max_angular_deviation = 0;  ///< tool-axis deviation in blends [rad]
-  /// Smallest distance between checked bodies found (infinity without collision checks or
-  /// when every pair stayed provably beyond the margin) and its bodies.
+  /// Smallest distance between checked bodies and its bodies (infinity without collision
+  /// checks): exact within the clearance margin, an estimate from above beyond it (see
+  /// MotionCheckResult::closest).
   double min_clearance = 0;
   std::string clearance_body_a, clearance_body_b;
   /// Worst ratio to each joint's limit: position as the fraction of the half range used
