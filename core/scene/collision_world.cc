@@ -845,11 +845,12 @@ void CollisionChecker::CheckMotion(const std::vector<CheckedState>& states, Stat
       break;
     }
     if (seen.exact && seen.contact.distance < best.distance) best = seen.contact;
+    // Capped at the best distance so far: FCL prunes what cannot beat it (cheap).
     auto measure = [&](const Joints& q) {
       m.Poses(q, &m.X_W_sub, nullptr);
       Contact contact;
       bool measured = false;
-      m.Measure(m.world.pairs[p], m.X_W_sub, kInfinity, 0.0, true, &contact, &measured);
+      m.Measure(m.world.pairs[p], m.X_W_sub, best.distance, 0.0, true, &contact, &measured);
       ++result->exact_queries;
       if (measured && contact.distance < best.distance) best = contact;
       return measured ? contact.distance : kInfinity;
