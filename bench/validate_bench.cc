@@ -4,6 +4,7 @@
 //
 //   build/bench/validate_bench --benchmark_counters_tabular=true
 
+#include <cmath>
 #include <memory>
 #include <string>
 
@@ -92,6 +93,56 @@ void BM_ValidateTable3(benchmark::State& state) {
   state.counters["collision_model_bytes"] = static_cast<double>(f.world->memory_bytes());
 }
 BENCHMARK(BM_ValidateTable3)->Arg(0)->Arg(3)->Unit(benchmark::kMillisecond);
+
+// A long program away from the stock: a 2,000-move 5-axis zig-zag of 2 mm chords at 50 mm/s,
+// `lift` mm above the paper's poses (at 50 mm the tool keeps ≥ 50 mm from the workpiece and
+// the vise; the robot's own wrist links stay ~28 mm apart whatever the path). Its sharp
+// row-end reversals at 0.05 mm tolerance exceed joint 6's jerk limit: `errors` counts those
+// (real findings of the validator, not part of the timing question).
+void BM_ValidateZigZag(benchmark::State& state) {
+  const Fixture& f = GetFixture();
+  if (!f.world) return state.SkipWithError(f.error.c_str());
+  constexpr double kDeg = 3.14159265358979323846 / 180;
+  Toolpath t;
+  t.source = "zigzag";
+  const int moves = 2000, per_row = 20;
+  for (int i = 0; i <= moves; ++i) {
+    const int row = i / per_row, col = i % per_row;
+    Waypoint w;
+    w.p = Vector3(550 + 2.0 * (row % 2 == 0 ? col : per_row - col), 10 + 0.3 * row,
+                  704 + static_cast<double>(state.range(0))) *
+          1e-3;
+    w.R = RotationFromPaperAngles((5 + 10 * std::sin(0.01 * i)) * kDeg,
+                                  (-30 + 5 * std::cos(0.013 * i)) * kDeg, 10 * kDeg);
+    w.source_line = i + 1;
+    t.waypoints.push_back(w);
+  }
+  MotionOptions options = f.cell->motion;
+  options.feed = 0.05;
+  options.tolerance = 0.05e-3;
+  absl::StatusOr<MotionPlan> plan = PlanToolpath(f.context, t, options);
+  if (!plan.ok()) return state.SkipWithError(std::string(plan.status().message()).c_str());
+  const std::vector<JointSample> samples = *SampleTrajectory(*plan, options.period);
+  ValidationOptions v;
+  v.clearance = f.cell->validation.clearance;
+  size_t states = 0;
+  double min_clearance = 0;
+  int errors = 0;
+  for (auto _ : state) {
+    std::vector<JointSample> copy = samples;
+    absl::StatusOr<ValidationReport> report = ValidateTrajectory(*plan, &copy, f.world.get(), v);
+    if (!report.ok()) return state.SkipWithError("validation failed");
+    states += copy.size();
+    min_clearance = report->summary.min_clearance;
+    errors = report->summary.errors;
+  }
+  state.counters["states"] = static_cast<double>(samples.size());
+  state.counters["errors"] = errors;
+  state.counters["min_clearance_mm"] = min_clearance * 1e3;
+  state.counters["states_per_s"] =
+      benchmark::Counter(static_cast<double>(states), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_ValidateZigZag)->Arg(50)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace cellpath::core
