@@ -77,6 +77,14 @@ std::string RunJob(const JobArgs& args, Job* job) {
   job->context.robot = &job->cell->robot;
   job->context.ik = job->ik.get();
   job->context.X_FT = job->cell->tool.X_FT;
+  if (job->toolpath.frame == "workpiece") {
+    // Poses in the workpiece frame: X_BP = X_BW · X_WP.
+    if (job->cell->workpiece.name.empty()) {
+      return job->toolpath.source +
+             ": the toolpath is in the workpiece frame, but the cell has no workpiece";
+    }
+    job->context.X_BP = job->cell->X_WB.inverse() * job->cell->workpiece.X_WP;
+  }
   if (!job->ik->analytic()) {
     std::fprintf(stderr, "cellpath: note: numeric IK (%s)\n", job->ik->numeric_reason().c_str());
   }

@@ -144,3 +144,31 @@ TEST(CliTest, ValidateBadInputExitsTwo) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(CliTest, WorkpieceFrameToolpathIsPlacedByTheCell) {
+  // Table 1 written relative to the blank (placed at 577, 26, 695 mm in cells/paper): the
+  // same motion as Table 1 in the base frame, so the same summary.
+  const std::string path = TempFile("cellpath_t1_workpiece.csv",
+                                    "# frame: workpiece\n"
+                                    "# feed_mm_per_s: 100\n"
+                                    "# tolerance_mm: 2\n"
+                                    "-27,4,5,30,-25,-10\n"
+                                    "13,-16,15,-20,-30,-5\n");
+  const Result base = RunCli("plan --cell " + kCell + " --toolpath " + kToolpaths + "table1.csv");
+  const Result work = RunCli("plan --cell " + kCell + " --toolpath " + path);
+  ASSERT_EQ(base.exit_code, 0) << base.output;
+  ASSERT_EQ(work.exit_code, 0) << work.output;
+  // Cycle time, corners and every joint's peaks agree (the straight-section deviation is
+  // rounding noise, ~1e-13 mm, and differs).
+  auto before = [](const std::string& s) { return s.substr(0, s.find("straight sections")); };
+  auto joints = [](const std::string& s) {
+    const size_t from = s.find("joint  peak");
+    return s.substr(from, s.find("note:") - from);
+  };
+  EXPECT_EQ(before(base.output), before(work.output));
+  EXPECT_EQ(joints(base.output), joints(work.output));
+}
+
+}  // namespace
