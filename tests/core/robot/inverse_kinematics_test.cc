@@ -17,8 +17,11 @@
 namespace cellpath::core {
 namespace {
 
+using testing::AngleError;
 using testing::Deg;
 using testing::kPi;
+using testing::PositionError;
+using testing::RandomJoints;
 using testing::RobotSpec;
 
 std::unique_ptr<RobotModel> Load(const RobotSpec& spec) {
@@ -36,21 +39,6 @@ std::unique_ptr<RobotModel> LoadIrb() {
   return std::make_unique<RobotModel>(*std::move(robot));
 }
 
-Joints RandomJoints(const RobotModel& robot, std::mt19937* engine) {
-  Joints q;
-  for (int i = 0; i < kDof; ++i) {
-    const JointLimits& l = robot.joints()[i].limits;
-    q[i] = std::uniform_real_distribution<double>(l.lower, l.upper)(*engine);
-  }
-  return q;
-}
-
-double PositionError(const Isometry3& a, const Isometry3& b) {
-  return (a.translation() - b.translation()).norm();
-}
-double AngleError(const Isometry3& a, const Isometry3& b) {
-  return RotationAngle(a.linear(), b.linear());
-}
 std::string ToString(const Joints& q) {
   std::string out;
   for (int i = 0; i < kDof; ++i) out += std::to_string(q[i]) + " ";

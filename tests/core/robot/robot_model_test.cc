@@ -11,31 +11,18 @@
 namespace cellpath::core {
 namespace {
 
+using testing::AngleError;
 using testing::Deg;
 using testing::JointSpec;
 using testing::kPi;
+using testing::PositionError;
+using testing::RandomJoints;
 using testing::RobotSpec;
 
 RobotModel Load(const RobotSpec& spec) {
   absl::StatusOr<RobotModel> robot = RobotModel::FromUrdfString(testing::ToUrdf(spec), spec.name);
   EXPECT_TRUE(robot.ok()) << robot.status();
   return robot.ok() ? *std::move(robot) : RobotModel();
-}
-
-Joints RandomJoints(const RobotModel& robot, std::mt19937* engine) {
-  Joints q;
-  for (int i = 0; i < kDof; ++i) {
-    const JointLimits& l = robot.joints()[i].limits;
-    q[i] = std::uniform_real_distribution<double>(l.lower, l.upper)(*engine);
-  }
-  return q;
-}
-
-double PositionError(const Isometry3& a, const Isometry3& b) {
-  return (a.translation() - b.translation()).norm();
-}
-double AngleError(const Isometry3& a, const Isometry3& b) {
-  return RotationAngle(a.linear(), b.linear());
 }
 
 TEST(RobotModelTest, LoadsKr6ChainNamesAndLimits) {

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <numbers>
 #include <optional>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -235,6 +236,23 @@ inline RobotSpec Ur5Spec() {
   tool.rpy = {0, 0, h};
   r.joints.push_back(tool);
   return r;
+}
+
+/// A uniformly random joint vector within the robot's limits.
+inline Joints RandomJoints(const RobotModel& robot, std::mt19937* engine) {
+  Joints q;
+  for (int i = 0; i < kDof; ++i) {
+    const JointLimits& l = robot.joints()[i].limits;
+    q[i] = std::uniform_real_distribution<double>(l.lower, l.upper)(*engine);
+  }
+  return q;
+}
+
+inline double PositionError(const Isometry3& a, const Isometry3& b) {
+  return (a.translation() - b.translation()).norm();
+}
+inline double AngleError(const Isometry3& a, const Isometry3& b) {
+  return RotationAngle(a.linear(), b.linear());
 }
 
 inline std::string IrbPath() {
