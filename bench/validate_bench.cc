@@ -94,9 +94,10 @@ void BM_ValidateTable3(benchmark::State& state) {
 }
 BENCHMARK(BM_ValidateTable3)->Arg(0)->Arg(3)->Unit(benchmark::kMillisecond);
 
-// A long program away from the stock: a 2,000-move 5-axis zig-zag of 2 mm chords at 50 mm/s,
-// `lift` mm above the paper's poses (at 50 mm the tool keeps ≥ 50 mm from the workpiece and
-// the vise; the robot's own wrist links stay ~28 mm apart whatever the path). Its sharp
+// A long program: a 2,000-move 5-axis zig-zag of 2 mm chords at 50 mm/s, `lift` mm above the
+// paper's poses. At +50 mm the tool keeps ≥ 50 mm from the workpiece and the vise (the
+// robot's own wrist links stay ~28 mm apart whatever the path); at −38 mm the cutter is in
+// the stock (legal) and the holder passes ~2 mm above it; at −40 mm within 0.1 mm. Its sharp
 // row-end reversals at 0.05 mm tolerance exceed joint 6's jerk limit: `errors` counts those
 // (real findings of the validator, not part of the timing question).
 void BM_ValidateZigZag(benchmark::State& state) {
@@ -142,7 +143,7 @@ void BM_ValidateZigZag(benchmark::State& state) {
   state.counters["states_per_s"] =
       benchmark::Counter(static_cast<double>(states), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_ValidateZigZag)->Arg(50)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ValidateZigZag)->Arg(50)->Arg(-38)->Arg(-40)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace cellpath::core
