@@ -530,13 +530,14 @@ bool JointDerivatives(const PlanContext& context, const Twist& V, const Twist& A
 
 bool JointStateFromPath(const PlanContext& context, const Isometry3& X_BT, const Twist& V,
                         const Twist& A, const Joints& q_previous, const Joints& q_seed,
-                        JointState* state, Configuration* configuration, bool* singular) {
+                        JointState* state, Configuration* configuration, bool* singular,
+                        Isometry3* X_BT_fk) {
   const Isometry3 X_BF = X_BT * context.X_FT.inverse();
   IkSolution solution;
   if (!context.ik->SolveNearest(X_BF, q_previous, q_seed, &solution)) return false;
   state->q = solution.q;
   *configuration = solution.configuration;
-  const bool regular = JointDerivatives(context, V, A, state);
+  const bool regular = JointDerivatives(context, V, A, state, X_BT_fk);
   if (singular != nullptr) *singular = !regular;
   return true;
 }

@@ -133,9 +133,11 @@ bool JointDerivatives(const PlanContext& context, const Twist& V, const Twist& A
 
 /// The joint state that realizes a Cartesian TCP state: IK nearest to q_previous (seeded at
 /// q_seed), q̇ = J⁻¹V, q̈ = J⁻¹(A − J̇q̇). Returns false when no IK solution exists.
-/// `singular` (optional) is set when J is (numerically) singular and a damped solve was used.
+/// `singular` (optional) is set when J is (numerically) singular and a damped solve was used;
+/// `X_BT_fk` (optional) receives the TCP pose by FK of the solution (computed anyway).
 bool JointStateFromPath(const PlanContext& context, const Isometry3& X_BT, const Twist& V,
                         const Twist& A, const Joints& q_previous, const Joints& q_seed,
-                        JointState* state, Configuration* configuration, bool* singular = nullptr);
+                        JointState* state, Configuration* configuration, bool* singular = nullptr,
+                        Isometry3* X_BT_fk = nullptr);
 
 }  // namespace cellpath::core

@@ -53,17 +53,19 @@ void TrajectorySampler::SampleLinear(double t, JointSample* s) {
   s->blend = -1;
   s->move = path.move;
   bool singular = false;
+  // The reported TCP is FK of q (from the Jacobian pass), not the command: deviations are
+  // measured, not assumed.
+  Isometry3 X;
   if (!JointStateFromPath(plan_.context, X_BT, path.V, path.A, previous_.q, seed, &s->joints,
-                          &s->configuration, &singular)) {
+                          &s->configuration, &singular, &X)) {
     s->joints = previous_;
     s->joints.v.setZero();
     s->joints.a.setZero();
     s->configuration = previous_configuration_;
     s->flags |= kSampleUnreachable;
+    X = plan_.context.robot->ForwardKinematics(s->joints.q) * plan_.context.X_FT;
   }
   if (singular) s->flags |= kSampleSingular;
-  // The reported TCP is FK of q, not the command: deviations are measured, not assumed.
-  const Isometry3 X = plan_.context.robot->ForwardKinematics(s->joints.q) * plan_.context.X_FT;
   s->p = X.translation();
   s->orientation = Quaternion(X.linear());
   const LinearMove& m = plan_.moves[path.move];
@@ -78,8 +80,11 @@ void TrajectorySampler::SampleBlend(double t, int b, JointSample* s) {
   s->blend = b;
   s->move = t < blend.t_center ? blend.waypoint - 1 : blend.waypoint;
   blend.profile.Evaluate(t - blend.t_start(), &s->joints.q, &s->joints.v, &s->joints.a);
-  const Jacobian J = plan_.context.robot->TcpJacobian(s->joints.q, plan_.context.X_FT);
-  const Isometry3 X = plan_.context.robot->ForwardKinematics(s->joints.q) * plan_.context.X_FT;
+  // One kinematics pass gives the TCP pose and the Jacobian (the bias is not needed).
+  Isometry3 X;
+  Jacobian J;
+  Twist bias;
+  plan_.context.robot->Kinematics(s->joints.q, s->joints.v, plan_.context.X_FT, &X, &J, &bias);
   s->p = X.translation();
   s->orientation = Quaternion(X.linear());
   s->feed = (J.topRows<3>() * s->joints.v).norm();

@@ -19,24 +19,12 @@
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
 #include <unistd.h>
+#include "tests/common/allocation_counter.h"
 
 #include "core/robot/robot_model.h"
 #include "core/scene/collision_world.h"
 
-namespace {
-std::atomic<long> allocations{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-#pragma GCC diagnostic pop
+using cellpath_allocation::allocations;
 
 namespace cellpath::core {
 namespace {
