@@ -241,12 +241,16 @@ Joints StateAtTime(const void* context, double t) {
 const char* EventKindName(EventKind kind) { return kEventKindNames[static_cast<int>(kind)]; }
 
 bool PlannedJointsAt(const MotionPlan& plan, double t, const Joints& q_near, Joints* q) {
-  for (const CornerBlend& b : plan.blends) {
-    if (t >= b.t_start() && t <= b.t_end()) {
-      Joints v, a;
-      b.profile.Evaluate(t - b.t_start(), q, &v, &a);
-      return true;
-    }
+  // Blends are sorted and disjoint: the last one starting at or before t is the only
+  // candidate.
+  auto after =
+      std::upper_bound(plan.blends.begin(), plan.blends.end(), t,
+                       [](double time, const CornerBlend& b) { return time < b.t_start(); });
+  if (after != plan.blends.begin() && t <= (after - 1)->t_end()) {
+    const CornerBlend& b = *(after - 1);
+    Joints v, a;
+    b.profile.Evaluate(t - b.t_start(), q, &v, &a);
+    return true;
   }
   PathState path;
   int hint = 0;
