@@ -4,6 +4,10 @@
 //                               stream read: round-trip time per call (p50, p99 counters)
 //   BM_DenseCore/<moves>        the same job as the server runs (RunPlanJob, no validation)
 //                               in process, samples dropped: the core's speed
+//   BM_DenseParse/<moves>       the pose CSV reader alone on that program's text
+//   BM_DenseSerialized/<moves>  parse + the job + every chunk converted and serialized: the
+//                               server's work without the transport
+//   BM_DenseServerUnparsed/<m>  the job through the server, the client counting bytes only
 //   BM_DenseServer/<moves>      that job through the server: the toolpath sent as pose CSV,
 //                               every sample streamed back and parsed; peak RSS of the process
 // Build in Release; see bench/README.md for the commands.
@@ -20,6 +24,7 @@
 #include <thread>
 #include <vector>
 
+#include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
 
 #include "absl/strings/str_format.h"
@@ -28,6 +33,7 @@
 #include "core/cell/plan_job.h"
 #include "core/cell/prepared_cell.h"
 #include "core/toolpath/pose_csv.h"
+#include "server/convert/convert.h"
 #include "server/server.h"
 
 namespace cellpath {
@@ -97,7 +103,7 @@ int64_t Plan(grpc::Channel* channel, const v1::PlanToolpathRequest& request, std
   v1::PlanToolpathResponse response;
   int64_t samples = 0;
   while (reader->Read(&response)) {
-    if (response.has_sample_chunk()) samples += response.sample_chunk().samples_size();
+    if (response.has_sample_chunk()) samples += response.sample_chunk().sample_count();
   }
   const grpc::Status status = reader->Finish();
   if (!status.ok()) *error = status.error_message();
@@ -141,6 +147,13 @@ void BM_Table3RoundTrip(benchmark::State& state) {
 }
 BENCHMARK(BM_Table3RoundTrip)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
 
+// cells/paper, loaded once; null if it does not load.
+const core::PreparedCell* PaperCell() {
+  static const auto* cell = new absl::StatusOr<std::unique_ptr<const core::PreparedCell>>(
+      core::PreparedCell::Load(std::string(CELLPATH_SOURCE_DIR) + "/cells/paper"));
+  return cell->ok() ? cell->value().get() : nullptr;
+}
+
 // Drops the samples: what the job costs without a consumer.
 class NullSink final : public core::PlanJobSink {
  public:
@@ -159,12 +172,8 @@ class NullSink final : public core::PlanJobSink {
 
 void BM_DenseCore(benchmark::State& state) {
   const int moves = static_cast<int>(state.range(0));
-  static absl::StatusOr<std::unique_ptr<const core::PreparedCell>>* cell = nullptr;
-  if (cell == nullptr) {
-    cell = new absl::StatusOr<std::unique_ptr<const core::PreparedCell>>(
-        core::PreparedCell::Load(std::string(CELLPATH_SOURCE_DIR) + "/cells/paper"));
-  }
-  if (!cell->ok()) return state.SkipWithError(std::string(cell->status().message()).c_str());
+  const core::PreparedCell* cell = PaperCell();
+  if (cell == nullptr) return state.SkipWithError("cells/paper did not load");
   const std::string csv = DenseCsv(moves);
   absl::StatusOr<core::Toolpath> toolpath = core::ParsePoseCsv(csv, "dense.csv");
   if (!toolpath.ok()) return state.SkipWithError(std::string(toolpath.status().message()).c_str());
@@ -174,7 +183,7 @@ void BM_DenseCore(benchmark::State& state) {
   size_t samples = 0;
   for (auto _ : state) {
     NullSink sink;
-    const absl::Status s = core::RunPlanJob(***cell, *toolpath, options, core::Interrupt{}, &sink);
+    const absl::Status s = core::RunPlanJob(*cell, *toolpath, options, core::Interrupt{}, &sink);
     if (!s.ok()) return state.SkipWithError(std::string(s.message()).c_str());
     samples += sink.count;
   }
@@ -183,6 +192,116 @@ void BM_DenseCore(benchmark::State& state) {
   state.counters["peak_rss_mb"] = PeakRssMb();
 }
 BENCHMARK(BM_DenseCore)->Arg(10'000)->Arg(100'000)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The pose CSV reader alone on the dense program's text.
+void BM_DenseParse(benchmark::State& state) {
+  const std::string csv = DenseCsv(static_cast<int>(state.range(0)));
+  size_t poses = 0;
+  for (auto _ : state) {
+    absl::StatusOr<core::Toolpath> toolpath = core::ParsePoseCsv(csv, "dense.csv");
+    if (!toolpath.ok())
+      return state.SkipWithError(std::string(toolpath.status().message()).c_str());
+    poses += toolpath->waypoints.size();
+  }
+  state.counters["poses_per_s"] =
+      benchmark::Counter(static_cast<double>(poses), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_DenseParse)->Arg(10'000)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Converts every chunk to its response message (one message reused, as the server does) and
+// serializes it: what the server adds to the core before the transport.
+class SerializingSink final : public core::PlanJobSink {
+ public:
+  absl::Status OnPlanned(const core::MotionPlan& plan, size_t,
+                         const core::PlanJobSummary&) override {
+    sources_ = server::convert::MoveSources(plan);
+    return absl::OkStatus();
+  }
+  absl::Status OnSamples(const core::MotionPlan&, size_t first,
+                         std::span<const core::JointSample> samples) override {
+    server::convert::ToProto(sources_, first, samples, message_.mutable_sample_chunk());
+    message_.SerializeToString(&bytes_);
+    count += samples.size();
+    size += bytes_.size();
+    return absl::OkStatus();
+  }
+  absl::Status OnEvents(std::span<const core::Event>) override { return absl::OkStatus(); }
+  absl::Status OnSummary(const core::PlanJobSummary&) override { return absl::OkStatus(); }
+  size_t count = 0, size = 0;
+
+ private:
+  std::vector<server::convert::MoveSource> sources_;
+  v1::PlanToolpathResponse message_;
+  std::string bytes_;
+};
+
+// The server's work without the transport: parse the CSV, run the job, convert and
+// serialize every chunk. BM_DenseServer minus this is what gRPC and the client cost.
+void BM_DenseSerialized(benchmark::State& state) {
+  const core::PreparedCell* cell = PaperCell();
+  if (cell == nullptr) return state.SkipWithError("cells/paper did not load");
+  const std::string csv = DenseCsv(static_cast<int>(state.range(0)));
+  core::PlanJobOptions options;
+  options.validate = false;
+  options.max_samples = 4'000'000;
+  size_t samples = 0, bytes = 0;
+  for (auto _ : state) {
+    absl::StatusOr<core::Toolpath> toolpath = core::ParsePoseCsv(csv, "dense.csv");
+    if (!toolpath.ok())
+      return state.SkipWithError(std::string(toolpath.status().message()).c_str());
+    SerializingSink sink;
+    const absl::Status s = core::RunPlanJob(*cell, *toolpath, options, core::Interrupt{}, &sink);
+    if (!s.ok()) return state.SkipWithError(std::string(s.message()).c_str());
+    samples += sink.count;
+    bytes += sink.size;
+  }
+  state.counters["samples_per_s"] =
+      benchmark::Counter(static_cast<double>(samples), benchmark::Counter::kIsRate);
+  state.counters["bytes_per_sample"] = static_cast<double>(bytes) / static_cast<double>(samples);
+}
+BENCHMARK(BM_DenseSerialized)->Arg(10'000)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// BM_DenseServer with a client that counts the response bytes instead of parsing them (a
+// generic stub): the server and the transport alone.
+void BM_DenseServerUnparsed(benchmark::State& state) {
+  Fixture& f = GetFixture();
+  if (!f.server) return state.SkipWithError(f.error.c_str());
+  v1::PlanToolpathRequest request;
+  request.set_cell_id("paper");
+  v1::ToolpathFile* file = request.mutable_toolpath_file();
+  file->set_file_name("dense.csv");
+  file->set_content(DenseCsv(static_cast<int>(state.range(0))));
+  request.mutable_options()->set_validate(false);
+  const std::string serialized = request.SerializeAsString();
+  WarmUp(&f);
+  grpc::GenericStub stub(f.channel);
+  size_t bytes = 0;
+  bool ok = true;
+  for (auto _ : state) {
+    grpc::ClientContext context;
+    grpc::CompletionQueue queue;
+    const auto step = [&](auto&& start) {
+      void* tag = nullptr;
+      start(&tag);
+      return queue.Next(&tag, &ok) && ok;
+    };
+    grpc::Slice slice(serialized);
+    grpc::ByteBuffer sent(&slice, 1);
+    std::unique_ptr<grpc::GenericClientAsyncReaderWriter> call =
+        stub.PrepareCall(&context, "/cellpath.v1.TrajectoryService/PlanToolpath", &queue);
+    step([&](void* tag) { call->StartCall(tag); });
+    step([&](void* tag) { call->Write(sent, tag); });
+    step([&](void* tag) { call->WritesDone(tag); });
+    grpc::ByteBuffer received;
+    while (step([&](void* tag) { call->Read(&received, tag); })) bytes += received.Length();
+    grpc::Status status;
+    step([&](void* tag) { call->Finish(&status, tag); });
+    if (!status.ok()) return state.SkipWithError(status.error_message().c_str());
+  }
+  state.counters["bytes_per_call"] =
+      static_cast<double>(bytes) / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_DenseServerUnparsed)->Arg(10'000)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_DenseServer(benchmark::State& state) {
   Fixture& f = GetFixture();

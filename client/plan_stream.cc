@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <string>
 
 namespace cellpath::client {
 namespace {
@@ -44,6 +45,38 @@ class ProgressBar {
 
 }  // namespace
 
+std::string SampleChunkError(const v1::SampleChunk& chunk) {
+  const int64_t n = chunk.sample_count();
+  if (n < 0) return "sample_chunk.sample_count is negative";
+  struct Column {
+    const char* name;
+    int size, width;
+  };
+  for (const Column& c : {
+           Column{"times_s", chunk.times_s_size(), 1},
+           Column{"joint_positions_deg", chunk.joint_positions_deg_size(), 6},
+           Column{"joint_velocities_deg_per_s", chunk.joint_velocities_deg_per_s_size(), 6},
+           Column{"joint_accelerations_deg_per_s2", chunk.joint_accelerations_deg_per_s2_size(), 6},
+           Column{"tcp_positions_mm", chunk.tcp_positions_mm_size(), 3},
+           Column{"tool_axes", chunk.tool_axes_size(), 3},
+           Column{"tcp_orientations", chunk.tcp_orientations_size(), 4},
+           Column{"feeds_mm_per_s", chunk.feeds_mm_per_s_size(), 1},
+           Column{"deviations_mm", chunk.deviations_mm_size(), 1},
+           Column{"moves", chunk.moves_size(), 1},
+           Column{"source_lines", chunk.source_lines_size(), 1},
+           Column{"corner_indices", chunk.corner_indices_size(), 1},
+           Column{"configurations", chunk.configurations_size(), 3},
+           Column{"status_flags", chunk.status_flags_size(), 1},
+       }) {
+    if (c.size != n * c.width) {
+      return "sample_chunk." + std::string(c.name) + " has " + std::to_string(c.size) +
+             " elements, not " + std::to_string(n * c.width) + " for " + std::to_string(n) +
+             " samples";
+    }
+  }
+  return "";
+}
+
 grpc::Status RunPlanCall(const std::shared_ptr<grpc::Channel>& channel, const PlanCall& call,
                          PlanResult* result) {
   auto stub = v1::TrajectoryService::NewStub(channel);
@@ -61,7 +94,15 @@ grpc::Status RunPlanCall(const std::shared_ptr<grpc::Channel>& channel, const Pl
         result->has_header = true;
         break;
       case v1::PlanToolpathResponse::kSampleChunk:
-        received += response.sample_chunk().samples_size();
+        if (std::string error = SampleChunkError(response.sample_chunk()); !error.empty()) {
+          context.TryCancel();
+          reader->Finish();
+          return grpc::Status(grpc::StatusCode::INTERNAL,
+                              "the server sent a malformed chunk at sample " +
+                                  std::to_string(response.sample_chunk().first_sample_index()) +
+                                  ": " + error);
+        }
+        received += response.sample_chunk().sample_count();
         if (call.on_samples) call.on_samples(result->header, response.sample_chunk());
         progress.Update(result->header.toolpath_name(), received, result->header.sample_count());
         break;

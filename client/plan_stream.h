@@ -23,7 +23,12 @@ struct PlanCall {
   std::function<void(const v1::PlanHeader&, const v1::SampleChunk&)> on_samples;
 };
 
-/// Runs the call on `channel`; *result gets the header, the events and the summary.
+/// "" when every column of `chunk` has sample_count × its width elements (SampleChunk's
+/// layout), else what is wrong, naming the field.
+std::string SampleChunkError(const v1::SampleChunk& chunk);
+
+/// Runs the call on `channel` (a chunk that fails SampleChunkError ends it with INTERNAL); *result
+/// gets the header, the events and the summary.
 grpc::Status RunPlanCall(const std::shared_ptr<grpc::Channel>& channel, const PlanCall& call,
                          PlanResult* result);
 

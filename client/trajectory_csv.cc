@@ -27,21 +27,20 @@ TrajectoryCsvWriter::~TrajectoryCsvWriter() {
 
 void TrajectoryCsvWriter::Write(const v1::SampleChunk& chunk) {
   if (!ok()) return;
-  for (const v1::TrajectorySample& s : chunk.samples()) {
-    std::fprintf(file_, "%.6f", s.t_s());
-    for (const auto* values : {&s.joint_positions_deg(), &s.joint_velocities_deg_per_s(),
-                               &s.joint_accelerations_deg_per_s2()}) {
-      for (int j = 0; j < 6; ++j)
-        std::fprintf(file_, ",%.9g", j < values->size() ? (*values)[j] : 0.0);
+  for (int i = 0; i < chunk.sample_count(); ++i) {
+    std::fprintf(file_, "%.6f", chunk.times_s(i));
+    for (const auto* values : {&chunk.joint_positions_deg(), &chunk.joint_velocities_deg_per_s(),
+                               &chunk.joint_accelerations_deg_per_s2()}) {
+      for (int j = 0; j < 6; ++j) std::fprintf(file_, ",%.9g", (*values)[6 * i + j]);
     }
-    const v1::Position& p = s.tcp_position();
-    const v1::Direction& axis = s.tool_axis();
-    const v1::Quaternion& q = s.tcp_orientation();
+    const double* p = chunk.tcp_positions_mm().data() + 3 * i;
+    const double* axis = chunk.tool_axes().data() + 3 * i;
+    const double* q = chunk.tcp_orientations().data() + 4 * i;
     if (std::fprintf(file_,
                      ",%.6f,%.6f,%.6f,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,%.6f,%.6g,%d,%d,%d,%u\n",
-                     p.x_mm(), p.y_mm(), p.z_mm(), axis.i(), axis.j(), axis.k(), q.w(), q.x(),
-                     q.y(), q.z(), s.feed_mm_per_s(), s.deviation_mm(), s.move(), s.source_line(),
-                     s.in_blend() ? s.corner_index() : -1, s.status_flags()) < 0) {
+                     p[0], p[1], p[2], axis[0], axis[1], axis[2], q[0], q[1], q[2], q[3],
+                     chunk.feeds_mm_per_s(i), chunk.deviations_mm(i), chunk.moves(i),
+                     chunk.source_lines(i), chunk.corner_indices(i), chunk.status_flags(i)) < 0) {
       failed_ = true;
       return;
     }
@@ -183,25 +182,21 @@ bool ReadJointTrajectoryCsv(const std::string& path, std::vector<v1::JointSample
 }
 
 void AppendPlotSamples(const v1::SampleChunk& chunk, std::vector<PlotSample>* samples) {
-  for (const v1::TrajectorySample& s : chunk.samples()) {
+  for (int i = 0; i < chunk.sample_count(); ++i) {
     PlotSample p;
-    p.t_s = s.t_s();
+    p.t_s = chunk.times_s(i);
     for (int j = 0; j < kPlotJoints; ++j) {
-      if (j < s.joint_positions_deg_size()) p.joint_positions_deg[j] = s.joint_positions_deg(j);
-      if (j < s.joint_velocities_deg_per_s_size()) {
-        p.joint_velocities_deg_per_s[j] = s.joint_velocities_deg_per_s(j);
-      }
-      if (j < s.joint_accelerations_deg_per_s2_size()) {
-        p.joint_accelerations_deg_per_s2[j] = s.joint_accelerations_deg_per_s2(j);
-      }
+      p.joint_positions_deg[j] = chunk.joint_positions_deg(6 * i + j);
+      p.joint_velocities_deg_per_s[j] = chunk.joint_velocities_deg_per_s(6 * i + j);
+      p.joint_accelerations_deg_per_s2[j] = chunk.joint_accelerations_deg_per_s2(6 * i + j);
     }
-    p.x_mm = s.tcp_position().x_mm();
-    p.y_mm = s.tcp_position().y_mm();
-    p.z_mm = s.tcp_position().z_mm();
-    p.feed_mm_per_s = s.feed_mm_per_s();
-    p.deviation_mm = s.deviation_mm();
-    p.move = s.move();
-    p.in_blend = s.in_blend();
+    p.x_mm = chunk.tcp_positions_mm(3 * i);
+    p.y_mm = chunk.tcp_positions_mm(3 * i + 1);
+    p.z_mm = chunk.tcp_positions_mm(3 * i + 2);
+    p.feed_mm_per_s = chunk.feeds_mm_per_s(i);
+    p.deviation_mm = chunk.deviations_mm(i);
+    p.move = chunk.moves(i);
+    p.in_blend = chunk.corner_indices(i) >= 0;
     samples->push_back(p);
   }
 }

@@ -24,6 +24,7 @@ class TrajectoryCsvWriter {
   TrajectoryCsvWriter& operator=(const TrajectoryCsvWriter&) = delete;
 
   bool ok() const { return file_ != nullptr && !failed_; }
+  /// Appends the chunk's samples; `chunk` passes SampleChunkError (RunPlanCall checks it).
   void Write(const v1::SampleChunk& chunk);
   /// Flushes and closes; false when anything failed to write.
   bool Close();
@@ -39,7 +40,7 @@ class TrajectoryCsvWriter {
 bool ReadJointTrajectoryCsv(const std::string& path, std::vector<v1::JointSample>* samples,
                             std::string* error);
 
-/// Appends the chunk's samples in the plot's form.
+/// Appends the chunk's samples in the plot's form; `chunk` passes SampleChunkError.
 void AppendPlotSamples(const v1::SampleChunk& chunk, std::vector<PlotSample>* samples);
 
 }  // namespace cellpath::client

@@ -9,74 +9,12 @@
 #include "core/cell/plan_job.h"
 #include "core/toolpath/toolpath_reader.h"
 #include "server/convert/convert.h"
+#include "server/plan_stream.h"
 #include "server/request_log.h"
 #include "server/status.h"
 
 namespace cellpath::server {
 namespace {
-
-// Streams a job's results as PlanToolpathResponse messages.
-class StreamSink final : public core::PlanJobSink {
- public:
-  StreamSink(const core::PreparedCell& cell, const std::string& cell_id,
-             const core::Toolpath& toolpath, grpc::ServerWriter<v1::PlanToolpathResponse>* writer)
-      : cell_(cell), cell_id_(cell_id), toolpath_(toolpath), writer_(writer) {}
-
-  absl::Status OnPlanned(const core::MotionPlan& plan, size_t sample_count,
-                         const core::PlanJobSummary& summary) override {
-    v1::PlanToolpathResponse message;
-    convert::ToProto(cell_, cell_id_, toolpath_, plan, sample_count, summary,
-                     message.mutable_header());
-    samples_ = sample_count;
-    return Write(message);
-  }
-
-  absl::Status OnSamples(const core::MotionPlan& plan, size_t first,
-                         std::span<const core::JointSample> samples) override {
-    v1::PlanToolpathResponse message;
-    v1::SampleChunk* chunk = message.mutable_sample_chunk();
-    chunk->set_first_sample_index(static_cast<int64_t>(first));
-    chunk->mutable_samples()->Reserve(static_cast<int>(samples.size()));
-    for (const core::JointSample& s : samples) convert::ToProto(plan, s, chunk->add_samples());
-    // A hint that more follows: gRPC may coalesce chunks instead of flushing (and waiting on
-    // the transport thread) after each one; the summary's write flushes.
-    return Write(message, grpc::WriteOptions().set_buffer_hint());
-  }
-
-  absl::Status OnEvents(std::span<const core::Event> events) override {
-    for (const core::Event& e : events) {
-      v1::PlanToolpathResponse message;
-      convert::ToProto(e, cell_.cell().robot, message.mutable_event());
-      if (absl::Status s = Write(message); !s.ok()) return s;
-      ++events_;
-    }
-    return absl::OkStatus();
-  }
-
-  absl::Status OnSummary(const core::PlanJobSummary& summary) override {
-    v1::PlanToolpathResponse message;
-    convert::ToProto(cell_, summary, events_, message.mutable_summary());
-    return Write(message);
-  }
-
-  size_t samples() const { return samples_; }
-
- private:
-  absl::Status Write(const v1::PlanToolpathResponse& message,
-                     grpc::WriteOptions options = grpc::WriteOptions()) {
-    if (!writer_->Write(message, options)) {
-      return absl::CancelledError("the client closed the stream");
-    }
-    return absl::OkStatus();
-  }
-
-  const core::PreparedCell& cell_;
-  const std::string& cell_id_;
-  const core::Toolpath& toolpath_;
-  grpc::ServerWriter<v1::PlanToolpathResponse>* writer_;
-  size_t samples_ = 0;
-  int events_ = 0;
-};
 
 // Counts a running call for TrajectoryServiceImpl::active_calls().
 class ActiveCall {
@@ -174,7 +112,7 @@ grpc::Status TrajectoryServiceImpl::PlanToolpath(
     if (!options.ok()) return ToGrpcStatus(options.status());
     options->max_waypoints = limits_.max_moves + 1;
     options->max_samples = limits_.max_samples;
-    StreamSink sink(**cell, request->cell_id(), *toolpath, writer);
+    PlanStream sink(**cell, request->cell_id(), *toolpath, writer);
     const absl::Status status = core::RunPlanJob(**cell, *toolpath, *options, interrupt, &sink);
     log.set_samples(static_cast<int64_t>(sink.samples()));
     return ToGrpcStatus(status);

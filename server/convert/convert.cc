@@ -612,41 +612,74 @@ void ToProto(const core::PlanNote& note, v1::PlanNote* out) {
   out->set_message(note.message);
 }
 
-void ToProto(const core::MotionPlan& plan, const core::JointSample& sample,
-             v1::TrajectorySample* out) {
-  out->set_t_s(sample.t);
-  auto* q = out->mutable_joint_positions_deg();
-  auto* v = out->mutable_joint_velocities_deg_per_s();
-  auto* a = out->mutable_joint_accelerations_deg_per_s2();
-  q->Reserve(core::kDof);
-  v->Reserve(core::kDof);
-  a->Reserve(core::kDof);
-  for (int j = 0; j < core::kDof; ++j) {
-    q->AddAlreadyReserved(sample.joints.q[j] * kDegPerRad);
-    v->AddAlreadyReserved(sample.joints.v[j] * kDegPerRad);
-    a->AddAlreadyReserved(sample.joints.a[j] * kDegPerRad);
+std::vector<MoveSource> MoveSources(const core::MotionPlan& plan) {
+  std::vector<MoveSource> sources;
+  sources.reserve(plan.moves.size());
+  for (const core::LinearMove& move : plan.moves) {
+    const core::PlanWaypoint& target = plan.waypoints[static_cast<size_t>(move.waypoint)];
+    sources.push_back({target.source_index, target.source_line});
   }
-  ToProto(sample.p, out->mutable_tcp_position());
-  const core::Vector3 axis = sample.orientation * core::Vector3::UnitZ();
-  v1::Direction* d = out->mutable_tool_axis();
-  d->set_i(axis.x());
-  d->set_j(axis.y());
-  d->set_k(axis.z());
-  v1::Quaternion* o = out->mutable_tcp_orientation();
-  o->set_w(sample.orientation.w());
-  o->set_x(sample.orientation.x());
-  o->set_y(sample.orientation.y());
-  o->set_z(sample.orientation.z());
-  out->set_feed_mm_per_s(sample.feed * kMmPerM);
-  out->set_deviation_mm(sample.deviation * kMmPerM);
-  const core::PlanWaypoint& target =
-      plan.waypoints[static_cast<size_t>(plan.moves[static_cast<size_t>(sample.move)].waypoint)];
-  out->set_move(target.source_index);
-  out->set_source_line(target.source_line);
-  out->set_in_blend(sample.blend >= 0);
-  out->set_corner_index(sample.blend);
-  ToProto(sample.configuration, out->mutable_configuration());
-  out->set_status_flags(sample.flags);
+  return sources;
+}
+
+namespace {
+
+// `field` resized to n × `per_sample` elements; their storage.
+template <typename T>
+T* Column(google::protobuf::RepeatedField<T>* field, size_t n, int per_sample) {
+  field->Resize(static_cast<int>(n) * per_sample, T{});
+  return field->mutable_data();
+}
+
+}  // namespace
+
+void ToProto(std::span<const MoveSource> moves, size_t first,
+             std::span<const core::JointSample> samples, v1::SampleChunk* out) {
+  const size_t n = samples.size();
+  out->set_first_sample_index(static_cast<int64_t>(first));
+  out->set_sample_count(static_cast<int32_t>(n));
+  double* t = Column(out->mutable_times_s(), n, 1);
+  double* q = Column(out->mutable_joint_positions_deg(), n, core::kDof);
+  double* v = Column(out->mutable_joint_velocities_deg_per_s(), n, core::kDof);
+  double* a = Column(out->mutable_joint_accelerations_deg_per_s2(), n, core::kDof);
+  double* p = Column(out->mutable_tcp_positions_mm(), n, 3);
+  double* axis = Column(out->mutable_tool_axes(), n, 3);
+  double* o = Column(out->mutable_tcp_orientations(), n, 4);
+  double* feed = Column(out->mutable_feeds_mm_per_s(), n, 1);
+  double* deviation = Column(out->mutable_deviations_mm(), n, 1);
+  int32_t* move = Column(out->mutable_moves(), n, 1);
+  int32_t* line = Column(out->mutable_source_lines(), n, 1);
+  int32_t* corner = Column(out->mutable_corner_indices(), n, 1);
+  int32_t* configuration = Column(out->mutable_configurations(), n, 3);
+  uint32_t* flags = Column(out->mutable_status_flags(), n, 1);
+  for (size_t i = 0; i < n; ++i) {
+    const core::JointSample& s = samples[i];
+    t[i] = s.t;
+    for (int j = 0; j < core::kDof; ++j) {
+      q[core::kDof * i + j] = s.joints.q[j] * kDegPerRad;
+      v[core::kDof * i + j] = s.joints.v[j] * kDegPerRad;
+      a[core::kDof * i + j] = s.joints.a[j] * kDegPerRad;
+    }
+    const core::Vector3 z = s.orientation * core::Vector3::UnitZ();
+    for (int k = 0; k < 3; ++k) {
+      p[3 * i + k] = s.p[k] * kMmPerM;
+      axis[3 * i + k] = z[k];
+    }
+    o[4 * i + 0] = s.orientation.w();
+    o[4 * i + 1] = s.orientation.x();
+    o[4 * i + 2] = s.orientation.y();
+    o[4 * i + 3] = s.orientation.z();
+    feed[i] = s.feed * kMmPerM;
+    deviation[i] = s.deviation * kMmPerM;
+    const MoveSource& source = moves[static_cast<size_t>(s.move)];
+    move[i] = source.index;
+    line[i] = source.line;
+    corner[i] = s.blend;
+    configuration[3 * i + 0] = s.configuration.shoulder;
+    configuration[3 * i + 1] = s.configuration.elbow;
+    configuration[3 * i + 2] = s.configuration.wrist;
+    flags[i] = s.flags;
+  }
 }
 
 void ToProto(const core::PreparedCell& cell, google::protobuf::RepeatedPtrField<v1::Joint>* out) {

@@ -33,12 +33,9 @@ TEST(ConcurrencyTest, SixteenClientsPlanningOnOneCellMatchASerialRun) {
   EXPECT_EQ(server.server().cells().load_count(), loads);  // one cached cell, no reload
   for (const PlanResult& r : results) {
     ASSERT_TRUE(r.status.ok()) << r.status.error_message();
-    ASSERT_EQ(r.samples.size(), serial.samples.size());
-    for (size_t i = 0; i < r.samples.size(); ++i) {
-      // Bit-identical: the same cell, the same code, no shared scratch.
-      ASSERT_EQ(r.samples[i].SerializeAsString(), serial.samples[i].SerializeAsString())
-          << "sample " << i;
-    }
+    ASSERT_EQ(r.samples.sample_count(), serial.samples.sample_count());
+    // Bit-identical: the same cell, the same code, no shared scratch.
+    ASSERT_EQ(r.samples.SerializeAsString(), serial.samples.SerializeAsString());
     ASSERT_EQ(r.events.size(), serial.events.size());
     EXPECT_EQ(r.summary.SerializeAsString(), serial.summary.SerializeAsString());
   }

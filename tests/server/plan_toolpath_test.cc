@@ -76,20 +76,24 @@ void ExpectSameAsInProcess(const PlanResult& served, const InProcess& local) {
   EXPECT_EQ(served.headers, 1);
   EXPECT_EQ(served.summaries, 1);
   EXPECT_EQ(served.header.sample_count(), static_cast<int64_t>(local.samples.size()));
-  ASSERT_EQ(served.samples.size(), local.samples.size());
+  const v1::SampleChunk& chunk = served.samples;
+  ASSERT_EQ(chunk.sample_count(), static_cast<int>(local.samples.size()));
+  ASSERT_EQ(chunk.joint_positions_deg_size(), 6 * chunk.sample_count());
+  ASSERT_EQ(chunk.status_flags_size(), chunk.sample_count());
   double worst = 0;
-  for (size_t i = 0; i < local.samples.size(); ++i) {
-    const core::JointSample& s = local.samples[i];
-    const v1::TrajectorySample& r = served.samples[i];
-    ASSERT_EQ(r.joint_positions_deg_size(), 6);
-    EXPECT_EQ(r.t_s(), s.t);
+  for (int i = 0; i < chunk.sample_count(); ++i) {
+    const core::JointSample& s = local.samples[static_cast<size_t>(i)];
+    EXPECT_EQ(chunk.times_s(i), s.t);
     for (int j = 0; j < 6; ++j) {
-      worst = std::max(worst, std::abs(r.joint_positions_deg(j) - s.joints.q[j] * kDeg));
+      worst =
+          std::max(worst, std::abs(chunk.joint_positions_deg(6 * i + j) - s.joints.q[j] * kDeg));
     }
     const core::PlanWaypoint& w = local.plan.waypoints[local.plan.moves[s.move].waypoint];
-    EXPECT_EQ(r.move(), w.source_index);
-    EXPECT_EQ(r.source_line(), w.source_line);
-    EXPECT_EQ(r.status_flags(), s.flags) << "sample " << i;
+    EXPECT_EQ(chunk.moves(i), w.source_index);
+    EXPECT_EQ(chunk.source_lines(i), w.source_line);
+    EXPECT_EQ(chunk.corner_indices(i), s.blend);
+    EXPECT_EQ(chunk.configurations(3 * i + 2), s.configuration.wrist);
+    EXPECT_EQ(chunk.status_flags(i), s.flags) << "sample " << i;
   }
   EXPECT_LE(worst, 1e-9);
   ASSERT_EQ(served.events.size(), local.report.events.size());
@@ -189,13 +193,13 @@ TEST(PlanToolpathTest, FileContentPathAndInlinePosesGiveTheSameTrajectory) {
 
   for (const PlanResult* r : {&by_name, &by_content, &by_path, &by_poses}) {
     ASSERT_TRUE(r->status.ok()) << r->status.error_message();
-    ASSERT_EQ(r->samples.size(), by_name.samples.size());
-    for (size_t i = 0; i < r->samples.size(); i += 7) {
+    ASSERT_EQ(r->samples.sample_count(), by_name.samples.sample_count());
+    for (int i = 0; i < r->samples.sample_count(); i += 7) {
       for (int j = 0; j < 6; ++j) {
-        EXPECT_NEAR(r->samples[i].joint_positions_deg(j), by_name.samples[i].joint_positions_deg(j),
-                    1e-9);
+        EXPECT_NEAR(r->samples.joint_positions_deg(6 * i + j),
+                    by_name.samples.joint_positions_deg(6 * i + j), 1e-9);
       }
-      EXPECT_EQ(r->samples[i].source_line(), by_name.samples[i].source_line());
+      EXPECT_EQ(r->samples.source_lines(i), by_name.samples.source_lines(i));
     }
   }
   // Inline poses default to the workpiece frame: without the base frame they land elsewhere.
@@ -215,13 +219,13 @@ TEST(PlanToolpathTest, ChunksAreBoundedAndOptionsApply) {
   ASSERT_TRUE(r.status.ok()) << r.status.error_message();
   EXPECT_TRUE(r.ordered);
   EXPECT_EQ(r.max_chunk, 64u);
-  EXPECT_EQ(r.header.sample_count(), static_cast<int64_t>(r.samples.size()));
+  EXPECT_EQ(r.header.sample_count(), r.samples.sample_count());
   EXPECT_DOUBLE_EQ(r.header.period_s(), 0.002);
   EXPECT_DOUBLE_EQ(r.header.tolerance_mm(), 0.25);
   EXPECT_FALSE(r.header.validate());
   EXPECT_FALSE(r.summary.has_validation());
   EXPECT_TRUE(r.events.empty());
-  EXPECT_NEAR(r.samples[1].t_s(), 0.002, 1e-15);
+  EXPECT_NEAR(r.samples.times_s(1), 0.002, 1e-15);
   for (const v1::CornerSummary& c : r.summary.trajectory().corners()) {
     EXPECT_LE(c.deviation_mm(), 0.25);
   }

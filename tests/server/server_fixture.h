@@ -80,7 +80,8 @@ inline TestServer& SharedServer() {
 struct PlanResult {
   grpc::Status status;
   v1::PlanHeader header;
-  std::vector<v1::TrajectorySample> samples;
+  /// Every chunk's samples, their columns appended (sample_count: the total).
+  v1::SampleChunk samples;
   std::vector<v1::Event> events;
   v1::PlanSummary summary;
   int headers = 0, chunks = 0, summaries = 0;
@@ -105,17 +106,18 @@ inline PlanResult Plan(v1::TrajectoryService::Stub& stub, const v1::PlanToolpath
         result.header = message.header();
         ++result.headers;
         break;
-      case v1::PlanToolpathResponse::kSampleChunk:
+      case v1::PlanToolpathResponse::kSampleChunk: {
+        const v1::SampleChunk& chunk = message.sample_chunk();
+        const int total = result.samples.sample_count() + chunk.sample_count();
         result.ordered = result.ordered && result.headers == 1 && result.summaries == 0 &&
-                         message.sample_chunk().first_sample_index() ==
-                             static_cast<int64_t>(result.samples.size());
-        result.max_chunk =
-            std::max(result.max_chunk, static_cast<size_t>(message.sample_chunk().samples_size()));
-        for (const v1::TrajectorySample& s : message.sample_chunk().samples()) {
-          result.samples.push_back(s);
-        }
+                         chunk.first_sample_index() == result.samples.sample_count() &&
+                         chunk.times_s_size() == chunk.sample_count();
+        result.max_chunk = std::max(result.max_chunk, static_cast<size_t>(chunk.sample_count()));
+        result.samples.MergeFrom(chunk);  // appends every column
+        result.samples.set_first_sample_index(0);
+        result.samples.set_sample_count(total);
         ++result.chunks;
-        break;
+      } break;
       case v1::PlanToolpathResponse::kEvent:
         result.ordered = result.ordered && result.summaries == 0;
         result.events.push_back(message.event());

@@ -41,16 +41,21 @@ Sent Validate(const std::string& cell, const std::vector<v1::JointSample>& sampl
 
 std::vector<v1::JointSample> Returned(const PlanResult& plan, bool derivatives) {
   std::vector<v1::JointSample> samples;
-  for (const v1::TrajectorySample& s : plan.samples) {
+  const v1::SampleChunk& r = plan.samples;
+  const auto joints = [](const google::protobuf::RepeatedField<double>& column, int i,
+                         google::protobuf::RepeatedField<double>* out) {
+    out->Add(column.begin() + 6 * i, column.begin() + 6 * i + 6);
+  };
+  for (int i = 0; i < r.sample_count(); ++i) {
     v1::JointSample j;
-    j.set_t_s(s.t_s());
-    *j.mutable_joint_positions_deg() = s.joint_positions_deg();
+    j.set_t_s(r.times_s(i));
+    joints(r.joint_positions_deg(), i, j.mutable_joint_positions_deg());
     if (derivatives) {
-      *j.mutable_joint_velocities_deg_per_s() = s.joint_velocities_deg_per_s();
-      *j.mutable_joint_accelerations_deg_per_s2() = s.joint_accelerations_deg_per_s2();
+      joints(r.joint_velocities_deg_per_s(), i, j.mutable_joint_velocities_deg_per_s());
+      joints(r.joint_accelerations_deg_per_s2(), i, j.mutable_joint_accelerations_deg_per_s2());
     }
-    j.set_move(s.move());
-    j.set_source_line(s.source_line());
+    j.set_move(r.moves(i));
+    j.set_source_line(r.source_lines(i));
     samples.push_back(j);
   }
   return samples;
@@ -68,7 +73,7 @@ TEST(ValidateTrajectoryTest, PlannedSamplesGiveThePlansEvents) {
     ASSERT_TRUE(plan.status.ok()) << plan.status.error_message();
     const Sent sent = Validate(cell, Returned(plan, true));
     ASSERT_TRUE(sent.status.ok()) << sent.status.error_message();
-    EXPECT_EQ(sent.response.sample_count(), static_cast<int64_t>(plan.samples.size()));
+    EXPECT_EQ(sent.response.sample_count(), plan.samples.sample_count());
     EXPECT_EQ(sent.response.summary().pass(), plan.summary.validation().pass());
     // Every event of the plan that a trajectory without its plan can show (not the planner's
     // own notes: unreachable, deviation) comes back with its kind, move, line and bodies.
