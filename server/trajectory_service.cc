@@ -36,10 +36,12 @@ absl::Status InField(const absl::Status& status, const std::string& field) {
 }  // namespace
 
 absl::StatusOr<core::Toolpath> TrajectoryServiceImpl::LoadToolpath(
-    const core::PreparedCell& cell, const v1::PlanToolpathRequest& request) const {
+    const core::PreparedCell& cell, const v1::PlanToolpathRequest& request,
+    const core::Interrupt& interrupt) const {
   absl::StatusOr<core::ToolpathReadOptions> read =
       convert::ReadOptionsFromProto(request.options(), "options");
   if (!read.ok()) return read.status();
+  read->interrupt = &interrupt;
   switch (request.toolpath_case()) {
     case v1::PlanToolpathRequest::kInlineToolpath: {
       const v1::InlineToolpath& toolpath = request.inline_toolpath();
@@ -103,7 +105,7 @@ grpc::Status TrajectoryServiceImpl::PlanToolpath(
     absl::StatusOr<std::shared_ptr<const core::PreparedCell>> cell =
         cells_->Get(request->cell_id());
     if (!cell.ok()) return ToGrpcStatus(cell.status());
-    absl::StatusOr<core::Toolpath> toolpath = LoadToolpath(**cell, *request);
+    absl::StatusOr<core::Toolpath> toolpath = LoadToolpath(**cell, *request, interrupt);
     if (!toolpath.ok()) return ToGrpcStatus(toolpath.status());
     log.set_moves(std::max<int64_t>(0, static_cast<int64_t>(toolpath->waypoints.size()) - 1));
     absl::StatusOr<core::PlanJobOptions> options = convert::FromProto(

@@ -29,9 +29,11 @@ class TrajectoryServiceImpl final : public v1::TrajectoryService::Service {
   int active_calls() const { return active_.load(); }
 
  private:
-  // The request's toolpath, parsed (inline poses, file content, a cell toolpath or a path).
+  // The request's toolpath, parsed (inline poses, file content, a cell toolpath or a path);
+  // the readers stop once `interrupt` fires.
   absl::StatusOr<core::Toolpath> LoadToolpath(const core::PreparedCell& cell,
-                                              const v1::PlanToolpathRequest& request) const;
+                                              const v1::PlanToolpathRequest& request,
+                                              const core::Interrupt& interrupt) const;
 
   CellCache* cells_;
   ServerLimits limits_;

@@ -64,7 +64,8 @@ bool IsNxListingNote(absl::string_view text) {
 
 class AptParser {
  public:
-  AptParser(const std::string& source, const ToolpathReadOptions& options) : options_(options) {
+  AptParser(const std::string& source, const ToolpathReadOptions& options)
+      : options_(options), poller_(options.interrupt, 256) {
     toolpath_.source = source;
     toolpath_.frame = "workpiece";
   }
@@ -79,6 +80,7 @@ class AptParser {
     if (absl::Status s = InitialUnit(records); !s.ok()) return s;
     for (const Record& record : records) {
       line_ = record.line;
+      if (absl::Status s = poller_.Poll(internal::kReading); !s.ok()) return s;
       if (absl::Status s = Execute(record.text); !s.ok()) return s;
     }
     if (circle_) {
@@ -111,6 +113,7 @@ class AptParser {
     bool continued = false;
     while (lines.Next(&line)) {
       line_ = lines.line_number();
+      if (absl::Status s = poller_.Poll(internal::kReading); !s.ok()) return s;
       if (absl::Status s = internal::CheckLine(toolpath_.source, line_, line, kMaxAptClLines,
                                                kMaxAptClLineBytes);
           !s.ok()) {
@@ -472,6 +475,7 @@ class AptParser {
   }
 
   const ToolpathReadOptions& options_;
+  InterruptPoller poller_;
   Toolpath toolpath_;
   int line_ = 0;
   LengthUnit unit_ = LengthUnit::kMm;

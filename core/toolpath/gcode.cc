@@ -123,7 +123,8 @@ std::string GName(int tenths) {
 
 class GcodeParser {
  public:
-  GcodeParser(const std::string& source, const ToolpathReadOptions& options) : options_(options) {
+  GcodeParser(const std::string& source, const ToolpathReadOptions& options)
+      : options_(options), poller_(options.interrupt, 256) {
     toolpath_.source = source;
     toolpath_.frame = "workpiece";
     if (options_.machine) {
@@ -143,6 +144,7 @@ class GcodeParser {
     absl::string_view line;
     while (lines.Next(&line)) {
       line_ = lines.line_number();
+      if (absl::Status s = poller_.Poll(internal::kReading); !s.ok()) return s;
       if (absl::Status s = internal::CheckLine(toolpath_.source, line_, line, kMaxGcodeLines,
                                                kMaxGcodeLineBytes);
           !s.ok()) {
@@ -783,6 +785,7 @@ class GcodeParser {
   }
 
   const ToolpathReadOptions& options_;
+  InterruptPoller poller_;
   Toolpath toolpath_;
   int line_ = 0;
   bool tape_opened_ = false;

@@ -63,7 +63,9 @@ bool IsIdentifierChar(char c) {
 
 class Parser {
  public:
-  explicit Parser(const std::string& source) { toolpath_.source = source; }
+  Parser(const std::string& source, const Interrupt* interrupt) : poller_(interrupt, 256) {
+    toolpath_.source = source;
+  }
 
   absl::StatusOr<Toolpath> Parse(absl::string_view text) {
     if (text.size() > kMaxPoseCsvBytes) {
@@ -85,6 +87,7 @@ class Parser {
         return absl::ResourceExhaustedError(absl::StrCat(
             toolpath_.source, ": has more than the limit of ", kMaxPoseCsvLines, " lines"));
       }
+      if (absl::Status s = poller_.Poll(internal::kReading); !s.ok()) return s;
       if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
       if (line.size() > kMaxPoseCsvLineBytes) {
         return Error(absl::StrCat("line is ", line.size(), " bytes long, more than the limit of ",
@@ -271,6 +274,7 @@ class Parser {
     return absl::OkStatus();
   }
 
+  InterruptPoller poller_;
   Toolpath toolpath_;
   int line_ = 0;
   int header_line_ = 0;
@@ -280,9 +284,10 @@ class Parser {
 
 }  // namespace
 
-absl::StatusOr<Toolpath> ParsePoseCsv(std::string_view text, const std::string& source) {
+absl::StatusOr<Toolpath> ParsePoseCsv(std::string_view text, const std::string& source,
+                                      const Interrupt* interrupt) {
   // Debian's abseil has its own string_view type (not std::string_view).
-  return Parser(source).Parse(absl::string_view(text.data(), text.size()));
+  return Parser(source, interrupt).Parse(absl::string_view(text.data(), text.size()));
 }
 
 absl::StatusOr<Toolpath> ReadPoseCsv(const std::string& path) {

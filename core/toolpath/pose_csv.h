@@ -42,6 +42,7 @@
 #include <string_view>
 
 #include "absl/status/statusor.h"
+#include "core/common/interrupt.h"
 #include "core/toolpath/toolpath.h"
 
 namespace cellpath::core {
@@ -65,7 +66,9 @@ absl::StatusOr<Toolpath> ReadPoseCsv(const std::string& path);
 ///          `table3.csv:5: field 'beta_deg' is not a number: 'abc'`, for a malformed row or
 ///          directive, a non-finite value, a feed or tolerance <= 0, a second header row or
 ///          a text with no poses; ResourceExhaustedError above kMaxPoseCsvBytes or
-///          kMaxPoseCsvLines.
-absl::StatusOr<Toolpath> ParsePoseCsv(std::string_view text, const std::string& source);
+///          kMaxPoseCsvLines; DeadlineExceededError / CancelledError once `interrupt` (may
+///          be null, checked every 256 lines) fires.
+absl::StatusOr<Toolpath> ParsePoseCsv(std::string_view text, const std::string& source,
+                                      const Interrupt* interrupt = nullptr);
 
 }  // namespace cellpath::core

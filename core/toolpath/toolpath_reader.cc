@@ -62,7 +62,7 @@ absl::StatusOr<Toolpath> ParseToolpath(std::string_view text, ToolpathFormat for
                                        const ToolpathReadOptions& options) {
   switch (format) {
     case ToolpathFormat::kPoseCsv:
-      return ParsePoseCsv(text, source);
+      return ParsePoseCsv(text, source, options.interrupt);
     case ToolpathFormat::kGcode:
       return ParseGcode(text, source, options);
     case ToolpathFormat::kAptCl:

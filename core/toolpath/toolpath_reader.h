@@ -10,6 +10,7 @@
 
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
+#include "core/common/interrupt.h"
 #include "core/toolpath/toolpath.h"
 
 namespace cellpath::core {
@@ -114,6 +115,9 @@ struct ToolpathReadOptions {
   /// keep) into the part's absolute frame by the MSYS record. Off by default: the workpiece
   /// frame is the MCS, as the posted G-code sees it.
   bool apt_apply_msys = false;
+  /// The request's deadline and cancellation (may be null; must outlive the call), checked
+  /// every 256 lines and records: DeadlineExceededError / CancelledError once it fires.
+  const Interrupt* interrupt = nullptr;
 };
 
 /// Parses toolpath text of the given format; `source` names it in messages

@@ -16,6 +16,8 @@ inline constexpr double kMmToM = 1e-3;
 inline constexpr double kInchToM = 25.4e-3;
 inline constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 inline constexpr double kSecondsPerMinute = 60.0;
+/// What an interrupted reader was doing, for Interrupt::Check.
+inline constexpr char kReading[] = "reading of the toolpath";
 
 /// Metres per unit.
 double MetresPer(LengthUnit unit);
