@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <memory>
 #include <numbers>
+#include <optional>
 #include <utility>
 
 #include "absl/strings/str_cat.h"
@@ -37,33 +39,68 @@ absl::Status CheckPositive(const std::optional<double>& value, const char* name,
 
 namespace {
 
-// A job that does not validate keeps no trajectory: it samples one chunk at a time, hands it
-// to the sink and forgets it, so its memory does not grow with the samples (the plan's does,
-// with the moves).
-absl::Status StreamWithoutValidation(const MotionPlan& plan, double period,
-                                     const PlanJobOptions& options, const Interrupt& interrupt,
-                                     PlanJobSummary* summary, PlanJobSink* sink) {
-  size_t count = 0;
-  if (absl::Status s = CheckSampling(plan, period, options.max_samples, &count); !s.ok()) {
-    return s;
-  }
-  TrajectorySampler sampler(plan, period);
-  SummaryBuilder builder(plan);
+// Hands a job's samples to the sink chunk by chunk, validating them block by block first
+// when `validator` is set. The samples come from `next_sample` (the sampler, or the samples
+// feed adaptation kept). The job holds one block (kValidationBlock samples when validating,
+// one chunk otherwise), the sample after it and the samples of a chunk not yet full, so its
+// memory does not grow with the samples (the plan's does, with the moves).
+absl::Status StreamSamples(const MotionPlan& plan, size_t count,
+                           const std::function<bool(JointSample*)>& next_sample,
+                           TrajectoryValidator* validator, const PlanJobOptions& options,
+                           const Interrupt& interrupt, PlanJobSummary* summary, PlanJobSink* sink) {
   if (absl::Status s = sink->OnPlanned(plan, count, *summary); !s.ok()) return s;
-  std::vector<JointSample> chunk(std::min(options.chunk_samples, count));
-  for (size_t first = 0; first < count; first += chunk.size()) {
+  SummaryBuilder builder(plan);
+  const size_t chunk_size = options.chunk_samples;
+  const size_t block_size = validator != nullptr ? kValidationBlock : chunk_size;
+  std::vector<JointSample> pending;  // samples not handed out yet; the block at the end
+  pending.reserve(block_size + chunk_size);
+  std::vector<Event> events;  // validated, not handed out from next_event on
+  size_t next_event = 0, first = 0;
+  JointSample next;
+  bool has_next = next_sample(&next);
+  while (has_next) {
     if (absl::Status s = interrupt.Check("sampling"); !s.ok()) return s;
-    const size_t n = std::min(chunk.size(), count - first);
-    for (size_t i = 0; i < n; ++i) {
-      sampler.Next(&chunk[i]);
-      builder.Add(chunk[i]);
+    const size_t begin = pending.size();
+    pending.resize(begin + block_size);
+    pending[begin] = next;
+    size_t n = 1;
+    while (n < block_size && next_sample(&pending[begin + n])) ++n;
+    pending.resize(begin + n);
+    has_next = n == block_size && next_sample(&next);
+    const std::span<JointSample> block(pending.data() + begin, n);
+    if (validator != nullptr) {
+      if (absl::Status s = validator->Validate(block, has_next ? &next : nullptr); !s.ok()) {
+        return s;
+      }
+      if (has_next) {
+        validator->TakeEvents(&events);
+      } else {
+        summary->validation = validator->Finish(&events);
+      }
     }
-    if (absl::Status s =
-            sink->OnSamples(plan, first, std::span<const JointSample>(chunk.data(), n));
-        !s.ok()) {
-      return s;
+    for (const JointSample& sample : block) builder.Add(sample);
+    // Full chunks; after the last block, the rest. Each is followed by the events that start
+    // up to its last sample and are complete (all of them after the last chunk).
+    size_t offset = 0;
+    while (pending.size() - offset >= chunk_size || (!has_next && offset < pending.size())) {
+      const size_t size = std::min(chunk_size, pending.size() - offset);
+      const std::span<const JointSample> chunk(pending.data() + offset, size);
+      if (absl::Status s = sink->OnSamples(plan, first, chunk); !s.ok()) return s;
+      first += size;
+      offset += size;
+      const bool last = !has_next && offset == pending.size();
+      size_t end = next_event;
+      while (end < events.size() && (last || events[end].t_start <= chunk.back().t)) ++end;
+      if (absl::Status s =
+              sink->OnEvents(std::span<const Event>(events.data() + next_event, end - next_event));
+          !s.ok()) {
+        return s;
+      }
+      next_event = end;
     }
-    if (absl::Status s = sink->OnEvents({}); !s.ok()) return s;
+    pending.erase(pending.begin(), pending.begin() + static_cast<std::ptrdiff_t>(offset));
+    events.erase(events.begin(), events.begin() + static_cast<std::ptrdiff_t>(next_event));
+    next_event = 0;
   }
   summary->trajectory = builder.summary();
   return sink->OnSummary(*summary);
@@ -121,63 +158,49 @@ absl::Status RunPlanJob(const PreparedCell& cell, const Toolpath& toolpath,
   }
 
   MotionPlan plan;
-  std::vector<JointSample> samples;
+  std::vector<JointSample> adapted_samples;  // feed adaptation keeps the samples it validated
+  size_t count = 0;
   if (motion.adapt_feed) {
     absl::StatusOr<AdaptedTrajectory> adapted = PlanWithFeedAdaptation(
         context, toolpath, motion, /*max_iterations=*/12, options.max_samples, &interrupt);
     if (!adapted.ok()) return adapted.status();
     plan = std::move(adapted->plan);
-    samples = std::move(adapted->samples);
+    adapted_samples = std::move(adapted->samples);
+    count = adapted_samples.size();
     summary.plans = adapted->iterations;
   } else {
     absl::StatusOr<MotionPlan> planned = PlanToolpath(context, toolpath, motion, &interrupt);
     if (!planned.ok()) return planned.status();
     plan = std::move(*planned);
-    if (!options.validate) {
-      return StreamWithoutValidation(plan, motion.period, options, interrupt, &summary, sink);
-    }
-    absl::StatusOr<std::vector<JointSample>> sampled =
-        SampleTrajectory(plan, motion.period, options.max_samples, &interrupt);
-    if (!sampled.ok()) return sampled.status();
-    samples = std::move(*sampled);
-  }
-
-  ValidationReport report;
-  if (options.validate) {
-    std::unique_ptr<CollisionWorld> own_world;
-    absl::StatusOr<const CollisionWorld*> world = JobWorld(cell, options.workpiece, &own_world);
-    if (!world.ok()) return world.status();
-    absl::StatusOr<ValidationReport> validated =
-        ValidateTrajectory(plan, &samples, *world, cell.validation_options(), &interrupt);
-    if (!validated.ok()) return validated.status();
-    report = std::move(*validated);
-    summary.validated = true;
-    summary.validation = report.summary;
-    summary.unchecked_pairs = cell.UncheckedPairs();  // a job's own world has the same
-  }
-  summary.trajectory = Summarize(plan, samples);
-
-  if (absl::Status s = sink->OnPlanned(plan, samples.size(), summary); !s.ok()) return s;
-  size_t next_event = 0;
-  for (size_t first = 0; first < samples.size(); first += options.chunk_samples) {
-    if (absl::Status s = interrupt.Check("streaming"); !s.ok()) return s;
-    const size_t count = std::min(options.chunk_samples, samples.size() - first);
-    const std::span<const JointSample> chunk(samples.data() + first, count);
-    if (absl::Status s = sink->OnSamples(plan, first, chunk); !s.ok()) return s;
-    // The events that start up to this chunk's last sample (all of them after the last).
-    const bool last = first + count == samples.size();
-    size_t end = next_event;
-    while (end < report.events.size() && (last || report.events[end].t_start <= chunk.back().t)) {
-      ++end;
-    }
-    if (absl::Status s = sink->OnEvents(
-            std::span<const Event>(report.events.data() + next_event, end - next_event));
-        !s.ok()) {
+    if (absl::Status s = CheckSampling(plan, motion.period, options.max_samples, &count); !s.ok()) {
       return s;
     }
-    next_event = end;
   }
-  return sink->OnSummary(summary);
+
+  std::unique_ptr<CollisionWorld> own_world;
+  std::optional<TrajectoryValidator> validator;
+  if (options.validate) {
+    absl::StatusOr<const CollisionWorld*> world = JobWorld(cell, options.workpiece, &own_world);
+    if (!world.ok()) return world.status();
+    validator.emplace(plan.context, &plan, nullptr, *world, cell.validation_options(), &interrupt);
+    summary.validated = true;
+    summary.unchecked_pairs = cell.UncheckedPairs();  // a job's own world has the same
+  }
+  std::function<bool(JointSample*)> next_sample;
+  std::optional<TrajectorySampler> sampler;
+  size_t next_adapted = 0;
+  if (motion.adapt_feed) {
+    next_sample = [&](JointSample* s) {
+      if (next_adapted == adapted_samples.size()) return false;
+      *s = adapted_samples[next_adapted++];
+      return true;
+    };
+  } else {
+    sampler.emplace(plan, motion.period);
+    next_sample = [&](JointSample* s) { return sampler->Next(s); };
+  }
+  return StreamSamples(plan, count, next_sample, validator ? &*validator : nullptr, options,
+                       interrupt, &summary, sink);
 }
 
 absl::StatusOr<ValidationReport> RunValidationJob(const PreparedCell& cell,

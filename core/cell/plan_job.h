@@ -57,20 +57,23 @@ struct PlanJobSummary {
 };
 
 /// Receives a job's results in order: OnPlanned once, then OnSamples chunk by chunk, each
-/// followed by OnEvents with the events that start up to that chunk's last sample (none
-/// when not validating), then OnSummary. A non-OK status from the sink (the client went
+/// followed by OnEvents with the events complete by then that start up to that chunk's last
+/// sample (an event still growing comes with a later chunk; none when not validating), then
+/// OnSummary. The job samples and validates block by block (kValidationBlock samples) while
+/// it delivers, so it holds a block and a chunk, not the trajectory (feed adaptation keeps
+/// the samples it validated). A non-OK status from the sink (the client went
 /// away) stops the job and is returned by RunPlanJob.
 class PlanJobSink {
  public:
   virtual ~PlanJobSink() = default;
-  /// The plan is made and sampled: `sample_count` samples follow; `summary` has the options
-  /// and frame so far (trajectory and validation are filled at the end).
+  /// The plan is made: `sample_count` samples follow; `summary` has the options, frame and
+  /// whether the job validates (trajectory and validation are filled at the end).
   virtual absl::Status OnPlanned(const MotionPlan& plan, size_t sample_count,
                                  const PlanJobSummary& summary) = 0;
   /// Samples [first, first + samples.size()) of the trajectory.
   virtual absl::Status OnSamples(const MotionPlan& plan, size_t first,
                                  std::span<const JointSample> samples) = 0;
-  /// Events (sorted by start time) found so far and not yet delivered; may be empty.
+  /// Events complete and not yet delivered, in TrajectoryValidator's order; may be empty.
   virtual absl::Status OnEvents(std::span<const Event> events) = 0;
   virtual absl::Status OnSummary(const PlanJobSummary& summary) = 0;
 };

@@ -6,6 +6,7 @@
 #include <map>
 #include <numbers>
 #include <tuple>
+#include <utility>
 
 #include <Eigen/Eigenvalues>
 #include "absl/strings/str_format.h"
@@ -22,33 +23,111 @@ const char* const kEventKindNames[kEventKindCount] = {
     "deviation",          "feed_reduced"};
 static_assert(sizeof(kEventKindNames) / sizeof(kEventKindNames[0]) == kEventKindCount);
 
+void Describe(const RobotModel& robot, Event* e) {
+  if (!e->message.empty()) return;
+  const auto& joints = robot.joints();
+  const std::string joint = e->joint >= 0 ? joints[e->joint].name : "";
+  const std::string line = e->source_line > 0 ? absl::StrFormat(" (line %d)", e->source_line) : "";
+  const std::string where =
+      e->move >= 0
+          ? absl::StrFormat("move %d%s, t %.3f-%.3f s", e->move, line, e->t_start, e->t_end)
+          : absl::StrFormat("t %.3f-%.3f s%s", e->t_start, e->t_end, line);
+  switch (e->kind) {
+    case EventKind::kCollision:
+      e->message = absl::StrFormat("%s touches %s at %s", e->body_a, e->body_b, where);
+      break;
+    case EventKind::kClearance:
+      e->message = absl::StrFormat("%s comes within %.3f mm of %s (margin %.3f mm) at %s",
+                                   e->body_a, e->value * 1e3, e->body_b, e->limit * 1e3, where);
+      break;
+    case EventKind::kPositionLimit:
+      e->message = absl::StrFormat("%s at %.3f deg, limit %.3f deg, at %s", joint, e->value * kDeg,
+                                   e->limit * kDeg, where);
+      break;
+    case EventKind::kVelocityLimit:
+      e->message = absl::StrFormat("%s speed %.2f deg/s exceeds %.2f deg/s at %s", joint,
+                                   e->value * kDeg, e->limit * kDeg, where);
+      break;
+    case EventKind::kAccelerationLimit:
+      e->message = absl::StrFormat("%s acceleration %.1f deg/s^2 exceeds %.1f deg/s^2 at %s", joint,
+                                   e->value * kDeg, e->limit * kDeg, where);
+      break;
+    case EventKind::kJerkLimit:
+      e->message = absl::StrFormat("%s jerk %.0f deg/s^3 exceeds %.0f deg/s^3 at %s", joint,
+                                   e->value * kDeg, e->limit * kDeg, where);
+      break;
+    case EventKind::kWristSingularity:
+      e->message = absl::StrFormat(
+          "wrist singularity: axes 4 and 6 %.2f deg from parallel (threshold %.2f deg) at %s",
+          e->value * kDeg, e->limit * kDeg, where);
+      break;
+    case EventKind::kShoulderSingularity:
+      e->message = absl::StrFormat(
+          "shoulder singularity: wrist centre %.1f mm from axis 1 (threshold %.1f mm) at %s",
+          e->value * 1e3, e->limit * 1e3, where);
+      break;
+    case EventKind::kElbowSingularity:
+      e->message = absl::StrFormat(
+          "elbow singularity: arm %.2f deg from stretched or folded (threshold %.2f deg) at %s",
+          e->value * kDeg, e->limit * kDeg, where);
+      break;
+    case EventKind::kLowManipulability:
+      e->message = absl::StrFormat("smallest singular value of the Jacobian %.4f below %.4f at %s",
+                                   e->value, e->limit, where);
+      break;
+    case EventKind::kDeviation:
+      e->message = absl::StrFormat("tip deviates %.4f mm from the path (tolerance %.4f mm) at %s",
+                                   e->value * 1e3, e->limit * 1e3, where);
+      break;
+    case EventKind::kConfigurationChange:
+      // Only samples without a plan come here (the planner's notes carry a message).
+      e->message =
+          e->severity == Severity::kError
+              ? absl::StrFormat("joint jump of %.1f deg between two samples at %s", e->value * kDeg,
+                                where)
+              : absl::StrFormat("the configuration (shoulder/elbow/wrist) changes at %s", where);
+      break;
+    default:
+      e->message = where;
+  }
+}
+
+// The order of events: by start time, then kind, errors before warnings, joint, bodies,
+// end, move and message. A total order, so that the list does not depend on which block
+// found which event first.
+bool EventBefore(const Event& a, const Event& b) {
+  return std::tie(a.t_start, a.kind, a.severity, a.joint, a.body_a, a.body_b, a.t_end, a.move,
+                  a.message) < std::tie(b.t_start, b.kind, b.severity, b.joint, b.body_a, b.body_b,
+                                        b.t_end, b.move, b.message);
+}
+
 // Merges per-sample violations into events: one open event per key (kind, joint, pair),
-// extended while consecutive samples violate, keeping the worst value.
+// extended while consecutive samples violate, keeping the worst value. Samples are named by
+// their index in the trajectory; the builder keeps what it needs of them (time, move), so
+// the samples themselves may be gone by the time an event closes.
 class EventBuilder {
  public:
   // `plan` null: samples without a plan, whose moves and lines come from `origins` (may be
   // null or empty: unknown).
   EventBuilder(const RobotModel& robot, const MotionPlan* plan,
-               const std::vector<SampleOrigin>* origins, const std::vector<JointSample>& samples,
-               const std::vector<BodyInfo>* bodies)
-      : robot_(robot), plan_(plan), origins_(origins), samples_(samples), bodies_(bodies) {}
+               const std::vector<SampleOrigin>* origins, const std::vector<BodyInfo>* bodies)
+      : robot_(robot), plan_(plan), origins_(origins), bodies_(bodies) {}
 
-  // Records that `sample` violates; `smaller_is_worse` for distances and margins.
-  void Violation(size_t sample, EventKind kind, Severity severity, int joint, int body_a,
-                 int body_b, double value, double limit, bool smaller_is_worse,
+  // Records that sample `index` (`s`) violates; `smaller_is_worse` for distances and margins.
+  void Violation(size_t index, const JointSample& s, EventKind kind, Severity severity, int joint,
+                 int body_a, int body_b, double value, double limit, bool smaller_is_worse,
                  const Vector3& p_a = Vector3::Zero(), const Vector3& p_b = Vector3::Zero()) {
     const Key key{static_cast<int>(kind), joint, body_a, body_b};
     auto it = open_.find(key);
-    if (it != open_.end() && it->second.last_sample + 1 >= sample) {
+    if (it != open_.end() && it->second.last_sample + 1 >= index) {
       Open& o = it->second;
-      o.last_sample = sample;
-      o.event.t_end = samples_[sample].t;
+      o.last_sample = std::max(o.last_sample, index);
+      o.event.t_end = std::max(o.event.t_end, s.t);
       const bool worse = smaller_is_worse ? value < o.event.value : value > o.event.value;
       if (worse) {
         o.event.value = value;
         o.event.p_a = p_a;
         o.event.p_b = p_b;
-        o.worst_sample = sample;
       }
       // A later, more severe stretch upgrades the event.
       if (severity == Severity::kError) o.event.severity = Severity::kError;
@@ -58,7 +137,7 @@ class EventBuilder {
     Open o;
     o.event.kind = kind;
     o.event.severity = severity;
-    o.event.t_start = o.event.t_end = samples_[sample].t;
+    o.event.t_start = o.event.t_end = s.t;
     o.event.joint = joint;
     o.event.value = value;
     o.event.limit = limit;
@@ -66,19 +145,49 @@ class EventBuilder {
     o.event.p_b = p_b;
     o.body_a = body_a;
     o.body_b = body_b;
-    o.first_sample = o.last_sample = o.worst_sample = sample;
+    o.first_sample = o.last_sample = index;
+    o.first_move = s.move;
     open_[key] = o;
   }
 
+  // An event complete as it is (the planner's notes).
   void Add(Event event) { done_.push_back(std::move(event)); }
 
-  std::vector<Event> Finish() {
+  // Closes the open events that no violation at sample `next_index` or later can extend.
+  void CloseBefore(size_t next_index) {
+    for (auto it = open_.begin(); it != open_.end();) {
+      if (it->second.last_sample + 1 < next_index) {
+        it = Close(it);
+      } else {
+        ++it;
+      }
+    }
+  }
+
+  // Earliest start of the open events (infinity when none).
+  double OpenStart() const {
+    double start = std::numeric_limits<double>::infinity();
+    for (const auto& [key, o] : open_) start = std::min(start, o.event.t_start);
+    return start;
+  }
+
+  // Appends the closed events that start before `bound`, described and in order.
+  void Emit(double bound, std::vector<Event>* out) {
+    const auto ready = std::stable_partition(done_.begin(), done_.end(),
+                                             [&](const Event& e) { return e.t_start < bound; });
+    const size_t first = out->size();
+    for (auto it = done_.begin(); it != ready; ++it) {
+      Describe(robot_, &*it);
+      out->push_back(std::move(*it));
+    }
+    done_.erase(done_.begin(), ready);
+    std::sort(out->begin() + static_cast<std::ptrdiff_t>(first), out->end(), EventBefore);
+  }
+
+  // Closes every event and appends all that are left.
+  void Finish(std::vector<Event>* out) {
     while (!open_.empty()) Close(open_.begin());
-    std::vector<Event> events = std::move(done_);
-    for (Event& e : events) Describe(&e);
-    std::stable_sort(events.begin(), events.end(),
-                     [](const Event& a, const Event& b) { return a.t_start < b.t_start; });
-    return events;
+    Emit(std::numeric_limits<double>::infinity(), out);
   }
 
  private:
@@ -86,15 +195,15 @@ class EventBuilder {
   struct Open {
     Event event;
     int body_a = -1, body_b = -1;
-    size_t first_sample = 0, last_sample = 0, worst_sample = 0;
+    size_t first_sample = 0, last_sample = 0;
+    int first_move = 0;  // MotionPlan::moves index of the first sample (with a plan)
   };
 
-  void Close(std::map<Key, Open>::iterator it) {
+  std::map<Key, Open>::iterator Close(std::map<Key, Open>::iterator it) {
     Open& o = it->second;
     // The move and line are those where the violation starts.
     if (plan_ != nullptr) {
-      const JointSample& s = samples_[o.first_sample];
-      const PlanWaypoint& w = plan_->waypoints[plan_->moves[s.move].waypoint];
+      const PlanWaypoint& w = plan_->waypoints[plan_->moves[o.first_move].waypoint];
       o.event.move = w.source_index;
       o.event.source_line = w.source_line;
     } else if (origins_ != nullptr && !origins_->empty()) {
@@ -108,85 +217,13 @@ class EventBuilder {
       o.event.body_a = (*bodies_)[o.body_a].name;
       o.event.body_b = (*bodies_)[o.body_b].name;
     }
-    done_.push_back(o.event);
-    open_.erase(it);
-  }
-
-  void Describe(Event* e) const {
-    if (!e->message.empty()) return;
-    const auto& joints = robot_.joints();
-    const std::string joint = e->joint >= 0 ? joints[e->joint].name : "";
-    const std::string line =
-        e->source_line > 0 ? absl::StrFormat(" (line %d)", e->source_line) : "";
-    const std::string where =
-        e->move >= 0
-            ? absl::StrFormat("move %d%s, t %.3f-%.3f s", e->move, line, e->t_start, e->t_end)
-            : absl::StrFormat("t %.3f-%.3f s%s", e->t_start, e->t_end, line);
-    switch (e->kind) {
-      case EventKind::kCollision:
-        e->message = absl::StrFormat("%s touches %s at %s", e->body_a, e->body_b, where);
-        break;
-      case EventKind::kClearance:
-        e->message = absl::StrFormat("%s comes within %.3f mm of %s (margin %.3f mm) at %s",
-                                     e->body_a, e->value * 1e3, e->body_b, e->limit * 1e3, where);
-        break;
-      case EventKind::kPositionLimit:
-        e->message = absl::StrFormat("%s at %.3f deg, limit %.3f deg, at %s", joint,
-                                     e->value * kDeg, e->limit * kDeg, where);
-        break;
-      case EventKind::kVelocityLimit:
-        e->message = absl::StrFormat("%s speed %.2f deg/s exceeds %.2f deg/s at %s", joint,
-                                     e->value * kDeg, e->limit * kDeg, where);
-        break;
-      case EventKind::kAccelerationLimit:
-        e->message = absl::StrFormat("%s acceleration %.1f deg/s^2 exceeds %.1f deg/s^2 at %s",
-                                     joint, e->value * kDeg, e->limit * kDeg, where);
-        break;
-      case EventKind::kJerkLimit:
-        e->message = absl::StrFormat("%s jerk %.0f deg/s^3 exceeds %.0f deg/s^3 at %s", joint,
-                                     e->value * kDeg, e->limit * kDeg, where);
-        break;
-      case EventKind::kWristSingularity:
-        e->message = absl::StrFormat(
-            "wrist singularity: axes 4 and 6 %.2f deg from parallel (threshold %.2f deg) at %s",
-            e->value * kDeg, e->limit * kDeg, where);
-        break;
-      case EventKind::kShoulderSingularity:
-        e->message = absl::StrFormat(
-            "shoulder singularity: wrist centre %.1f mm from axis 1 (threshold %.1f mm) at %s",
-            e->value * 1e3, e->limit * 1e3, where);
-        break;
-      case EventKind::kElbowSingularity:
-        e->message = absl::StrFormat(
-            "elbow singularity: arm %.2f deg from stretched or folded (threshold %.2f deg) at %s",
-            e->value * kDeg, e->limit * kDeg, where);
-        break;
-      case EventKind::kLowManipulability:
-        e->message =
-            absl::StrFormat("smallest singular value of the Jacobian %.4f below %.4f at %s",
-                            e->value, e->limit, where);
-        break;
-      case EventKind::kDeviation:
-        e->message = absl::StrFormat("tip deviates %.4f mm from the path (tolerance %.4f mm) at %s",
-                                     e->value * 1e3, e->limit * 1e3, where);
-        break;
-      case EventKind::kConfigurationChange:
-        // Only samples without a plan come here (the planner's notes carry a message).
-        e->message =
-            e->severity == Severity::kError
-                ? absl::StrFormat("joint jump of %.1f deg between two samples at %s",
-                                  e->value * kDeg, where)
-                : absl::StrFormat("the configuration (shoulder/elbow/wrist) changes at %s", where);
-        break;
-      default:
-        e->message = where;
-    }
+    done_.push_back(std::move(o.event));
+    return open_.erase(it);
   }
 
   const RobotModel& robot_;
   const MotionPlan* plan_;
   const std::vector<SampleOrigin>* origins_;
-  const std::vector<JointSample>& samples_;
   const std::vector<BodyInfo>* bodies_;
   std::map<Key, Open> open_;
   std::vector<Event> done_;
@@ -244,12 +281,12 @@ SingularityMeasures Measure(const RobotModel& robot, const Isometry3& X_FT, cons
 
 struct MotionContext {
   const MotionPlan* plan;
-  const std::vector<JointSample>* samples;
+  std::span<const JointSample> samples;  // the block being swept
 };
 
 Joints StateAtTime(const void* context, double t) {
   const auto* c = static_cast<const MotionContext*>(context);
-  const std::vector<JointSample>& samples = *c->samples;
+  const std::span<const JointSample> samples = c->samples;
   // The sample at or before t seeds the IK branch.
   auto it = std::upper_bound(samples.begin(), samples.end(), t,
                              [](double value, const JointSample& s) { return value < s.t; });
@@ -308,260 +345,317 @@ absl::Status CheckSampleTimes(const std::vector<JointSample>& samples) {
   return absl::OkStatus();
 }
 
-// The planned samples' move indices never decrease in time; the samples of move k are then
-// one range, found by binary search.
-bool MovesAreMonotone(const std::vector<JointSample>& samples) {
-  for (size_t i = 1; i < samples.size(); ++i) {
-    if (samples[i].move < samples[i - 1].move) return false;
-  }
-  return true;
-}
+}  // namespace
 
-// The common validation of planned samples (`plan` set) and of samples without a plan
-// (`plan` null; `origins` name their moves and lines).
-absl::StatusOr<ValidationReport> Validate(const PlanContext& context, const MotionPlan* plan,
-                                          const std::vector<SampleOrigin>* origins,
-                                          std::vector<JointSample>& samples,
-                                          const CollisionWorld* world,
-                                          const ValidationOptions& options,
-                                          const Interrupt* interrupt) {
-  const RobotModel& robot = *context.robot;
-  const auto& joints = robot.joints();
-  const bool named_singularities = context.ik->analytic();
-  ValidationReport report;
-  ValidationSummary& summary = report.summary;
-  summary.cycle_time = samples.back().t - samples.front().t;
-  summary.min_clearance = std::numeric_limits<double>::infinity();
-  EventBuilder events(robot, plan, origins, samples, world != nullptr ? &world->bodies() : nullptr);
-  InterruptPoller poller(interrupt, 64);
-
-  for (size_t i = 0; i < samples.size(); ++i) {
-    if (absl::Status status = poller.Poll("validation"); !status.ok()) return status;
-    JointSample& s = samples[i];
-    if (s.flags & kSampleUnreachable) continue;  // reported from the planner's notes
-    for (int j = 0; j < kDof; ++j) {
-      const JointLimits& l = joints[j].limits;
-      const double q = s.joints.q[j], mid = 0.5 * (l.upper + l.lower);
-      const double half = 0.5 * (l.upper - l.lower);
-      summary.position_ratio[j] = std::max(summary.position_ratio[j], std::abs(q - mid) / half);
-      if (q < l.lower - 1e-9 || q > l.upper + 1e-9) {
-        events.Violation(i, EventKind::kPositionLimit, Severity::kError, j, -1, -1, q,
-                         q < l.lower ? l.lower : l.upper, q < l.lower);
-        s.flags |= kSampleJointLimit;
-      } else if (const double margin = options.position_margins[j];
-                 margin > 0 && (q < l.lower + margin || q > l.upper - margin)) {
-        const bool low = q < l.lower + margin;
-        events.Violation(i, EventKind::kPositionLimit, Severity::kWarning, j, -1, -1, q,
-                         low ? l.lower : l.upper, low);
-      }
-      const double v = std::abs(s.joints.v[j]), a = std::abs(s.joints.a[j]);
-      summary.velocity_ratio[j] = std::max(summary.velocity_ratio[j], v / l.velocity);
-      summary.acceleration_ratio[j] = std::max(summary.acceleration_ratio[j], a / l.acceleration);
-      if (v > l.velocity * (1 + 1e-9)) {
-        events.Violation(i, EventKind::kVelocityLimit, Severity::kError, j, -1, -1, v, l.velocity,
-                         false);
-        s.flags |= kSampleJointLimit;
-      }
-      if (a > l.acceleration * (1 + 1e-9)) {
-        events.Violation(i, EventKind::kAccelerationLimit, Severity::kError, j, -1, -1, a,
-                         l.acceleration, false);
-        s.flags |= kSampleJointLimit;
-      }
-      // Jerk: exact in blends (the profile's constant jerk), else the change of q̈ to the
-      // next sample of the same linear section; without a plan, to the next sample.
-      double jerk = 0;
-      if (plan == nullptr) {
-        if (i + 1 < samples.size()) {
-          jerk = std::abs(samples[i + 1].joints.a[j] - s.joints.a[j]) / (samples[i + 1].t - s.t);
-        }
-      } else if (s.blend >= 0) {
-        const CornerBlend& b = plan->blends[s.blend];
-        Joints qq, vv, aa, jj;
-        b.profile.Evaluate(s.t - b.t_start(), &qq, &vv, &aa, &jj);
-        jerk = std::abs(jj[j]);
-      } else if (i + 1 < samples.size() && samples[i + 1].blend < 0 &&
-                 samples[i + 1].move == s.move && !(samples[i + 1].flags & kSampleUnreachable)) {
-        jerk = std::abs(samples[i + 1].joints.a[j] - s.joints.a[j]) / (samples[i + 1].t - s.t);
-      }
-      summary.jerk_ratio[j] = std::max(summary.jerk_ratio[j], jerk / l.jerk);
-      if (jerk > l.jerk * (1 + 1e-9)) {
-        events.Violation(i, EventKind::kJerkLimit, Severity::kError, j, -1, -1, jerk, l.jerk,
-                         false);
-        s.flags |= kSampleJointLimit;
-      }
+struct TrajectoryValidator::Impl {
+  Impl(const PlanContext& context_in, const MotionPlan* plan_in,
+       const std::vector<SampleOrigin>* origins, const CollisionWorld* world_in,
+       const ValidationOptions& options_in, const Interrupt* interrupt_in)
+      : context(context_in),
+        plan(plan_in),
+        world(world_in),
+        options(options_in),
+        interrupt(interrupt_in),
+        events(*context_in.robot, plan_in, origins,
+               world_in != nullptr ? &world_in->bodies() : nullptr),
+        poller(interrupt_in, 64) {
+    summary.min_clearance = std::numeric_limits<double>::infinity();
+    if (world != nullptr) {
+      checker = std::make_unique<CollisionChecker>(*world);
+      states.reserve(kValidationBlock + 1);
     }
-    const SingularityMeasures m = Measure(robot, context.X_FT, s.joints.q);
-    bool named = false;
-    if (named_singularities) {
-      if (m.wrist < options.wrist_singularity) {
-        events.Violation(i, EventKind::kWristSingularity, Severity::kError, -1, -1, -1, m.wrist,
-                         options.wrist_singularity, true);
-        named = true;
+    if (plan != nullptr) {
+      for (const CornerBlend& b : plan->blends) {
+        summary.max_deviation = std::max(summary.max_deviation, b.deviation);
+        summary.max_angular_deviation =
+            std::max(summary.max_angular_deviation, b.angular_deviation);
       }
-      if (m.shoulder < options.shoulder_singularity) {
-        events.Violation(i, EventKind::kShoulderSingularity, Severity::kError, -1, -1, -1,
-                         m.shoulder, options.shoulder_singularity, true);
-        named = true;
+      for (const PlanNote& note : plan->notes) {
+        if (note.kind == PlanNoteKind::kDroppedPose) continue;
+        notes.push_back(NoteEvent(note, *plan));
       }
-      if (m.elbow < options.elbow_singularity) {
-        events.Violation(i, EventKind::kElbowSingularity, Severity::kError, -1, -1, -1, m.elbow,
-                         options.elbow_singularity, true);
-        named = true;
-      }
-    }
-    if (!named && m.sigma_min < options.min_singular_value) {
-      events.Violation(i, EventKind::kLowManipulability, Severity::kError, -1, -1, -1, m.sigma_min,
-                       options.min_singular_value, true);
-      named = true;
-    }
-    if (named) s.flags |= kSampleSingularity;
-    if (plan == nullptr) {
-      // Branch changes between samples: continuous (a warning; the singularity it passes is
-      // its own event) or a jump (an error: the robot would leave the path).
-      if (i > 0) {
-        const double step = (s.joints.q - samples[i - 1].joints.q).cwiseAbs().maxCoeff();
-        if (step > kJumpBetweenSamples) {
-          events.Violation(i, EventKind::kConfigurationChange, Severity::kError, -1, -1, -1, step,
-                           kJumpBetweenSamples, false);
-          s.flags |= kSampleConfigurationChange;
-        } else if (!(s.configuration == samples[i - 1].configuration)) {
-          events.Violation(i, EventKind::kConfigurationChange, Severity::kWarning, -1, -1, -1, step,
-                           kJumpBetweenSamples, false);
-          s.flags |= kSampleConfigurationChange;
-        }
-      }
-      continue;
-    }
-    // Corner deviation (straight sections are exact by construction and measured too).
-    const double tolerance = plan->options.tolerance;
-    summary.max_deviation = std::max(summary.max_deviation, s.deviation);
-    if (s.deviation > tolerance) {
-      events.Violation(i, EventKind::kDeviation, Severity::kError, -1, -1, -1, s.deviation,
-                       tolerance, false);
-      s.flags |= kSampleDeviation;
+      std::stable_sort(notes.begin(), notes.end(),
+                       [](const NoteEvent& a, const NoteEvent& b) { return a.move < b.move; });
     }
   }
 
-  if (plan != nullptr) {
-    for (const CornerBlend& b : plan->blends) {
-      summary.max_deviation = std::max(summary.max_deviation, b.deviation);
-      summary.max_angular_deviation = std::max(summary.max_angular_deviation, b.angular_deviation);
-    }
-    // The planner's findings: unreachable stretches, branch changes, corners out of tolerance.
-    const bool monotone = MovesAreMonotone(samples);
-    for (const PlanNote& note : plan->notes) {
-      Event e;
-      e.move = note.waypoint;
-      e.source_line = note.source_line;
-      e.message = note.message;
+  // A planner's note as an event, its time span the samples of its move (the unreachable
+  // ones for an unreachable stretch); when no sample falls there, the move's start.
+  struct NoteEvent {
+    NoteEvent(const PlanNote& note, const MotionPlan& plan) : move(note.move) {
+      event.move = note.waypoint;
+      event.source_line = note.source_line;
+      event.message = note.message;
+      unreachable = note.kind == PlanNoteKind::kUnreachable;
       switch (note.kind) {
         case PlanNoteKind::kUnreachable:
-          e.kind = EventKind::kUnreachable;
+          event.kind = EventKind::kUnreachable;
           break;
         case PlanNoteKind::kConfigurationChange:
-          e.kind = EventKind::kConfigurationChange;
-          e.severity = Severity::kWarning;
+          event.kind = EventKind::kConfigurationChange;
+          event.severity = Severity::kWarning;
           break;
         case PlanNoteKind::kJointJump:
-          e.kind = EventKind::kConfigurationChange;
-          e.value = note.value;
+          event.kind = EventKind::kConfigurationChange;
+          event.value = note.value;
           break;
         case PlanNoteKind::kToleranceNotMet:
-          e.kind = EventKind::kDeviation;
-          e.value = note.value;
-          e.limit = plan->options.tolerance;
+          event.kind = EventKind::kDeviation;
+          event.value = note.value;
+          event.limit = plan.options.tolerance;
           break;
         case PlanNoteKind::kFeedReduced:
-          e.kind = EventKind::kFeedReduced;
-          e.severity = Severity::kWarning;
-          e.value = note.value;
+          event.kind = EventKind::kFeedReduced;
+          event.severity = Severity::kWarning;
+          event.value = note.value;
           break;
         case PlanNoteKind::kDroppedPose:
-          continue;
+          break;
       }
-      // The time span: the samples of that move.
-      auto first = samples.begin(), last = samples.end();
-      if (monotone && note.move >= 0) {
-        auto by_move = [](const JointSample& s, int move) { return s.move < move; };
-        first = std::lower_bound(samples.begin(), samples.end(), note.move, by_move);
-        last = std::lower_bound(first, samples.end(), note.move + 1, by_move);
-      }
-      bool found = false;
-      for (auto it = first; it != last; ++it) {
-        const JointSample& s = *it;
-        if (note.move < 0 || s.move != note.move) continue;
-        if (note.kind == PlanNoteKind::kUnreachable && !(s.flags & kSampleUnreachable)) continue;
-        if (!found) e.t_start = s.t;
-        e.t_end = s.t;
-        found = true;
-      }
-      events.Add(std::move(e));
+      if (move >= 0) event.t_start = event.t_end = plan.waypoints[move].time;
+    }
+    Event event;
+    int move = -1;
+    bool unreachable = false;
+    bool found = false;  // a sample of its span was seen (t_start is that sample's)
+  };
+
+  void Sample(size_t index, JointSample& s, const JointSample* after);
+  void UpdateNotes(const JointSample& s);
+  void CloseNotesBefore(int move);
+  double NotesStart() const;
+  absl::Status Sweep(std::span<JointSample> block, JointSample* next);
+  void Take(std::vector<Event>* out, size_t first);
+
+  const PlanContext& context;
+  const MotionPlan* plan;
+  const CollisionWorld* world;
+  ValidationOptions options;
+  const Interrupt* interrupt;
+  EventBuilder events;
+  InterruptPoller poller;
+  std::unique_ptr<CollisionChecker> checker;
+  std::vector<CheckedState> states;
+  MotionCheckResult run;
+  Contact closest;  // over every run; body_a −1 until one is found
+  ValidationSummary summary;
+  size_t next_index = 0;  // samples validated so far
+  double first_t = 0, last_t = 0;
+  // The previous block's last sample, for the checks that look one sample back.
+  bool has_previous = false;
+  Joints previous_q = Joints::Zero();
+  Configuration previous_configuration;
+  // The planner's notes, by move; [0, first_open_note) are closed (events added).
+  std::vector<NoteEvent> notes;
+  size_t first_open_note = 0;
+  bool monotone = true;  // the samples' moves never decreased so far
+  int last_move = std::numeric_limits<int>::min();
+};
+
+void TrajectoryValidator::Impl::Sample(size_t i, JointSample& s, const JointSample* after) {
+  const RobotModel& robot = *context.robot;
+  const auto& joints = robot.joints();
+  if (plan != nullptr && !notes.empty()) UpdateNotes(s);
+  if (s.flags & kSampleUnreachable) return;  // reported from the planner's notes
+  for (int j = 0; j < kDof; ++j) {
+    const JointLimits& l = joints[j].limits;
+    const double q = s.joints.q[j], mid = 0.5 * (l.upper + l.lower);
+    const double half = 0.5 * (l.upper - l.lower);
+    summary.position_ratio[j] = std::max(summary.position_ratio[j], std::abs(q - mid) / half);
+    if (q < l.lower - 1e-9 || q > l.upper + 1e-9) {
+      events.Violation(i, s, EventKind::kPositionLimit, Severity::kError, j, -1, -1, q,
+                       q < l.lower ? l.lower : l.upper, q < l.lower);
+      s.flags |= kSampleJointLimit;
+    } else if (const double margin = options.position_margins[j];
+               margin > 0 && (q < l.lower + margin || q > l.upper - margin)) {
+      const bool low = q < l.lower + margin;
+      events.Violation(i, s, EventKind::kPositionLimit, Severity::kWarning, j, -1, -1, q,
+                       low ? l.lower : l.upper, low);
+    }
+    const double v = std::abs(s.joints.v[j]), a = std::abs(s.joints.a[j]);
+    summary.velocity_ratio[j] = std::max(summary.velocity_ratio[j], v / l.velocity);
+    summary.acceleration_ratio[j] = std::max(summary.acceleration_ratio[j], a / l.acceleration);
+    if (v > l.velocity * (1 + 1e-9)) {
+      events.Violation(i, s, EventKind::kVelocityLimit, Severity::kError, j, -1, -1, v, l.velocity,
+                       false);
+      s.flags |= kSampleJointLimit;
+    }
+    if (a > l.acceleration * (1 + 1e-9)) {
+      events.Violation(i, s, EventKind::kAccelerationLimit, Severity::kError, j, -1, -1, a,
+                       l.acceleration, false);
+      s.flags |= kSampleJointLimit;
+    }
+    // Jerk: exact in blends (the profile's constant jerk), else the change of q̈ to the
+    // next sample of the same linear section; without a plan, to the next sample.
+    double jerk = 0;
+    if (plan == nullptr) {
+      if (after != nullptr) jerk = std::abs(after->joints.a[j] - s.joints.a[j]) / (after->t - s.t);
+    } else if (s.blend >= 0) {
+      const CornerBlend& b = plan->blends[s.blend];
+      Joints qq, vv, aa, jj;
+      b.profile.Evaluate(s.t - b.t_start(), &qq, &vv, &aa, &jj);
+      jerk = std::abs(jj[j]);
+    } else if (after != nullptr && after->blend < 0 && after->move == s.move &&
+               !(after->flags & kSampleUnreachable)) {
+      jerk = std::abs(after->joints.a[j] - s.joints.a[j]) / (after->t - s.t);
+    }
+    summary.jerk_ratio[j] = std::max(summary.jerk_ratio[j], jerk / l.jerk);
+    if (jerk > l.jerk * (1 + 1e-9)) {
+      events.Violation(i, s, EventKind::kJerkLimit, Severity::kError, j, -1, -1, jerk, l.jerk,
+                       false);
+      s.flags |= kSampleJointLimit;
     }
   }
+  const SingularityMeasures m = Measure(robot, context.X_FT, s.joints.q);
+  bool named = false;
+  if (context.ik->analytic()) {
+    if (m.wrist < options.wrist_singularity) {
+      events.Violation(i, s, EventKind::kWristSingularity, Severity::kError, -1, -1, -1, m.wrist,
+                       options.wrist_singularity, true);
+      named = true;
+    }
+    if (m.shoulder < options.shoulder_singularity) {
+      events.Violation(i, s, EventKind::kShoulderSingularity, Severity::kError, -1, -1, -1,
+                       m.shoulder, options.shoulder_singularity, true);
+      named = true;
+    }
+    if (m.elbow < options.elbow_singularity) {
+      events.Violation(i, s, EventKind::kElbowSingularity, Severity::kError, -1, -1, -1, m.elbow,
+                       options.elbow_singularity, true);
+      named = true;
+    }
+  }
+  if (!named && m.sigma_min < options.min_singular_value) {
+    events.Violation(i, s, EventKind::kLowManipulability, Severity::kError, -1, -1, -1, m.sigma_min,
+                     options.min_singular_value, true);
+    named = true;
+  }
+  if (named) s.flags |= kSampleSingularity;
+  if (plan == nullptr) {
+    // Branch changes between samples: continuous (a warning; the singularity it passes is
+    // its own event) or a jump (an error: the robot would leave the path).
+    if (has_previous) {
+      const double step = (s.joints.q - previous_q).cwiseAbs().maxCoeff();
+      if (step > kJumpBetweenSamples) {
+        events.Violation(i, s, EventKind::kConfigurationChange, Severity::kError, -1, -1, -1, step,
+                         kJumpBetweenSamples, false);
+        s.flags |= kSampleConfigurationChange;
+      } else if (!(s.configuration == previous_configuration)) {
+        events.Violation(i, s, EventKind::kConfigurationChange, Severity::kWarning, -1, -1, -1,
+                         step, kJumpBetweenSamples, false);
+        s.flags |= kSampleConfigurationChange;
+      }
+    }
+    return;
+  }
+  // Corner deviation (straight sections are exact by construction and measured too).
+  const double tolerance = plan->options.tolerance;
+  summary.max_deviation = std::max(summary.max_deviation, s.deviation);
+  if (s.deviation > tolerance) {
+    events.Violation(i, s, EventKind::kDeviation, Severity::kError, -1, -1, -1, s.deviation,
+                     tolerance, false);
+    s.flags |= kSampleDeviation;
+  }
+}
 
-  if (world != nullptr) {
-    // The motion is swept between consecutive samples, except across a joint jump (a
-    // discontinuous branch change, reported as configuration_change): there is no motion
-    // to sweep, and subdividing it would report every pair in the jump's reach. With a plan
-    // the states between samples are the planned ones; without, the joints move linearly.
-    MotionContext motion_context{plan, &samples};
-    MotionCheckResult result;
-    CollisionChecker checker(*world);
-    std::vector<CheckedState> states;
-    states.reserve(samples.size());
-    auto check_run = [&] {
-      if (states.empty()) return;
-      MotionCheckResult run;
-      checker.CheckMotion(states, plan != nullptr ? &StateAtTime : nullptr, &motion_context,
-                          options.clearance, &run, interrupt);
-      result.exact_queries += run.exact_queries;
-      result.skipped_by_bound += run.skipped_by_bound;
-      result.subdivisions += run.subdivisions;
-      result.findings.insert(result.findings.end(), run.findings.begin(), run.findings.end());
-      if (run.closest.body_a >= 0 &&
-          (result.closest.body_a < 0 || run.closest.distance < result.closest.distance)) {
-        result.closest = run.closest;
-      }
-      states.clear();
-    };
-    for (const JointSample& s : samples) {
-      if (s.flags & kSampleUnreachable) {
-        check_run();
-        continue;
-      }
-      if (!states.empty() &&
-          (s.joints.q - states.back().q).cwiseAbs().maxCoeff() > kJumpBetweenSamples) {
-        check_run();
-      }
-      states.push_back({s.t, s.joints.q});
+void TrajectoryValidator::Impl::UpdateNotes(const JointSample& s) {
+  if (s.move < last_move) monotone = false;
+  last_move = s.move;
+  if (monotone) CloseNotesBefore(s.move);
+  const auto first = std::lower_bound(notes.begin(), notes.end(), s.move,
+                                      [](const NoteEvent& n, int move) { return n.move < move; });
+  const auto last = std::upper_bound(first, notes.end(), s.move,
+                                     [](int move, const NoteEvent& n) { return move < n.move; });
+  for (auto it = first; it != last; ++it) {
+    if (it->unreachable && !(s.flags & kSampleUnreachable)) continue;
+    if (!it->found) it->event.t_start = s.t;
+    it->event.t_end = s.t;
+    it->found = true;
+  }
+}
+
+void TrajectoryValidator::Impl::CloseNotesBefore(int move) {
+  while (first_open_note < notes.size() && notes[first_open_note].move < move) {
+    events.Add(notes[first_open_note++].event);
+  }
+}
+
+double TrajectoryValidator::Impl::NotesStart() const {
+  double start = std::numeric_limits<double>::infinity();
+  for (size_t k = first_open_note; k < notes.size(); ++k) {
+    start = std::min(start, notes[k].event.t_start);
+    // With monotone moves, a note beyond the current move is not found yet and its start
+    // (its move's) is no earlier than the notes after it.
+    if (monotone && notes[k].move > last_move) break;
+  }
+  return start;
+}
+
+absl::Status TrajectoryValidator::Impl::Sweep(std::span<JointSample> block, JointSample* next) {
+  // The motion is swept between consecutive samples, except across a joint jump (a
+  // discontinuous branch change, reported as configuration_change): there is no motion to
+  // sweep, and subdividing it would report every pair in the jump's reach. With a plan the
+  // states between samples are the planned ones; without, the joints move linearly. The
+  // block's last run reaches the next block's first sample.
+  const MotionContext motion_context{plan, block};
+  std::vector<MotionCheckResult::Finding> findings;
+  auto check_run = [&] {
+    if (states.empty()) return;
+    checker->CheckMotion(states, plan != nullptr ? &StateAtTime : nullptr, &motion_context,
+                         options.clearance, &run, interrupt);
+    summary.exact_collision_queries += run.exact_queries;
+    summary.skipped_by_bound += run.skipped_by_bound;
+    summary.subdivisions += run.subdivisions;
+    findings.insert(findings.end(), run.findings.begin(), run.findings.end());
+    if (run.closest.body_a >= 0 &&
+        (closest.body_a < 0 || run.closest.distance < closest.distance)) {
+      closest = run.closest;
     }
-    check_run();
-    if (interrupt != nullptr) {
-      if (absl::Status status = interrupt->Check("collision check"); !status.ok()) return status;
+    states.clear();
+  };
+  const auto add = [&](const JointSample& s) {
+    if (s.flags & kSampleUnreachable) {
+      check_run();
+      return false;
     }
-    summary.exact_collision_queries = result.exact_queries;
-    summary.skipped_by_bound = result.skipped_by_bound;
-    summary.subdivisions = result.subdivisions;
-    if (result.closest.body_a >= 0) {
-      summary.min_clearance = result.closest.distance;
-      summary.clearance_body_a = world->bodies()[result.closest.body_a].name;
-      summary.clearance_body_b = world->bodies()[result.closest.body_b].name;
+    if (!states.empty() &&
+        (s.joints.q - states.back().q).cwiseAbs().maxCoeff() > kJumpBetweenSamples) {
+      check_run();
     }
-    for (const MotionCheckResult::Finding& f : result.findings) {
-      auto it = std::upper_bound(samples.begin(), samples.end(), f.t,
+    states.push_back({s.t, s.joints.q});
+    return true;
+  };
+  bool last_added = false;
+  for (const JointSample& s : block) last_added = add(s);
+  if (next != nullptr && last_added && !(next->flags & kSampleUnreachable) &&
+      (next->joints.q - states.back().q).cwiseAbs().maxCoeff() <= kJumpBetweenSamples) {
+    states.push_back({next->t, next->joints.q});
+  }
+  check_run();
+  if (interrupt != nullptr) {
+    if (absl::Status status = interrupt->Check("collision check"); !status.ok()) return status;
+  }
+  for (const MotionCheckResult::Finding& f : findings) {
+    size_t i = block.size();  // `next`
+    if (next == nullptr || f.t < next->t) {
+      auto it = std::upper_bound(block.begin(), block.end(), f.t,
                                  [](double value, const JointSample& s) { return value < s.t; });
-      const size_t i = it == samples.begin() ? 0 : static_cast<size_t>(it - samples.begin()) - 1;
-      const bool contact = f.contact.distance <= 0;
-      events.Violation(i, contact ? EventKind::kCollision : EventKind::kClearance,
-                       contact ? Severity::kError : Severity::kWarning, -1, f.contact.body_a,
-                       f.contact.body_b, f.contact.distance, contact ? 0.0 : options.clearance,
-                       true, f.contact.p_a, f.contact.p_b);
-      samples[i].flags |= contact ? kSampleCollision : kSampleClearance;
+      i = it == block.begin() ? 0 : static_cast<size_t>(it - block.begin()) - 1;
     }
+    JointSample& s = i < block.size() ? block[i] : *next;
+    const bool contact = f.contact.distance <= 0;
+    events.Violation(next_index + i, s, contact ? EventKind::kCollision : EventKind::kClearance,
+                     contact ? Severity::kError : Severity::kWarning, -1, f.contact.body_a,
+                     f.contact.body_b, f.contact.distance, contact ? 0.0 : options.clearance, true,
+                     f.contact.p_a, f.contact.p_b);
+    s.flags |= contact ? kSampleCollision : kSampleClearance;
   }
+  return absl::OkStatus();
+}
 
-  report.events = events.Finish();
-  for (const Event& e : report.events) {
+void TrajectoryValidator::Impl::Take(std::vector<Event>* out, size_t first) {
+  for (size_t k = first; k < out->size(); ++k) {
+    const Event& e = (*out)[k];
     ++summary.counts[static_cast<int>(e.kind)];
     if (e.severity == Severity::kError) {
       ++summary.errors;
@@ -569,7 +663,84 @@ absl::StatusOr<ValidationReport> Validate(const PlanContext& context, const Moti
       ++summary.warnings;
     }
   }
+}
+
+TrajectoryValidator::TrajectoryValidator(const PlanContext& context, const MotionPlan* plan,
+                                         const std::vector<SampleOrigin>* origins,
+                                         const CollisionWorld* world,
+                                         const ValidationOptions& options,
+                                         const Interrupt* interrupt)
+    : impl_(std::make_unique<Impl>(context, plan, origins, world, options, interrupt)) {}
+
+TrajectoryValidator::~TrajectoryValidator() = default;
+
+absl::Status TrajectoryValidator::Validate(std::span<JointSample> block, JointSample* next) {
+  Impl& m = *impl_;
+  if (block.empty()) return absl::OkStatus();
+  if (m.next_index == 0) m.first_t = block.front().t;
+  m.last_t = next != nullptr ? next->t : block.back().t;
+  for (size_t i = 0; i < block.size(); ++i) {
+    if (absl::Status status = m.poller.Poll("validation"); !status.ok()) return status;
+    JointSample& s = block[i];
+    m.Sample(m.next_index + i, s, i + 1 < block.size() ? &block[i + 1] : next);
+    m.has_previous = true;
+    m.previous_q = s.joints.q;
+    m.previous_configuration = s.configuration;
+  }
+  if (m.world != nullptr) {
+    if (absl::Status status = m.Sweep(block, next); !status.ok()) return status;
+  }
+  m.next_index += block.size();
+  m.events.CloseBefore(m.next_index);
+  return absl::OkStatus();
+}
+
+void TrajectoryValidator::TakeEvents(std::vector<Event>* events) {
+  Impl& m = *impl_;
+  // Nothing found later starts before the next sample, an open event or an open note.
+  double bound = m.next_index == 0 ? -std::numeric_limits<double>::infinity() : m.last_t;
+  bound = std::min({bound, m.events.OpenStart(), m.NotesStart()});
+  const size_t first = events->size();
+  m.events.Emit(bound, events);
+  m.Take(events, first);
+}
+
+ValidationSummary TrajectoryValidator::Finish(std::vector<Event>* events) {
+  Impl& m = *impl_;
+  m.CloseNotesBefore(std::numeric_limits<int>::max());
+  const size_t first = events->size();
+  m.events.Finish(events);
+  m.Take(events, first);
+  ValidationSummary& summary = m.summary;
+  summary.cycle_time = m.last_t - m.first_t;
+  if (m.closest.body_a >= 0) {
+    summary.min_clearance = m.closest.distance;
+    summary.clearance_body_a = m.world->bodies()[m.closest.body_a].name;
+    summary.clearance_body_b = m.world->bodies()[m.closest.body_b].name;
+  }
   summary.pass = summary.errors == 0;
+  return summary;
+}
+
+namespace {
+
+// Runs a TrajectoryValidator over `samples` in blocks of kValidationBlock.
+absl::StatusOr<ValidationReport> ValidateInBlocks(
+    const PlanContext& context, const MotionPlan* plan, const std::vector<SampleOrigin>* origins,
+    std::vector<JointSample>& samples, const CollisionWorld* world,
+    const ValidationOptions& options, const Interrupt* interrupt) {
+  TrajectoryValidator validator(context, plan, origins, world, options, interrupt);
+  ValidationReport report;
+  for (size_t first = 0; first < samples.size(); first += kValidationBlock) {
+    const size_t n = std::min(kValidationBlock, samples.size() - first);
+    JointSample* next = first + n < samples.size() ? &samples[first + n] : nullptr;
+    if (absl::Status s = validator.Validate(std::span<JointSample>(&samples[first], n), next);
+        !s.ok()) {
+      return s;
+    }
+    validator.TakeEvents(&report.events);
+  }
+  report.summary = validator.Finish(&report.events);
   return report;
 }
 
@@ -607,7 +778,7 @@ absl::StatusOr<ValidationReport> ValidateTrajectory(const MotionPlan& plan,
                                                     const ValidationOptions& options,
                                                     const Interrupt* interrupt) {
   if (absl::Status status = CheckSampleTimes(*samples); !status.ok()) return status;
-  return Validate(plan.context, &plan, nullptr, *samples, world, options, interrupt);
+  return ValidateInBlocks(plan.context, &plan, nullptr, *samples, world, options, interrupt);
 }
 
 absl::StatusOr<ValidationReport> ValidateJointTrajectory(const PlanContext& context,
@@ -659,7 +830,8 @@ absl::StatusOr<ValidationReport> ValidateJointTrajectory(const PlanContext& cont
     s.deviation = 0;
     s.configuration = context.ik->ConfigurationOf(s.joints.q);
   }
-  return Validate(context, nullptr, &trajectory->origins, samples, world, options, interrupt);
+  return ValidateInBlocks(context, nullptr, &trajectory->origins, samples, world, options,
+                          interrupt);
 }
 
 }  // namespace cellpath::core

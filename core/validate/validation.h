@@ -7,6 +7,9 @@
 /// line, the joint or the two bodies, the worst value and its limit.
 
 #include <array>
+#include <cstddef>
+#include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -84,8 +87,57 @@ struct ValidationSummary {
 };
 
 struct ValidationReport {
-  std::vector<Event> events;  ///< sorted by start time
+  std::vector<Event> events;  ///< in TrajectoryValidator's order (by start time first)
   ValidationSummary summary;
+};
+
+/// Where a sample of a joint trajectory without a plan came from, for the events' move and
+/// line (e.g. as PlanToolpath reported them): −1 / 0 when unknown.
+struct SampleOrigin {
+  int move = -1;        ///< index in the input toolpath of the move's target waypoint
+  int source_line = 0;  ///< its line in the toolpath file
+};
+
+/// Samples per validation block. Validation runs block by block (TrajectoryValidator), and
+/// the collision sweep starts afresh at each block's first sample, so the whole-vector
+/// functions below and a streaming job give the same events and summary.
+inline constexpr size_t kValidationBlock = 1024;
+
+/// Validates a trajectory block by block, so that a job that streams its samples keeps one
+/// block in memory however long the trajectory is. ValidateTrajectory and
+/// ValidateJointTrajectory run it over their whole vector. Events are handed out in order
+/// (start time, then kind, errors first, joint, bodies, end) as soon as they are complete
+/// and nothing found later can come before them.
+class TrajectoryValidator {
+ public:
+  /// `plan` null: samples without a plan, whose moves and lines come from `origins` (by
+  /// index in the trajectory; may be null or empty: unknown). `world` may be null (no
+  /// collision checks), `interrupt` too. All must outlive the validator.
+  TrajectoryValidator(const PlanContext& context, const MotionPlan* plan,
+                      const std::vector<SampleOrigin>* origins, const CollisionWorld* world,
+                      const ValidationOptions& options, const Interrupt* interrupt = nullptr);
+  ~TrajectoryValidator();
+  TrajectoryValidator(const TrajectoryValidator&) = delete;
+  TrajectoryValidator& operator=(const TrajectoryValidator&) = delete;
+
+  /// Validates `block`, the kValidationBlock samples after the previous block's (fewer in
+  /// the last one; times strictly increasing, which the caller checks), and sets their
+  /// flags. `next` is the sample after the block, null after the last: the jerk and the
+  /// collision sweep of the block's last sample reach it, and a contact at its time flags it
+  /// too. DeadlineExceededError / CancelledError once the interrupt (checked every 64
+  /// samples and during the sweep) fires.
+  absl::Status Validate(std::span<JointSample> block, JointSample* next);
+
+  /// Appends the events complete so far that no later block can precede, in order.
+  void TakeEvents(std::vector<Event>* events);
+
+  /// After the last block: appends the remaining events and returns the summary (its counts
+  /// cover every event, taken before or now).
+  ValidationSummary Finish(std::vector<Event>* events);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
 };
 
 /// Validates `samples` of `plan` (as SampleTrajectory made them) and sets their status
@@ -97,13 +149,6 @@ absl::StatusOr<ValidationReport> ValidateTrajectory(const MotionPlan& plan,
                                                     const CollisionWorld* world,
                                                     const ValidationOptions& options,
                                                     const Interrupt* interrupt = nullptr);
-
-/// Where a sample of a joint trajectory without a plan came from, for the events' move and
-/// line (e.g. as PlanToolpath reported them): −1 / 0 when unknown.
-struct SampleOrigin {
-  int move = -1;        ///< index in the input toolpath of the move's target waypoint
-  int source_line = 0;  ///< its line in the toolpath file
-};
 
 /// A joint trajectory without the plan that made it: a controller's log, another planner's
 /// output, or samples a client sends back. Only t and joints.q of each sample are required.

@@ -345,9 +345,6 @@ TEST(SolveTcpPoseTest, EverySolutionReachesThePose) {
   EXPECT_TRUE(none->empty());
 }
 
-}  // namespace
-}  // namespace cellpath::core
-
 namespace cellpath::core {
 namespace {
 
@@ -410,6 +407,100 @@ TEST(PlanJobTest, UnreachableSamplesReportNoStraightDeviation) {
     if (s.flags & kSampleUnreachable) held = std::max(held, s.deviation);
   }
   EXPECT_GT(held, 1e-3);
+}
+
+}  // namespace
+}  // namespace cellpath::core
+
+// Validation runs block by block while the job streams; whatever the chunk size, a violating
+// program gives the events, flags and summary of ValidateTrajectory on the whole vector, in
+// order; events that cross a block boundary stay whole, and one block over the whole
+// trajectory finds the same events and flags.
+TEST(PlanJobTest, StreamedValidationEqualsWholeTrajectoryValidation) {
+  absl::StatusOr<std::unique_ptr<const PreparedCell>> cell =
+      PreparedCell::Load(kCells + "/violations");
+  ASSERT_TRUE(cell.ok()) << cell.status();
+  int crossing = 0;
+  for (const CellToolpath& t : (*cell)->cell().toolpaths) {
+    SCOPED_TRACE(t.name);
+    absl::StatusOr<ToolpathFormat> format = ToolpathFormatFromPath(t.file);
+    ASSERT_TRUE(format.ok());
+    absl::StatusOr<Toolpath> toolpath = ReadToolpath(t.file, *format, {});
+    ASSERT_TRUE(toolpath.ok()) << toolpath.status();
+
+    // The reference: the whole trajectory in memory, validated by ValidateTrajectory.
+    RecordingSink reference_sink;
+    PlanJobOptions plain;
+    plain.validate = false;
+    ASSERT_TRUE(RunPlanJob(**cell, *toolpath, plain, Interrupt(), &reference_sink).ok());
+    MotionOptions motion = reference_sink.summary.options;
+    PlanContext context = (*cell)->context();
+    if (reference_sink.summary.frame == "workpiece") {
+      context.X_BP = *(*cell)->WorkpieceInBase(std::nullopt);
+    }
+    absl::StatusOr<MotionPlan> plan = PlanToolpath(context, *toolpath, motion);
+    ASSERT_TRUE(plan.ok()) << plan.status();
+    std::vector<JointSample> samples = *SampleTrajectory(*plan, motion.period);
+    absl::StatusOr<ValidationReport> report =
+        ValidateTrajectory(*plan, &samples, &(*cell)->world(), (*cell)->validation_options());
+    ASSERT_TRUE(report.ok()) << report.status();
+    for (size_t k = 1; k < report->events.size(); ++k) {
+      EXPECT_LE(report->events[k - 1].t_start, report->events[k].t_start);
+    }
+    for (const Event& e : report->events) {
+      for (size_t b = kValidationBlock; b < samples.size(); b += kValidationBlock) {
+        if (e.t_start < samples[b].t && e.t_end >= samples[b].t) ++crossing;
+      }
+    }
+    // The blocks change nothing but the collision sweep's bookkeeping (queries, the closest
+    // pair's estimate above the margin): one block over everything finds the same events.
+    {
+      std::vector<JointSample> whole = *SampleTrajectory(*plan, motion.period);
+      TrajectoryValidator validator(plan->context, &*plan, nullptr, &(*cell)->world(),
+                                    (*cell)->validation_options());
+      ASSERT_TRUE(validator.Validate(whole, nullptr).ok());
+      std::vector<Event> events;
+      const ValidationSummary summary = validator.Finish(&events);
+      ASSERT_EQ(events.size(), report->events.size());
+      for (size_t k = 0; k < events.size(); ++k) {
+        EXPECT_EQ(events[k].message, report->events[k].message);
+        EXPECT_EQ(events[k].value, report->events[k].value);
+      }
+      for (size_t i = 0; i < samples.size(); ++i) {
+        ASSERT_EQ(whole[i].flags, samples[i].flags) << "sample " << i;
+      }
+      EXPECT_EQ(summary.counts, report->summary.counts);
+      EXPECT_EQ(summary.jerk_ratio, report->summary.jerk_ratio);
+    }
+
+    for (size_t chunk : {64, 5000}) {
+      SCOPED_TRACE(chunk);
+      PlanJobOptions options;
+      options.chunk_samples = chunk;
+      RecordingSink sink;
+      ASSERT_TRUE(RunPlanJob(**cell, *toolpath, options, Interrupt(), &sink).ok());
+      ASSERT_EQ(sink.samples.size(), samples.size());
+      for (size_t i = 0; i < samples.size(); ++i) {
+        ASSERT_EQ(sink.samples[i].flags, samples[i].flags) << "sample " << i;
+      }
+      ASSERT_EQ(sink.events.size(), report->events.size());
+      for (size_t k = 0; k < sink.events.size(); ++k) {
+        EXPECT_EQ(sink.events[k].kind, report->events[k].kind);
+        EXPECT_EQ(sink.events[k].t_start, report->events[k].t_start);
+        EXPECT_EQ(sink.events[k].t_end, report->events[k].t_end);
+        EXPECT_EQ(sink.events[k].value, report->events[k].value);
+        EXPECT_EQ(sink.events[k].message, report->events[k].message);
+      }
+      const ValidationSummary& v = sink.summary.validation;
+      EXPECT_EQ(v.errors, report->summary.errors);
+      EXPECT_EQ(v.warnings, report->summary.warnings);
+      EXPECT_EQ(v.counts, report->summary.counts);
+      EXPECT_EQ(v.min_clearance, report->summary.min_clearance);
+      EXPECT_EQ(v.jerk_ratio, report->summary.jerk_ratio);
+      EXPECT_EQ(v.exact_collision_queries, report->summary.exact_collision_queries);
+    }
+  }
+  EXPECT_GT(crossing, 0) << "no event crosses a block boundary: the test proves little";
 }
 
 }  // namespace
