@@ -8,8 +8,10 @@
 //   BM_DenseSerialized/<moves>  parse + the job + every chunk converted and serialized: the
 //                               server's work without the transport
 //   BM_DenseServerUnparsed/<m>  the job through the server, the client counting bytes only
-//   BM_DenseServer/<moves>      that job through the server: the toolpath sent as pose CSV,
-//                               every sample streamed back and parsed; peak RSS of the process
+//   BM_DenseServer/moves:<m>/validate:<0|1>
+//                               that job through the server (validated or not): the toolpath
+//                               sent as pose CSV, every sample streamed back and parsed; peak
+//                               RSS of the process
 // Build in Release; see bench/README.md for the commands.
 
 #include <benchmark/benchmark.h>
@@ -311,7 +313,7 @@ void BM_DenseServer(benchmark::State& state) {
   v1::ToolpathFile* file = request.mutable_toolpath_file();
   file->set_file_name("dense.csv");
   file->set_content(DenseCsv(static_cast<int>(state.range(0))));
-  request.mutable_options()->set_validate(false);
+  request.mutable_options()->set_validate(state.range(1) != 0);
   int64_t samples = 0;
   std::string error;
   WarmUp(&f);
@@ -321,7 +323,11 @@ void BM_DenseServer(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(samples), benchmark::Counter::kIsRate);
   state.counters["peak_rss_mb"] = PeakRssMb();
 }
-BENCHMARK(BM_DenseServer)->Arg(10'000)->Arg(100'000)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_DenseServer)
+    ->ArgNames({"moves", "validate"})
+    ->ArgsProduct({{10'000, 100'000}, {0, 1}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 // A 50 ms deadline on a 100,000-move plan (which would take seconds): when the client gets
 // DEADLINE_EXCEEDED and when the server's handler has stopped, from the call's start.

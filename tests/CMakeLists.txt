@@ -13,7 +13,13 @@ function(cellpath_test name)
                         cellpath_warnings)
   target_compile_definitions(${name} PRIVATE
     CELLPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CELLPATH_SHARED_DIR="${CELLPATH_SHARED_DIR}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  set(environment "")
+  if(CELLPATH_ENABLE_TSAN)
+    # Reports fail the test (exit code 66); the child cellpathd processes inherit this.
+    set(environment ENVIRONMENT "TSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/server/\
+tsan.supp ignore_noninstrumented_modules=1 exitcode=66")
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 ${environment})
 endfunction()
 
 cellpath_test(core_geometry_test DIR core/geometry LIBS cellpath_geometry)

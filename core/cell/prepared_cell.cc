@@ -120,7 +120,7 @@ absl::StatusOr<std::unique_ptr<CollisionWorld>> PreparedCell::WorldWithWorkpiece
   for (auto& pair : UncheckedPairs()) scene.allowed_pairs.push_back(std::move(pair));
   scene.always_colliding_samples = 0;
   absl::StatusOr<std::unique_ptr<CollisionWorld>> world =
-      CollisionWorld::Create(cell_.robot, scene);
+      CollisionWorld::Create(cell_.robot, scene, world_.get());
   if (!world.ok()) {
     return absl::Status(world.status().code(),
                         absl::StrCat("the request's workpiece: ", world.status().message()));

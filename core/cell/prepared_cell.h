@@ -59,11 +59,11 @@ class PreparedCell {
   std::vector<std::pair<std::string, std::string>> UncheckedPairs() const;
 
   /// The collision world with the workpiece replaced (a cell without a workpiece gets one;
-  /// it then needs both the mesh and the placement). Builds new BVHs (the robot's
-  /// always-touching self-pairs are taken from the cell's world, which keeps reporting
-  /// them). @returns FailedPreconditionError for a placement without a mesh on a
-  /// cell without a workpiece (or a mesh without a placement), or CollisionWorld::Create's
-  /// errors.
+  /// it then needs both the mesh and the placement). Builds the workpiece's tree only: every
+  /// other body shares the cell world's (CollisionWorld::Create's `reuse`), and the robot's
+  /// always-touching self-pairs are taken from the cell's world, which keeps reporting them.
+  /// @returns FailedPreconditionError for a placement without a mesh on a cell without a workpiece
+  /// (or a mesh without a placement), or CollisionWorld::Create's errors.
   absl::StatusOr<std::unique_ptr<CollisionWorld>> WorldWithWorkpiece(
       const WorkpieceOverride& workpiece) const;
 

@@ -108,6 +108,7 @@ struct CollisionWorld::Impl {
     Vector3 lo_W = Vector3::Zero(), hi_W = Vector3::Zero();  // static: world AABB [m]
     // r_i: bound of the distance of any body point from joint i's axis, any q [m].
     std::array<double, kDof> axis_reach{};
+    size_t memory_bytes = 0;  // of its tree (shared with the worlds that reuse it)
   };
   struct Pair {
     int a = -1, b = -1;
@@ -126,7 +127,39 @@ struct CollisionWorld::Impl {
   std::vector<std::pair<int, int>> always_colliding_pairs;
   std::unordered_map<std::string, int> index_by_name;
   size_t memory_bytes = 0;
+  std::string octomap_path;  // of the environment body, empty without one
+  Isometry3 X_WO = Isometry3::Identity();
+
+  // The mesh body of this world that `description` describes exactly (name, frame, pose,
+  // every vertex and triangle as the tree stores them), or null.
+  const Body* SameBody(const BodyDescription& description) const;
 };
+
+const CollisionWorld::Impl::Body* CollisionWorld::Impl::SameBody(
+    const BodyDescription& description) const {
+  const auto found = index_by_name.find(description.name);
+  if (found == index_by_name.end()) return nullptr;
+  const Body& body = bodies[static_cast<size_t>(found->second)];
+  if (body.frame != description.frame || !(body.X_FB.matrix() == description.X_FB.matrix())) {
+    return nullptr;
+  }
+  const auto* mesh = dynamic_cast<const fcl::BVHModel<fcl::OBBRSSd>*>(body.geometry.get());
+  const TriangleMesh& m = description.mesh;
+  if (mesh == nullptr || static_cast<size_t>(mesh->num_vertices) != m.vertices.size() ||
+      static_cast<size_t>(mesh->num_tris) != m.triangles.size()) {
+    return nullptr;
+  }
+  for (size_t v = 0; v < m.vertices.size(); ++v) {
+    if (!(mesh->vertices[v] == internal::ToFcl(m.vertices[v]))) return nullptr;
+  }
+  for (size_t t = 0; t < m.triangles.size(); ++t) {
+    const fcl::Triangle& triangle = mesh->tri_indices[t];
+    for (int k = 0; k < 3; ++k) {
+      if (triangle[k] != static_cast<size_t>(m.triangles[t][k])) return nullptr;
+    }
+  }
+  return &body;
+}
 
 namespace {
 
@@ -278,12 +311,17 @@ const std::vector<std::pair<int, int>>& CollisionWorld::checked_pairs() const {
 size_t CollisionWorld::memory_bytes() const { return impl_->memory_bytes; }
 
 absl::StatusOr<std::unique_ptr<CollisionWorld>> CollisionWorld::Create(
-    const RobotModel& robot, const SceneDescription& scene) {
+    const RobotModel& robot, const SceneDescription& scene, const CollisionWorld* reuse) {
   auto impl = std::make_unique<Impl>();
   impl->robot = &robot;
   impl->X_WRobotBase = scene.X_WB;
   if (!scene.X_WB.matrix().allFinite() || !scene.X_WO.matrix().allFinite()) {
     return absl::InvalidArgumentError("scene X_WB and X_WO must be finite poses");
+  }
+  // Bounds depend on the robot (axis reach) and static poses on X_WB.
+  if (reuse != nullptr && (reuse->impl_->robot != &robot ||
+                           !(reuse->impl_->X_WRobotBase.matrix() == scene.X_WB.matrix()))) {
+    reuse = nullptr;
   }
 
   for (size_t index = 0; index < scene.bodies.size(); ++index) {
@@ -304,6 +342,15 @@ absl::StatusOr<std::unique_ptr<CollisionWorld>> CollisionWorld::Create(
     }
     if (absl::Status status = ValidateMesh(description, i); !status.ok()) return status;
 
+    const Impl::Body* same = reuse != nullptr ? reuse->impl_->SameBody(description) : nullptr;
+    if (same != nullptr) {  // its tree and bounds, shared
+      impl->memory_bytes += same->memory_bytes;
+      impl->index_by_name[description.name] = i;
+      impl->infos.push_back(BodyInfo{description.name, description.kind, description.frame,
+                                     static_cast<int>(description.mesh.triangles.size())});
+      impl->bodies.push_back(*same);
+      continue;
+    }
     Impl::Body body;
     body.frame = description.frame;
     body.moving = description.frame >= 0;
@@ -335,9 +382,10 @@ absl::StatusOr<std::unique_ptr<CollisionWorld>> CollisionWorld::Create(
       // BVHModel::memUsage returns a status in FCL 0.7, not the size: count it here (nodes,
       // triangles, vertices, the builder's primitive index array, the model object).
       const size_t bvs = static_cast<size_t>(mesh->getNumBVs());
-      impl->memory_bytes += bvs * sizeof(fcl::BVNode<fcl::OBBRSSd>) +
-                            triangles.size() * (sizeof(fcl::Triangle) + sizeof(unsigned int)) +
-                            vertices.size() * sizeof(fcl::Vector3d) + sizeof(Mesh);
+      body.memory_bytes = bvs * sizeof(fcl::BVNode<fcl::OBBRSSd>) +
+                          triangles.size() * (sizeof(fcl::Triangle) + sizeof(unsigned int)) +
+                          vertices.size() * sizeof(fcl::Vector3d) + sizeof(Mesh);
+      impl->memory_bytes += body.memory_bytes;
       body.geometry = std::move(mesh);
     } catch (const std::exception& e) {
       return absl::InternalError(
@@ -352,7 +400,21 @@ absl::StatusOr<std::unique_ptr<CollisionWorld>> CollisionWorld::Create(
     impl->bodies.push_back(std::move(body));
   }
 
-  if (!scene.octomap_path.empty()) {
+  impl->octomap_path = scene.octomap_path;
+  impl->X_WO = scene.X_WO;
+  const bool same_octomap = reuse != nullptr && !scene.octomap_path.empty() &&
+                            reuse->impl_->octomap_path == scene.octomap_path &&
+                            reuse->impl_->X_WO.matrix() == scene.X_WO.matrix();
+  if (same_octomap) {  // its octree and bounds, shared (the last body of `reuse`)
+    const Impl& r = *reuse->impl_;
+    std::string name = "environment";
+    while (impl->index_by_name.count(name) != 0) name += "_octomap";
+    impl->memory_bytes += r.bodies.back().memory_bytes;
+    impl->index_by_name[name] = static_cast<int>(impl->bodies.size());
+    impl->infos.push_back(
+        BodyInfo{name, BodyKind::kEnvironment, kWorldFrame, r.infos.back().triangles});
+    impl->bodies.push_back(r.bodies.back());
+  } else if (!scene.octomap_path.empty()) {
     absl::StatusOr<std::shared_ptr<const octomap::OcTree>> tree = ReadOctomap(scene.octomap_path);
     if (!tree.ok()) return tree.status();
     std::vector<Vector3> points_O;  // occupied voxel corners, in the OctoMap frame
@@ -387,7 +449,8 @@ absl::StatusOr<std::unique_ptr<CollisionWorld>> CollisionWorld::Create(
                        "': building the collision octree failed: ", e.what()));
     }
     // Honest size: octomap's own node count × node size, plus FCL's wrapper.
-    impl->memory_bytes += (*tree)->memoryUsage() + sizeof(fcl::OcTreed);
+    body.memory_bytes = (*tree)->memoryUsage() + sizeof(fcl::OcTreed);
+    impl->memory_bytes += body.memory_bytes;
     std::vector<Vector3> points_F;
     points_F.reserve(points_O.size());
     for (const Vector3& p : points_O) points_F.push_back(scene.X_WO * p);

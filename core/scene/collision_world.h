@@ -84,8 +84,17 @@ class CollisionWorld {
   /// that is not a .bt/.ot occupancy tree or has no occupied voxel. NotFoundError: missing
   /// OctoMap file, allowed_pairs naming an unknown body. The OctoMap becomes one kEnvironment
   /// body named "environment" on kWorldFrame (BodyInfo::triangles = occupied leaves).
-  static absl::StatusOr<std::unique_ptr<CollisionWorld>> Create(const RobotModel& robot,
-                                                                const SceneDescription& scene);
+  ///
+  /// `reuse` (may be null): a world of the same robot whose trees may be shared. A mesh body
+  /// of `scene` that equals one of `reuse` exactly (name, frame, pose, every vertex and
+  /// triangle) shares its tree and bounds instead of building them, and so does the OctoMap
+  /// when the file and its pose are the same: a world that differs from a cell's in one body
+  /// (a request's own workpiece) costs that body's tree. Only a world of the same robot
+  /// model object and robot base pose (X_WB) is reused. The trees are shared by ownership:
+  /// `reuse` may be destroyed first.
+  static absl::StatusOr<std::unique_ptr<CollisionWorld>> Create(
+      const RobotModel& robot, const SceneDescription& scene,
+      const CollisionWorld* reuse = nullptr);
   ~CollisionWorld();
 
   const std::vector<BodyInfo>& bodies() const;

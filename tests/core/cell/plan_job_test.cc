@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <random>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -292,6 +293,53 @@ TEST(PreparedCellTest, AWorldWithTheSameWorkpieceChecksTheSamePairs) {
   // A cell's workpiece pose without a mesh needs a cell with a workpiece: the paper cell has.
   WorkpieceOverride none;
   EXPECT_TRUE(Paper().WorldWithWorkpiece(none).ok());
+}
+
+// A world made with `reuse` shares the unchanged bodies' trees; it must check exactly what a
+// world built from scratch checks: the same pairs and, at seeded random states, the same
+// contacts and distances, with the workpiece moved and one of its vertices changed, and
+// with a robot base pose that rules the reuse out.
+TEST(PreparedCellTest, AWorldReusingTreesChecksWhatAFreshOneChecks) {
+  absl::StatusOr<std::unique_ptr<const PreparedCell>> cell =
+      PreparedCell::Load(kCells + "/violations");
+  ASSERT_TRUE(cell.ok()) << cell.status();
+  const RobotModel& robot = (*cell)->cell().robot;
+  SceneDescription base = (*cell)->scene();
+  base.always_colliding_samples = 0;  // as PreparedCell::WorldWithWorkpiece: the cell's pairs
+  for (auto& pair : (*cell)->UncheckedPairs()) base.allowed_pairs.push_back(pair);
+  std::vector<SceneDescription> scenes(2, base);
+  for (BodyDescription& b : scenes[0].bodies) {
+    if (b.kind != BodyKind::kWorkpiece) continue;
+    b.X_FB.translation() += Vector3(0.01, -0.02, 0.005);
+    b.mesh.vertices[0] += Vector3(0, 0, 1e-3);
+  }
+  scenes[1].X_WB.translation() += Vector3(0, 0, 0.1);
+  std::mt19937 rng(7);
+  for (const SceneDescription& scene : scenes) {
+    absl::StatusOr<std::unique_ptr<CollisionWorld>> shared =
+        CollisionWorld::Create(robot, scene, &(*cell)->world());
+    absl::StatusOr<std::unique_ptr<CollisionWorld>> fresh = CollisionWorld::Create(robot, scene);
+    ASSERT_TRUE(shared.ok()) << shared.status();
+    ASSERT_TRUE(fresh.ok()) << fresh.status();
+    EXPECT_EQ((*shared)->checked_pairs(), (*fresh)->checked_pairs());
+    EXPECT_EQ((*shared)->memory_bytes(), (*fresh)->memory_bytes());
+    CollisionChecker a(**shared), b(**fresh);
+    std::vector<Contact> ca, cb;
+    for (int k = 0; k < 100; ++k) {
+      Joints q;
+      for (int j = 0; j < kDof; ++j) {
+        q[j] = std::uniform_real_distribution<double>(-1.5, 1.5)(rng);
+      }
+      a.CheckState(q, 0.05, &ca);
+      b.CheckState(q, 0.05, &cb);
+      ASSERT_EQ(ca.size(), cb.size()) << "state " << k;
+      for (size_t c = 0; c < ca.size(); ++c) {
+        EXPECT_EQ(ca[c].body_a, cb[c].body_a);
+        EXPECT_EQ(ca[c].body_b, cb[c].body_b);
+        EXPECT_EQ(ca[c].distance, cb[c].distance);
+      }
+    }
+  }
 }
 
 TEST(PreparedCellTest, ListsTheFilesTheCellIsMadeOf) {
