@@ -208,7 +208,7 @@ void BM_DenseParse(benchmark::State& state) {
   state.counters["poses_per_s"] =
       benchmark::Counter(static_cast<double>(poses), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_DenseParse)->Arg(10'000)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_DenseParse)->Arg(10'000)->Arg(100'000)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // Converts every chunk to its response message (one message reused, as the server does) and
 // serializes it: what the server adds to the core before the transport.

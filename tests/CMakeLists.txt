@@ -11,8 +11,17 @@ function(cellpath_test name)
   add_executable(${name} ${sources})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main
                         cellpath_warnings)
+  # CELLPATH_SLOWDOWN scales the few bounds the tests put on how soon work stops (deadline,
+  # cancellation, drain): sanitizers run the code 5-15 times slower.
+  set(slowdown 1)
+  if(CELLPATH_ENABLE_TSAN)
+    set(slowdown 10)
+  elseif(CELLPATH_ENABLE_SANITIZERS)
+    set(slowdown 3)
+  endif()
   target_compile_definitions(${name} PRIVATE
-    CELLPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CELLPATH_SHARED_DIR="${CELLPATH_SHARED_DIR}")
+    CELLPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CELLPATH_SHARED_DIR="${CELLPATH_SHARED_DIR}"
+    CELLPATH_SLOWDOWN=${slowdown})
   set(environment "")
   if(CELLPATH_ENABLE_TSAN)
     # Reports fail the test (exit code 66); the child cellpathd processes inherit this.

@@ -47,7 +47,7 @@ v1::PlanToolpathRequest* DeadlineTest::long_request_ = nullptr;
 // How late the work may stop in these tests [s]. The service stops within 100 ms on a quiet
 // machine (bench/server_bench BM_DeadlineStop measures it); CI shares two cores between
 // parallel tests, so the tests allow more, still far below the uncancelled plan (> 10 s).
-constexpr double kStopSlack = 1.0;
+constexpr double kStopSlack = 1.0 * CELLPATH_SLOWDOWN;
 
 TEST_F(DeadlineTest, A50MsDeadlineOnA100000MovePlanStopsTheWork) {
   const Clock::time_point start = Clock::now();

@@ -77,7 +77,8 @@ TEST(SigtermTest, CancelsWhatOutlastsTheDrainAndExitsZero) {
   EXPECT_EQ(daemon.Wait(std::chrono::seconds(10)), 0);
   // The drain (0.2 s), then the cancelled work stops (within 100 ms on a quiet machine; CI
   // shares two cores between parallel tests, hence the slack).
-  EXPECT_LT(std::chrono::duration<double>(Clock::now() - signalled).count(), 0.2 + 1.5);
+  EXPECT_LT(std::chrono::duration<double>(Clock::now() - signalled).count(),
+            0.2 + 1.5 * CELLPATH_SLOWDOWN);
   request.thread.join();
   const grpc::StatusCode code = request.result.status.error_code();
   EXPECT_TRUE(code == grpc::StatusCode::CANCELLED || code == grpc::StatusCode::UNAVAILABLE)

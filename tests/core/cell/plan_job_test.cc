@@ -185,7 +185,7 @@ TEST(PlanJobTest, ASinkErrorStopsTheJob) {
 // How late the work may stop in these tests [s]: within milliseconds on a quiet machine
 // (bench/server_bench BM_DeadlineStop measures it through the server); CI shares two cores
 // between parallel tests, so the tests allow more, far below the uncancelled job (> 10 s).
-constexpr double kStopSlack = 1.0;
+constexpr double kStopSlack = 1.0 * CELLPATH_SLOWDOWN;
 
 TEST(PlanJobTest, ADeadlineStopsALongPlanWithinMilliseconds) {
   const Toolpath toolpath = LongToolpath(100'000);
