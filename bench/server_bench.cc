@@ -183,6 +183,10 @@ void BM_DenseCore(benchmark::State& state) {
   options.validate = false;
   options.max_samples = 4'000'000;
   size_t samples = 0;
+  {
+    NullSink warm_up;  // one untimed run, as BM_DenseServer does
+    (void)core::RunPlanJob(*cell, *toolpath, options, core::Interrupt{}, &warm_up);
+  }
   for (auto _ : state) {
     NullSink sink;
     const absl::Status s = core::RunPlanJob(*cell, *toolpath, options, core::Interrupt{}, &sink);
@@ -317,6 +321,10 @@ void BM_DenseServer(benchmark::State& state) {
   int64_t samples = 0;
   std::string error;
   WarmUp(&f);
+  // One untimed call of this size first: a long-running server has grown its heap and the
+  // connection its HTTP/2 flow-control window (BDP probing) before; the first calls of a
+  // fresh process run 20-40 % slower while both grow.
+  Plan(f.channel.get(), request, &error);
   for (auto _ : state) samples += Plan(f.channel.get(), request, &error);
   if (!error.empty()) return state.SkipWithError(error.c_str());
   state.counters["samples_per_s"] =
