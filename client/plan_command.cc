@@ -248,7 +248,7 @@ std::string ParseRotaryAxes(const std::string& text, v1::MachineKinematics* mach
 
 int ValidateTrajectoryFile(const Flags& flags, const std::string& cell_id) {
   std::string error;
-  std::vector<v1::JointSample> samples;
+  v1::JointSampleChunk samples;
   if (!ReadJointTrajectoryCsv(flags.Get("--trajectory"), &samples, &error)) return Fail(error);
   auto channel =
       Connect(flags.Get("--server", kDefaultServer), std::chrono::milliseconds(3000), &error);
@@ -260,12 +260,11 @@ int ValidateTrajectoryFile(const Flags& flags, const std::string& cell_id) {
   v1::ValidateTrajectoryRequest request;
   request.mutable_settings()->set_cell_id(cell_id);
   bool open = writer->Write(request);
-  constexpr size_t kChunk = 1000;
-  for (size_t first = 0; open && first < samples.size(); first += kChunk) {
+  constexpr int kChunk = 1000;
+  for (int first = 0; open && first < samples.sample_count(); first += kChunk) {
     v1::ValidateTrajectoryRequest chunk;
-    for (size_t i = first; i < std::min(samples.size(), first + kChunk); ++i) {
-      *chunk.mutable_sample_chunk()->add_samples() = samples[i];
-    }
+    *chunk.mutable_sample_chunk() =
+        SliceJointSamples(samples, first, std::min(kChunk, samples.sample_count() - first));
     open = writer->Write(chunk);
   }
   writer->WritesDone();

@@ -78,7 +78,7 @@ std::vector<std::string> SplitFields(const std::string& line) {
 
 }  // namespace
 
-bool ReadJointTrajectoryCsv(const std::string& path, std::vector<v1::JointSample>* samples,
+bool ReadJointTrajectoryCsv(const std::string& path, v1::JointSampleChunk* samples,
                             std::string* error) {
   std::ifstream in(path, std::ios::binary);
   if (!in) {
@@ -144,41 +144,56 @@ bool ReadJointTrajectoryCsv(const std::string& path, std::vector<v1::JointSample
       }
       return true;
     };
-    v1::JointSample sample;
     double value;
     if (!number(t_column, &value)) return false;
-    sample.set_t_s(value);
+    samples->add_times_s(value);
     for (int j = 0; j < 6; ++j) {
       if (!number(q_column[j], &value)) return false;
-      sample.add_joint_positions_deg(value);
+      samples->add_joint_positions_deg(value);
     }
     if (has_v) {
       for (int j = 0; j < 6; ++j) {
         if (!number(v_column[j], &value)) return false;
-        sample.add_joint_velocities_deg_per_s(value);
+        samples->add_joint_velocities_deg_per_s(value);
       }
     }
     if (has_a) {
       for (int j = 0; j < 6; ++j) {
         if (!number(a_column[j], &value)) return false;
-        sample.add_joint_accelerations_deg_per_s2(value);
+        samples->add_joint_accelerations_deg_per_s2(value);
       }
     }
     if (move_column >= 0) {
       if (!number(move_column, &value)) return false;
-      sample.set_move(static_cast<int>(value));
+      samples->add_moves(static_cast<int>(value));
     }
     if (line_column >= 0) {
       if (!number(line_column, &value)) return false;
-      sample.set_source_line(static_cast<int>(value));
+      samples->add_source_lines(static_cast<int>(value));
     }
-    samples->push_back(std::move(sample));
+    samples->set_sample_count(samples->sample_count() + 1);
   }
-  if (samples->empty()) {
+  if (samples->sample_count() == 0) {
     *error = path + ": no samples";
     return false;
   }
   return true;
+}
+
+v1::JointSampleChunk SliceJointSamples(const v1::JointSampleChunk& samples, int first, int count) {
+  v1::JointSampleChunk slice;
+  slice.set_sample_count(count);
+  const auto copy = [&](const auto& from, int per_sample, auto* to) {
+    if (from.empty()) return;
+    to->Add(from.begin() + per_sample * first, from.begin() + per_sample * (first + count));
+  };
+  copy(samples.times_s(), 1, slice.mutable_times_s());
+  copy(samples.joint_positions_deg(), 6, slice.mutable_joint_positions_deg());
+  copy(samples.joint_velocities_deg_per_s(), 6, slice.mutable_joint_velocities_deg_per_s());
+  copy(samples.joint_accelerations_deg_per_s2(), 6, slice.mutable_joint_accelerations_deg_per_s2());
+  copy(samples.moves(), 1, slice.mutable_moves());
+  copy(samples.source_lines(), 1, slice.mutable_source_lines());
+  return slice;
 }
 
 void AppendPlotSamples(const v1::SampleChunk& chunk, std::vector<PlotSample>* samples) {

@@ -37,8 +37,12 @@ class TrajectoryCsvWriter {
 /// Reads a joint trajectory CSV with a header row naming at least t_s and j1_deg … j6_deg
 /// (any order; j*_deg_per_s, j*_deg_per_s2, move and line are used when present, other
 /// columns ignored). False with a message naming the file, line and column.
-bool ReadJointTrajectoryCsv(const std::string& path, std::vector<v1::JointSample>* samples,
+bool ReadJointTrajectoryCsv(const std::string& path, v1::JointSampleChunk* samples,
                             std::string* error);
+
+/// Samples [first, first + count) of `samples` (as ReadJointTrajectoryCsv made them) as one
+/// chunk of a ValidateTrajectory stream.
+v1::JointSampleChunk SliceJointSamples(const v1::JointSampleChunk& samples, int first, int count);
 
 /// Appends the chunk's samples in the plot's form; `chunk` passes SampleChunkError.
 void AppendPlotSamples(const v1::SampleChunk& chunk, std::vector<PlotSample>* samples);

@@ -166,7 +166,8 @@ grpc::Status TrajectoryServiceImpl::ValidateTrajectory(
         return ToGrpcStatus(absl::InvalidArgumentError(absl::StrCat(
             "message ", index, " must carry a sample_chunk (settings only come first)")));
       }
-      if (trajectory.samples.size() + static_cast<size_t>(message.sample_chunk().samples_size()) >
+      if (trajectory.samples.size() +
+              static_cast<size_t>(std::max(0, message.sample_chunk().sample_count())) >
           limits_.max_samples) {
         return ToGrpcStatus(absl::ResourceExhaustedError(
             absl::StrCat("the trajectory has more than the ", limits_.max_samples,

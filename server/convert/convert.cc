@@ -440,52 +440,80 @@ absl::StatusOr<core::PlanJobOptions> FromProto(const v1::PlanOptions& options, b
 
 absl::Status AppendFromProto(const v1::JointSampleChunk& chunk, JointSampleLayout* layout,
                              core::JointTrajectory* trajectory) {
-  for (const v1::JointSample& in : chunk.samples()) {
-    const size_t index = trajectory->samples.size();
-    const std::string at = absl::StrCat("samples[", index, "]");
-    if (!layout->decided) {
-      layout->decided = true;
-      layout->velocities = in.joint_velocities_deg_per_s_size() > 0;
-      layout->accelerations = in.joint_accelerations_deg_per_s2_size() > 0;
-      trajectory->has_velocities = layout->velocities;
-      trajectory->has_accelerations = layout->accelerations;
+  const size_t first = trajectory->samples.size();
+  const int n = chunk.sample_count();
+  const std::string which = absl::StrCat("the chunk from samples[", first, "]");
+  if (n < 1) {
+    return Invalid(absl::StrCat(which, ": sample_chunk.sample_count must be >= 1, got ", n));
+  }
+  if (!layout->decided) {
+    layout->decided = true;
+    layout->velocities = chunk.joint_velocities_deg_per_s_size() > 0;
+    layout->accelerations = chunk.joint_accelerations_deg_per_s2_size() > 0;
+    layout->origins = chunk.moves_size() > 0 || chunk.source_lines_size() > 0;
+    trajectory->has_velocities = layout->velocities;
+    trajectory->has_accelerations = layout->accelerations;
+  }
+  struct Column {
+    const char* name;
+    int size, per_sample;
+    bool optional, given;
+  };
+  for (const Column& c : {
+           Column{"times_s", chunk.times_s_size(), 1, false, true},
+           Column{"joint_positions_deg", chunk.joint_positions_deg_size(), core::kDof, false, true},
+           Column{"joint_velocities_deg_per_s", chunk.joint_velocities_deg_per_s_size(), core::kDof,
+                  true, layout->velocities},
+           Column{"joint_accelerations_deg_per_s2", chunk.joint_accelerations_deg_per_s2_size(),
+                  core::kDof, true, layout->accelerations},
+           Column{"moves", chunk.moves_size(), 1, true, chunk.moves_size() > 0},
+           Column{"source_lines", chunk.source_lines_size(), 1, true,
+                  chunk.source_lines_size() > 0},
+       }) {
+    const int expected = c.given ? n * c.per_sample : 0;
+    if (c.size != expected) {
+      const bool decided = c.optional && c.per_sample > 1;  // by the first chunk
+      return Invalid(absl::StrFormat(
+          "%s: sample_chunk.%s has %d values, expected %d (%s)", which, c.name, c.size, expected,
+          !c.given  ? "the first chunk gave none: in every chunk or in none"
+          : decided ? absl::StrCat(c.per_sample, " per sample; the first chunk gave them")
+                    : absl::StrCat(c.per_sample, " per sample")));
     }
-    if (!std::isfinite(in.t_s())) {
-      return Invalid(absl::StrFormat("%s.t_s must be finite, got %g", at, in.t_s()));
+  }
+  for (int i = 0; i < n; ++i) {
+    const size_t index = first + static_cast<size_t>(i);
+    const double t = chunk.times_s(i);
+    if (!std::isfinite(t)) {
+      return Invalid(absl::StrFormat("samples[%zu].t_s must be finite, got %g", index, t));
     }
     core::JointSample sample;
-    sample.t = in.t_s();
+    sample.t = t;
     struct Vector {
       const google::protobuf::RepeatedField<double>& values;
       const char* name;
-      bool expected;
+      bool given;
       core::Joints* out;
     };
-    const Vector vectors[] = {
-        {in.joint_positions_deg(), "joint_positions_deg", true, &sample.joints.q},
-        {in.joint_velocities_deg_per_s(), "joint_velocities_deg_per_s", layout->velocities,
-         &sample.joints.v},
-        {in.joint_accelerations_deg_per_s2(), "joint_accelerations_deg_per_s2",
-         layout->accelerations, &sample.joints.a}};
-    for (const Vector& v : vectors) {
-      const int expected = v.expected ? core::kDof : 0;
-      if (v.values.size() != expected) {
-        return Invalid(absl::StrFormat(
-            "%s.%s has %d values, expected %d (%s)", at, v.name, v.values.size(), expected,
-            v.out == &sample.joints.q ? "one per joint"
-                                      : "samples[0] decides: on every sample or on none"));
-      }
-      for (int j = 0; j < expected; ++j) {
-        if (!std::isfinite(v.values[j])) {
-          return Invalid(
-              absl::StrFormat("%s.%s[%d] must be finite, got %g", at, v.name, j, v.values[j]));
+    for (const Vector& v : {
+             Vector{chunk.joint_positions_deg(), "joint_positions_deg", true, &sample.joints.q},
+             Vector{chunk.joint_velocities_deg_per_s(), "joint_velocities_deg_per_s",
+                    layout->velocities, &sample.joints.v},
+             Vector{chunk.joint_accelerations_deg_per_s2(), "joint_accelerations_deg_per_s2",
+                    layout->accelerations, &sample.joints.a},
+         }) {
+      if (!v.given) continue;
+      for (int j = 0; j < core::kDof; ++j) {
+        const double value = v.values[core::kDof * i + j];
+        if (!std::isfinite(value)) {
+          return Invalid(absl::StrFormat("samples[%zu].%s[%d] must be finite, got %g", index,
+                                         v.name, j, value));
         }
-        (*v.out)[j] = v.values[j] / kDegPerRad;
+        (*v.out)[j] = value / kDegPerRad;
       }
     }
     trajectory->samples.push_back(sample);
-    trajectory->origins.push_back(
-        {in.has_move() ? in.move() : -1, in.has_source_line() ? in.source_line() : 0});
+    trajectory->origins.push_back({chunk.moves_size() > 0 ? chunk.moves(i) : -1,
+                                   chunk.source_lines_size() > 0 ? chunk.source_lines(i) : 0});
   }
   return absl::OkStatus();
 }

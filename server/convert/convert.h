@@ -68,7 +68,7 @@ absl::StatusOr<core::WorkpieceOverride> FromProto(const v1::WorkpieceOverride& w
 absl::StatusOr<core::PlanJobOptions> FromProto(const v1::PlanOptions& options, bool inline_toolpath,
                                                const std::string& field);
 
-/// Which rules the joint samples of a ValidateTrajectory stream follow: the first sample
+/// Which rules the joint samples of a ValidateTrajectory stream follow: the first chunk
 /// decides whether velocities and accelerations are given.
 struct JointSampleLayout {
   bool decided = false;
@@ -76,9 +76,10 @@ struct JointSampleLayout {
   bool origins = false;
 };
 
-/// Appends a chunk of joint samples (deg → rad) to `trajectory`; fields are named by the
-/// sample's index in the whole stream (`samples[1203].joint_positions_deg has 5 values,
-/// expected 6`).
+/// Appends a chunk of joint samples (deg → rad) to `trajectory`. A column of the wrong
+/// size names the chunk by its first sample's index in the whole stream (`the chunk from
+/// samples[1000]: sample_chunk.joint_positions_deg has 5999 values, expected 6000`), a bad
+/// value its sample (`samples[1203].joint_positions_deg[2] must be finite`).
 absl::Status AppendFromProto(const v1::JointSampleChunk& chunk, JointSampleLayout* layout,
                              core::JointTrajectory* trajectory);
 

@@ -1,5 +1,7 @@
 // ValidateTrajectory: the samples of a plan, sent back, give the plan's events.
 
+#include <functional>
+
 #include "tests/server/server_fixture.h"
 
 namespace cellpath::server {
@@ -15,9 +17,28 @@ struct Sent {
   v1::ValidateTrajectoryResponse response;
 };
 
-// Streams settings, then the samples in chunks of `chunk`.
-Sent Validate(const std::string& cell, const std::vector<v1::JointSample>& samples,
-              size_t chunk = 500, bool settings = true) {
+// Samples [first, first + count) of `all` as one chunk.
+v1::JointSampleChunk Slice(const v1::JointSampleChunk& all, int first, int count) {
+  v1::JointSampleChunk slice;
+  slice.set_sample_count(count);
+  const auto copy = [&](const auto& from, int per_sample, auto* to) {
+    if (from.empty()) return;
+    to->Add(from.begin() + per_sample * first, from.begin() + per_sample * (first + count));
+  };
+  copy(all.times_s(), 1, slice.mutable_times_s());
+  copy(all.joint_positions_deg(), 6, slice.mutable_joint_positions_deg());
+  copy(all.joint_velocities_deg_per_s(), 6, slice.mutable_joint_velocities_deg_per_s());
+  copy(all.joint_accelerations_deg_per_s2(), 6, slice.mutable_joint_accelerations_deg_per_s2());
+  copy(all.moves(), 1, slice.mutable_moves());
+  copy(all.source_lines(), 1, slice.mutable_source_lines());
+  return slice;
+}
+
+// Streams settings, then the samples in chunks of `chunk`; `alter` (optional) may change
+// each chunk (its index, the chunk) before it is sent.
+Sent Validate(const std::string& cell, const v1::JointSampleChunk& all, int chunk = 500,
+              bool settings = true,
+              const std::function<void(int, v1::JointSampleChunk*)>& alter = {}) {
   grpc::ClientContext context;
   Sent sent;
   std::unique_ptr<grpc::ClientWriter<v1::ValidateTrajectoryRequest>> writer =
@@ -27,11 +48,11 @@ Sent Validate(const std::string& cell, const std::vector<v1::JointSample>& sampl
     message.mutable_settings()->set_cell_id(cell);
     writer->Write(message);
   }
-  for (size_t first = 0; first < samples.size(); first += chunk) {
+  for (int first = 0, k = 0; first < all.sample_count(); first += chunk, ++k) {
     message.Clear();
-    for (size_t i = first; i < std::min(samples.size(), first + chunk); ++i) {
-      *message.mutable_sample_chunk()->add_samples() = samples[i];
-    }
+    *message.mutable_sample_chunk() =
+        Slice(all, first, std::min(chunk, all.sample_count() - first));
+    if (alter) alter(k, message.mutable_sample_chunk());
     if (!writer->Write(message)) break;
   }
   writer->WritesDone();
@@ -39,26 +60,20 @@ Sent Validate(const std::string& cell, const std::vector<v1::JointSample>& sampl
   return sent;
 }
 
-std::vector<v1::JointSample> Returned(const PlanResult& plan, bool derivatives) {
-  std::vector<v1::JointSample> samples;
+// A plan's samples as a ValidateTrajectory client sends them back.
+v1::JointSampleChunk Returned(const PlanResult& plan, bool derivatives) {
   const v1::SampleChunk& r = plan.samples;
-  const auto joints = [](const google::protobuf::RepeatedField<double>& column, int i,
-                         google::protobuf::RepeatedField<double>* out) {
-    out->Add(column.begin() + 6 * i, column.begin() + 6 * i + 6);
-  };
-  for (int i = 0; i < r.sample_count(); ++i) {
-    v1::JointSample j;
-    j.set_t_s(r.times_s(i));
-    joints(r.joint_positions_deg(), i, j.mutable_joint_positions_deg());
-    if (derivatives) {
-      joints(r.joint_velocities_deg_per_s(), i, j.mutable_joint_velocities_deg_per_s());
-      joints(r.joint_accelerations_deg_per_s2(), i, j.mutable_joint_accelerations_deg_per_s2());
-    }
-    j.set_move(r.moves(i));
-    j.set_source_line(r.source_lines(i));
-    samples.push_back(j);
+  v1::JointSampleChunk all;
+  all.set_sample_count(r.sample_count());
+  *all.mutable_times_s() = r.times_s();
+  *all.mutable_joint_positions_deg() = r.joint_positions_deg();
+  if (derivatives) {
+    *all.mutable_joint_velocities_deg_per_s() = r.joint_velocities_deg_per_s();
+    *all.mutable_joint_accelerations_deg_per_s2() = r.joint_accelerations_deg_per_s2();
   }
-  return samples;
+  *all.mutable_moves() = r.moves();
+  *all.mutable_source_lines() = r.source_lines();
+  return all;
 }
 
 TEST(ValidateTrajectoryTest, PlannedSamplesGiveThePlansEvents) {
@@ -111,38 +126,48 @@ TEST(ValidateTrajectoryTest, BadStreamsAreInvalidArguments) {
   const PlanResult plan =
       Plan(SharedServer().trajectories(), CellToolpathRequest("paper", "table1"));
   ASSERT_TRUE(plan.status.ok());
-  std::vector<v1::JointSample> samples = Returned(plan, false);
+  const v1::JointSampleChunk samples = Returned(plan, false);
   struct Case {
     const char* name;
-    std::vector<v1::JointSample> samples;
+    v1::JointSampleChunk samples;
     bool settings;
-    grpc::StatusCode code;
+    std::function<void(int, v1::JointSampleChunk*)> alter;
     std::string fragment;
   };
   std::vector<Case> cases;
-  cases.push_back({"no settings", samples, false, grpc::StatusCode::INVALID_ARGUMENT,
-                   "first message must carry settings"});
-  cases.push_back({"no samples", {}, true, grpc::StatusCode::INVALID_ARGUMENT, "no samples"});
-  std::vector<v1::JointSample> five = samples;
-  five[7].mutable_joint_positions_deg()->RemoveLast();
-  cases.push_back({"five joints", five, true, grpc::StatusCode::INVALID_ARGUMENT,
-                   "samples[7].joint_positions_deg has 5 values, expected 6"});
-  std::vector<v1::JointSample> nan = samples;
-  nan[3].mutable_joint_positions_deg()->Set(2, std::nan(""));
-  cases.push_back({"nan", nan, true, grpc::StatusCode::INVALID_ARGUMENT,
-                   "samples[3].joint_positions_deg[2] must be finite"});
-  std::vector<v1::JointSample> backwards = samples;
-  backwards[9].set_t_s(backwards[8].t_s());
-  cases.push_back(
-      {"backwards", backwards, true, grpc::StatusCode::INVALID_ARGUMENT, "samples[9].t"});
-  std::vector<v1::JointSample> mixed = samples;
-  for (int j = 0; j < 6; ++j) mixed[4].add_joint_velocities_deg_per_s(0);
-  cases.push_back({"velocities on one sample", mixed, true, grpc::StatusCode::INVALID_ARGUMENT,
-                   "samples[4].joint_velocities_deg_per_s has 6 values, expected 0"});
+  cases.push_back({"no settings", samples, false, {}, "first message must carry settings"});
+  cases.push_back({"no samples", {}, true, {}, "no samples"});
+  cases.push_back({"a value short", samples, true,
+                   [](int k, v1::JointSampleChunk* c) {
+                     if (k == 0) c->mutable_joint_positions_deg()->RemoveLast();
+                   },
+                   "the chunk from samples[0]: sample_chunk.joint_positions_deg has 599 values, "
+                   "expected 600 (6 per sample)"});
+  cases.push_back({"an empty chunk", samples, true,
+                   [](int k, v1::JointSampleChunk* c) {
+                     if (k == 1) c->set_sample_count(0);
+                   },
+                   "the chunk from samples[100]: sample_chunk.sample_count must be >= 1, got 0"});
+  v1::JointSampleChunk nan = samples;
+  nan.set_joint_positions_deg(6 * 3 + 2, std::nan(""));
+  cases.push_back({"nan", nan, true, {}, "samples[3].joint_positions_deg[2] must be finite"});
+  v1::JointSampleChunk backwards = samples;
+  backwards.set_times_s(9, backwards.times_s(8));
+  cases.push_back({"backwards", backwards, true, {}, "samples[9].t"});
+  cases.push_back({"velocities in one chunk", samples, true,
+                   [](int k, v1::JointSampleChunk* c) {
+                     if (k != 1) return;
+                     for (int i = 0; i < 6 * c->sample_count(); ++i) {
+                       c->add_joint_velocities_deg_per_s(0);
+                     }
+                   },
+                   "the chunk from samples[100]: sample_chunk.joint_velocities_deg_per_s has 396 "
+                   "values, expected 0 (the first chunk gave none"});
   for (const Case& c : cases) {
     SCOPED_TRACE(c.name);
-    const Sent sent = Validate("paper", c.samples, 100, c.settings);
-    EXPECT_EQ(sent.status.error_code(), c.code) << sent.status.error_message();
+    const Sent sent = Validate("paper", c.samples, 100, c.settings, c.alter);
+    EXPECT_EQ(sent.status.error_code(), grpc::StatusCode::INVALID_ARGUMENT)
+        << sent.status.error_message();
     EXPECT_NE(sent.status.error_message().find(c.fragment), std::string::npos)
         << sent.status.error_message();
     // The server keeps serving.
