@@ -32,6 +32,9 @@ struct MotionOptions {
   bool adapt_feed = false;
   /// Controller period [s] of the sampled trajectory.
   double period = 0.004;
+  /// Threads that blend the corners, 1 to 16; a toolpath with fewer than 64 corners uses
+  /// one. The corners are independent, so the plan does not depend on it (bit for bit).
+  int planning_threads = 2;
 };
 
 }  // namespace cellpath::core

@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <numbers>
 #include <string>
+#include <thread>
 #include <utility>
 
 #include <Eigen/LU>
@@ -72,6 +74,10 @@ absl::Status ValidateOptions(const MotionOptions& o) {
       return s;
     }
   }
+  if (o.planning_threads < 1 || o.planning_threads > 16) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("planning_threads must be in [1, 16], got ", o.planning_threads));
+  }
   return absl::OkStatus();
 }
 
@@ -121,15 +127,66 @@ class Planner {
     plan_.blends.reserve(plan_.moves.size());
     BuildFeed();
     if (absl::Status s = WalkAnchors(); !s.ok()) return s;
-    for (int k = 1; k + 1 < static_cast<int>(plan_.waypoints.size()); ++k) {
-      if (absl::Status s = Check(); !s.ok()) return s;
-      if (!plan_.moves[k - 1].reachable || !plan_.moves[k].reachable) continue;
-      if (absl::Status s = BlendCorner(k); !s.ok()) return s;
-    }
+    if (absl::Status s = BlendCorners(); !s.ok()) return s;
     return std::move(plan_);
   }
 
  private:
+  // What a range of corners produced.
+  struct CornerOutput {
+    std::vector<CornerBlend> blends;
+    std::vector<PlanNote> notes;
+    absl::Status status;
+  };
+
+  // Blends corners [first, last) into *out; stops early once *stop is set (another range
+  // failed) or the interrupt fires. Reads the plan, writes only *out: ranges run in
+  // parallel.
+  void BlendRange(int first, int last, const std::atomic<bool>* stop, CornerOutput* out) {
+    for (int k = first; k < last; ++k) {
+      if (stop->load(std::memory_order_relaxed)) return;
+      if (absl::Status s = Check(); !s.ok()) {
+        out->status = s;
+        return;
+      }
+      if (!plan_.moves[k - 1].reachable || !plan_.moves[k].reachable) continue;
+      if (absl::Status s = BlendCorner(k, &out->blends, &out->notes); !s.ok()) {
+        out->status = s;
+        return;
+      }
+    }
+  }
+
+  // The corners are independent (each reads the moves, waypoints, anchors and feed, and its
+  // blend stays within half of each neighbouring move): ranges of them are blended on
+  // planning_threads threads and joined in order, which gives the sequential result.
+  absl::Status BlendCorners() {
+    const int corners = std::max(0, static_cast<int>(plan_.waypoints.size()) - 2);
+    const int threads = corners < 64 ? 1 : plan_.options.planning_threads;
+    std::vector<CornerOutput> outputs(static_cast<size_t>(threads));
+    std::atomic<bool> stop{false};
+    const auto run = [&](int t) {
+      CornerOutput& out = outputs[static_cast<size_t>(t)];
+      out.blends.reserve(static_cast<size_t>(corners / threads + 1));
+      BlendRange(1 + corners * t / threads, 1 + corners * (t + 1) / threads, &stop, &out);
+      if (!out.status.ok()) stop.store(true, std::memory_order_relaxed);
+    };
+    std::vector<std::thread> workers;
+    workers.reserve(static_cast<size_t>(threads - 1));
+    for (int t = 1; t < threads; ++t) workers.emplace_back(run, t);
+    run(0);
+    for (std::thread& w : workers) w.join();
+    for (CornerOutput& out : outputs) {
+      if (!out.status.ok()) return out.status;
+    }
+    for (CornerOutput& out : outputs) {
+      plan_.blends.insert(plan_.blends.end(), out.blends.begin(), out.blends.end());
+      plan_.notes.insert(plan_.notes.end(), std::make_move_iterator(out.notes.begin()),
+                         std::make_move_iterator(out.notes.end()));
+    }
+    return absl::OkStatus();
+  }
+
   absl::Status Check() const {
     return interrupt_ == nullptr ? absl::OkStatus() : interrupt_->Check("planning");
   }
@@ -299,10 +356,12 @@ class Planner {
     return plan_.context.ik->SolveNearest(X_BF, q_previous, solution);
   }
 
-  void Note(PlanNoteKind kind, int k, double value, std::string message) {
+  void Note(PlanNoteKind kind, int k, double value, std::string message,
+            std::vector<PlanNote>* notes = nullptr) {
     const PlanWaypoint& w = plan_.waypoints[k + 1];
-    plan_.notes.push_back({kind, w.source_index, w.source_line, k, value,
-                           absl::StrCat(message, Line(w.source_line))});
+    (notes != nullptr ? notes : &plan_.notes)
+        ->push_back({kind, w.source_index, w.source_line, k, value,
+                     absl::StrCat(message, Line(w.source_line))});
   }
 
   // How well the path can be followed from one start configuration.
@@ -505,7 +564,8 @@ class Planner {
     *angular_deviation = 2.0 * std::asin(std::min(1.0, 0.5 * *angular_deviation));
   }
 
-  absl::Status BlendCorner(int k) {
+  // Blends corner k into *blends (and a tolerance note into *notes); reads the plan only.
+  absl::Status BlendCorner(int k, std::vector<CornerBlend>* blends, std::vector<PlanNote>* notes) {
     const LinearMove& before = plan_.moves[k - 1];
     const LinearMove& after = plan_.moves[k];
     const PlanWaypoint& w = plan_.waypoints[k];
@@ -549,11 +609,11 @@ class Planner {
       if (ratio <= 1.0) break;
       if (iteration == kMaxShrinkSteps) {
         blend.within_tolerance = false;
-        Note(
-            PlanNoteKind::kToleranceNotMet, k - 1, blend.deviation,
-            absl::StrFormat("corner at waypoint %d cannot be blended within tolerance: deviation "
-                            "%.4f mm, %.4f deg",
-                            w.source_index, blend.deviation * 1e3, blend.angular_deviation / kDeg));
+        Note(PlanNoteKind::kToleranceNotMet, k - 1, blend.deviation,
+             absl::StrFormat("corner at waypoint %d cannot be blended within tolerance: deviation "
+                             "%.4f mm, %.4f deg",
+                             w.source_index, blend.deviation * 1e3, blend.angular_deviation / kDeg),
+             notes);
         break;
       }
       // The deviation grows about linearly with T_C: aim a little inside the tolerance.
@@ -561,7 +621,7 @@ class Planner {
       ++blend.shrink_steps;
     }
     blend.estimate = MidCornerDeviation(dv, blend.duration);
-    plan_.blends.push_back(blend);
+    blends->push_back(blend);
     return absl::OkStatus();
   }
 

@@ -401,5 +401,46 @@ TEST(PlannerTest, DegenerateInputsAreClearErrors) {
                    .ok());
 }
 
+// Corners are blended on several threads; the plan must not depend on how many (bit for
+// bit), with skipped corners around an unreachable stretch and notes from both ends.
+TEST(PlannerTest, PlanDoesNotDependOnThePlanningThreads) {
+  Toolpath toolpath;
+  toolpath.source = "zigzag.csv";
+  for (int i = 0; i < 400; ++i) {
+    const double x = 560 + 2.0 * (i % 20), y = 10 + 0.5 * (i / 20);
+    toolpath.waypoints.push_back(
+        i >= 200 && i < 203 ? PaperWaypoint(3000, 0, 700, 0, 0, 0, i + 1)
+                            : PaperWaypoint(x, y, 704 + (i % 3), 5, -30 + (i % 7), 10, i + 1));
+  }
+  MotionOptions options = PaperCell().cell->motion;
+  options.tolerance = 0.05e-3;
+  std::vector<MotionPlan> plans;
+  for (int threads : {1, 2, 3, 16}) {
+    options.planning_threads = threads;
+    absl::StatusOr<MotionPlan> plan = PlanToolpath(PaperCell().context, toolpath, options);
+    ASSERT_TRUE(plan.ok()) << plan.status();
+    plans.push_back(std::move(*plan));
+  }
+  const MotionPlan& one = plans.front();
+  ASSERT_GT(one.blends.size(), 300u);
+  ASSERT_FALSE(one.notes.empty());
+  for (const MotionPlan& p : plans) {
+    ASSERT_EQ(p.blends.size(), one.blends.size());
+    for (size_t b = 0; b < one.blends.size(); ++b) {
+      EXPECT_EQ(p.blends[b].waypoint, one.blends[b].waypoint);
+      EXPECT_EQ(p.blends[b].duration, one.blends[b].duration);
+      EXPECT_EQ(p.blends[b].deviation, one.blends[b].deviation);
+      EXPECT_EQ(p.blends[b].start.q, one.blends[b].start.q);
+      EXPECT_EQ(p.blends[b].end.a, one.blends[b].end.a);
+    }
+    ASSERT_EQ(p.notes.size(), one.notes.size());
+    for (size_t n = 0; n < one.notes.size(); ++n)
+      EXPECT_EQ(p.notes[n].message, one.notes[n].message);
+  }
+  options.planning_threads = 0;
+  EXPECT_EQ(PlanToolpath(PaperCell().context, toolpath, options).status().code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
 }  // namespace
 }  // namespace cellpath::core
