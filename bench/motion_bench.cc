@@ -109,14 +109,14 @@ BENCHMARK(BM_Table3PlanAndSample)->Unit(benchmark::kMillisecond);
 
 // 10,000 moves of 2 mm at 50 mm/s: 10 samples per move at 4 ms.
 void BM_Dense10kPlanAndSample(benchmark::State& state) { Run(state, DensePath(10000, 2.0, 50)); }
-BENCHMARK(BM_Dense10kPlanAndSample)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Dense10kPlanAndSample)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The extreme: 10,000 moves of 1 mm at 100 mm/s, a corner every 2.5 samples, so the
 // planner's per-corner work (two IK boundary states, the FK tolerance check) dominates.
 void BM_Dense10kShortChordsPlanAndSample(benchmark::State& state) {
   Run(state, DensePath(10000, 1.0, 100));
 }
-BENCHMARK(BM_Dense10kShortChordsPlanAndSample)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Dense10kShortChordsPlanAndSample)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_Table3SampleOnly(benchmark::State& state) {
   const Fixture& f = GetFixture();

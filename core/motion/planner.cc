@@ -124,7 +124,6 @@ class Planner {
     }
     if (absl::Status s = CleanWaypoints(toolpath); !s.ok()) return s;
     if (absl::Status s = BuildMoves(toolpath); !s.ok()) return s;
-    plan_.blends.reserve(plan_.moves.size());
     BuildFeed();
     if (absl::Status s = WalkAnchors(); !s.ok()) return s;
     if (absl::Status s = BlendCorners(); !s.ok()) return s;
@@ -132,17 +131,17 @@ class Planner {
   }
 
  private:
-  // What a range of corners produced.
+  // What a range of corners produced besides its blends.
   struct CornerOutput {
-    std::vector<CornerBlend> blends;
     std::vector<PlanNote> notes;
     absl::Status status;
   };
 
-  // Blends corners [first, last) into *out; stops early once *stop is set (another range
-  // failed) or the interrupt fires. Reads the plan, writes only *out: ranges run in
-  // parallel.
-  void BlendRange(int first, int last, const std::atomic<bool>* stop, CornerOutput* out) {
+  // Blends corners [first, last) into their slots (slots[k − 1], made[k − 1] set when corner
+  // k got a blend); stops early once *stop is set (another range failed) or the interrupt
+  // fires. Reads the plan, writes only its own slots and *out: ranges run in parallel.
+  void BlendRange(int first, int last, const std::atomic<bool>* stop, CornerBlend* slots,
+                  char* made, CornerOutput* out) {
     for (int k = first; k < last; ++k) {
       if (stop->load(std::memory_order_relaxed)) return;
       if (absl::Status s = Check(); !s.ok()) {
@@ -150,25 +149,30 @@ class Planner {
         return;
       }
       if (!plan_.moves[k - 1].reachable || !plan_.moves[k].reachable) continue;
-      if (absl::Status s = BlendCorner(k, &out->blends, &out->notes); !s.ok()) {
+      bool blended = false;
+      if (absl::Status s = BlendCorner(k, &slots[k - 1], &blended, &out->notes); !s.ok()) {
         out->status = s;
         return;
       }
+      made[k - 1] = blended ? 1 : 0;
     }
   }
 
   // The corners are independent (each reads the moves, waypoints, anchors and feed, and its
   // blend stays within half of each neighbouring move): ranges of them are blended on
-  // planning_threads threads and joined in order, which gives the sequential result.
+  // planning_threads threads, each into the corners' own slots of plan_.blends, which are
+  // then compacted in order: the sequential result, with no second copy of the blends.
   absl::Status BlendCorners() {
     const int corners = std::max(0, static_cast<int>(plan_.waypoints.size()) - 2);
     const int threads = corners < 64 ? 1 : plan_.options.planning_threads;
+    plan_.blends.assign(static_cast<size_t>(corners), CornerBlend{});
+    std::vector<char> made(static_cast<size_t>(corners), 0);  // char: distinct per thread
     std::vector<CornerOutput> outputs(static_cast<size_t>(threads));
     std::atomic<bool> stop{false};
     const auto run = [&](int t) {
       CornerOutput& out = outputs[static_cast<size_t>(t)];
-      out.blends.reserve(static_cast<size_t>(corners / threads + 1));
-      BlendRange(1 + corners * t / threads, 1 + corners * (t + 1) / threads, &stop, &out);
+      BlendRange(1 + corners * t / threads, 1 + corners * (t + 1) / threads, &stop,
+                 plan_.blends.data(), made.data(), &out);
       if (!out.status.ok()) stop.store(true, std::memory_order_relaxed);
     };
     std::vector<std::thread> workers;
@@ -179,8 +183,12 @@ class Planner {
     for (CornerOutput& out : outputs) {
       if (!out.status.ok()) return out.status;
     }
+    size_t kept = 0;
+    for (size_t c = 0; c < made.size(); ++c) {
+      if (made[c] != 0) plan_.blends[kept++] = std::move(plan_.blends[c]);
+    }
+    plan_.blends.resize(kept);
     for (CornerOutput& out : outputs) {
-      plan_.blends.insert(plan_.blends.end(), out.blends.begin(), out.blends.end());
       plan_.notes.insert(plan_.notes.end(), std::make_move_iterator(out.notes.begin()),
                          std::make_move_iterator(out.notes.end()));
     }
@@ -564,8 +572,9 @@ class Planner {
     *angular_deviation = 2.0 * std::asin(std::min(1.0, 0.5 * *angular_deviation));
   }
 
-  // Blends corner k into *blends (and a tolerance note into *notes); reads the plan only.
-  absl::Status BlendCorner(int k, std::vector<CornerBlend>* blends, std::vector<PlanNote>* notes) {
+  // Blends corner k into *out (*made: false for a corner that is smooth already; a
+  // tolerance note goes to *notes); reads the plan only.
+  absl::Status BlendCorner(int k, CornerBlend* out, bool* made, std::vector<PlanNote>* notes) {
     const LinearMove& before = plan_.moves[k - 1];
     const LinearMove& after = plan_.moves[k];
     const PlanWaypoint& w = plan_.waypoints[k];
@@ -621,7 +630,8 @@ class Planner {
       ++blend.shrink_steps;
     }
     blend.estimate = MidCornerDeviation(dv, blend.duration);
-    blends->push_back(blend);
+    *out = blend;
+    *made = true;
     return absl::OkStatus();
   }
 

@@ -8,7 +8,10 @@
 ///  - The tolerance is a guarantee: each blend's deviation from the commanded polyline is
 ///    measured by forward kinematics of its joint trajectory (tip distance and tool-axis
 ///    angle), and T_C shrinks until it holds.
-///  - T_C is limited so that neighbouring blends never overlap and stay inside the path.
+///  - T_C is limited so that neighbouring blends never overlap and stay inside the path;
+///    each corner therefore depends on its two moves only, and the corners are blended on
+///    MotionOptions::planning_threads threads (ranges joined in order: the same plan, bit
+///    for bit, on any number of threads).
 ///  - Corners where only the tool axis turns use the angular tolerance (the angular form of
 ///    Eq. 17); pure re-orientations run at the angular feed; repeated poses are dropped
 ///    with a note; collinear points with unchanged feed and orientation need no blend.
