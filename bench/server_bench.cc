@@ -96,6 +96,17 @@ std::string DenseCsv(int moves) {
   return csv;
 }
 
+// PlanToolpath of the dense program on cells/paper, sent as pose CSV file content.
+v1::PlanToolpathRequest DenseRequest(int moves, bool validate) {
+  v1::PlanToolpathRequest request;
+  request.set_cell_id("paper");
+  v1::ToolpathFile* file = request.mutable_toolpath_file();
+  file->set_file_name("dense.csv");
+  file->set_content(DenseCsv(moves));
+  request.mutable_options()->set_validate(validate);
+  return request;
+}
+
 // One PlanToolpath call, the whole stream read; the number of samples received.
 int64_t Plan(grpc::Channel* channel, const v1::PlanToolpathRequest& request, std::string* error) {
   auto stub = v1::TrajectoryService::NewStub(
@@ -272,12 +283,7 @@ BENCHMARK(BM_DenseSerialized)->Arg(10'000)->Unit(benchmark::kMillisecond)->UseRe
 void BM_DenseServerUnparsed(benchmark::State& state) {
   Fixture& f = GetFixture();
   if (!f.server) return state.SkipWithError(f.error.c_str());
-  v1::PlanToolpathRequest request;
-  request.set_cell_id("paper");
-  v1::ToolpathFile* file = request.mutable_toolpath_file();
-  file->set_file_name("dense.csv");
-  file->set_content(DenseCsv(static_cast<int>(state.range(0))));
-  request.mutable_options()->set_validate(false);
+  const v1::PlanToolpathRequest request = DenseRequest(static_cast<int>(state.range(0)), false);
   const std::string serialized = request.SerializeAsString();
   WarmUp(&f);
   grpc::GenericStub stub(f.channel);
@@ -312,12 +318,8 @@ BENCHMARK(BM_DenseServerUnparsed)->Arg(10'000)->Unit(benchmark::kMillisecond)->U
 void BM_DenseServer(benchmark::State& state) {
   Fixture& f = GetFixture();
   if (!f.server) return state.SkipWithError(f.error.c_str());
-  v1::PlanToolpathRequest request;
-  request.set_cell_id("paper");
-  v1::ToolpathFile* file = request.mutable_toolpath_file();
-  file->set_file_name("dense.csv");
-  file->set_content(DenseCsv(static_cast<int>(state.range(0))));
-  request.mutable_options()->set_validate(state.range(1) != 0);
+  const v1::PlanToolpathRequest request =
+      DenseRequest(static_cast<int>(state.range(0)), state.range(1) != 0);
   int64_t samples = 0;
   std::string error;
   WarmUp(&f);
@@ -342,12 +344,7 @@ BENCHMARK(BM_DenseServer)
 void BM_DeadlineStop(benchmark::State& state) {
   Fixture& f = GetFixture();
   if (!f.server) return state.SkipWithError(f.error.c_str());
-  v1::PlanToolpathRequest request;
-  request.set_cell_id("paper");
-  v1::ToolpathFile* file = request.mutable_toolpath_file();
-  file->set_file_name("dense.csv");
-  file->set_content(DenseCsv(100'000));
-  request.mutable_options()->set_validate(true);
+  const v1::PlanToolpathRequest request = DenseRequest(100'000, true);
   std::string error;
   WarmUp(&f);
   std::vector<double> returned_ms, idle_ms;
