@@ -450,7 +450,6 @@ absl::Status AppendFromProto(const v1::JointSampleChunk& chunk, JointSampleLayou
     layout->decided = true;
     layout->velocities = chunk.joint_velocities_deg_per_s_size() > 0;
     layout->accelerations = chunk.joint_accelerations_deg_per_s2_size() > 0;
-    layout->origins = chunk.moves_size() > 0 || chunk.source_lines_size() > 0;
     trajectory->has_velocities = layout->velocities;
     trajectory->has_accelerations = layout->accelerations;
   }

@@ -73,7 +73,6 @@ absl::StatusOr<core::PlanJobOptions> FromProto(const v1::PlanOptions& options, b
 struct JointSampleLayout {
   bool decided = false;
   bool velocities = false, accelerations = false;
-  bool origins = false;
 };
 
 /// Appends a chunk of joint samples (deg → rad) to `trajectory`. A column of the wrong

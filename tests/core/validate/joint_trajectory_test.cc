@@ -10,6 +10,7 @@
 #include "core/toolpath/pose_csv.h"
 #include "core/validate/validation.h"
 #include "tests/core/motion/paper_cell.h"
+#include "tests/core/validate/planned.h"
 
 namespace cellpath::core {
 namespace {
@@ -18,27 +19,8 @@ using testing::OptionsFor;
 using testing::PaperCell;
 using testing::PaperToolpath;
 
-struct Planned {
-  MotionPlan plan;
-  std::vector<JointSample> samples;
-  ValidationReport report;
-};
-
-Planned PlanSampleValidate(const PlanContext& context, const Toolpath& toolpath,
-                           const MotionOptions& options, const CollisionWorld* world,
-                           const ValidationOptions& validation) {
-  Planned p;
-  absl::StatusOr<MotionPlan> plan = PlanToolpath(context, toolpath, options);
-  EXPECT_TRUE(plan.ok()) << plan.status();
-  if (!plan.ok()) return p;
-  p.plan = std::move(*plan);
-  p.samples = *SampleTrajectory(p.plan, options.period);
-  absl::StatusOr<ValidationReport> report =
-      ValidateTrajectory(p.plan, &p.samples, world, validation);
-  EXPECT_TRUE(report.ok()) << report.status();
-  if (report.ok()) p.report = std::move(*report);
-  return p;
-}
+using testing::Planned;
+using testing::PlanSampleValidate;
 
 // The planned samples as a client would send them back: t, q (and q̇, q̈ when asked), with
 // the move and line PlanToolpath reported.

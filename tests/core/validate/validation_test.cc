@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 #include "tests/core/motion/paper_cell.h"
+#include "tests/core/validate/planned.h"
 
 namespace cellpath::core {
 namespace {
@@ -14,27 +15,11 @@ using testing::PaperCell;
 using testing::PaperToolpath;
 using testing::PaperWaypoint;
 
-struct Validated {
-  MotionPlan plan;
-  std::vector<JointSample> samples;
-  ValidationReport report;
-};
+using testing::Planned;
 
-Validated PlanAndValidate(const Toolpath& toolpath, const MotionOptions& options,
-                          const ValidationOptions& validation = {}) {
-  Validated v;
-  absl::StatusOr<MotionPlan> plan = PlanToolpath(PaperCell().context, toolpath, options);
-  EXPECT_TRUE(plan.ok()) << plan.status();
-  if (!plan.ok()) return v;
-  v.plan = std::move(*plan);
-  absl::StatusOr<std::vector<JointSample>> samples = SampleTrajectory(v.plan, options.period);
-  EXPECT_TRUE(samples.ok());
-  v.samples = std::move(*samples);
-  absl::StatusOr<ValidationReport> report =
-      ValidateTrajectory(v.plan, &v.samples, nullptr, validation);
-  EXPECT_TRUE(report.ok()) << report.status();
-  if (report.ok()) v.report = std::move(*report);
-  return v;
+Planned PlanAndValidate(const Toolpath& toolpath, const MotionOptions& options,
+                        const ValidationOptions& validation = {}) {
+  return testing::PlanSampleValidate(PaperCell().context, toolpath, options, nullptr, validation);
 }
 
 int Count(const ValidationReport& r, EventKind kind) {
@@ -43,7 +28,7 @@ int Count(const ValidationReport& r, EventKind kind) {
 
 TEST(ValidationTest, PaperTable3PassesJointAndSingularityChecks) {
   const Toolpath toolpath = PaperToolpath("table3.csv");
-  const Validated v = PlanAndValidate(toolpath, OptionsFor(toolpath));
+  const Planned v = PlanAndValidate(toolpath, OptionsFor(toolpath));
   for (const Event& e : v.report.events)
     ADD_FAILURE() << EventKindName(e.kind) << ": " << e.message;
   EXPECT_TRUE(v.report.summary.pass);
@@ -63,7 +48,7 @@ TEST(ValidationTest, HighFeedExceedsVelocityLimitAtTheMoveAndLine) {
   options.angular_jerk = 1e6;
   options.path_acceleration = 50;
   options.path_jerk = 5000;
-  const Validated v = PlanAndValidate(toolpath, options);
+  const Planned v = PlanAndValidate(toolpath, options);
   ASSERT_GT(Count(v.report, EventKind::kVelocityLimit), 0);
   EXPECT_FALSE(v.report.summary.pass);
   for (const Event& e : v.report.events) {
@@ -99,7 +84,7 @@ TEST(ValidationTest, PathThroughTheWristSingularityIsNamed) {
     w.source_line = qq == &q_a ? 3 : 4;
     toolpath.waypoints.push_back(w);
   }
-  const Validated v = PlanAndValidate(toolpath, PaperCell().cell->motion);
+  const Planned v = PlanAndValidate(toolpath, PaperCell().cell->motion);
   ASSERT_EQ(Count(v.report, EventKind::kWristSingularity), 1);
   for (const Event& e : v.report.events) {
     if (e.kind != EventKind::kWristSingularity) continue;
@@ -115,7 +100,7 @@ TEST(ValidationTest, UnreachablePoseIsAnErrorEventWithItsLine) {
   toolpath.waypoints = {PaperWaypoint(570, 20, 705, 5, -25, 0, 2),
                         PaperWaypoint(3000, 20, 705, 5, -25, 0, 3),
                         PaperWaypoint(590, 40, 705, 5, -25, 0, 4)};
-  const Validated v = PlanAndValidate(toolpath, PaperCell().cell->motion);
+  const Planned v = PlanAndValidate(toolpath, PaperCell().cell->motion);
   ASSERT_GT(Count(v.report, EventKind::kUnreachable), 0);
   EXPECT_FALSE(v.report.summary.pass);
   bool line3 = false;
@@ -129,7 +114,7 @@ TEST(ValidationTest, PositionMarginWarns) {
   const Toolpath toolpath = PaperToolpath("table3.csv");
   ValidationOptions options;
   options.position_margins.fill(150 * kDeg);  // larger than some joints' distance to a limit
-  const Validated v = PlanAndValidate(toolpath, OptionsFor(toolpath), options);
+  const Planned v = PlanAndValidate(toolpath, OptionsFor(toolpath), options);
   ASSERT_GT(Count(v.report, EventKind::kPositionLimit), 0);
   for (const Event& e : v.report.events) {
     if (e.kind == EventKind::kPositionLimit) {
@@ -162,7 +147,7 @@ TEST(FeedAdaptationTest, SlowsDownWhereLimitsWouldBreakAndReportsIt) {
   Toolpath toolpath = PaperToolpath("table3.csv");
   MotionOptions options = OptionsFor(toolpath);
   options.feed_override = 3.0;  // far beyond what the joints can follow in the corners
-  const Validated fast = PlanAndValidate(toolpath, options);
+  const Planned fast = PlanAndValidate(toolpath, options);
   ASSERT_FALSE(fast.report.summary.pass);
 
   absl::StatusOr<AdaptedTrajectory> adapted =
