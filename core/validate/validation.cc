@@ -440,6 +440,8 @@ struct TrajectoryValidator::Impl {
   Contact closest;  // over every run; body_a −1 until one is found
   ValidationSummary summary;
   size_t next_index = 0;  // samples validated so far
+  // Time of the first sample, and of the next sample to validate (after the last block: of
+  // the last sample): the bound of TakeEvents and the end of the cycle time.
   double first_t = 0, last_t = 0;
   // The previous block's last sample, for the checks that look one sample back.
   bool has_previous = false;
