@@ -170,11 +170,10 @@ const core::PreparedCell* PaperCell() {
 // Drops the samples: what the job costs without a consumer.
 class NullSink final : public core::PlanJobSink {
  public:
-  absl::Status OnPlanned(const core::MotionPlan&, size_t, const core::PlanJobSummary&) override {
+  absl::Status OnPlanned(const core::PlanOutline&, const core::PlanJobSummary&) override {
     return absl::OkStatus();
   }
-  absl::Status OnSamples(const core::MotionPlan&, size_t,
-                         std::span<const core::JointSample> samples) override {
+  absl::Status OnSamples(size_t, std::span<const core::JointSample> samples) override {
     count += samples.size();
     return absl::OkStatus();
   }
@@ -229,14 +228,11 @@ BENCHMARK(BM_DenseParse)->Arg(10'000)->Arg(100'000)->Unit(benchmark::kMillisecon
 // serializes it: what the server adds to the core before the transport.
 class SerializingSink final : public core::PlanJobSink {
  public:
-  absl::Status OnPlanned(const core::MotionPlan& plan, size_t,
-                         const core::PlanJobSummary&) override {
-    sources_ = server::convert::MoveSources(plan);
+  absl::Status OnPlanned(const core::PlanOutline&, const core::PlanJobSummary&) override {
     return absl::OkStatus();
   }
-  absl::Status OnSamples(const core::MotionPlan&, size_t first,
-                         std::span<const core::JointSample> samples) override {
-    server::convert::ToProto(sources_, first, samples, message_.mutable_sample_chunk());
+  absl::Status OnSamples(size_t first, std::span<const core::JointSample> samples) override {
+    server::convert::ToProto(first, samples, message_.mutable_sample_chunk());
     message_.SerializeToString(&bytes_);
     count += samples.size();
     size += bytes_.size();
@@ -247,7 +243,6 @@ class SerializingSink final : public core::PlanJobSink {
   size_t count = 0, size = 0;
 
  private:
-  std::vector<server::convert::MoveSource> sources_;
   v1::PlanToolpathResponse message_;
   std::string bytes_;
 };

@@ -78,8 +78,8 @@ namespace {
 
 void PrintHeader(const v1::PlanHeader& h) {
   std::printf("cell              %s\n", h.cell_id().c_str());
-  std::printf("toolpath          %s (%d waypoints, %d moves, %d corners)\n",
-              h.toolpath_name().c_str(), h.waypoint_count(), h.move_count(), h.corner_count());
+  std::printf("toolpath          %s (%d waypoints, %d moves)\n", h.toolpath_name().c_str(),
+              h.waypoint_count(), h.move_count());
 }
 
 void PrintSummary(const PlanResult& result) {
@@ -115,7 +115,9 @@ void PrintSummary(const PlanResult& result) {
                 s.singular_sample_count(), s.unreachable_sample_count(),
                 s.configuration_change_count());
   }
-  for (const v1::PlanNote& note : h.notes()) std::printf("note: %s\n", note.message().c_str());
+  for (const v1::PlanNote& note : result.summary.notes()) {
+    std::printf("note: %s\n", note.message().c_str());
+  }
 }
 
 std::string KindName(v1::EventKind kind) {

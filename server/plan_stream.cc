@@ -20,19 +20,16 @@ PlanStream::~PlanStream() {
   if (thread_.joinable()) thread_.join();
 }
 
-absl::Status PlanStream::OnPlanned(const core::MotionPlan& plan, size_t sample_count,
+absl::Status PlanStream::OnPlanned(const core::PlanOutline& outline,
                                    const core::PlanJobSummary& summary) {
   auto item = std::make_unique<Item>();
-  convert::ToProto(cell_, cell_id_, toolpath_, plan, sample_count, summary,
-                   item->message.mutable_header());
-  samples_ = sample_count;
-  move_sources_ = convert::MoveSources(plan);
+  convert::ToProto(cell_, cell_id_, toolpath_, outline, summary, item->message.mutable_header());
+  samples_ = outline.samples;
   thread_ = std::thread([this] { WriteLoop(); });
   return Push(std::move(item));
 }
 
-absl::Status PlanStream::OnSamples(const core::MotionPlan&, size_t first,
-                                   std::span<const core::JointSample> samples) {
+absl::Status PlanStream::OnSamples(size_t first, std::span<const core::JointSample> samples) {
   std::unique_ptr<Item> slot;
   {
     std::unique_lock lock(mutex_);
@@ -96,7 +93,7 @@ void PlanStream::WriteLoop() {
     }
     bool written;
     if (item->is_chunk) {
-      convert::ToProto(move_sources_, item->first, item->samples,
+      convert::ToProto(item->first, item->samples,
                        chunk_message.mutable_sample_chunk());
       // A hint that more follows: gRPC may coalesce chunks instead of flushing after each
       // one; the summary's write flushes.

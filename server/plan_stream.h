@@ -24,8 +24,8 @@ namespace cellpath::server {
 /// to messages, their serialization and the transport overlap with planning and sampling on
 /// the job's thread. The job's thread only copies each chunk of samples into a free slot
 /// (kSlots of them: the memory in flight is bounded, and a slow client slows the job instead
-/// of growing a queue) and builds the few other messages itself. Samples are converted
-/// without the plan (convert::MoveSources), so nothing the writer reads dies with the job.
+/// of growing a queue) and builds the few other messages itself. Samples carry their moves'
+/// sources, so the writer converts them without the plan, which the job releases as it goes.
 ///
 /// OnSummary returns once every message is written. A failed write (the client went away)
 /// makes the next call return CancelledError. The destructor drops what is not written yet
@@ -43,10 +43,9 @@ class PlanStream final : public core::PlanJobSink {
   PlanStream(const PlanStream&) = delete;
   PlanStream& operator=(const PlanStream&) = delete;
 
-  absl::Status OnPlanned(const core::MotionPlan& plan, size_t sample_count,
+  absl::Status OnPlanned(const core::PlanOutline& outline,
                          const core::PlanJobSummary& summary) override;
-  absl::Status OnSamples(const core::MotionPlan& plan, size_t first,
-                         std::span<const core::JointSample> samples) override;
+  absl::Status OnSamples(size_t first, std::span<const core::JointSample> samples) override;
   absl::Status OnEvents(std::span<const core::Event> events) override;
   absl::Status OnSummary(const core::PlanJobSummary& summary) override;
 
@@ -71,9 +70,6 @@ class PlanStream final : public core::PlanJobSink {
   grpc::ServerWriterInterface<v1::PlanToolpathResponse>* writer_;
   size_t samples_ = 0;
   int events_ = 0;
-
-  // Read by the writer thread only after OnPlanned set it (before the thread starts).
-  std::vector<convert::MoveSource> move_sources_;
 
   std::mutex mutex_;
   std::condition_variable changed_;

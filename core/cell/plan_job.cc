@@ -39,17 +39,60 @@ absl::Status CheckPositive(const std::optional<double>& value, const char* name,
 
 namespace {
 
+// Where a job's samples come from: the sampler of a whole plan or of an incremental one
+// (planned ahead as samples are taken), or the samples feed adaptation kept.
+struct JobSamples {
+  const MotionPlan* plan = nullptr;
+  IncrementalPlanner* planner = nullptr;  // plans ahead of `sampler` (null: the plan is whole)
+  TrajectorySampler* sampler = nullptr;   // null: `kept`
+  const std::vector<JointSample>* kept = nullptr;
+};
+
+// Notes in toolpath order: by waypoint, stably (at one waypoint the walk's notes come
+// before the corner's in any planning step order, so the order does not depend on steps).
+std::vector<PlanNote> NotesInToolpathOrder(std::vector<PlanNote> notes) {
+  std::stable_sort(notes.begin(), notes.end(),
+                   [](const PlanNote& a, const PlanNote& b) { return a.waypoint < b.waypoint; });
+  return notes;
+}
+
 // Hands a job's samples to the sink chunk by chunk, validating them block by block first
-// when `validator` is set. The samples come from `next_sample` (the sampler, or the samples
-// feed adaptation kept). The job holds one block (kValidationBlock samples when validating,
-// one chunk otherwise), the sample after it and the samples of a chunk not yet full, so its
-// memory does not grow with the samples (the plan's does, with the moves).
-absl::Status StreamSamples(const MotionPlan& plan, size_t count,
-                           const std::function<bool(JointSample*)>& next_sample,
-                           TrajectoryValidator* validator, const PlanJobOptions& options,
-                           const Interrupt& interrupt, PlanJobSummary* summary, PlanJobSink* sink) {
-  if (absl::Status s = sink->OnPlanned(plan, count, *summary); !s.ok()) return s;
+// when `validator` is set. With an incremental planner, each sample is planned before it is
+// taken (the new blends go to the summary, the new notes to the validator) and what lies
+// before the block being filled is released. The job holds the planner's steps, one block
+// (kValidationBlock samples when validating, one chunk otherwise), the sample after it and
+// the samples of a chunk not yet full: its memory grows with neither samples nor moves
+// (feed adaptation's kept samples aside).
+absl::Status StreamSamples(const JobSamples& source, TrajectoryValidator* validator,
+                           const PlanJobOptions& options, const Interrupt& interrupt,
+                           PlanJobSummary* summary, PlanJobSink* sink) {
+  const MotionPlan& plan = *source.plan;
   SummaryBuilder builder(plan);
+  size_t notes_seen = plan.notes.size();  // the validator and builder have these
+  double release = 0;                     // time of the first sample of the block being filled
+  size_t next_kept = 0;
+  absl::Status planning;
+  const auto next_sample = [&](JointSample* s) -> bool {
+    if (source.sampler == nullptr) {
+      if (next_kept == source.kept->size()) return false;
+      *s = (*source.kept)[next_kept++];
+      return true;
+    }
+    IncrementalPlanner* planner = source.planner;
+    if (planner != nullptr && !source.sampler->done() &&
+        !(source.sampler->next_time() < planner->covered())) {
+      planner->Release(release);
+      planning = planner->PlanUntil(source.sampler->next_time());
+      if (!planning.ok()) return false;
+      if (validator != nullptr) {
+        validator->AddPlanned(
+            std::span<const PlanNote>(plan.notes.data() + notes_seen, plan.notes.size() - notes_seen));
+      }
+      notes_seen = plan.notes.size();
+      builder.AddBlends(plan);
+    }
+    return source.sampler->Next(s);
+  };
   const size_t chunk_size = options.chunk_samples;
   const size_t block_size = validator != nullptr ? kValidationBlock : chunk_size;
   std::vector<JointSample> pending;  // samples not handed out yet; the block at the end
@@ -60,13 +103,16 @@ absl::Status StreamSamples(const MotionPlan& plan, size_t count,
   bool has_next = next_sample(&next);
   while (has_next) {
     if (absl::Status s = interrupt.Check("sampling"); !s.ok()) return s;
+    release = next.t;
     const size_t begin = pending.size();
     pending.resize(begin + block_size);
     pending[begin] = next;
     size_t n = 1;
     while (n < block_size && next_sample(&pending[begin + n])) ++n;
+    if (!planning.ok()) return planning;
     pending.resize(begin + n);
     has_next = n == block_size && next_sample(&next);
+    if (!planning.ok()) return planning;
     const std::span<JointSample> block(pending.data() + begin, n);
     if (validator != nullptr) {
       if (absl::Status s = validator->Validate(block, has_next ? &next : nullptr); !s.ok()) {
@@ -85,7 +131,7 @@ absl::Status StreamSamples(const MotionPlan& plan, size_t count,
     while (pending.size() - offset >= chunk_size || (!has_next && offset < pending.size())) {
       const size_t size = std::min(chunk_size, pending.size() - offset);
       const std::span<const JointSample> chunk(pending.data() + offset, size);
-      if (absl::Status s = sink->OnSamples(plan, first, chunk); !s.ok()) return s;
+      if (absl::Status s = sink->OnSamples(first, chunk); !s.ok()) return s;
       first += size;
       offset += size;
       const bool last = !has_next && offset == pending.size();
@@ -103,6 +149,7 @@ absl::Status StreamSamples(const MotionPlan& plan, size_t count,
     next_event = 0;
   }
   summary->trajectory = builder.summary();
+  summary->notes = NotesInToolpathOrder(plan.notes);
   return sink->OnSummary(*summary);
 }
 
@@ -157,50 +204,69 @@ absl::Status RunPlanJob(const PreparedCell& cell, const Toolpath& toolpath,
         toolpath.source, ": frame must be 'base' or 'workpiece', got '", summary.frame, "'"));
   }
 
-  MotionPlan plan;
-  std::vector<JointSample> adapted_samples;  // feed adaptation keeps the samples it validated
-  size_t count = 0;
-  if (motion.adapt_feed) {
-    absl::StatusOr<AdaptedTrajectory> adapted = PlanWithFeedAdaptation(
-        context, toolpath, motion, /*max_iterations=*/12, options.max_samples, &interrupt);
-    if (!adapted.ok()) return adapted.status();
-    plan = std::move(adapted->plan);
-    adapted_samples = std::move(adapted->samples);
-    count = adapted_samples.size();
-    summary.plans = adapted->iterations;
-  } else {
-    absl::StatusOr<MotionPlan> planned = PlanToolpath(context, toolpath, motion, &interrupt);
-    if (!planned.ok()) return planned.status();
-    plan = std::move(*planned);
-    if (absl::Status s = CheckSampling(plan, motion.period, options.max_samples, &count); !s.ok()) {
-      return s;
-    }
-  }
-
   std::unique_ptr<CollisionWorld> own_world;
-  std::optional<TrajectoryValidator> validator;
+  const CollisionWorld* world = nullptr;
   if (options.validate) {
-    absl::StatusOr<const CollisionWorld*> world = JobWorld(cell, options.workpiece, &own_world);
-    if (!world.ok()) return world.status();
-    validator.emplace(plan.context, &plan, nullptr, *world, cell.validation_options(), &interrupt);
+    absl::StatusOr<const CollisionWorld*> w = JobWorld(cell, options.workpiece, &own_world);
+    if (!w.ok()) return w.status();
+    world = *w;
     summary.validated = true;
     summary.unchecked_pairs = cell.UncheckedPairs();  // a job's own world has the same
   }
-  std::function<bool(JointSample*)> next_sample;
-  std::optional<TrajectorySampler> sampler;
-  size_t next_adapted = 0;
+  PlanOutline outline;
+  outline.input_waypoints = static_cast<int>(toolpath.waypoints.size());
+  std::optional<TrajectoryValidator> validator;
+  const auto make_validator = [&](const MotionPlan& plan) {
+    if (world != nullptr) {
+      validator.emplace(plan.context, &plan, nullptr, world, cell.validation_options(),
+                        &interrupt);
+    }
+  };
+
   if (motion.adapt_feed) {
-    next_sample = [&](JointSample* s) {
-      if (next_adapted == adapted_samples.size()) return false;
-      *s = adapted_samples[next_adapted++];
-      return true;
-    };
-  } else {
-    sampler.emplace(plan, motion.period);
-    next_sample = [&](JointSample* s) { return sampler->Next(s); };
+    // Feed adaptation re-plans the whole path until the limits hold and keeps the samples
+    // it validated: its memory grows with the path.
+    absl::StatusOr<AdaptedTrajectory> adapted = PlanWithFeedAdaptation(
+        context, toolpath, motion, /*max_iterations=*/12, options.max_samples, &interrupt);
+    if (!adapted.ok()) return adapted.status();
+    const MotionPlan& plan = adapted->plan;
+    summary.plans = adapted->iterations;
+    outline.moves = plan.move_count();
+    outline.samples = adapted->samples.size();
+    outline.duration = plan.duration();
+    outline.waypoint_positions.reserve(plan.waypoints.size());
+    for (const PlanWaypoint& w : plan.waypoints) outline.waypoint_positions.push_back(w.p);
+    if (absl::Status s = sink->OnPlanned(outline, summary); !s.ok()) return s;
+    make_validator(plan);
+    JobSamples source;
+    source.plan = &plan;
+    source.kept = &adapted->samples;
+    return StreamSamples(source, validator ? &*validator : nullptr, options, interrupt, &summary,
+                         sink);
   }
-  return StreamSamples(plan, count, next_sample, validator ? &*validator : nullptr, options,
-                       interrupt, &summary, sink);
+
+  absl::StatusOr<std::unique_ptr<IncrementalPlanner>> planner = IncrementalPlanner::Create(
+      context, toolpath, motion, &interrupt, &outline.waypoint_positions);
+  if (!planner.ok()) return planner.status();
+  const MotionPlan& plan = (*planner)->plan();
+  if (absl::Status s = CheckSampling(plan, motion.period, options.max_samples, &outline.samples);
+      !s.ok()) {
+    return s;
+  }
+  outline.moves = plan.move_count();
+  outline.duration = plan.duration();
+  if (absl::Status s = sink->OnPlanned(outline, summary); !s.ok()) return s;
+  outline.waypoint_positions = {};  // sent: not kept for the job
+  // The first step: the start configuration the sampler begins from.
+  if (absl::Status s = (*planner)->PlanUntil(0.0); !s.ok()) return s;
+  make_validator(plan);
+  TrajectorySampler sampler(plan, motion.period);
+  JobSamples source;
+  source.plan = &plan;
+  source.planner = planner->get();
+  source.sampler = &sampler;
+  return StreamSamples(source, validator ? &*validator : nullptr, options, interrupt, &summary,
+                       sink);
 }
 
 absl::StatusOr<ValidationReport> RunValidationJob(const PreparedCell& cell,

@@ -44,6 +44,16 @@ struct PlanJobOptions {
   size_t chunk_samples = 1000;
 };
 
+/// What a job knows before its first sample (after pass 1 over the toolpath).
+struct PlanOutline {
+  int input_waypoints = 0;   ///< poses of the input toolpath
+  int moves = 0;             ///< linear moves (repeated poses dropped)
+  size_t samples = 0;        ///< samples the job delivers
+  double duration = 0;       ///< [s]
+  /// The cleaned waypoints' tip positions (the commanded polyline), base frame [m].
+  std::vector<Vector3> waypoint_positions;
+};
+
 /// What the job achieved, after the last chunk.
 struct PlanJobSummary {
   MotionOptions options;  ///< as resolved
@@ -52,6 +62,9 @@ struct PlanJobSummary {
   bool validated = false;
   ValidationSummary validation;  ///< when validated
   int plans = 1;                 ///< plans made (feed adaptation may make several)
+  /// The planner's notes in toolpath order (by PlanNote::waypoint; at one waypoint, the
+  /// walk's before the corner's), known only once the whole path is planned.
+  std::vector<PlanNote> notes;
   /// Robot self-pairs the collision world does not check (mesh artefacts), by body name.
   std::vector<std::pair<std::string, std::string>> unchecked_pairs;
 };
@@ -59,20 +72,21 @@ struct PlanJobSummary {
 /// Receives a job's results in order: OnPlanned once, then OnSamples chunk by chunk, each
 /// followed by OnEvents with the events complete by then that start up to that chunk's last
 /// sample (an event still growing comes with a later chunk; none when not validating), then
-/// OnSummary. The job samples and validates block by block (kValidationBlock samples) while
-/// it delivers, so it holds a block and a chunk, not the trajectory (feed adaptation keeps
-/// the samples it validated). A non-OK status from the sink (the client went
-/// away) stops the job and is returned by RunPlanJob.
+/// OnSummary. Without feed adaptation the job plans as it samples (IncrementalPlanner): a
+/// step of waypoints ahead of the samples, releasing the stretch behind them, and it
+/// samples and validates block by block (kValidationBlock samples) while it delivers, so
+/// it holds a few planning steps, a block and a chunk, not the plan or the trajectory. Feed
+/// adaptation plans the whole path (several times) and keeps the samples it validated. A
+/// non-OK status from the sink (the client went away) stops the job and is returned by
+/// RunPlanJob.
 class PlanJobSink {
  public:
   virtual ~PlanJobSink() = default;
-  /// The plan is made: `sample_count` samples follow; `summary` has the options, frame and
-  /// whether the job validates (trajectory and validation are filled at the end).
-  virtual absl::Status OnPlanned(const MotionPlan& plan, size_t sample_count,
-                                 const PlanJobSummary& summary) = 0;
-  /// Samples [first, first + samples.size()) of the trajectory.
-  virtual absl::Status OnSamples(const MotionPlan& plan, size_t first,
-                                 std::span<const JointSample> samples) = 0;
+  /// Pass 1 is done: what follows; `summary` has the options, frame and whether the job
+  /// validates (the rest is filled at the end).
+  virtual absl::Status OnPlanned(const PlanOutline& outline, const PlanJobSummary& summary) = 0;
+  /// Samples [first, first + samples.size()) of the trajectory (each names its move's source).
+  virtual absl::Status OnSamples(size_t first, std::span<const JointSample> samples) = 0;
   /// Events complete and not yet delivered, in TrajectoryValidator's order; may be empty.
   virtual absl::Status OnEvents(std::span<const Event> events) = 0;
   virtual absl::Status OnSummary(const PlanJobSummary& summary) = 0;

@@ -109,168 +109,67 @@ int WalkSteps(const LinearMove& m) {
   return std::max(1, static_cast<int>(std::ceil(steps)));
 }
 
+// Where the cleaning of a toolpath stands: the next input waypoint and the last pose kept.
+struct CleanCursor {
+  int next = 0;
+  bool has_last = false;
+  Vector3 p = Vector3::Zero();
+  Matrix3 R = Matrix3::Identity();
+};
+
+// Waypoints the incremental planner appends per step: enough corners for the threads (a
+// step blends about this many), few enough that the stretch it keeps stays small.
+constexpr int kStepWaypoints = 1024;
+
 class Planner {
  public:
   Planner(const PlanContext& context, const MotionOptions& options, const Interrupt* interrupt)
       : interrupt_(interrupt) {
     plan_.context = context;
     plan_.options = options;
+    reference_ = context.q_home;
   }
 
-  absl::StatusOr<MotionPlan> Run(const Toolpath& toolpath) {
+  // Pass 1 over the whole toolpath: checks the options and every pose and move, counts the
+  // cleaned waypoints and makes the feed profile (its ramps need the path's fastest tip
+  // speed and tool rotation, its length the total nominal time). Keeps nothing per waypoint
+  // but, when `positions` is given, the cleaned waypoints' tip positions (base frame).
+  absl::Status Outline(const Toolpath& toolpath, std::vector<Vector3>* positions) {
     if (absl::Status s = ValidateOptions(plan_.options); !s.ok()) return s;
     if (plan_.context.robot == nullptr || plan_.context.ik == nullptr) {
       return absl::InvalidArgumentError("plan context has no robot or IK solver");
     }
-    if (absl::Status s = CleanWaypoints(toolpath); !s.ok()) return s;
-    if (absl::Status s = BuildMoves(toolpath); !s.ok()) return s;
-    BuildFeed();
-    if (absl::Status s = WalkAnchors(); !s.ok()) return s;
-    if (absl::Status s = BlendCorners(); !s.ok()) return s;
-    return std::move(plan_);
-  }
-
- private:
-  // What a range of corners produced besides its blends.
-  struct CornerOutput {
-    std::vector<PlanNote> notes;
-    absl::Status status;
-  };
-
-  // Blends corners [first, last) into their slots (slots[k − 1], made[k − 1] set when corner
-  // k got a blend); stops early once *stop is set (another range failed) or the interrupt
-  // fires. Reads the plan, writes only its own slots and *out: ranges run in parallel.
-  void BlendRange(int first, int last, const std::atomic<bool>* stop, CornerBlend* slots,
-                  char* made, CornerOutput* out) {
-    for (int k = first; k < last; ++k) {
-      if (stop->load(std::memory_order_relaxed)) return;
-      if (absl::Status s = Check(); !s.ok()) {
-        out->status = s;
-        return;
-      }
-      if (!plan_.moves[k - 1].reachable || !plan_.moves[k].reachable) continue;
-      bool blended = false;
-      if (absl::Status s = BlendCorner(k, &slots[k - 1], &blended, &out->notes); !s.ok()) {
-        out->status = s;
-        return;
-      }
-      made[k - 1] = blended ? 1 : 0;
-    }
-  }
-
-  // The corners are independent (each reads the moves, waypoints, anchors and feed, and its
-  // blend stays within half of each neighbouring move): ranges of them are blended on
-  // planning_threads threads, each into the corners' own slots of plan_.blends, which are
-  // then compacted in order: the sequential result, with no second copy of the blends.
-  absl::Status BlendCorners() {
-    const int corners = std::max(0, static_cast<int>(plan_.waypoints.size()) - 2);
-    const int threads = corners < 64 ? 1 : plan_.options.planning_threads;
-    plan_.blends.assign(static_cast<size_t>(corners), CornerBlend{});
-    std::vector<char> made(static_cast<size_t>(corners), 0);  // char: distinct per thread
-    std::vector<CornerOutput> outputs(static_cast<size_t>(threads));
-    std::atomic<bool> stop{false};
-    const auto run = [&](int t) {
-      CornerOutput& out = outputs[static_cast<size_t>(t)];
-      BlendRange(1 + corners * t / threads, 1 + corners * (t + 1) / threads, &stop,
-                 plan_.blends.data(), made.data(), &out);
-      if (!out.status.ok()) stop.store(true, std::memory_order_relaxed);
-    };
-    std::vector<std::thread> workers;
-    workers.reserve(static_cast<size_t>(threads - 1));
-    for (int t = 1; t < threads; ++t) workers.emplace_back(run, t);
-    run(0);
-    for (std::thread& w : workers) w.join();
-    for (CornerOutput& out : outputs) {
-      if (!out.status.ok()) return out.status;
-    }
-    size_t kept = 0;
-    for (size_t c = 0; c < made.size(); ++c) {
-      if (made[c] != 0) plan_.blends[kept++] = std::move(plan_.blends[c]);
-    }
-    plan_.blends.resize(kept);
-    for (CornerOutput& out : outputs) {
-      plan_.notes.insert(plan_.notes.end(), std::make_move_iterator(out.notes.begin()),
-                         std::make_move_iterator(out.notes.end()));
-    }
-    return absl::OkStatus();
-  }
-
-  absl::Status Check() const {
-    return interrupt_ == nullptr ? absl::OkStatus() : interrupt_->Check("planning");
-  }
-
-  absl::Status CleanWaypoints(const Toolpath& toolpath) {
-    const Isometry3& X_BP = plan_.context.X_BP;
-    plan_.waypoints.reserve(toolpath.waypoints.size());
-    sources_.reserve(toolpath.waypoints.size());
-    InterruptPoller poller(interrupt_, 256);
-    for (int i = 0; i < static_cast<int>(toolpath.waypoints.size()); ++i) {
-      if (absl::Status s = poller.Poll("planning"); !s.ok()) return s;
-      const Waypoint& w = toolpath.waypoints[i];
-      if (!w.p.allFinite() || !w.R.allFinite()) {
-        return absl::InvalidArgumentError(
-            absl::StrCat(toolpath.source, ": waypoint ", i, Line(w.source_line), " is not finite"));
-      }
-      PlanWaypoint pw;
-      pw.p = X_BP * w.p;
-      pw.R = X_BP.linear() * w.R;
-      pw.source_line = w.source_line;
-      pw.source_index = i;
-      if (!plan_.waypoints.empty()) {
-        const PlanWaypoint& last = plan_.waypoints.back();
-        if ((pw.p - last.p).norm() < 1e-9 && RotationAngle(pw.R, last.R) < 1e-9) {
-          plan_.notes.push_back({PlanNoteKind::kDroppedPose, i, w.source_line, -1, 0.0,
-                                 absl::StrCat("waypoint ", i, Line(w.source_line),
-                                              " repeats the previous pose; dropped")});
-          continue;
-        }
-      }
-      plan_.waypoints.push_back(pw);
-      sources_.push_back(&w);
-    }
-    if (plan_.waypoints.size() < 2) {
-      return absl::InvalidArgumentError(
-          absl::StrCat(toolpath.source, ": a toolpath needs at least two distinct poses, got ",
-                       plan_.waypoints.size()));
-    }
-    return absl::OkStatus();
-  }
-
-  absl::Status BuildMoves(const Toolpath& toolpath) {
-    const MotionOptions& o = plan_.options;
-    plan_.moves.reserve(plan_.waypoints.size());
-    InterruptPoller poller(interrupt_, 256);
-    for (size_t k = 0; k + 1 < plan_.waypoints.size(); ++k) {
-      if (absl::Status s = poller.Poll("planning"); !s.ok()) return s;
-      const Waypoint& target = *sources_[k + 1];
-      double feed =
-          o.feed_override ? *o.feed_override : target.feed.value_or(toolpath.feed.value_or(o.feed));
-      Waypoint from = *sources_[k], to = target;
-      from.p = plan_.waypoints[k].p, from.R = plan_.waypoints[k].R;
-      to.p = plan_.waypoints[k + 1].p, to.R = plan_.waypoints[k + 1].R;
-      absl::StatusOr<LinearMove> move = MakeLinearMove(
-          from, to, static_cast<int>(k + 1), feed, target.angular_feed.value_or(o.angular_feed));
-      if (!move.ok()) {
-        return absl::Status(move.status().code(),
-                            absl::StrCat(toolpath.source, ": ", move.status().message()));
-      }
-      plan_.moves.push_back(*move);
-    }
-    return absl::OkStatus();
-  }
-
-  void BuildFeed() {
+    toolpath_ = &toolpath;
+    CleanCursor cursor;
+    PlanWaypoint previous, current;
+    const Waypoint *previous_source = nullptr, *source = nullptr;
     // τ̇ = 1 is full feed on every move; the ramp's limits in τ units come from the fastest
     // tip speed and the fastest tool rotation of the path, so no move exceeds the path's
     // acceleration and jerk during the ramps.
     double tip_speed = 0, angular_speed = 0, tau = 0;
-    plan_.waypoints[0].tau = 0;
-    for (size_t k = 0; k < plan_.moves.size(); ++k) {
-      const LinearMove& m = plan_.moves[k];
-      tip_speed = std::max(tip_speed, m.length / m.duration);
-      angular_speed = std::max(angular_speed, m.rotation_angle / m.duration);
-      tau += m.duration;
-      plan_.waypoints[k + 1].tau = tau;
+    int count = 0;
+    InterruptPoller poller(interrupt_, 256);
+    for (;;) {
+      if (absl::Status s = poller.Poll("planning"); !s.ok()) return s;
+      absl::StatusOr<bool> more = NextWaypoint(&cursor, &current, &source, nullptr);
+      if (!more.ok()) return more.status();
+      if (!*more) break;
+      if (count > 0) {
+        absl::StatusOr<LinearMove> m = MakeMove(previous, *previous_source, current, *source, count);
+        if (!m.ok()) return m.status();
+        tip_speed = std::max(tip_speed, m->length / m->duration);
+        angular_speed = std::max(angular_speed, m->rotation_angle / m->duration);
+        tau += m->duration;
+      }
+      if (positions != nullptr) positions->push_back(current.p);
+      previous = current;
+      previous_source = source;
+      ++count;
+    }
+    if (count < 2) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(toolpath.source, ": a toolpath needs at least two distinct poses, got ",
+                       count));
     }
     const MotionOptions& o = plan_.options;
     double acceleration = std::numeric_limits<double>::infinity(), jerk = acceleration;
@@ -283,7 +182,227 @@ class Planner {
       jerk = std::min(jerk, o.angular_jerk / angular_speed);
     }
     plan_.feed = FeedProfile(tau, acceleration, jerk);
-    for (PlanWaypoint& w : plan_.waypoints) w.time = plan_.feed.TimeAt(w.tau);
+    plan_.waypoint_count = count;
+    return absl::OkStatus();
+  }
+
+  // Pass 2, step by step: appends waypoints and moves, walks the anchors that have their
+  // lookahead, blends the corners whose moves are walked, until samples before `t` are final
+  // (covered() > t) or the path is planned to its end.
+  absl::Status PlanUntil(double t) {
+    const int n = plan_.waypoint_count;
+    while (!(covered() > t) && !(walked_ == n && blended_ >= n - 1)) {
+      // A whole plan is made in one step (the same plan: no step depends on the next).
+      const int step = std::isinf(t) ? n : kStepWaypoints;
+      if (absl::Status s = Append(step); !s.ok()) return s;
+      const int walk_to = end_ == n ? n : std::max(walked_, end_ - kLookaheadMoves - 1);
+      if (absl::Status s = WalkAnchors(walk_to); !s.ok()) return s;
+      if (absl::Status s = BlendCorners(std::min(walked_ - 1, n - 1)); !s.ok()) return s;
+    }
+    return absl::OkStatus();
+  }
+
+  // Samples at times before this are final (+∞ once the whole path is planned).
+  double covered() const {
+    const int n = plan_.waypoint_count;
+    if (walked_ == n && blended_ >= n - 1) return std::numeric_limits<double>::infinity();
+    if (end_ == 0) return -std::numeric_limits<double>::infinity();  // nothing planned yet
+    return plan_.waypoint(blended_ - 1).time;
+  }
+
+  // Drops the waypoints, moves and blends that no sample (or sweep between samples) at `t`
+  // or later needs, nor the planning still to come.
+  void Release(double t) {
+    auto after = std::lower_bound(plan_.waypoints.begin(), plan_.waypoints.end(), t,
+                                  [](const PlanWaypoint& w, double time) { return w.time < time; });
+    // The move containing t starts at the waypoint before `after`; a blend there may reach
+    // into the move before it.
+    const int local = static_cast<int>(after - plan_.waypoints.begin()) - 2;
+    const int keep = std::min({plan_.first_waypoint + local, blended_ - 1, walked_ - 1, end_ - 1});
+    const int drop = keep - plan_.first_waypoint;
+    if (drop > 0) {
+      plan_.waypoints.erase(plan_.waypoints.begin(), plan_.waypoints.begin() + drop);
+      plan_.moves.erase(plan_.moves.begin(), plan_.moves.begin() + drop);
+      sources_.erase(sources_.begin(), sources_.begin() + drop);
+      plan_.first_waypoint = keep;
+    }
+    size_t blends = 0;
+    while (blends < plan_.blends.size() && plan_.blends[blends].t_end() < t) ++blends;
+    plan_.blends.erase(plan_.blends.begin(), plan_.blends.begin() + static_cast<long>(blends));
+    plan_.first_blend += static_cast<int>(blends);
+  }
+
+  MotionPlan& plan() { return plan_; }
+  const MotionPlan& plan() const { return plan_; }
+  // Blends made so far (the global index of the next one).
+  int blends_made() const { return plan_.first_blend + static_cast<int>(plan_.blends.size()); }
+
+ private:
+  // The next cleaned waypoint from the cursor (base frame), its input waypoint in *source;
+  // false after the last. A pose repeating the last one kept is dropped (a note in *notes,
+  // when given). InvalidArgumentError for a non-finite pose.
+  absl::StatusOr<bool> NextWaypoint(CleanCursor* cursor, PlanWaypoint* out,
+                                    const Waypoint** source, std::vector<PlanNote>* notes) const {
+    const Toolpath& toolpath = *toolpath_;
+    const Isometry3& X_BP = plan_.context.X_BP;
+    for (; cursor->next < static_cast<int>(toolpath.waypoints.size()); ++cursor->next) {
+      const int i = cursor->next;
+      const Waypoint& w = toolpath.waypoints[i];
+      if (!w.p.allFinite() || !w.R.allFinite()) {
+        return absl::InvalidArgumentError(
+            absl::StrCat(toolpath.source, ": waypoint ", i, Line(w.source_line), " is not finite"));
+      }
+      const Vector3 p = X_BP * w.p;
+      const Matrix3 R = X_BP.linear() * w.R;
+      if (cursor->has_last && (p - cursor->p).norm() < 1e-9 && RotationAngle(R, cursor->R) < 1e-9) {
+        if (notes != nullptr) {
+          notes->push_back({PlanNoteKind::kDroppedPose, i, w.source_line, -1, 0.0,
+                            absl::StrCat("waypoint ", i, Line(w.source_line),
+                                         " repeats the previous pose; dropped")});
+        }
+        continue;
+      }
+      out->p = p;
+      out->R = R;
+      out->source_line = w.source_line;
+      out->source_index = i;
+      *source = &w;
+      cursor->has_last = true;
+      cursor->p = p;
+      cursor->R = R;
+      ++cursor->next;
+      return true;
+    }
+    return false;
+  }
+
+  // The move from cleaned waypoint `from` to `to` (cleaned index `to_index`), at the feed of
+  // the options, the target waypoint or the toolpath.
+  absl::StatusOr<LinearMove> MakeMove(const PlanWaypoint& from, const Waypoint& from_source,
+                                      const PlanWaypoint& to, const Waypoint& to_source,
+                                      int to_index) const {
+    const MotionOptions& o = plan_.options;
+    const double feed = o.feed_override
+                            ? *o.feed_override
+                            : to_source.feed.value_or(toolpath_->feed.value_or(o.feed));
+    Waypoint a = from_source, b = to_source;
+    a.p = from.p, a.R = from.R;
+    b.p = to.p, b.R = to.R;
+    absl::StatusOr<LinearMove> move =
+        MakeLinearMove(a, b, to_index, feed, to_source.angular_feed.value_or(o.angular_feed));
+    if (!move.ok()) {
+      return absl::Status(move.status().code(),
+                          absl::StrCat(toolpath_->source, ": ", move.status().message()));
+    }
+    return move;
+  }
+
+  // Appends up to `count` cleaned waypoints and the moves to them, with their nominal and
+  // real times (τ summed in path order, as pass 1 summed it).
+  absl::Status Append(int count) {
+    const int n = plan_.waypoint_count;
+    const int stop = std::min(n, end_ + count);
+    plan_.waypoints.reserve(plan_.waypoints.size() + static_cast<size_t>(stop - end_));
+    plan_.moves.reserve(plan_.moves.size() + static_cast<size_t>(stop - end_));
+    InterruptPoller poller(interrupt_, 256);
+    for (; end_ < stop; ++end_) {
+      if (absl::Status s = poller.Poll("planning"); !s.ok()) return s;
+      PlanWaypoint w;
+      const Waypoint* source = nullptr;
+      absl::StatusOr<bool> more = NextWaypoint(&cursor_, &w, &source, &plan_.notes);
+      if (!more.ok()) return more.status();
+      if (!*more) return absl::InternalError("the toolpath has fewer waypoints than outlined");
+      if (end_ > 0) {
+        absl::StatusOr<LinearMove> m =
+            MakeMove(plan_.waypoints.back(), *sources_.back(), w, *source, end_);
+        if (!m.ok()) return m.status();
+        tau_ += m->duration;
+        plan_.moves.push_back(*m);
+      }
+      w.tau = tau_;
+      w.time = plan_.feed.TimeAt(w.tau);
+      plan_.waypoints.push_back(w);
+      sources_.push_back(source);
+    }
+    return absl::OkStatus();
+  }
+
+  // Local index (into plan_.waypoints, plan_.moves) of global waypoint or move i.
+  int L(int i) const { return i - plan_.first_waypoint; }
+
+  // What a range of corners produced besides its blends.
+  struct CornerOutput {
+    std::vector<PlanNote> notes;
+    absl::Status status;
+  };
+
+  // Blends corners [first, last) (global) into their slots (slots[k − first], made[k −
+  // first] set when corner k got a blend); stops early once *stop is set (another range
+  // failed) or the interrupt fires. Reads the plan, writes only its own slots and *out:
+  // ranges run in parallel.
+  void BlendRange(int first, int last, int slot0, const std::atomic<bool>* stop,
+                  CornerBlend* slots, char* made, CornerOutput* out) {
+    for (int k = first; k < last; ++k) {
+      if (stop->load(std::memory_order_relaxed)) return;
+      if (absl::Status s = Check(); !s.ok()) {
+        out->status = s;
+        return;
+      }
+      if (!plan_.moves[L(k - 1)].reachable || !plan_.moves[L(k)].reachable) continue;
+      bool blended = false;
+      if (absl::Status s = BlendCorner(k, &slots[k - slot0], &blended, &out->notes); !s.ok()) {
+        out->status = s;
+        return;
+      }
+      made[k - slot0] = blended ? 1 : 0;
+    }
+  }
+
+  // Blends corners [blended_, last) (global). The corners are independent (each reads the
+  // moves, waypoints, anchors and feed, and its blend stays within half of each neighbouring
+  // move): ranges of them are blended on planning_threads threads, each into the corners'
+  // own slots appended to plan_.blends, which are then compacted in order: the sequential
+  // result, with no second copy of the blends.
+  absl::Status BlendCorners(int last) {
+    const int first = blended_;
+    const int corners = std::max(0, last - first);
+    if (corners == 0) return absl::OkStatus();
+    const int threads = corners < 64 ? 1 : plan_.options.planning_threads;
+    const size_t base = plan_.blends.size();
+    plan_.blends.resize(base + static_cast<size_t>(corners));
+    std::vector<char> made(static_cast<size_t>(corners), 0);  // char: distinct per thread
+    std::vector<CornerOutput> outputs(static_cast<size_t>(threads));
+    std::atomic<bool> stop{false};
+    CornerBlend* slots = plan_.blends.data() + base;
+    const auto run = [&](int t) {
+      CornerOutput& out = outputs[static_cast<size_t>(t)];
+      BlendRange(first + corners * t / threads, first + corners * (t + 1) / threads, first, &stop,
+                 slots, made.data(), &out);
+      if (!out.status.ok()) stop.store(true, std::memory_order_relaxed);
+    };
+    std::vector<std::thread> workers;
+    workers.reserve(static_cast<size_t>(threads - 1));
+    for (int t = 1; t < threads; ++t) workers.emplace_back(run, t);
+    run(0);
+    for (std::thread& w : workers) w.join();
+    for (CornerOutput& out : outputs) {
+      if (!out.status.ok()) return out.status;
+    }
+    size_t kept = base;
+    for (size_t c = 0; c < made.size(); ++c) {
+      if (made[c] != 0) plan_.blends[kept++] = std::move(plan_.blends[base + c]);
+    }
+    plan_.blends.resize(kept);
+    for (CornerOutput& out : outputs) {
+      plan_.notes.insert(plan_.notes.end(), std::make_move_iterator(out.notes.begin()),
+                         std::make_move_iterator(out.notes.end()));
+    }
+    blended_ = last;
+    return absl::OkStatus();
+  }
+
+  absl::Status Check() const {
+    return interrupt_ == nullptr ? absl::OkStatus() : interrupt_->Check("planning");
   }
 
   // What a walk along a move met besides the poses it solved.
@@ -299,7 +418,7 @@ class Planner {
   // it records a note.
   bool Follow(int k, double u_from, const IkSolution& from, double u_to, IkSolution* to,
               bool record, FollowReport* report = nullptr, double* u_failed = nullptr) {
-    const LinearMove& m = plan_.moves[k];
+    const LinearMove& m = plan_.moves[L(k)];
     const int steps =
         std::max(1, static_cast<int>(std::ceil(std::abs(u_to - u_from) * WalkSteps(m))));
     IkSolution current = from;
@@ -349,7 +468,7 @@ class Planner {
 
   // Why the walk of move k stopped: no IK solution at progress u.
   std::string UnreachableMessage(int k, double u) const {
-    const PlanWaypoint& w = plan_.waypoints[k + 1];
+    const PlanWaypoint& w = plan_.waypoints[L(k + 1)];
     return absl::StrFormat(
         "move %d to waypoint %d%s: pose at %.1f%% of the move has no IK solution within "
         "joint limits",
@@ -366,7 +485,7 @@ class Planner {
 
   void Note(PlanNoteKind kind, int k, double value, std::string message,
             std::vector<PlanNote>* notes = nullptr) {
-    const PlanWaypoint& w = plan_.waypoints[k + 1];
+    const PlanWaypoint& w = plan_.waypoints[L(k + 1)];
     (notes != nullptr ? notes : &plan_.notes)
         ->push_back({kind, w.source_index, w.source_line, k, value,
                      absl::StrCat(message, Line(w.source_line))});
@@ -403,7 +522,7 @@ class Planner {
   // Returns false when the waypoint has no IK solution within limits.
   bool ChooseStart(int i, const Joints& reference, IkSolution* solution) {
     const PlanContext& c = plan_.context;
-    const PlanWaypoint& w = plan_.waypoints[i];
+    const PlanWaypoint& w = plan_.waypoints[L(i)];
     IkSolutions solutions;
     c.ik->SolveAll(MakePose(w.p, w.R) * c.X_FT.inverse(), &solutions);
     if (solutions.count == 0) return false;
@@ -412,7 +531,7 @@ class Planner {
       order[j] = {(solutions.solutions[j].q - reference).squaredNorm(), j};
     }
     std::sort(order.begin(), order.begin() + solutions.count);
-    const int horizon = std::min(kLookaheadMoves, static_cast<int>(plan_.moves.size()) - i);
+    const int horizon = std::min(kLookaheadMoves, plan_.move_count() - i);
     int best = order[0].second;
     StartScore best_score{-1, 0};
     for (int j = 0; j < solutions.count; ++j) {
@@ -430,38 +549,39 @@ class Planner {
     return true;
   }
 
-  // Walks the path with IK, tracking the branch from the start configuration (ChooseStart
-  // from q_home). A move whose walk fails is marked unreachable with a note; tracking
-  // restarts at the next waypoint that has a solution (ChooseStart from the last good
-  // configuration).
-  absl::Status WalkAnchors() {
-    Joints reference = plan_.context.q_home;
-    const int n = static_cast<int>(plan_.waypoints.size());
-    for (int i = 0; i < n; ++i) {
+  // Walks the path with IK over waypoints [walked_, last) (global), tracking the branch from
+  // the start configuration (ChooseStart from q_home). A move whose walk fails is marked
+  // unreachable with a note; tracking restarts at the next waypoint that has a solution
+  // (ChooseStart from the last good configuration). Needs the moves of each waypoint's
+  // lookahead (kLookaheadMoves, or to the end of the path).
+  absl::Status WalkAnchors(int last) {
+    for (int i = walked_; i < last; ++i) {
       if (absl::Status s = Check(); !s.ok()) return s;
-      PlanWaypoint& w = plan_.waypoints[i];
-      if (i > 0 && plan_.waypoints[i - 1].reachable) {
+      PlanWaypoint& w = plan_.waypoints[L(i)];
+      if (i > 0 && plan_.waypoints[L(i - 1)].reachable) {
         const int k = i - 1;
         double u_failed = 0;
-        if (Follow(k, 0.0, plan_.waypoints[k].anchor, 1.0, &w.anchor, /*record=*/true, nullptr,
+        if (Follow(k, 0.0, plan_.waypoints[L(k)].anchor, 1.0, &w.anchor, /*record=*/true, nullptr,
                    &u_failed)) {
-          reference = w.anchor.q;
+          reference_ = w.anchor.q;
+          walked_ = i + 1;
           continue;
         }
-        plan_.moves[k].reachable = false;
+        plan_.moves[L(k)].reachable = false;
         Note(PlanNoteKind::kUnreachable, k, 0.0, UnreachableMessage(k, u_failed));
       } else if (i > 0) {
-        plan_.moves[i - 1].reachable = false;
+        plan_.moves[L(i - 1)].reachable = false;
       }
-      w.reachable = ChooseStart(i, reference, &w.anchor);
+      w.reachable = ChooseStart(i, reference_, &w.anchor);
       if (w.reachable) {
-        reference = w.anchor.q;
+        reference_ = w.anchor.q;
       } else {
         plan_.notes.push_back({PlanNoteKind::kUnreachable, w.source_index, w.source_line,
                                i > 0 ? i - 1 : -1, 1.0,
                                absl::StrCat("waypoint ", w.source_index, Line(w.source_line),
                                             " has no IK solution within joint limits")});
       }
+      walked_ = i + 1;
     }
     return absl::OkStatus();
   }
@@ -471,14 +591,14 @@ class Planner {
   absl::Status StateAt(int k, double t, int anchor_waypoint, JointState* state) {
     double tau, tau_dot, tau_ddot;
     plan_.feed.Evaluate(t, &tau, &tau_dot, &tau_ddot);
-    const LinearMove& m = plan_.moves[k];
-    const double u = std::clamp((tau - plan_.waypoints[k].tau) / m.duration, 0.0, 1.0);
+    const LinearMove& m = plan_.moves[L(k)];
+    const double u = std::clamp((tau - plan_.waypoints[L(k)].tau) / m.duration, 0.0, 1.0);
     PathState path;
     m.Motion(u, tau_dot / m.duration, tau_ddot / m.duration, &path.p, &path.R, &path.V, &path.A);
     const double u_anchor = anchor_waypoint == k ? 0.0 : 1.0;
     IkSolution solution;
     double u_failed = 0;
-    if (!Follow(k, u_anchor, plan_.waypoints[anchor_waypoint].anchor, u, &solution,
+    if (!Follow(k, u_anchor, plan_.waypoints[L(anchor_waypoint)].anchor, u, &solution,
                 /*record=*/false, nullptr, &u_failed)) {
       return absl::FailedPreconditionError(UnreachableMessage(k, u_failed));
     }
@@ -490,8 +610,8 @@ class Planner {
   // Worst tip distance [m] and tool-axis angle [rad] of the blend from the two commanded
   // segments and arcs around corner waypoint k.
   void Measure(int k, const CornerBlend& blend, double* deviation, double* angular_deviation) {
-    const LinearMove& before = plan_.moves[k - 1];
-    const LinearMove& after = plan_.moves[k];
+    const LinearMove& before = plan_.moves[L(k - 1)];
+    const LinearMove& after = plan_.moves[L(k)];
     const RobotModel& robot = *plan_.context.robot;
     auto errors = [&](double t, double* d, double* e) {
       Joints q, v, a;
@@ -575,9 +695,9 @@ class Planner {
   // Blends corner k into *out (*made: false for a corner that is smooth already; a
   // tolerance note goes to *notes); reads the plan only.
   absl::Status BlendCorner(int k, CornerBlend* out, bool* made, std::vector<PlanNote>* notes) {
-    const LinearMove& before = plan_.moves[k - 1];
-    const LinearMove& after = plan_.moves[k];
-    const PlanWaypoint& w = plan_.waypoints[k];
+    const LinearMove& before = plan_.moves[L(k - 1)];
+    const LinearMove& after = plan_.moves[L(k)];
+    const PlanWaypoint& w = plan_.waypoints[L(k)];
     double tau, tau_dot, tau_ddot;
     plan_.feed.Evaluate(w.time, &tau, &tau_dot, &tau_ddot);
     // Velocities of the unblended path just before and after the corner (Eq. 16's F·t).
@@ -599,10 +719,10 @@ class Planner {
                                    CornerDurationForTolerance(dw, blend.angular_tolerance));
     // Room: a move between two corners gives each half of its time; the first and last
     // moves give all of theirs (the path's ends are inside the ramps, where speed is low).
-    const double n_moves = static_cast<double>(plan_.moves.size());
-    const double room_before = (w.time - plan_.waypoints[k - 1].time) * (k == 1 ? 1.0 : 0.5);
+    const int n_moves = plan_.move_count();
+    const double room_before = (w.time - plan_.waypoints[L(k - 1)].time) * (k == 1 ? 1.0 : 0.5);
     const double room_after =
-        (plan_.waypoints[k + 1].time - w.time) * (k + 1 == n_moves ? 1.0 : 0.5);
+        (plan_.waypoints[L(k + 1)].time - w.time) * (k + 1 == n_moves ? 1.0 : 0.5);
     double T_C = std::min(blend.duration_eq17, 2.0 * std::min(room_before, room_after));
 
     for (int iteration = 0;; ++iteration) {
@@ -636,8 +756,15 @@ class Planner {
   }
 
   MotionPlan plan_;
-  std::vector<const Waypoint*> sources_;  // input waypoint of each cleaned waypoint
   const Interrupt* interrupt_;  // checked per waypoint and corner (every 256 in cheap loops)
+  const Toolpath* toolpath_ = nullptr;
+  CleanCursor cursor_;                    // pass 2's cleaning
+  std::vector<const Waypoint*> sources_;  // input waypoint of each waypoint kept
+  double tau_ = 0;                        // τ at the last waypoint appended
+  int end_ = 0;                           // waypoints [0, end_) appended
+  int walked_ = 0;                        // anchors [0, walked_) walked
+  int blended_ = 1;                       // corners [1, blended_) blended
+  Joints reference_;                      // the last good configuration of the walk
 };
 
 }  // namespace
@@ -645,13 +772,14 @@ class Planner {
 void MotionPlan::EvaluatePath(double t, int* move_hint, PathState* state) const {
   double tau, tau_dot, tau_ddot;
   feed.Evaluate(t, &tau, &tau_dot, &tau_ddot);
-  int k = std::clamp(*move_hint, 0, static_cast<int>(moves.size()) - 1);
-  while (k + 1 < static_cast<int>(moves.size()) && tau > waypoints[k + 1].tau) ++k;
+  const int last = static_cast<int>(moves.size()) - 1;
+  int k = std::clamp(*move_hint - first_waypoint, 0, last);
+  while (k < last && tau > waypoints[k + 1].tau) ++k;
   while (k > 0 && tau < waypoints[k].tau) --k;
-  *move_hint = k;
+  *move_hint = k + first_waypoint;
   const LinearMove& m = moves[k];
   const double u = std::clamp((tau - waypoints[k].tau) / m.duration, 0.0, 1.0);
-  state->move = k;
+  state->move = k + first_waypoint;
   state->u = u;
   m.Motion(u, tau_dot / m.duration, tau_ddot / m.duration, &state->p, &state->R, &state->V,
            &state->A);
@@ -698,7 +826,36 @@ bool JointStateFromPath(const PlanContext& context, const Isometry3& X_BT, const
 
 absl::StatusOr<MotionPlan> PlanToolpath(const PlanContext& context, const Toolpath& toolpath,
                                         const MotionOptions& options, const Interrupt* interrupt) {
-  return Planner(context, options, interrupt).Run(toolpath);
+  Planner planner(context, options, interrupt);
+  if (absl::Status s = planner.Outline(toolpath, nullptr); !s.ok()) return s;
+  if (absl::Status s = planner.PlanUntil(std::numeric_limits<double>::infinity()); !s.ok()) {
+    return s;
+  }
+  return std::move(planner.plan());
 }
+
+struct IncrementalPlanner::Impl {
+  Impl(const PlanContext& context, const MotionOptions& options, const Interrupt* interrupt)
+      : planner(context, options, interrupt) {}
+  Planner planner;
+};
+
+absl::StatusOr<std::unique_ptr<IncrementalPlanner>> IncrementalPlanner::Create(
+    const PlanContext& context, const Toolpath& toolpath, const MotionOptions& options,
+    const Interrupt* interrupt, std::vector<Vector3>* positions) {
+  std::unique_ptr<IncrementalPlanner> planner(new IncrementalPlanner);
+  planner->impl_ = std::make_unique<Impl>(context, options, interrupt);
+  if (absl::Status s = planner->impl_->planner.Outline(toolpath, positions); !s.ok()) return s;
+  return planner;
+}
+
+IncrementalPlanner::IncrementalPlanner() = default;
+IncrementalPlanner::~IncrementalPlanner() = default;
+
+const MotionPlan& IncrementalPlanner::plan() const { return impl_->planner.plan(); }
+absl::Status IncrementalPlanner::PlanUntil(double t) { return impl_->planner.PlanUntil(t); }
+double IncrementalPlanner::covered() const { return impl_->planner.covered(); }
+void IncrementalPlanner::Release(double t) { impl_->planner.Release(t); }
+int IncrementalPlanner::blends_made() const { return impl_->planner.blends_made(); }
 
 }  // namespace cellpath::core

@@ -32,6 +32,7 @@
 ///    jump or change that only lies beyond the lookahead is not seen, and one that no start
 ///    avoids is still reported.
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -129,17 +130,34 @@ struct PathState {
   double u = 0;  ///< progress in that move
 };
 
+/// A plan, whole (PlanToolpath: every waypoint, move and blend) or the stretch an
+/// IncrementalPlanner keeps. Indices are the whole path's: waypoints[j] is cleaned waypoint
+/// first_waypoint + j, moves[j] is move first_waypoint + j (waypoint i → i + 1), blends[j] is
+/// blend first_blend + j; the accessors take those indices.
 struct MotionPlan {
   PlanContext context;
   MotionOptions options;
-  std::vector<PlanWaypoint> waypoints;  ///< cleaned; moves[k] goes waypoints[k] → [k+1]
+  std::vector<PlanWaypoint> waypoints;  ///< cleaned; moves[j] goes waypoints[j] → [j + 1]
   std::vector<LinearMove> moves;
-  FeedProfile feed;
+  FeedProfile feed;                 ///< of the whole path
   std::vector<CornerBlend> blends;  ///< sorted by time, disjoint
+  /// PlanToolpath: dropped poses, then the walk's notes, then the corners'; an
+  /// IncrementalPlanner appends each step's in that order.
   std::vector<PlanNote> notes;
+  int first_waypoint = 0;  ///< index of waypoints[0] and moves[0] in the whole path
+  int first_blend = 0;     ///< index of blends[0] among the whole path's blends
+  int waypoint_count = 0;  ///< cleaned waypoints of the whole path
+  int move_count() const { return waypoint_count - 1; }
   double duration() const { return feed.duration(); }
 
-  /// The unblended Cartesian path at time t. `move_hint` speeds up monotone calls.
+  const PlanWaypoint& waypoint(int i) const {
+    return waypoints[static_cast<size_t>(i - first_waypoint)];
+  }
+  const LinearMove& move(int k) const { return moves[static_cast<size_t>(k - first_waypoint)]; }
+  const CornerBlend& blend(int b) const { return blends[static_cast<size_t>(b - first_blend)]; }
+
+  /// The unblended Cartesian path at time t (within the moves kept). `move_hint` (a move
+  /// index) speeds up monotone calls; PathState::move is the whole path's index.
   void EvaluatePath(double t, int* move_hint, PathState* state) const;
 };
 
@@ -153,6 +171,48 @@ struct MotionPlan {
 absl::StatusOr<MotionPlan> PlanToolpath(const PlanContext& context, const Toolpath& toolpath,
                                         const MotionOptions& options,
                                         const Interrupt* interrupt = nullptr);
+
+/// PlanToolpath made stretch by stretch, for a job that samples and streams a long program
+/// without holding its plan. Create runs pass 1 over the whole toolpath: every error
+/// PlanToolpath returns for bad options, poses or moves, the cleaned waypoint count and the
+/// feed profile (its ramps depend on the whole path's fastest move and length). PlanUntil(t)
+/// then appends waypoints and moves, walks the anchors that have their lookahead and blends
+/// the corners whose moves are walked, a step (1,024 waypoints) at a time, until samples
+/// before t are final; Release(t) drops what no sample at t or later needs. Each waypoint,
+/// anchor, blend and note is computed from exactly what PlanToolpath computes it from, so
+/// the stretch kept is the whole plan's, bit for bit (the notes come step by step). Memory:
+/// the steps kept, not the path. The toolpath must outlive the planner.
+class IncrementalPlanner {
+ public:
+  /// Pass 1; `positions` (may be null) receives the cleaned waypoints' tip positions (base
+  /// frame). Errors as PlanToolpath's.
+  static absl::StatusOr<std::unique_ptr<IncrementalPlanner>> Create(
+      const PlanContext& context, const Toolpath& toolpath, const MotionOptions& options,
+      const Interrupt* interrupt = nullptr, std::vector<Vector3>* positions = nullptr);
+  ~IncrementalPlanner();
+  IncrementalPlanner(const IncrementalPlanner&) = delete;
+  IncrementalPlanner& operator=(const IncrementalPlanner&) = delete;
+
+  /// The stretch kept: waypoints, moves and blends from the first a sample at the last
+  /// Release time needs to a step ahead of covered(); the feed profile and counts of the
+  /// whole path; every note so far.
+  const MotionPlan& plan() const;
+  /// Plans until covered() > t or the path is planned to its end. Errors as PlanToolpath's
+  /// (DeadlineExceededError / CancelledError once the interrupt fires).
+  absl::Status PlanUntil(double t);
+  /// Samples (and sweeps between samples) at times before this are final [s]; +∞ once the
+  /// whole path is planned.
+  double covered() const;
+  /// Drops what no sample at t or later needs (never what planning still needs).
+  void Release(double t);
+  /// Blends made so far: plan().blends holds those from plan().first_blend.
+  int blends_made() const;
+
+ private:
+  IncrementalPlanner();
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 /// q̇ = J⁻¹V and q̈ = J⁻¹(A − J̇q̇) at state->q for the TCP twist V and its derivative A
 /// (base frame); optionally the TCP pose by FK. Returns false when J is numerically

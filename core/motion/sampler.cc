@@ -7,28 +7,40 @@
 
 namespace cellpath::core {
 
+size_t SampleCount(double duration, double period) {
+  // Samples at i·period for i·period < T (minus a hair), then T itself.
+  const double n = std::ceil(duration / period - 1e-9);
+  return static_cast<size_t>(std::max(0.0, n)) + 1;
+}
+
 TrajectorySampler::TrajectorySampler(const MotionPlan& plan, double period)
     : plan_(plan), period_(period) {
-  const double T = plan.duration();
-  // Samples at i·period for i·period < T (minus a hair), then T itself.
-  const double n = std::ceil(T / period - 1e-9);
-  count_ = static_cast<size_t>(std::max(0.0, n)) + 1;
+  count_ = SampleCount(plan.duration(), period);
   previous_.q =
       plan.waypoints.front().reachable ? plan.waypoints.front().anchor.q : plan.context.q_home;
   previous_configuration_ = plan.waypoints.front().anchor.configuration;
 }
 
+double TrajectorySampler::next_time() const {
+  return index_ + 1 >= count_ ? plan_.duration() : static_cast<double>(index_) * period_;
+}
+
 bool TrajectorySampler::Next(JointSample* s) {
   if (index_ >= count_) return false;
-  const double t = index_ + 1 == count_ ? plan_.duration() : index_ * period_;
+  const double t = next_time();
   ++index_;
-  const std::vector<CornerBlend>& blends = plan_.blends;
-  while (blend_ < static_cast<int>(blends.size()) && t > blends[blend_].t_end()) ++blend_;
-  if (blend_ < static_cast<int>(blends.size()) && t >= blends[blend_].t_start()) {
+  // Blends are kept from plan_.first_blend on (an incremental plan releases older ones).
+  const int end = plan_.first_blend + static_cast<int>(plan_.blends.size());
+  blend_ = std::max(blend_, plan_.first_blend);
+  while (blend_ < end && t > plan_.blend(blend_).t_end()) ++blend_;
+  if (blend_ < end && t >= plan_.blend(blend_).t_start()) {
     SampleBlend(t, blend_, s);
   } else {
     SampleLinear(t, s);
   }
+  const PlanWaypoint& target = plan_.waypoint(s->move + 1);
+  s->source_index = target.source_index;
+  s->source_line = target.source_line;
   if (!(s->configuration == previous_configuration_)) s->flags |= kSampleConfigurationChange;
   previous_unreachable_ = (s->flags & kSampleUnreachable) != 0;
   previous_ = s->joints;
@@ -42,10 +54,11 @@ void TrajectorySampler::SampleLinear(double t, JointSample* s) {
   Isometry3 X_BT = Isometry3::Identity();
   X_BT.linear() = path.R;
   X_BT.translation() = path.p;
-  if (previous_unreachable_ && plan_.waypoints[path.move].reachable) {
+  const PlanWaypoint& start = plan_.waypoint(path.move);
+  if (previous_unreachable_ && start.reachable) {
     // Back on a reachable stretch: follow the planner's branch from the move's start.
-    previous_ = JointState{plan_.waypoints[path.move].anchor.q, Joints::Zero(), Joints::Zero()};
-    previous_configuration_ = plan_.waypoints[path.move].anchor.configuration;
+    previous_ = JointState{start.anchor.q, Joints::Zero(), Joints::Zero()};
+    previous_configuration_ = start.anchor.configuration;
   }
   const Joints seed = previous_.q + previous_.v * period_;
   s->t = t;
@@ -68,13 +81,13 @@ void TrajectorySampler::SampleLinear(double t, JointSample* s) {
   if (singular) s->flags |= kSampleSingular;
   s->p = X.translation();
   s->orientation = Quaternion(X.linear());
-  const LinearMove& m = plan_.moves[path.move];
+  const LinearMove& m = plan_.move(path.move);
   s->deviation = DistanceToSegment(s->p, m.p1, m.p2);
   s->feed = path.V.head<3>().norm();
 }
 
 void TrajectorySampler::SampleBlend(double t, int b, JointSample* s) {
-  const CornerBlend& blend = plan_.blends[b];
+  const CornerBlend& blend = plan_.blend(b);
   s->t = t;
   s->flags = kSampleInBlend;
   s->blend = b;
@@ -89,8 +102,8 @@ void TrajectorySampler::SampleBlend(double t, int b, JointSample* s) {
   s->orientation = Quaternion(X.linear());
   s->feed = (J.topRows<3>() * s->joints.v).norm();
   s->configuration = plan_.context.ik->ConfigurationOf(s->joints.q);
-  const LinearMove& before = plan_.moves[blend.waypoint - 1];
-  const LinearMove& after = plan_.moves[blend.waypoint];
+  const LinearMove& before = plan_.move(blend.waypoint - 1);
+  const LinearMove& after = plan_.move(blend.waypoint);
   s->deviation = std::min(DistanceToSegment(s->p, before.p1, before.p2),
                           DistanceToSegment(s->p, after.p1, after.p2));
 }
@@ -100,7 +113,7 @@ absl::Status CheckSampling(const MotionPlan& plan, double period, size_t max_sam
   if (!(period > 0.0) || !std::isfinite(period)) {
     return absl::InvalidArgumentError(absl::StrFormat("period must be > 0, got %g s", period));
   }
-  *count = TrajectorySampler(plan, period).size();
+  *count = SampleCount(plan.duration(), period);
   if (*count > max_samples) {
     return absl::ResourceExhaustedError(
         absl::StrFormat("the trajectory has %zu samples at period %g s, more than the %zu allowed",

@@ -36,15 +36,22 @@ struct JointSample {
   /// Deviation of the FK tip from the commanded polyline [m]: from the current move's
   /// segment on linear sections, from the nearer of the corner's two segments in a blend.
   double deviation = 0;
-  int move = 0;    ///< index into MotionPlan::moves
-  int blend = -1;  ///< index into MotionPlan::blends, −1 outside blends
+  int move = 0;    ///< the move's index in the whole path (MotionPlan::move)
+  int blend = -1;  ///< the blend's index in the whole path (MotionPlan::blend), −1 outside
+  int source_index = 0;  ///< the move's target waypoint in the input toolpath
+  int source_line = 0;   ///< its line in the toolpath file, 0 when unknown
   Configuration configuration;
   uint32_t flags = 0;
 };
 
+/// Samples of a trajectory of `duration` [s] at `period` [s]: t = 0, period, … and the end.
+size_t SampleCount(double duration, double period);
+
 class TrajectorySampler {
  public:
-  /// @param period [s], > 0 (validated by SampleTrajectory).
+  /// @param period [s], > 0 (validated by SampleTrajectory). `plan` may be an
+  /// IncrementalPlanner's, made before it released anything; each sample must then be
+  /// covered (IncrementalPlanner::PlanUntil(next_time())) before Next.
   TrajectorySampler(const MotionPlan& plan, double period);
 
   /// Number of samples: t = 0, period, …, and the end time exactly.
@@ -52,6 +59,10 @@ class TrajectorySampler {
 
   /// The next sample; false after the last.
   bool Next(JointSample* sample);
+  /// The time of the sample Next makes [s] (the end time after the last).
+  double next_time() const;
+  /// True once every sample was taken.
+  bool done() const { return index_ >= count_; }
 
  private:
   void SampleLinear(double t, JointSample* s);

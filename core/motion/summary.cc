@@ -8,16 +8,23 @@ namespace cellpath::core {
 SummaryBuilder::SummaryBuilder(const MotionPlan& plan) {
   TrajectorySummary& summary = summary_;
   summary.cycle_time = plan.duration();
-  for (const CornerBlend& b : plan.blends) {
-    const PlanWaypoint& w = plan.waypoints[b.waypoint];
-    summary.corners.push_back({w.source_index, w.source_line, b.duration, b.duration_eq17,
-                               b.estimate, b.deviation, b.angular_deviation, b.tolerance,
-                               b.angular_tolerance, b.within_tolerance});
-  }
   const auto& joints = plan.context.robot->joints();
   for (int j = 0; j < kDof; ++j) {
     summary.velocity_limit[j] = joints[j].limits.velocity;
     summary.acceleration_limit[j] = joints[j].limits.acceleration;
+  }
+  AddBlends(plan);
+}
+
+void SummaryBuilder::AddBlends(const MotionPlan& plan) {
+  std::vector<CornerSummary>& corners = summary_.corners;
+  const int end = plan.first_blend + static_cast<int>(plan.blends.size());
+  for (int b = static_cast<int>(corners.size()); b < end; ++b) {
+    const CornerBlend& blend = plan.blend(b);
+    const PlanWaypoint& w = plan.waypoint(blend.waypoint);
+    corners.push_back({w.source_index, w.source_line, blend.duration, blend.duration_eq17,
+                       blend.estimate, blend.deviation, blend.angular_deviation, blend.tolerance,
+                       blend.angular_tolerance, blend.within_tolerance});
   }
 }
 

@@ -39,7 +39,11 @@ TrajectorySummary Summarize(const MotionPlan& plan, const std::vector<JointSampl
 /// keeping it): Add every sample once, in any grouping, then summary().
 class SummaryBuilder {
  public:
+  /// With the corners of plan's blends (all of a whole plan's).
   explicit SummaryBuilder(const MotionPlan& plan);
+  /// Adds the corners of the blends made since (an IncrementalPlanner's plan, after each
+  /// PlanUntil; before the samples of those blends are added).
+  void AddBlends(const MotionPlan& plan);
   void Add(const JointSample& sample);
   const TrajectorySummary& summary() const { return summary_; }
 

@@ -146,7 +146,13 @@ class EventBuilder {
     o.body_a = body_a;
     o.body_b = body_b;
     o.first_sample = o.last_sample = index;
-    o.first_move = s.move;
+    // The move and line are those where the violation starts (the plan may not keep them
+    // until it closes).
+    if (plan_ != nullptr) {
+      const PlanWaypoint& w = plan_->waypoint(plan_->move(s.move).waypoint);
+      o.event.move = w.source_index;
+      o.event.source_line = w.source_line;
+    }
     open_[key] = o;
   }
 
@@ -196,22 +202,15 @@ class EventBuilder {
     Event event;
     int body_a = -1, body_b = -1;
     size_t first_sample = 0, last_sample = 0;
-    int first_move = 0;  // MotionPlan::moves index of the first sample (with a plan)
   };
 
   std::map<Key, Open>::iterator Close(std::map<Key, Open>::iterator it) {
     Open& o = it->second;
-    // The move and line are those where the violation starts.
-    if (plan_ != nullptr) {
-      const PlanWaypoint& w = plan_->waypoints[plan_->moves[o.first_move].waypoint];
-      o.event.move = w.source_index;
-      o.event.source_line = w.source_line;
-    } else if (origins_ != nullptr && !origins_->empty()) {
-      o.event.move = (*origins_)[o.first_sample].move;
-      o.event.source_line = (*origins_)[o.first_sample].source_line;
-    } else {
-      o.event.move = -1;
-      o.event.source_line = 0;
+    // The move and line are those where the violation starts (with a plan, set then).
+    if (plan_ == nullptr) {
+      const bool known = origins_ != nullptr && !origins_->empty();
+      o.event.move = known ? (*origins_)[o.first_sample].move : -1;
+      o.event.source_line = known ? (*origins_)[o.first_sample].source_line : 0;
     }
     if (bodies_ != nullptr && o.body_a >= 0) {
       o.event.body_a = (*bodies_)[o.body_a].name;
@@ -292,7 +291,7 @@ Joints StateAtTime(const void* context, double t) {
                              [](double value, const JointSample& s) { return value < s.t; });
   const JointSample& near = it == samples.begin() ? samples.front() : *(it - 1);
   Joints q;
-  if (!PlannedJointsAt(*c->plan, t, near.joints.q, &q)) q = near.joints.q;
+  if (!PlannedJointsAt(*c->plan, t, near.joints.q, &q, near.move)) q = near.joints.q;
   return q;
 }
 
@@ -300,7 +299,8 @@ Joints StateAtTime(const void* context, double t) {
 
 const char* EventKindName(EventKind kind) { return kEventKindNames[static_cast<int>(kind)]; }
 
-bool PlannedJointsAt(const MotionPlan& plan, double t, const Joints& q_near, Joints* q) {
+bool PlannedJointsAt(const MotionPlan& plan, double t, const Joints& q_near, Joints* q,
+                     int move_hint) {
   // Blends are sorted and disjoint: the last one starting at or before t is the only
   // candidate.
   auto after =
@@ -313,8 +313,7 @@ bool PlannedJointsAt(const MotionPlan& plan, double t, const Joints& q_near, Joi
     return true;
   }
   PathState path;
-  int hint = 0;
-  plan.EvaluatePath(t, &hint, &path);
+  plan.EvaluatePath(t, &move_hint, &path);
   Isometry3 X_BT = Isometry3::Identity();
   X_BT.linear() = path.R;
   X_BT.translation() = path.p;
@@ -364,19 +363,29 @@ struct TrajectoryValidator::Impl {
       checker = std::make_unique<CollisionChecker>(*world);
       states.reserve(kValidationBlock + 1);
     }
-    if (plan != nullptr) {
-      for (const CornerBlend& b : plan->blends) {
-        summary.max_deviation = std::max(summary.max_deviation, b.deviation);
-        summary.max_angular_deviation =
-            std::max(summary.max_angular_deviation, b.angular_deviation);
-      }
-      for (const PlanNote& note : plan->notes) {
-        if (note.kind == PlanNoteKind::kDroppedPose) continue;
-        notes.push_back(NoteEvent(note, *plan));
-      }
-      std::stable_sort(notes.begin(), notes.end(),
-                       [](const NoteEvent& a, const NoteEvent& b) { return a.move < b.move; });
+    if (plan != nullptr) AddPlanned(plan->notes);
+  }
+
+  // The blends made since the last call (their deviations) and `new_notes`, merged by move
+  // into the notes not closed yet.
+  void AddPlanned(std::span<const PlanNote> new_notes) {
+    const int end = plan->first_blend + static_cast<int>(plan->blends.size());
+    for (int b = std::max(blends_seen, plan->first_blend); b < end; ++b) {
+      summary.max_deviation = std::max(summary.max_deviation, plan->blend(b).deviation);
+      summary.max_angular_deviation =
+          std::max(summary.max_angular_deviation, plan->blend(b).angular_deviation);
     }
+    blends_seen = std::max(blends_seen, end);
+    const auto by_move = [](const NoteEvent& a, const NoteEvent& b) { return a.move < b.move; };
+    const size_t old = notes.size();
+    for (const PlanNote& note : new_notes) {
+      if (note.kind == PlanNoteKind::kDroppedPose) continue;
+      notes.push_back(NoteEvent(note, *plan));
+    }
+    const auto first_new = notes.begin() + static_cast<std::ptrdiff_t>(old);
+    std::stable_sort(first_new, notes.end(), by_move);
+    std::inplace_merge(notes.begin() + static_cast<std::ptrdiff_t>(first_open_note), first_new,
+                       notes.end(), by_move);
   }
 
   // A planner's note as an event, its time span the samples of its move (the unreachable
@@ -412,7 +421,7 @@ struct TrajectoryValidator::Impl {
         case PlanNoteKind::kDroppedPose:
           break;
       }
-      if (move >= 0) event.t_start = event.t_end = plan.waypoints[move].time;
+      if (move >= 0) event.t_start = event.t_end = plan.waypoint(move).time;
     }
     Event event;
     int move = -1;
@@ -450,6 +459,7 @@ struct TrajectoryValidator::Impl {
   // The planner's notes, by move; [0, first_open_note) are closed (events added).
   std::vector<NoteEvent> notes;
   size_t first_open_note = 0;
+  int blends_seen = 0;  // the plan's blends [0, blends_seen) are in the summary
   bool monotone = true;  // the samples' moves never decreased so far
   int last_move = std::numeric_limits<int>::min();
 };
@@ -493,7 +503,7 @@ void TrajectoryValidator::Impl::Sample(size_t i, JointSample& s, const JointSamp
     if (plan == nullptr) {
       if (after != nullptr) jerk = std::abs(after->joints.a[j] - s.joints.a[j]) / (after->t - s.t);
     } else if (s.blend >= 0) {
-      const CornerBlend& b = plan->blends[s.blend];
+      const CornerBlend& b = plan->blend(s.blend);
       Joints qq, vv, aa, jj;
       b.profile.Evaluate(s.t - b.t_start(), &qq, &vv, &aa, &jj);
       jerk = std::abs(jj[j]);
@@ -695,6 +705,10 @@ absl::Status TrajectoryValidator::Validate(std::span<JointSample> block, JointSa
   m.next_index += block.size();
   m.events.CloseBefore(m.next_index);
   return absl::OkStatus();
+}
+
+void TrajectoryValidator::AddPlanned(std::span<const PlanNote> notes) {
+  if (impl_->plan != nullptr) impl_->AddPlanned(notes);
 }
 
 void TrajectoryValidator::TakeEvents(std::vector<Event>* events) {

@@ -128,6 +128,11 @@ class TrajectoryValidator {
   /// samples and during the sweep) fires.
   absl::Status Validate(std::span<JointSample> block, JointSample* next);
 
+  /// With an IncrementalPlanner's plan: after each PlanUntil, the notes it added (and,
+  /// read from the plan, the blends it made), before their samples are validated. The
+  /// constructor takes those of the plan as it is then.
+  void AddPlanned(std::span<const PlanNote> notes);
+
   /// Appends the events complete so far that no later block can precede, in order.
   void TakeEvents(std::vector<Event>* events);
 
@@ -181,6 +186,8 @@ absl::StatusOr<ValidationReport> ValidateJointTrajectory(const PlanContext& cont
 
 /// The planned joint positions at time t, exactly (blend profile or path IK), following the
 /// branch of `q_near` (a joint state close in time). False when t is in an unreachable stretch.
-bool PlannedJointsAt(const MotionPlan& plan, double t, const Joints& q_near, Joints* q);
+/// `move_hint`: a move near t (the search for t's move starts there).
+bool PlannedJointsAt(const MotionPlan& plan, double t, const Joints& q_near, Joints* q,
+                     int move_hint = 0);
 
 }  // namespace cellpath::core

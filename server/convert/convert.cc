@@ -639,16 +639,6 @@ void ToProto(const core::PlanNote& note, v1::PlanNote* out) {
   out->set_message(note.message);
 }
 
-std::vector<MoveSource> MoveSources(const core::MotionPlan& plan) {
-  std::vector<MoveSource> sources;
-  sources.reserve(plan.moves.size());
-  for (const core::LinearMove& move : plan.moves) {
-    const core::PlanWaypoint& target = plan.waypoints[static_cast<size_t>(move.waypoint)];
-    sources.push_back({target.source_index, target.source_line});
-  }
-  return sources;
-}
-
 namespace {
 
 // `field` resized to n × `per_sample` elements; their storage.
@@ -660,8 +650,7 @@ T* Column(google::protobuf::RepeatedField<T>* field, size_t n, int per_sample) {
 
 }  // namespace
 
-void ToProto(std::span<const MoveSource> moves, size_t first,
-             std::span<const core::JointSample> samples, v1::SampleChunk* out) {
+void ToProto(size_t first, std::span<const core::JointSample> samples, v1::SampleChunk* out) {
   const size_t n = samples.size();
   out->set_first_sample_index(static_cast<int64_t>(first));
   out->set_sample_count(static_cast<int32_t>(n));
@@ -698,9 +687,8 @@ void ToProto(std::span<const MoveSource> moves, size_t first,
     o[4 * i + 3] = s.orientation.z();
     feed[i] = s.feed * kMmPerM;
     deviation[i] = s.deviation * kMmPerM;
-    const MoveSource& source = moves[static_cast<size_t>(s.move)];
-    move[i] = source.index;
-    line[i] = source.line;
+    move[i] = s.source_index;
+    line[i] = s.source_line;
     corner[i] = s.blend;
     configuration[3 * i + 0] = s.configuration.shoulder;
     configuration[3 * i + 1] = s.configuration.elbow;
@@ -837,28 +825,22 @@ void ToProto(const core::PreparedCell& prepared, const std::string& cell_id, v1:
 }
 
 void ToProto(const core::PreparedCell& cell, const std::string& cell_id,
-             const core::Toolpath& toolpath, const core::MotionPlan& plan, size_t sample_count,
+             const core::Toolpath& toolpath, const core::PlanOutline& outline,
              const core::PlanJobSummary& summary, v1::PlanHeader* out) {
   out->set_cell_id(cell_id);
   out->set_toolpath_name(toolpath.source);
   ToProto(cell, out->mutable_joints());
-  out->set_waypoint_count(static_cast<int32_t>(toolpath.waypoints.size()));
-  out->set_move_count(static_cast<int32_t>(plan.moves.size()));
-  out->set_corner_count(static_cast<int32_t>(plan.blends.size()));
-  out->set_sample_count(static_cast<int64_t>(sample_count));
+  out->set_waypoint_count(outline.input_waypoints);
+  out->set_move_count(outline.moves);
+  out->set_sample_count(static_cast<int64_t>(outline.samples));
   out->set_period_s(summary.options.period);
-  out->set_duration_s(plan.duration());
+  out->set_duration_s(outline.duration);
   out->set_toolpath_frame(summary.frame == "workpiece" ? v1::TOOLPATH_FRAME_WORKPIECE
                                                        : v1::TOOLPATH_FRAME_BASE);
-  out->mutable_waypoint_positions()->Reserve(static_cast<int>(plan.waypoints.size()));
-  for (const core::PlanWaypoint& w : plan.waypoints) ToProto(w.p, out->add_waypoint_positions());
-  if (!cell.ik().analytic()) {
-    v1::PlanNote* note = out->add_notes();
-    note->set_kind(v1::PLAN_NOTE_KIND_INFO);
-    note->set_waypoint(-1);
-    note->set_message(absl::StrCat("numeric IK: ", cell.ik().numeric_reason()));
+  out->mutable_waypoint_positions()->Reserve(static_cast<int>(outline.waypoint_positions.size()));
+  for (const core::Vector3& p : outline.waypoint_positions) {
+    ToProto(p, out->add_waypoint_positions());
   }
-  for (const core::PlanNote& note : plan.notes) ToProto(note, out->add_notes());
   out->set_feed_mm_per_s(summary.options.feed * kMmPerM);
   if (summary.options.feed_override) {
     out->set_feed_override_mm_per_s(*summary.options.feed_override * kMmPerM);
@@ -884,6 +866,13 @@ void ToProto(const core::PreparedCell& cell, const core::PlanJobSummary& summary
   }
   out->set_plan_count(summary.plans);
   out->set_event_count(event_count);
+  if (!cell.ik().analytic()) {
+    v1::PlanNote* note = out->add_notes();
+    note->set_kind(v1::PLAN_NOTE_KIND_INFO);
+    note->set_waypoint(-1);
+    note->set_message(absl::StrCat("numeric IK: ", cell.ik().numeric_reason()));
+  }
+  for (const core::PlanNote& note : summary.notes) ToProto(note, out->add_notes());
 }
 
 void ToProto(const core::TcpSolution& solution, v1::IkSolution* out) {

@@ -95,25 +95,16 @@ void ToProto(const core::ValidationSummary& summary, const core::PreparedCell& c
 void ToProto(const core::TrajectorySummary& summary, const core::RobotModel& robot,
              v1::TrajectorySummary* out);
 void ToProto(const core::PlanNote& note, v1::PlanNote* out);
-/// Where a plan's move comes from: its target waypoint's index and line in the input toolpath.
-struct MoveSource {
-  int32_t index = 0;
-  int32_t line = 0;
-};
-/// The source of each of plan.moves, so that samples convert without the plan.
-std::vector<MoveSource> MoveSources(const core::MotionPlan& plan);
 /// Planned samples [first, first + samples.size()) as one chunk (its fields replaced; their
-/// capacity is kept, so a reused chunk allocates nothing); `moves` from MoveSources of their
-/// plan.
-void ToProto(std::span<const MoveSource> moves, size_t first,
-             std::span<const core::JointSample> samples, v1::SampleChunk* out);
+/// capacity is kept, so a reused chunk allocates nothing).
+void ToProto(size_t first, std::span<const core::JointSample> samples, v1::SampleChunk* out);
 /// The robot's chain joints with their limits and the cell's margins.
 void ToProto(const core::PreparedCell& cell, google::protobuf::RepeatedPtrField<v1::Joint>* out);
 /// The whole cell (GetCell).
 void ToProto(const core::PreparedCell& cell, const std::string& cell_id, v1::Cell* out);
 /// The header of a PlanToolpath stream.
 void ToProto(const core::PreparedCell& cell, const std::string& cell_id,
-             const core::Toolpath& toolpath, const core::MotionPlan& plan, size_t sample_count,
+             const core::Toolpath& toolpath, const core::PlanOutline& outline,
              const core::PlanJobSummary& summary, v1::PlanHeader* out);
 /// The last message of a PlanToolpath stream.
 void ToProto(const core::PreparedCell& cell, const core::PlanJobSummary& summary, int event_count,

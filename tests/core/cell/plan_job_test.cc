@@ -58,14 +58,13 @@ Toolpath LongToolpath(int moves) {
 // Records what the job delivers.
 class RecordingSink : public PlanJobSink {
  public:
-  absl::Status OnPlanned(const MotionPlan& plan, size_t sample_count,
-                         const PlanJobSummary&) override {
-    planned_count = sample_count;
-    moves = plan.moves.size();
+  absl::Status OnPlanned(const PlanOutline& outline, const PlanJobSummary&) override {
+    planned_count = outline.samples;
+    moves = static_cast<size_t>(outline.moves);
+    positions = outline.waypoint_positions.size();
     return absl::OkStatus();
   }
-  absl::Status OnSamples(const MotionPlan&, size_t first,
-                         std::span<const JointSample> chunk) override {
+  absl::Status OnSamples(size_t first, std::span<const JointSample> chunk) override {
     EXPECT_EQ(first, samples.size());
     max_chunk = std::max(max_chunk, chunk.size());
     samples.insert(samples.end(), chunk.begin(), chunk.end());
@@ -88,7 +87,7 @@ class RecordingSink : public PlanJobSink {
     return absl::OkStatus();
   }
 
-  size_t planned_count = 0, moves = 0, max_chunk = 0;
+  size_t planned_count = 0, moves = 0, positions = 0, max_chunk = 0;
   int chunks = 0, fail_after_chunks = 0;
   std::vector<JointSample> samples;
   std::vector<Event> events;
@@ -130,6 +129,95 @@ TEST(PlanJobTest, Table3EqualsPlanSampleValidate) {
   EXPECT_EQ(sink.summary.trajectory.corners.size(), 6u);
   EXPECT_EQ(sink.summary.frame, "base");
   EXPECT_EQ(sink.summary.options.feed, 0.08);
+}
+
+// A long program plans as it streams (IncrementalPlanner, several planning steps and
+// validation blocks): every sample, event and summary figure equals the whole pipeline's
+// (PlanToolpath, SampleTrajectory, ValidateTrajectory, Summarize), and so do the notes. The
+// program has unreachable stretches (restarts, notes in several steps), repeated poses and
+// a dip of the tool into the blank (collision events).
+TEST(PlanJobTest, ALongProgramPlannedAsItStreamsEqualsTheWholePipeline) {
+  Toolpath toolpath = LongToolpath(4000);
+  for (int i = 0; i < static_cast<int>(toolpath.waypoints.size()); ++i) {
+    Waypoint& w = toolpath.waypoints[static_cast<size_t>(i)];
+    if (i % 1300 >= 600 && i % 1300 < 603) w.p = Vector3(3.0, 0, 0.7);  // out of reach
+    if (i >= 2500 && i < 2540) w.p.z() -= 0.1;  // the holder into the blank
+    if (i % 911 == 3) toolpath.waypoints[static_cast<size_t>(i) + 1].p = w.p;  // nearly repeated
+  }
+  PlanJobOptions options;
+  options.chunk_samples = 700;
+  RecordingSink sink;
+  ASSERT_TRUE(RunPlanJob(Paper(), toolpath, options, Interrupt(), &sink).ok());
+
+  const MotionOptions& motion = sink.summary.options;
+  absl::StatusOr<MotionPlan> plan = PlanToolpath(Paper().context(), toolpath, motion);
+  ASSERT_TRUE(plan.ok()) << plan.status();
+  ASSERT_GT(plan->waypoint_count, 3 * 1024);
+  std::vector<JointSample> samples = *SampleTrajectory(*plan, motion.period);
+  absl::StatusOr<ValidationReport> report =
+      ValidateTrajectory(*plan, &samples, &Paper().world(), Paper().validation_options());
+  ASSERT_TRUE(report.ok()) << report.status();
+  const TrajectorySummary trajectory = Summarize(*plan, samples);
+
+  EXPECT_EQ(sink.moves, static_cast<size_t>(plan->move_count()));
+  EXPECT_EQ(sink.positions, plan->waypoints.size());
+  ASSERT_EQ(sink.samples.size(), samples.size());
+  for (size_t i = 0; i < samples.size(); ++i) {
+    const JointSample &a = sink.samples[i], &b = samples[i];
+    ASSERT_EQ(a.t, b.t) << i;
+    ASSERT_EQ(a.joints.q, b.joints.q) << i;
+    ASSERT_EQ(a.joints.v, b.joints.v) << i;
+    ASSERT_EQ(a.joints.a, b.joints.a) << i;
+    ASSERT_EQ(a.p, b.p) << i;
+    ASSERT_EQ(a.deviation, b.deviation) << i;
+    ASSERT_EQ(a.move, b.move) << i;
+    ASSERT_EQ(a.blend, b.blend) << i;
+    ASSERT_EQ(a.source_index, b.source_index) << i;
+    ASSERT_EQ(a.source_line, b.source_line) << i;
+    ASSERT_EQ(a.flags, b.flags) << i;
+  }
+  int collisions = 0, unreachable = 0;
+  ASSERT_EQ(sink.events.size(), report->events.size());
+  for (size_t k = 0; k < sink.events.size(); ++k) {
+    const Event &a = sink.events[k], &b = report->events[k];
+    EXPECT_EQ(a.kind, b.kind);
+    EXPECT_EQ(a.t_start, b.t_start);
+    EXPECT_EQ(a.t_end, b.t_end);
+    EXPECT_EQ(a.value, b.value);
+    EXPECT_EQ(a.move, b.move);
+    EXPECT_EQ(a.source_line, b.source_line);
+    EXPECT_EQ(a.message, b.message);
+    collisions += a.kind == EventKind::kCollision;
+    unreachable += a.kind == EventKind::kUnreachable;
+  }
+  EXPECT_GT(collisions, 0);
+  EXPECT_GE(unreachable, 3);
+  const ValidationSummary& v = sink.summary.validation;
+  EXPECT_EQ(v.errors, report->summary.errors);
+  EXPECT_EQ(v.warnings, report->summary.warnings);
+  EXPECT_EQ(v.counts, report->summary.counts);
+  EXPECT_EQ(v.max_deviation, report->summary.max_deviation);
+  EXPECT_EQ(v.min_clearance, report->summary.min_clearance);
+  EXPECT_EQ(v.jerk_ratio, report->summary.jerk_ratio);
+  EXPECT_EQ(v.exact_collision_queries, report->summary.exact_collision_queries);
+  const TrajectorySummary& t = sink.summary.trajectory;
+  EXPECT_EQ(t.cycle_time, trajectory.cycle_time);
+  EXPECT_EQ(t.straight_deviation, trajectory.straight_deviation);
+  EXPECT_EQ(t.peak_acceleration, trajectory.peak_acceleration);
+  EXPECT_EQ(t.unreachable_samples, trajectory.unreachable_samples);
+  ASSERT_EQ(t.corners.size(), trajectory.corners.size());
+  for (size_t c = 0; c < t.corners.size(); ++c) {
+    EXPECT_EQ(t.corners[c].waypoint, trajectory.corners[c].waypoint);
+    EXPECT_EQ(t.corners[c].duration, trajectory.corners[c].duration);
+    EXPECT_EQ(t.corners[c].deviation, trajectory.corners[c].deviation);
+  }
+  std::vector<PlanNote> notes = plan->notes;
+  std::stable_sort(notes.begin(), notes.end(),
+                   [](const PlanNote& a, const PlanNote& b) { return a.waypoint < b.waypoint; });
+  ASSERT_EQ(sink.summary.notes.size(), notes.size());
+  for (size_t n = 0; n < notes.size(); ++n) {
+    EXPECT_EQ(sink.summary.notes[n].message, notes[n].message);
+  }
 }
 
 TEST(PlanJobTest, RequestOptionsOverrideTheFileAndTheCell) {

@@ -1,5 +1,6 @@
 #include "core/motion/planner.h"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -440,6 +441,156 @@ TEST(PlannerTest, PlanDoesNotDependOnThePlanningThreads) {
   options.planning_threads = 0;
   EXPECT_EQ(PlanToolpath(PaperCell().context, toolpath, options).status().code(),
             absl::StatusCode::kInvalidArgument);
+}
+
+// A dense zig-zag of `count` waypoints over the paper blank (0.5 mm to 2 mm moves, the axis
+// tilting), with repeated poses and an unreachable stretch every 1,500 waypoints: several
+// planning steps, notes of every kind the walk makes, restarts after unreachable stretches.
+Toolpath LongZigZag(int count) {
+  Toolpath toolpath;
+  toolpath.source = "long_zigzag.csv";
+  for (int i = 0; i < count; ++i) {
+    const double x = 560 + 2.0 * (i % 20), y = 10 + 0.5 * ((i / 20) % 60);
+    if (i % 1500 >= 700 && i % 1500 < 703) {
+      toolpath.waypoints.push_back(PaperWaypoint(3000, 0, 700, 0, 0, 0, i + 1));
+    } else {
+      toolpath.waypoints.push_back(
+          PaperWaypoint(x, y, 704 + (i % 3), 5, -30 + (i % 7), 10, i + 1));
+    }
+    if (i % 997 == 5) toolpath.waypoints.push_back(toolpath.waypoints.back());  // repeated
+  }
+  return toolpath;
+}
+
+void ExpectSameWaypoint(const PlanWaypoint& a, const PlanWaypoint& b) {
+  EXPECT_EQ(a.p, b.p);
+  EXPECT_EQ(a.R, b.R);
+  EXPECT_EQ(a.source_index, b.source_index);
+  EXPECT_EQ(a.tau, b.tau);
+  EXPECT_EQ(a.time, b.time);
+  EXPECT_EQ(a.reachable, b.reachable);
+  if (a.reachable) {
+    EXPECT_EQ(a.anchor.q, b.anchor.q);
+  }
+}
+
+void ExpectSameBlend(const CornerBlend& a, const CornerBlend& b) {
+  EXPECT_EQ(a.waypoint, b.waypoint);
+  EXPECT_EQ(a.t_center, b.t_center);
+  EXPECT_EQ(a.duration, b.duration);
+  EXPECT_EQ(a.deviation, b.deviation);
+  EXPECT_EQ(a.angular_deviation, b.angular_deviation);
+  EXPECT_EQ(a.start.q, b.start.q);
+  EXPECT_EQ(a.end.a, b.end.a);
+}
+
+std::vector<PlanNote> ByWaypoint(std::vector<PlanNote> notes) {
+  std::stable_sort(notes.begin(), notes.end(),
+                   [](const PlanNote& a, const PlanNote& b) { return a.waypoint < b.waypoint; });
+  return notes;
+}
+
+// The incremental planner keeps a bounded stretch of the whole plan, bit for bit, as it
+// plans ahead of a moving time and releases behind it; the notes are the whole plan's.
+TEST(IncrementalPlannerTest, KeepsABoundedStretchOfTheWholePlanBitForBit) {
+  const Toolpath toolpath = LongZigZag(5000);
+  const MotionOptions options = PaperCell().cell->motion;
+  absl::StatusOr<MotionPlan> whole = PlanToolpath(PaperCell().context, toolpath, options);
+  ASSERT_TRUE(whole.ok()) << whole.status();
+  absl::StatusOr<std::unique_ptr<IncrementalPlanner>> made =
+      IncrementalPlanner::Create(PaperCell().context, toolpath, options);
+  ASSERT_TRUE(made.ok()) << made.status();
+  IncrementalPlanner& planner = **made;
+  const MotionPlan& kept = planner.plan();
+  EXPECT_EQ(kept.waypoint_count, whole->waypoint_count);
+  EXPECT_EQ(kept.duration(), whole->duration());
+  EXPECT_TRUE(kept.waypoints.empty());  // pass 1 keeps nothing per waypoint
+
+  size_t most_kept = 0;
+  int checked_waypoints = 0, checked_blends = 0;
+  const double step = whole->duration() / 97;
+  for (double t = 0; t <= whole->duration() + step; t += step) {
+    planner.Release(t);
+    ASSERT_TRUE(planner.PlanUntil(t).ok());
+    EXPECT_GT(planner.covered(), t);
+    ASSERT_FALSE(kept.waypoints.empty());
+    if (kept.first_waypoint > 0) {
+      EXPECT_LE(kept.waypoint(kept.first_waypoint).time, t);
+    }
+    most_kept = std::max(most_kept, kept.waypoints.size());
+    ASSERT_EQ(kept.moves.size() + 1, kept.waypoints.size());
+    // What samples before covered() use is final (waypoints beyond may not be walked yet).
+    for (size_t j = 0; j < kept.waypoints.size() && kept.waypoints[j].time <= planner.covered();
+         ++j) {
+      const int i = kept.first_waypoint + static_cast<int>(j);
+      SCOPED_TRACE(i);
+      ExpectSameWaypoint(kept.waypoints[j], whole->waypoints[static_cast<size_t>(i)]);
+      if (j + 1 < kept.waypoints.size()) {
+        EXPECT_EQ(kept.moves[j].reachable, whole->moves[static_cast<size_t>(i)].reachable);
+        EXPECT_EQ(kept.moves[j].duration, whole->moves[static_cast<size_t>(i)].duration);
+      }
+      ++checked_waypoints;
+    }
+    ASSERT_LE(kept.first_blend + kept.blends.size(), whole->blends.size());
+    for (size_t j = 0; j < kept.blends.size(); ++j) {
+      ExpectSameBlend(kept.blends[j], whole->blends[kept.first_blend + j]);
+      ++checked_blends;
+    }
+    // The blends kept begin with the first one a sample at t can be in.
+    if (kept.first_blend > 0) {
+      EXPECT_LT(whole->blends[static_cast<size_t>(kept.first_blend - 1)].t_end(), t);
+    }
+  }
+  EXPECT_EQ(planner.covered(), std::numeric_limits<double>::infinity());
+  EXPECT_EQ(planner.blends_made(), static_cast<int>(whole->blends.size()));
+  EXPECT_GT(checked_waypoints, whole->waypoint_count);
+  EXPECT_GT(checked_blends, static_cast<int>(whole->blends.size()) / 2);
+  // Bounded: a few planning steps of 1,024 waypoints, not the 5,000 of the path.
+  EXPECT_LE(most_kept, 3u * 1024u);
+  // The notes, in toolpath order, are the whole plan's: dropped poses, unreachable moves
+  // and waypoints, configuration changes.
+  const std::vector<PlanNote> a = ByWaypoint(kept.notes), b = ByWaypoint(whole->notes);
+  ASSERT_EQ(a.size(), b.size());
+  int dropped = 0, unreachable = 0;
+  for (size_t n = 0; n < a.size(); ++n) {
+    EXPECT_EQ(a[n].kind, b[n].kind);
+    EXPECT_EQ(a[n].waypoint, b[n].waypoint);
+    EXPECT_EQ(a[n].move, b[n].move);
+    EXPECT_EQ(a[n].value, b[n].value);
+    EXPECT_EQ(a[n].message, b[n].message);
+    dropped += a[n].kind == PlanNoteKind::kDroppedPose;
+    unreachable += a[n].kind == PlanNoteKind::kUnreachable;
+  }
+  EXPECT_GE(dropped, 5);
+  EXPECT_GE(unreachable, 6);
+
+  // Samples from the incremental plan, planned just ahead of each, are the whole plan's.
+  absl::StatusOr<std::unique_ptr<IncrementalPlanner>> again =
+      IncrementalPlanner::Create(PaperCell().context, toolpath, options);
+  ASSERT_TRUE(again.ok());
+  ASSERT_TRUE((*again)->PlanUntil(0).ok());
+  TrajectorySampler incremental((*again)->plan(), options.period);
+  TrajectorySampler reference(*whole, options.period);
+  JointSample x, y;
+  size_t n = 0;
+  while (!incremental.done()) {
+    if (!(incremental.next_time() < (*again)->covered())) {
+      (*again)->Release(incremental.next_time() - options.period);
+      ASSERT_TRUE((*again)->PlanUntil(incremental.next_time()).ok());
+    }
+    ASSERT_TRUE(incremental.Next(&x));
+    ASSERT_TRUE(reference.Next(&y));
+    ASSERT_EQ(x.t, y.t);
+    ASSERT_EQ(x.joints.q, y.joints.q) << "sample " << n;
+    ASSERT_EQ(x.joints.a, y.joints.a) << "sample " << n;
+    ASSERT_EQ(x.move, y.move);
+    ASSERT_EQ(x.blend, y.blend);
+    ASSERT_EQ(x.source_line, y.source_line);
+    ASSERT_EQ(x.flags, y.flags);
+    ++n;
+  }
+  EXPECT_FALSE(reference.Next(&y));
+  EXPECT_EQ(n, reference.size());
 }
 
 }  // namespace
