@@ -173,7 +173,9 @@ class NullSink final : public core::PlanJobSink {
   absl::Status OnPlanned(const core::PlanOutline&, const core::PlanJobSummary&) override {
     return absl::OkStatus();
   }
-  absl::Status OnSamples(size_t, std::span<const core::JointSample> samples) override {
+  absl::Status OnSamples(size_t, std::span<const core::JointSample> samples,
+                         std::span<const core::Vector3>,
+                         std::span<const core::CornerSummary>) override {
     count += samples.size();
     return absl::OkStatus();
   }
@@ -231,8 +233,10 @@ class SerializingSink final : public core::PlanJobSink {
   absl::Status OnPlanned(const core::PlanOutline&, const core::PlanJobSummary&) override {
     return absl::OkStatus();
   }
-  absl::Status OnSamples(size_t first, std::span<const core::JointSample> samples) override {
-    server::convert::ToProto(first, samples, message_.mutable_sample_chunk());
+  absl::Status OnSamples(size_t first, std::span<const core::JointSample> samples,
+                         std::span<const core::Vector3> positions,
+                         std::span<const core::CornerSummary> corners) override {
+    server::convert::ToProto(first, samples, positions, corners, message_.mutable_sample_chunk());
     message_.SerializeToString(&bytes_);
     count += samples.size();
     size += bytes_.size();

@@ -178,7 +178,7 @@ PlotData MakePlotData(const PlanResult& result, std::vector<PlotSample> samples)
     data.velocity_limits_deg_per_s[j] = h.joints(j).limits().velocity_deg_per_s();
     data.acceleration_limits_deg_per_s2[j] = h.joints(j).limits().acceleration_deg_per_s2();
   }
-  for (const v1::Position& p : h.waypoint_positions()) {
+  for (const v1::Position& p : result.waypoint_positions) {
     data.commanded_points_mm.push_back({p.x_mm(), p.y_mm(), p.z_mm()});
   }
   data.tolerance_mm = h.tolerance_mm();

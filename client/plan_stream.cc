@@ -87,6 +87,7 @@ grpc::Status RunPlanCall(const std::shared_ptr<grpc::Channel>& channel, const Pl
   ProgressBar progress(call.progress);
   v1::PlanToolpathResponse response;
   int64_t received = 0;
+  google::protobuf::RepeatedPtrField<v1::CornerSummary> corners;
   while (reader->Read(&response)) {
     switch (response.content_case()) {
       case v1::PlanToolpathResponse::kHeader:
@@ -103,6 +104,10 @@ grpc::Status RunPlanCall(const std::shared_ptr<grpc::Channel>& channel, const Pl
                                   ": " + error);
         }
         received += response.sample_chunk().sample_count();
+        for (const v1::Position& p : response.sample_chunk().waypoint_positions()) {
+          result->waypoint_positions.push_back(p);
+        }
+        corners.MergeFrom(response.sample_chunk().corners());
         if (call.on_samples) call.on_samples(result->header, response.sample_chunk());
         progress.Update(result->header.toolpath_name(), received, result->header.sample_count());
         break;
@@ -111,6 +116,7 @@ grpc::Status RunPlanCall(const std::shared_ptr<grpc::Channel>& channel, const Pl
         break;
       case v1::PlanToolpathResponse::kSummary:
         result->summary = response.summary();
+        result->summary.mutable_trajectory()->mutable_corners()->MergeFrom(corners);
         result->has_summary = true;
         break;
       case v1::PlanToolpathResponse::CONTENT_NOT_SET:

@@ -49,8 +49,7 @@ std::string Quote(const std::string& s) {
 }  // namespace
 
 std::string PlanReportJson(const PlanResult& result) {
-  v1::PlanHeader header = result.header;
-  header.clear_waypoint_positions();
+  const v1::PlanHeader& header = result.header;
   std::string json = "{\n";
   json += "  \"cell_id\": " + Quote(header.cell_id()) + ",\n";
   json += "  \"toolpath\": " + Quote(header.toolpath_name()) + ",\n";

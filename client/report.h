@@ -9,16 +9,19 @@
 
 namespace cellpath::client {
 
-/// What a plan stream delivered besides the samples.
+/// What a plan stream delivered besides the samples. The corners the chunks brought are put
+/// into summary.trajectory.corners, as a whole summary has them.
 struct PlanResult {
   v1::PlanHeader header;
   std::vector<v1::Event> events;
   v1::PlanSummary summary;
+  /// The commanded polyline (the chunks' waypoint positions, in order).
+  std::vector<v1::Position> waypoint_positions;
   bool has_header = false, has_summary = false;
 };
 
-/// The JSON report: {"cell_id", "toolpath", "verdict": "pass"|"fail", "header" (without the
-/// waypoint positions), "summary", "events"}; two-space indented, one key per line.
+/// The JSON report: {"cell_id", "toolpath", "verdict": "pass"|"fail", "header", "summary"
+/// (with the corners), "events"}; two-space indented, one key per line.
 std::string PlanReportJson(const PlanResult& result);
 
 /// The JSON report of a ValidateTrajectory answer: {"cell_id", "verdict", "response"}.

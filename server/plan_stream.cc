@@ -29,7 +29,9 @@ absl::Status PlanStream::OnPlanned(const core::PlanOutline& outline,
   return Push(std::move(item));
 }
 
-absl::Status PlanStream::OnSamples(size_t first, std::span<const core::JointSample> samples) {
+absl::Status PlanStream::OnSamples(size_t first, std::span<const core::JointSample> samples,
+                                   std::span<const core::Vector3> waypoint_positions,
+                                   std::span<const core::CornerSummary> corners) {
   std::unique_ptr<Item> slot;
   {
     std::unique_lock lock(mutex_);
@@ -46,6 +48,8 @@ absl::Status PlanStream::OnSamples(size_t first, std::span<const core::JointSamp
   }
   slot->first = first;
   slot->samples.assign(samples.begin(), samples.end());  // keeps its capacity between chunks
+  slot->waypoint_positions.assign(waypoint_positions.begin(), waypoint_positions.end());
+  slot->corners.assign(corners.begin(), corners.end());
   return Push(std::move(slot));
 }
 
@@ -93,7 +97,7 @@ void PlanStream::WriteLoop() {
     }
     bool written;
     if (item->is_chunk) {
-      convert::ToProto(item->first, item->samples,
+      convert::ToProto(item->first, item->samples, item->waypoint_positions, item->corners,
                        chunk_message.mutable_sample_chunk());
       // A hint that more follows: gRPC may coalesce chunks instead of flushing after each
       // one; the summary's write flushes.

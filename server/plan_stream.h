@@ -45,7 +45,9 @@ class PlanStream final : public core::PlanJobSink {
 
   absl::Status OnPlanned(const core::PlanOutline& outline,
                          const core::PlanJobSummary& summary) override;
-  absl::Status OnSamples(size_t first, std::span<const core::JointSample> samples) override;
+  absl::Status OnSamples(size_t first, std::span<const core::JointSample> samples,
+                         std::span<const core::Vector3> waypoint_positions,
+                         std::span<const core::CornerSummary> corners) override;
   absl::Status OnEvents(std::span<const core::Event> events) override;
   absl::Status OnSummary(const core::PlanJobSummary& summary) override;
 
@@ -58,6 +60,8 @@ class PlanStream final : public core::PlanJobSink {
     bool is_chunk = false;
     size_t first = 0;
     std::vector<core::JointSample> samples;
+    std::vector<core::Vector3> waypoint_positions;
+    std::vector<core::CornerSummary> corners;
     v1::PlanToolpathResponse message;
   };
 

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <numbers>
 #include <optional>
@@ -69,6 +71,17 @@ absl::Status StreamSamples(const JobSamples& source, TrajectoryValidator* valida
   const MotionPlan& plan = *source.plan;
   SummaryBuilder builder(plan);
   size_t notes_seen = plan.notes.size();  // the validator and builder have these
+  // The polyline's points planned and not handed out yet: waypoints [next_position −
+  // positions.size(), next_position).
+  std::deque<Vector3> positions;
+  int next_position = 0;
+  const auto queue_positions = [&] {
+    const int end = plan.first_waypoint + static_cast<int>(plan.waypoints.size());
+    for (; next_position < end; ++next_position) {
+      positions.push_back(plan.waypoint(next_position).p);
+    }
+  };
+  queue_positions();
   double release = 0;                     // time of the first sample of the block being filled
   size_t next_kept = 0;
   absl::Status planning;
@@ -90,6 +103,7 @@ absl::Status StreamSamples(const JobSamples& source, TrajectoryValidator* valida
       }
       notes_seen = plan.notes.size();
       builder.AddBlends(plan);
+      queue_positions();
     }
     return source.sampler->Next(s);
   };
@@ -99,6 +113,8 @@ absl::Status StreamSamples(const JobSamples& source, TrajectoryValidator* valida
   pending.reserve(block_size + chunk_size);
   std::vector<Event> events;  // validated, not handed out from next_event on
   size_t next_event = 0, first = 0;
+  std::vector<Vector3> chunk_positions;
+  std::vector<CornerSummary> chunk_corners;
   JointSample next;
   bool has_next = next_sample(&next);
   while (has_next) {
@@ -131,10 +147,24 @@ absl::Status StreamSamples(const JobSamples& source, TrajectoryValidator* valida
     while (pending.size() - offset >= chunk_size || (!has_next && offset < pending.size())) {
       const size_t size = std::min(chunk_size, pending.size() - offset);
       const std::span<const JointSample> chunk(pending.data() + offset, size);
-      if (absl::Status s = sink->OnSamples(first, chunk); !s.ok()) return s;
+      const bool last = !has_next && offset + size == pending.size();
+      // The waypoints up to the last sample's target (queued from next_position −
+      // positions.size() on), the corners passed.
+      const int reached = chunk.back().move + 2 - (next_position - static_cast<int>(positions.size()));
+      const size_t point_count =
+          last ? positions.size() : std::min(positions.size(), static_cast<size_t>(std::max(0, reached)));
+      chunk_positions.assign(positions.begin(),
+                             positions.begin() + static_cast<std::ptrdiff_t>(point_count));
+      positions.erase(positions.begin(), positions.begin() + static_cast<std::ptrdiff_t>(point_count));
+      chunk_corners.clear();
+      builder.TakeCorners(last ? std::numeric_limits<double>::infinity() : chunk.back().t,
+                          &chunk_corners);
+      if (absl::Status s = sink->OnSamples(first, chunk, chunk_positions, chunk_corners);
+          !s.ok()) {
+        return s;
+      }
       first += size;
       offset += size;
-      const bool last = !has_next && offset == pending.size();
       size_t end = next_event;
       while (end < events.size() && (last || events[end].t_start <= chunk.back().t)) ++end;
       if (absl::Status s =
@@ -234,8 +264,6 @@ absl::Status RunPlanJob(const PreparedCell& cell, const Toolpath& toolpath,
     outline.moves = plan.move_count();
     outline.samples = adapted->samples.size();
     outline.duration = plan.duration();
-    outline.waypoint_positions.reserve(plan.waypoints.size());
-    for (const PlanWaypoint& w : plan.waypoints) outline.waypoint_positions.push_back(w.p);
     if (absl::Status s = sink->OnPlanned(outline, summary); !s.ok()) return s;
     make_validator(plan);
     JobSamples source;
@@ -245,8 +273,8 @@ absl::Status RunPlanJob(const PreparedCell& cell, const Toolpath& toolpath,
                          sink);
   }
 
-  absl::StatusOr<std::unique_ptr<IncrementalPlanner>> planner = IncrementalPlanner::Create(
-      context, toolpath, motion, &interrupt, &outline.waypoint_positions);
+  absl::StatusOr<std::unique_ptr<IncrementalPlanner>> planner =
+      IncrementalPlanner::Create(context, toolpath, motion, &interrupt);
   if (!planner.ok()) return planner.status();
   const MotionPlan& plan = (*planner)->plan();
   if (absl::Status s = CheckSampling(plan, motion.period, options.max_samples, &outline.samples);
@@ -256,7 +284,6 @@ absl::Status RunPlanJob(const PreparedCell& cell, const Toolpath& toolpath,
   outline.moves = plan.move_count();
   outline.duration = plan.duration();
   if (absl::Status s = sink->OnPlanned(outline, summary); !s.ok()) return s;
-  outline.waypoint_positions = {};  // sent: not kept for the job
   // The first step: the start configuration the sampler begins from.
   if (absl::Status s = (*planner)->PlanUntil(0.0); !s.ok()) return s;
   make_validator(plan);

@@ -50,11 +50,10 @@ struct PlanOutline {
   int moves = 0;             ///< linear moves (repeated poses dropped)
   size_t samples = 0;        ///< samples the job delivers
   double duration = 0;       ///< [s]
-  /// The cleaned waypoints' tip positions (the commanded polyline), base frame [m].
-  std::vector<Vector3> waypoint_positions;
 };
 
-/// What the job achieved, after the last chunk.
+/// What the job achieved, after the last chunk (trajectory.corners is empty: the corners
+/// came with the chunks; trajectory.corner_count counts them).
 struct PlanJobSummary {
   MotionOptions options;  ///< as resolved
   std::string frame;      ///< frame the poses were taken in
@@ -85,8 +84,14 @@ class PlanJobSink {
   /// Pass 1 is done: what follows; `summary` has the options, frame and whether the job
   /// validates (the rest is filled at the end).
   virtual absl::Status OnPlanned(const PlanOutline& outline, const PlanJobSummary& summary) = 0;
-  /// Samples [first, first + samples.size()) of the trajectory (each names its move's source).
-  virtual absl::Status OnSamples(size_t first, std::span<const JointSample> samples) = 0;
+  /// Samples [first, first + samples.size()) of the trajectory (each names its move's
+  /// source). With them: the tip positions (base frame [m]) of the next cleaned waypoints,
+  /// up to the target of the last sample's move, so that the chunks together carry the
+  /// commanded polyline; and the corners whose blends end before the last sample, final
+  /// (TrajectorySummary::corners). The last chunk brings the rest of both.
+  virtual absl::Status OnSamples(size_t first, std::span<const JointSample> samples,
+                                 std::span<const Vector3> waypoint_positions,
+                                 std::span<const CornerSummary> corners) = 0;
   /// Events complete and not yet delivered, in TrajectoryValidator's order; may be empty.
   virtual absl::Status OnEvents(std::span<const Event> events) = 0;
   virtual absl::Status OnSummary(const PlanJobSummary& summary) = 0;

@@ -132,9 +132,8 @@ class Planner {
 
   // Pass 1 over the whole toolpath: checks the options and every pose and move, counts the
   // cleaned waypoints and makes the feed profile (its ramps need the path's fastest tip
-  // speed and tool rotation, its length the total nominal time). Keeps nothing per waypoint
-  // but, when `positions` is given, the cleaned waypoints' tip positions (base frame).
-  absl::Status Outline(const Toolpath& toolpath, std::vector<Vector3>* positions) {
+  // speed and tool rotation, its length the total nominal time). Keeps nothing per waypoint.
+  absl::Status Outline(const Toolpath& toolpath) {
     if (absl::Status s = ValidateOptions(plan_.options); !s.ok()) return s;
     if (plan_.context.robot == nullptr || plan_.context.ik == nullptr) {
       return absl::InvalidArgumentError("plan context has no robot or IK solver");
@@ -161,7 +160,6 @@ class Planner {
         angular_speed = std::max(angular_speed, m->rotation_angle / m->duration);
         tau += m->duration;
       }
-      if (positions != nullptr) positions->push_back(current.p);
       previous = current;
       previous_source = source;
       ++count;
@@ -827,7 +825,7 @@ bool JointStateFromPath(const PlanContext& context, const Isometry3& X_BT, const
 absl::StatusOr<MotionPlan> PlanToolpath(const PlanContext& context, const Toolpath& toolpath,
                                         const MotionOptions& options, const Interrupt* interrupt) {
   Planner planner(context, options, interrupt);
-  if (absl::Status s = planner.Outline(toolpath, nullptr); !s.ok()) return s;
+  if (absl::Status s = planner.Outline(toolpath); !s.ok()) return s;
   if (absl::Status s = planner.PlanUntil(std::numeric_limits<double>::infinity()); !s.ok()) {
     return s;
   }
@@ -842,10 +840,10 @@ struct IncrementalPlanner::Impl {
 
 absl::StatusOr<std::unique_ptr<IncrementalPlanner>> IncrementalPlanner::Create(
     const PlanContext& context, const Toolpath& toolpath, const MotionOptions& options,
-    const Interrupt* interrupt, std::vector<Vector3>* positions) {
+    const Interrupt* interrupt) {
   std::unique_ptr<IncrementalPlanner> planner(new IncrementalPlanner);
   planner->impl_ = std::make_unique<Impl>(context, options, interrupt);
-  if (absl::Status s = planner->impl_->planner.Outline(toolpath, positions); !s.ok()) return s;
+  if (absl::Status s = planner->impl_->planner.Outline(toolpath); !s.ok()) return s;
   return planner;
 }
 

@@ -184,11 +184,10 @@ absl::StatusOr<MotionPlan> PlanToolpath(const PlanContext& context, const Toolpa
 /// the steps kept, not the path. The toolpath must outlive the planner.
 class IncrementalPlanner {
  public:
-  /// Pass 1; `positions` (may be null) receives the cleaned waypoints' tip positions (base
-  /// frame). Errors as PlanToolpath's.
+  /// Pass 1. Errors as PlanToolpath's.
   static absl::StatusOr<std::unique_ptr<IncrementalPlanner>> Create(
       const PlanContext& context, const Toolpath& toolpath, const MotionOptions& options,
-      const Interrupt* interrupt = nullptr, std::vector<Vector3>* positions = nullptr);
+      const Interrupt* interrupt = nullptr);
   ~IncrementalPlanner();
   IncrementalPlanner(const IncrementalPlanner&) = delete;
   IncrementalPlanner& operator=(const IncrementalPlanner&) = delete;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace cellpath::core {
 
@@ -19,13 +20,29 @@ SummaryBuilder::SummaryBuilder(const MotionPlan& plan) {
 void SummaryBuilder::AddBlends(const MotionPlan& plan) {
   std::vector<CornerSummary>& corners = summary_.corners;
   const int end = plan.first_blend + static_cast<int>(plan.blends.size());
-  for (int b = static_cast<int>(corners.size()); b < end; ++b) {
+  for (int b = summary_.corner_count; b < end; ++b) {
     const CornerBlend& blend = plan.blend(b);
     const PlanWaypoint& w = plan.waypoint(blend.waypoint);
     corners.push_back({w.source_index, w.source_line, blend.duration, blend.duration_eq17,
                        blend.estimate, blend.deviation, blend.angular_deviation, blend.tolerance,
                        blend.angular_tolerance, blend.within_tolerance});
+    corner_ends_.push_back(blend.t_end());
+    ++summary_.corner_count;
   }
+}
+
+void SummaryBuilder::TakeCorners(double t, std::vector<CornerSummary>* out) {
+  std::vector<CornerSummary>& corners = summary_.corners;
+  size_t n = 0;
+  while (n < corner_ends_.size() && corner_ends_[n] < t) ++n;
+  for (size_t c = 0; c < n; ++c) {
+    summary_.corners_within_tolerance =
+        summary_.corners_within_tolerance && corners[c].within_tolerance;
+    out->push_back(corners[c]);
+  }
+  corners.erase(corners.begin(), corners.begin() + static_cast<std::ptrdiff_t>(n));
+  corner_ends_.erase(corner_ends_.begin(), corner_ends_.begin() + static_cast<std::ptrdiff_t>(n));
+  first_corner_ += static_cast<int>(n);
 }
 
 void SummaryBuilder::Add(const JointSample& s) {
@@ -35,7 +52,7 @@ void SummaryBuilder::Add(const JointSample& s) {
     // No IK solution: the sample holds no pose of the path, so it has no deviation to report;
     // it is counted as unreachable below.
   } else if (s.blend >= 0) {
-    CornerSummary& c = summary.corners[static_cast<size_t>(s.blend)];
+    CornerSummary& c = summary.corners[static_cast<size_t>(s.blend - first_corner_)];
     c.deviation = std::max(c.deviation, s.deviation);
     c.within_tolerance = c.within_tolerance && c.deviation <= c.tolerance;
   } else {
@@ -53,7 +70,11 @@ void SummaryBuilder::Add(const JointSample& s) {
 TrajectorySummary Summarize(const MotionPlan& plan, const std::vector<JointSample>& samples) {
   SummaryBuilder builder(plan);
   for (const JointSample& s : samples) builder.Add(s);
-  return builder.summary();
+  std::vector<CornerSummary> corners;
+  builder.TakeCorners(std::numeric_limits<double>::infinity(), &corners);
+  TrajectorySummary summary = builder.summary();
+  summary.corners = std::move(corners);
+  return summary;
 }
 
 }  // namespace cellpath::core

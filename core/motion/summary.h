@@ -4,6 +4,7 @@
 /// peak speed and acceleration against its limits.
 
 #include <array>
+#include <deque>
 #include <vector>
 
 #include "core/motion/sampler.h"
@@ -25,7 +26,10 @@ struct CornerSummary {
 struct TrajectorySummary {
   double cycle_time = 0;  ///< [s]
   size_t samples = 0;
+  /// The corners (Summarize: all of them; SummaryBuilder: those not taken yet).
   std::vector<CornerSummary> corners;
+  int corner_count = 0;                   ///< every corner, taken or not
+  bool corners_within_tolerance = true;   ///< of the corners taken (Summarize: all)
   double straight_deviation = 0;  ///< max tip deviation outside blends [m], reachable samples
   std::array<double, kDof> peak_velocity{}, velocity_limit{};          ///< [rad/s]
   std::array<double, kDof> peak_acceleration{}, acceleration_limit{};  ///< [rad/s²]
@@ -36,7 +40,9 @@ struct TrajectorySummary {
 TrajectorySummary Summarize(const MotionPlan& plan, const std::vector<JointSample>& samples);
 
 /// Summarize for samples that arrive in pieces (a job streaming its trajectory without
-/// keeping it): Add every sample once, in any grouping, then summary().
+/// keeping it): Add every sample once, in any grouping, then summary(). A streaming job also
+/// takes the corners out as they become final (TakeCorners), so it holds only the corners
+/// whose blends its samples have not passed yet.
 class SummaryBuilder {
  public:
   /// With the corners of plan's blends (all of a whole plan's).
@@ -45,10 +51,15 @@ class SummaryBuilder {
   /// PlanUntil; before the samples of those blends are added).
   void AddBlends(const MotionPlan& plan);
   void Add(const JointSample& sample);
+  /// Moves the corners whose blends end before t (every sample of them added) to *out, in
+  /// path order; t = +∞: all of them.
+  void TakeCorners(double t, std::vector<CornerSummary>* out);
   const TrajectorySummary& summary() const { return summary_; }
 
  private:
   TrajectorySummary summary_;
+  std::deque<double> corner_ends_;  // t_end of each corner in summary_.corners
+  int first_corner_ = 0;            // blend index of summary_.corners[0]
 };
 
 }  // namespace cellpath::core

@@ -601,23 +601,24 @@ void ToProto(const core::ValidationSummary& summary, const core::PreparedCell& c
   for (const auto& [a, b] : unchecked_pairs) out->add_unchecked_pairs(absl::StrCat(a, "|", b));
 }
 
+void ToProto(const core::CornerSummary& c, v1::CornerSummary* out) {
+  out->set_waypoint(c.waypoint);
+  out->set_source_line(c.source_line);
+  out->set_duration_s(c.duration);
+  out->set_duration_eq17_s(c.duration_eq17);
+  out->set_estimate_mm(c.estimate * kMmPerM);
+  out->set_deviation_mm(c.deviation * kMmPerM);
+  out->set_angular_deviation_deg(c.angular_deviation * kDegPerRad);
+  out->set_tolerance_mm(c.tolerance * kMmPerM);
+  out->set_angular_tolerance_deg(c.angular_tolerance * kDegPerRad);
+  out->set_within_tolerance(c.within_tolerance);
+}
+
 void ToProto(const core::TrajectorySummary& summary, const core::RobotModel& robot,
              v1::TrajectorySummary* out) {
   out->set_cycle_time_s(summary.cycle_time);
   out->set_sample_count(static_cast<int64_t>(summary.samples));
-  for (const core::CornerSummary& c : summary.corners) {
-    v1::CornerSummary* corner = out->add_corners();
-    corner->set_waypoint(c.waypoint);
-    corner->set_source_line(c.source_line);
-    corner->set_duration_s(c.duration);
-    corner->set_duration_eq17_s(c.duration_eq17);
-    corner->set_estimate_mm(c.estimate * kMmPerM);
-    corner->set_deviation_mm(c.deviation * kMmPerM);
-    corner->set_angular_deviation_deg(c.angular_deviation * kDegPerRad);
-    corner->set_tolerance_mm(c.tolerance * kMmPerM);
-    corner->set_angular_tolerance_deg(c.angular_tolerance * kDegPerRad);
-    corner->set_within_tolerance(c.within_tolerance);
-  }
+  for (const core::CornerSummary& c : summary.corners) ToProto(c, out->add_corners());
   out->set_straight_deviation_mm(summary.straight_deviation * kMmPerM);
   for (size_t j = 0; j < robot.joints().size(); ++j) {
     v1::JointPeaks* p = out->add_joint_peaks();
@@ -650,7 +651,23 @@ T* Column(google::protobuf::RepeatedField<T>* field, size_t n, int per_sample) {
 
 }  // namespace
 
-void ToProto(size_t first, std::span<const core::JointSample> samples, v1::SampleChunk* out) {
+void ToProto(size_t first, std::span<const core::JointSample> samples,
+             std::span<const core::Vector3> waypoint_positions,
+             std::span<const core::CornerSummary> corners, v1::SampleChunk* out) {
+  // Few, and reused messages keep their elements: no allocation once the chunk has held as
+  // many.
+  auto* points = out->mutable_waypoint_positions();
+  while (points->size() > static_cast<int>(waypoint_positions.size())) points->RemoveLast();
+  for (size_t i = 0; i < waypoint_positions.size(); ++i) {
+    ToProto(waypoint_positions[i],
+            static_cast<int>(i) < points->size() ? points->Mutable(static_cast<int>(i)) : points->Add());
+  }
+  auto* summaries = out->mutable_corners();
+  while (summaries->size() > static_cast<int>(corners.size())) summaries->RemoveLast();
+  for (size_t i = 0; i < corners.size(); ++i) {
+    ToProto(corners[i], static_cast<int>(i) < summaries->size() ? summaries->Mutable(static_cast<int>(i))
+                                                                : summaries->Add());
+  }
   const size_t n = samples.size();
   out->set_first_sample_index(static_cast<int64_t>(first));
   out->set_sample_count(static_cast<int32_t>(n));
@@ -837,10 +854,6 @@ void ToProto(const core::PreparedCell& cell, const std::string& cell_id,
   out->set_duration_s(outline.duration);
   out->set_toolpath_frame(summary.frame == "workpiece" ? v1::TOOLPATH_FRAME_WORKPIECE
                                                        : v1::TOOLPATH_FRAME_BASE);
-  out->mutable_waypoint_positions()->Reserve(static_cast<int>(outline.waypoint_positions.size()));
-  for (const core::Vector3& p : outline.waypoint_positions) {
-    ToProto(p, out->add_waypoint_positions());
-  }
   out->set_feed_mm_per_s(summary.options.feed * kMmPerM);
   if (summary.options.feed_override) {
     out->set_feed_override_mm_per_s(*summary.options.feed_override * kMmPerM);
@@ -858,12 +871,10 @@ void ToProto(const core::PreparedCell& cell, const core::PlanJobSummary& summary
     ToProto(summary.validation, cell, summary.unchecked_pairs, out->mutable_validation());
     out->set_pass(summary.validation.pass);
   } else {
-    bool pass = summary.trajectory.unreachable_samples == 0;
-    for (const core::CornerSummary& c : summary.trajectory.corners) {
-      pass = pass && c.within_tolerance;
-    }
-    out->set_pass(pass);
+    out->set_pass(summary.trajectory.unreachable_samples == 0 &&
+                  summary.trajectory.corners_within_tolerance);
   }
+  out->set_corner_count(summary.trajectory.corner_count);
   out->set_plan_count(summary.plans);
   out->set_event_count(event_count);
   if (!cell.ik().analytic()) {

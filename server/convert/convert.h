@@ -97,7 +97,11 @@ void ToProto(const core::TrajectorySummary& summary, const core::RobotModel& rob
 void ToProto(const core::PlanNote& note, v1::PlanNote* out);
 /// Planned samples [first, first + samples.size()) as one chunk (its fields replaced; their
 /// capacity is kept, so a reused chunk allocates nothing).
-void ToProto(size_t first, std::span<const core::JointSample> samples, v1::SampleChunk* out);
+/// With them the chunk's waypoint positions and finished corners (PlanJobSink::OnSamples).
+void ToProto(size_t first, std::span<const core::JointSample> samples,
+             std::span<const core::Vector3> waypoint_positions,
+             std::span<const core::CornerSummary> corners, v1::SampleChunk* out);
+void ToProto(const core::CornerSummary& corner, v1::CornerSummary* out);
 /// The robot's chain joints with their limits and the cell's margins.
 void ToProto(const core::PreparedCell& cell, google::protobuf::RepeatedPtrField<v1::Joint>* out);
 /// The whole cell (GetCell).

@@ -126,7 +126,7 @@ TEST(PlanToolpathTest, Table3EqualsTheInProcessPipeline) {
   ExpectSameAsInProcess(served, *local);
   EXPECT_TRUE(served.summary.pass());
   EXPECT_EQ(served.header.move_count(), 7);
-  EXPECT_EQ(served.header.waypoint_positions_size(), 8);
+  EXPECT_EQ(served.samples.waypoint_positions_size(), 8);
   EXPECT_EQ(served.header.toolpath_frame(), v1::TOOLPATH_FRAME_BASE);
   EXPECT_DOUBLE_EQ(served.header.feed_mm_per_s(), 80.0);
   EXPECT_EQ(served.summary.trajectory().corners_size(), 6);

@@ -80,7 +80,8 @@ inline TestServer& SharedServer() {
 struct PlanResult {
   grpc::Status status;
   v1::PlanHeader header;
-  /// Every chunk's samples, their columns appended (sample_count: the total).
+  /// Every chunk's samples, their columns appended (sample_count: the total; with the
+  /// chunks' waypoint positions and corners).
   v1::SampleChunk samples;
   std::vector<v1::Event> events;
   v1::PlanSummary summary;
@@ -124,6 +125,11 @@ inline PlanResult Plan(v1::TrajectoryService::Stub& stub, const v1::PlanToolpath
         break;
       case v1::PlanToolpathResponse::kSummary:
         result.summary = message.summary();
+        // The corners came with the chunks (merged into `samples`): where a whole summary
+        // has them.
+        result.ordered = result.ordered && result.summary.trajectory().corners_size() == 0 &&
+                         result.summary.corner_count() == result.samples.corners_size();
+        *result.summary.mutable_trajectory()->mutable_corners() = result.samples.corners();
         ++result.summaries;
         break;
       case v1::PlanToolpathResponse::CONTENT_NOT_SET:

@@ -61,10 +61,15 @@ class RecordingSink : public PlanJobSink {
   absl::Status OnPlanned(const PlanOutline& outline, const PlanJobSummary&) override {
     planned_count = outline.samples;
     moves = static_cast<size_t>(outline.moves);
-    positions = outline.waypoint_positions.size();
     return absl::OkStatus();
   }
-  absl::Status OnSamples(size_t first, std::span<const JointSample> chunk) override {
+  absl::Status OnSamples(size_t first, std::span<const JointSample> chunk,
+                         std::span<const Vector3> waypoint_positions,
+                         std::span<const CornerSummary> chunk_corners) override {
+    positions.insert(positions.end(), waypoint_positions.begin(), waypoint_positions.end());
+    // Every point up to the last sample's target came (the points are the cleaned waypoints).
+    EXPECT_GE(positions.size(), static_cast<size_t>(chunk.back().move) + 2);
+    for (const CornerSummary& c : chunk_corners) corners.push_back(c);
     EXPECT_EQ(first, samples.size());
     max_chunk = std::max(max_chunk, chunk.size());
     samples.insert(samples.end(), chunk.begin(), chunk.end());
@@ -83,11 +88,16 @@ class RecordingSink : public PlanJobSink {
   }
   absl::Status OnSummary(const PlanJobSummary& s) override {
     summary = s;
+    EXPECT_TRUE(summary.trajectory.corners.empty());
+    EXPECT_EQ(summary.trajectory.corner_count, static_cast<int>(corners.size()));
+    summary.trajectory.corners = corners;  // as a whole summary has them
     summarized = true;
     return absl::OkStatus();
   }
 
-  size_t planned_count = 0, moves = 0, positions = 0, max_chunk = 0;
+  size_t planned_count = 0, moves = 0, max_chunk = 0;
+  std::vector<Vector3> positions;
+  std::vector<CornerSummary> corners;
   int chunks = 0, fail_after_chunks = 0;
   std::vector<JointSample> samples;
   std::vector<Event> events;
@@ -160,7 +170,11 @@ TEST(PlanJobTest, ALongProgramPlannedAsItStreamsEqualsTheWholePipeline) {
   const TrajectorySummary trajectory = Summarize(*plan, samples);
 
   EXPECT_EQ(sink.moves, static_cast<size_t>(plan->move_count()));
-  EXPECT_EQ(sink.positions, plan->waypoints.size());
+  ASSERT_EQ(sink.positions.size(), plan->waypoints.size());
+  for (size_t i = 0; i < plan->waypoints.size(); ++i) {
+    EXPECT_EQ(sink.positions[i], plan->waypoints[i].p);
+  }
+  EXPECT_EQ(sink.summary.trajectory.corners_within_tolerance, trajectory.corners_within_tolerance);
   ASSERT_EQ(sink.samples.size(), samples.size());
   for (size_t i = 0; i < samples.size(); ++i) {
     const JointSample &a = sink.samples[i], &b = samples[i];
