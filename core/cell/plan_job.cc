@@ -50,14 +50,6 @@ struct JobSamples {
   const std::vector<JointSample>* kept = nullptr;
 };
 
-// Notes in toolpath order: by waypoint, stably (at one waypoint the walk's notes come
-// before the corner's in any planning step order, so the order does not depend on steps).
-std::vector<PlanNote> NotesInToolpathOrder(std::vector<PlanNote> notes) {
-  std::stable_sort(notes.begin(), notes.end(),
-                   [](const PlanNote& a, const PlanNote& b) { return a.waypoint < b.waypoint; });
-  return notes;
-}
-
 // Hands a job's samples to the sink chunk by chunk, validating them block by block first
 // when `validator` is set. With an incremental planner, each sample is planned before it is
 // taken (the new blends go to the summary, the new notes to the validator) and what lies
@@ -179,7 +171,7 @@ absl::Status StreamSamples(const JobSamples& source, TrajectoryValidator* valida
     next_event = 0;
   }
   summary->trajectory = builder.summary();
-  summary->notes = NotesInToolpathOrder(plan.notes);
+  summary->notes = InToolpathOrder(plan.notes);
   return sink->OnSummary(*summary);
 }
 

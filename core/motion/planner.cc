@@ -822,6 +822,12 @@ bool JointStateFromPath(const PlanContext& context, const Isometry3& X_BT, const
   return true;
 }
 
+std::vector<PlanNote> InToolpathOrder(std::vector<PlanNote> notes) {
+  std::stable_sort(notes.begin(), notes.end(),
+                   [](const PlanNote& a, const PlanNote& b) { return a.waypoint < b.waypoint; });
+  return notes;
+}
+
 absl::StatusOr<MotionPlan> PlanToolpath(const PlanContext& context, const Toolpath& toolpath,
                                         const MotionOptions& options, const Interrupt* interrupt) {
   Planner planner(context, options, interrupt);

@@ -107,6 +107,11 @@ struct PlanNote {
   std::string message;
 };
 
+/// Notes in toolpath order: by PlanNote::waypoint, stably. At one waypoint the walk's notes
+/// come before the corner's whatever the planning steps, so an IncrementalPlanner's notes
+/// and PlanToolpath's are the same list in this order.
+std::vector<PlanNote> InToolpathOrder(std::vector<PlanNote> notes);
+
 /// A waypoint of the cleaned toolpath, in the robot base frame.
 struct PlanWaypoint {
   Vector3 p;

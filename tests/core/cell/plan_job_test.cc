@@ -225,9 +225,7 @@ TEST(PlanJobTest, ALongProgramPlannedAsItStreamsEqualsTheWholePipeline) {
     EXPECT_EQ(t.corners[c].duration, trajectory.corners[c].duration);
     EXPECT_EQ(t.corners[c].deviation, trajectory.corners[c].deviation);
   }
-  std::vector<PlanNote> notes = plan->notes;
-  std::stable_sort(notes.begin(), notes.end(),
-                   [](const PlanNote& a, const PlanNote& b) { return a.waypoint < b.waypoint; });
+  const std::vector<PlanNote> notes = InToolpathOrder(plan->notes);
   ASSERT_EQ(sink.summary.notes.size(), notes.size());
   for (size_t n = 0; n < notes.size(); ++n) {
     EXPECT_EQ(sink.summary.notes[n].message, notes[n].message);

@@ -1,8 +1,11 @@
 #include "core/motion/planner.h"
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <random>
+#include <thread>
 
 #include <gtest/gtest.h>
 #include "core/motion/summary.h"
@@ -484,12 +487,6 @@ void ExpectSameBlend(const CornerBlend& a, const CornerBlend& b) {
   EXPECT_EQ(a.end.a, b.end.a);
 }
 
-std::vector<PlanNote> ByWaypoint(std::vector<PlanNote> notes) {
-  std::stable_sort(notes.begin(), notes.end(),
-                   [](const PlanNote& a, const PlanNote& b) { return a.waypoint < b.waypoint; });
-  return notes;
-}
-
 // The incremental planner keeps a bounded stretch of the whole plan, bit for bit, as it
 // plans ahead of a moving time and releases behind it; the notes are the whole plan's.
 TEST(IncrementalPlannerTest, KeepsABoundedStretchOfTheWholePlanBitForBit) {
@@ -549,7 +546,7 @@ TEST(IncrementalPlannerTest, KeepsABoundedStretchOfTheWholePlanBitForBit) {
   EXPECT_LE(most_kept, 3u * 1024u);
   // The notes, in toolpath order, are the whole plan's: dropped poses, unreachable moves
   // and waypoints, configuration changes.
-  const std::vector<PlanNote> a = ByWaypoint(kept.notes), b = ByWaypoint(whole->notes);
+  const std::vector<PlanNote> a = InToolpathOrder(kept.notes), b = InToolpathOrder(whole->notes);
   ASSERT_EQ(a.size(), b.size());
   int dropped = 0, unreachable = 0;
   for (size_t n = 0; n < a.size(); ++n) {
@@ -591,6 +588,43 @@ TEST(IncrementalPlannerTest, KeepsABoundedStretchOfTheWholePlanBitForBit) {
   }
   EXPECT_FALSE(reference.Next(&y));
   EXPECT_EQ(n, reference.size());
+}
+
+// Pass 1 checks the whole toolpath: a bad pose anywhere (here far beyond the first
+// planning step) fails Create with PlanToolpath's error, before anything is planned; an
+// interrupt stops PlanUntil.
+TEST(IncrementalPlannerTest, BadInputFailsBeforeAnythingIsPlannedAndTheInterruptStopsIt) {
+  const MotionOptions options = PaperCell().cell->motion;
+  Toolpath toolpath = LongZigZag(3000);
+  toolpath.waypoints[2800].p.y() = NAN;
+  const absl::Status whole = PlanToolpath(PaperCell().context, toolpath, options).status();
+  const absl::Status incremental =
+      IncrementalPlanner::Create(PaperCell().context, toolpath, options).status();
+  EXPECT_EQ(incremental.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(incremental, whole);
+  EXPECT_NE(incremental.message().find("waypoint 2800 (line 2798) is not finite"),
+            std::string::npos)
+      << incremental;
+
+  MotionOptions bad = options;
+  bad.angular_feed = 0;
+  EXPECT_EQ(IncrementalPlanner::Create(PaperCell().context, LongZigZag(10), bad).status(),
+            PlanToolpath(PaperCell().context, LongZigZag(10), bad).status());
+
+  const Toolpath good = LongZigZag(3000);
+  const Interrupt fired(Interrupt::Clock::now());
+  EXPECT_EQ(IncrementalPlanner::Create(PaperCell().context, good, options, &fired).status().code(),
+            absl::StatusCode::kDeadlineExceeded);
+  std::atomic<bool> cancel{false};
+  const Interrupt cancellable(Interrupt::Clock::time_point::max(), &cancel);
+  absl::StatusOr<std::unique_ptr<IncrementalPlanner>> planner =
+      IncrementalPlanner::Create(PaperCell().context, good, options, &cancellable);
+  ASSERT_TRUE(planner.ok());
+  ASSERT_TRUE((*planner)->PlanUntil(0).ok());
+  cancel = true;
+  std::this_thread::sleep_for(std::chrono::milliseconds(2));  // past the cancel poll interval
+  EXPECT_EQ((*planner)->PlanUntil((*planner)->plan().duration() / 2).code(),
+            absl::StatusCode::kCancelled);
 }
 
 }  // namespace
