@@ -226,7 +226,7 @@ class Planner {
     }
     size_t blends = 0;
     while (blends < plan_.blends.size() && plan_.blends[blends].t_end() < t) ++blends;
-    plan_.blends.erase(plan_.blends.begin(), plan_.blends.begin() + static_cast<long>(blends));
+    plan_.blends.erase(plan_.blends.begin(), plan_.blends.begin() + static_cast<std::ptrdiff_t>(blends));
     plan_.first_blend += static_cast<int>(blends);
   }
 

@@ -12,6 +12,10 @@
 ///    each corner therefore depends on its two moves only, and the corners are blended on
 ///    MotionOptions::planning_threads threads (ranges joined in order: the same plan, bit
 ///    for bit, on any number of threads).
+///  - Only the feed profile depends on the whole path (its ramps on the fastest move, its
+///    length on the total time), so a first pass makes it and the rest can be planned a
+///    step at a time just ahead of the sampler (IncrementalPlanner): a long program is
+///    planned, sampled and streamed without its plan in memory.
 ///  - Corners where only the tool axis turns use the angular tolerance (the angular form of
 ///    Eq. 17); pure re-orientations run at the angular feed; repeated poses are dropped
 ///    with a note; collinear points with unchanged feed and orientation need no blend.
