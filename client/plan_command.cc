@@ -2,6 +2,7 @@
 // files asked for (--out CSV, --json report, --plot SVG/HTML); `validate --trajectory`
 // sends an existing joint trajectory to ValidateTrajectory instead.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -90,13 +91,36 @@ void PrintSummary(const PlanResult& result) {
   std::printf("corners           %d (tolerance %.3f mm, %.3f deg)\n", s.corners_size(),
               h.tolerance_mm(), h.angular_tolerance_deg());
   if (s.corners_size() > 0) {
+    // A dense CAM program has a corner per move: beyond kAllCorners, the table shows the
+    // kShownCorners nearest their tolerance (the worst first to go), in path order.
+    constexpr int kAllCorners = 30, kShownCorners = 10;
+    std::vector<int> shown(static_cast<size_t>(s.corners_size()));
+    for (int i = 0; i < s.corners_size(); ++i) shown[static_cast<size_t>(i)] = i;
+    if (s.corners_size() > kAllCorners) {
+      const auto ratio = [&](int i) {
+        const v1::CornerSummary& c = s.corners(i);
+        return c.tolerance_mm() > 0 ? c.deviation_mm() / c.tolerance_mm() : 0.0;
+      };
+      std::stable_sort(shown.begin(), shown.end(),
+                       [&](int a, int b) { return ratio(a) > ratio(b); });
+      shown.resize(kShownCorners);
+      std::sort(shown.begin(), shown.end());
+    }
     std::printf("  %8s %6s %10s %12s %12s %14s %12s  %s\n", "waypoint", "line", "T_C [ms]",
                 "Eq.17 [ms]", "Eq.16 [mm]", "deviation [mm]", "axis [deg]", "");
-    for (const v1::CornerSummary& c : s.corners()) {
+    for (int i : shown) {
+      const v1::CornerSummary& c = s.corners(i);
       std::printf("  %8d %6d %10.2f %12.2f %12.4f %14.4f %12.4f  %s\n", c.waypoint(),
                   c.source_line(), c.duration_s() * 1e3, c.duration_eq17_s() * 1e3, c.estimate_mm(),
                   c.deviation_mm(), c.angular_deviation_deg(),
                   c.within_tolerance() ? "ok" : "OVER TOLERANCE");
+    }
+    if (static_cast<int>(shown.size()) < s.corners_size()) {
+      int over = 0;
+      for (const v1::CornerSummary& c : s.corners()) over += c.within_tolerance() ? 0 : 1;
+      std::printf("  (%zu of %d corners shown, those nearest their tolerance; %d over it; "
+                  "--json lists all)\n",
+                  shown.size(), s.corners_size(), over);
     }
   }
   std::printf("straight sections deviation %.3g mm\n", s.straight_deviation_mm());

@@ -87,6 +87,36 @@ TEST(CliTest, PlanTable3WritesTrajectoryAndSummary) {
   EXPECT_GT(rows, 100);
 }
 
+// A dense program has a corner per move: the table shows the ten nearest their tolerance,
+// in path order, and says how many there are; the JSON report lists every one.
+TEST(CliTest, ADenseProgramsCornerTableShowsTheTenNearestTheirTolerance) {
+  std::string csv = "# feed_mm_per_s: 50\n";
+  for (int i = 0; i <= 120; ++i) {
+    csv += std::to_string(560 + 2 * (i % 20)) + "," + std::to_string(10 + 0.5 * (i / 20)) +
+           ",704,5," + std::to_string(-30 + (i % 7)) + ",10\n";
+  }
+  const std::string path = TempFile("cellpath_dense_corners.csv", csv);
+  const std::string json = (std::filesystem::temp_directory_path() / "cellpath_dense.json").string();
+  const Result r = RunCli("plan --cell " + kCell + " --toolpath " + path + " --json " + json);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const size_t note = r.output.find("(10 of ");
+  ASSERT_NE(note, std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("corners shown, those nearest their tolerance; 0 over it"), std::string::npos)
+      << r.output;
+  int rows = 0;
+  for (size_t at = r.output.find("  ok\n"); at != std::string::npos && at < note;
+       at = r.output.find("  ok\n", at + 1)) {
+    ++rows;
+  }
+  EXPECT_EQ(rows, 10) << r.output;
+  std::ifstream report(json);
+  std::stringstream text;
+  text << report.rdbuf();
+  const std::string n = r.output.substr(note + 7, r.output.find(' ', note + 7) - note - 7);
+  EXPECT_NE(text.str().find("\"corner_count\": " + n), std::string::npos) << n;
+  EXPECT_GT(std::stoi(n), 30);
+}
+
 TEST(CliTest, OverridesChangeThePlan) {
   const Result slow =
       RunCli("plan --cell " + kCell + " --toolpath " + kToolpaths + "table3.csv --feed 40");
