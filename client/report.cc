@@ -28,6 +28,26 @@ std::string Indent(const std::string& text, int spaces) {
   return out;
 }
 
+// MessageJson of the summary, its corners printed one by one into the list protobuf leaves
+// empty: the same text, without converting a dense program's 100,000 corners as one message
+// (which takes about ten times the report's size in memory).
+std::string SummaryJson(const v1::PlanSummary& summary) {
+  const auto& corners = summary.trajectory().corners();
+  if (corners.empty()) return MessageJson(summary);
+  v1::PlanSummary without = summary;
+  without.mutable_trajectory()->clear_corners();
+  std::string json = MessageJson(without);
+  const std::string empty = "\"corners\": []";
+  const size_t at = json.find(empty);
+  if (at == std::string::npos) return MessageJson(summary);
+  std::string list = "\"corners\": [";
+  for (int i = 0; i < corners.size(); ++i) {
+    list += (i == 0 ? "\n   " : ",\n   ") + Indent(MessageJson(corners.Get(i)), 3);
+  }
+  list += "\n  ]";
+  return json.replace(at, empty.size(), list);
+}
+
 std::string Quote(const std::string& s) {
   std::string out = "\"";
   for (char c : s) {
@@ -55,7 +75,7 @@ std::string PlanReportJson(const PlanResult& result) {
   json += "  \"toolpath\": " + Quote(header.toolpath_name()) + ",\n";
   json += "  \"verdict\": " + std::string(result.summary.pass() ? "\"pass\"" : "\"fail\"") + ",\n";
   json += "  \"header\": " + Indent(MessageJson(header), 2) + ",\n";
-  json += "  \"summary\": " + Indent(MessageJson(result.summary), 2) + ",\n";
+  json += "  \"summary\": " + Indent(SummaryJson(result.summary), 2) + ",\n";
   json += "  \"events\": [";
   for (size_t i = 0; i < result.events.size(); ++i) {
     json += (i == 0 ? "\n    " : ",\n    ") + Indent(MessageJson(result.events[i]), 4);
