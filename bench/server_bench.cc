@@ -62,7 +62,6 @@ struct Fixture {
     server::ServerOptions options;
     options.listen = "127.0.0.1:0";
     options.cells = std::string(CELLPATH_SOURCE_DIR) + "/cells";
-    options.limits.max_samples = 4'000'000;
     options.limits.max_moves = 1'000'000;
     auto started = server::CellpathServer::Start(options);
     if (!started.ok()) {

@@ -14,7 +14,10 @@ struct ServerLimits {
   int max_message_bytes = 64 << 20;
   /// Most toolpath poses per request.
   std::size_t max_moves = 1'000'000;
-  /// Most trajectory samples per request (planned or sent).
+  /// Most samples a PlanToolpath may plan: 50,000,000 is 55 hours of motion at 4 ms. The job
+  /// holds no sample and no plan, so this bounds the work (with max_request_s), not memory.
+  std::size_t max_planned_samples = 50'000'000;
+  /// Most samples a ValidateTrajectory may send: they are held (about 300 bytes each).
   std::size_t max_samples = 1'000'000;
   /// Most events listed in a ValidateTrajectory response.
   int max_events = 10'000;

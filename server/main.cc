@@ -24,13 +24,17 @@ namespace {
 
 constexpr char kUsage[] =
     "usage: cellpathd [--listen HOST:PORT] [--cells DIR] [--max-message-mb N] [--max-moves N]\n"
-    "                 [--max-samples N] [--max-events N] [--max-request-s S] [--drain-s S]\n"
+    "                 [--max-planned-samples N] [--max-samples N] [--max-events N]\n"
+    "                 [--max-request-s S] [--drain-s S]\n"
     "                 [--threads N]\n"
     "  --listen HOST:PORT   address to serve on (default 127.0.0.1:50051; port 0: any free)\n"
     "  --cells DIR          cells root: folders with a cell.yaml (default cells)\n"
     "  --max-message-mb N   largest request message (default 64)\n"
     "  --max-moves N        most toolpath moves per request (default 1000000)\n"
-    "  --max-samples N      most trajectory samples per request (default 1000000)\n"
+    "  --max-planned-samples N  most samples a PlanToolpath may plan (default 50000000:\n"
+    "                       55 h at 4 ms; the server holds none of them)\n"
+    "  --max-samples N      most joint samples a ValidateTrajectory may send (default\n"
+    "                       1000000; they are held)\n"
     "  --max-events N       most events in a ValidateTrajectory answer (default 10000)\n"
     "  --max-request-s S    longest a request may run, whatever its deadline (default 600)\n"
     "  --drain-s S          on SIGTERM/SIGINT, time in-flight calls get to finish (default 10)\n"
@@ -51,11 +55,13 @@ bool ParseNumber(const std::string& flag, const std::string& text, double low, d
 int main(int argc, char** argv) {
   cellpath::server::ServerOptions options;
   double drain_s = 10;
-  double max_message_mb = 64, max_moves = 1e6, max_samples = 1e6, max_events = 1e4;
+  double max_message_mb = 64, max_moves = 1e6, max_planned_samples = 5e7, max_samples = 1e6;
+  double max_events = 1e4;
   double max_request_s = 600, threads = 64;
   const std::map<std::string, std::tuple<double*, double, double>> numbers = {
       {"--max-message-mb", {&max_message_mb, 1, 2000}},
       {"--max-moves", {&max_moves, 1, 1e8}},
+      {"--max-planned-samples", {&max_planned_samples, 1, 1e12}},
       {"--max-samples", {&max_samples, 1, 1e9}},
       {"--max-events", {&max_events, 1, 1e7}},
       {"--max-request-s", {&max_request_s, 0.001, 1e7}},
@@ -86,6 +92,7 @@ int main(int argc, char** argv) {
   }
   options.limits.max_message_bytes = static_cast<int>(max_message_mb * 1024 * 1024);
   options.limits.max_moves = static_cast<size_t>(max_moves);
+  options.limits.max_planned_samples = static_cast<size_t>(max_planned_samples);
   options.limits.max_samples = static_cast<size_t>(max_samples);
   options.limits.max_events = static_cast<int>(max_events);
   options.limits.max_request_s = max_request_s;

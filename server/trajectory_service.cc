@@ -113,7 +113,7 @@ grpc::Status TrajectoryServiceImpl::PlanToolpath(
         "options");
     if (!options.ok()) return ToGrpcStatus(options.status());
     options->max_waypoints = limits_.max_moves + 1;
-    options->max_samples = limits_.max_samples;
+    options->max_samples = limits_.max_planned_samples;
     PlanStream sink(**cell, request->cell_id(), *toolpath, writer);
     const absl::Status status = core::RunPlanJob(**cell, *toolpath, *options, interrupt, &sink);
     log.set_samples(static_cast<int64_t>(sink.samples()));

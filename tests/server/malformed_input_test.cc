@@ -168,7 +168,7 @@ TEST(MalformedInputTest, ASymbolicLinkOutOfTheRootIsRefused) {
 TEST(MalformedInputTest, LimitsAreResourceExhausted) {
   ServerLimits limits;
   limits.max_moves = 100;
-  limits.max_samples = 300;
+  limits.max_planned_samples = 300;
   testing::TestServer server(testing::kSourceCells, limits);
   const testing::PlanResult moves =
       Plan(server.trajectories(), FileRequest("paper", "long.csv", testing::LongPoseCsv(500)));
@@ -179,6 +179,13 @@ TEST(MalformedInputTest, LimitsAreResourceExhausted) {
       Plan(server.trajectories(), CellToolpathRequest("paper", "table3"));  // 494 samples
   EXPECT_EQ(samples.status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
   EXPECT_TRUE(Plan(server.trajectories(), CellToolpathRequest("paper", "table1")).status.ok());
+
+  // The upload limit (samples a ValidateTrajectory sends, held by the server) does not limit
+  // what a plan may have (streamed, not held).
+  ServerLimits uploads;
+  uploads.max_samples = 300;
+  testing::TestServer upload_server(testing::kSourceCells, uploads);
+  EXPECT_TRUE(Plan(upload_server.trajectories(), CellToolpathRequest("paper", "table3")).status.ok());
 }
 
 }  // namespace
