@@ -118,9 +118,10 @@ void PrintSummary(const PlanResult& result) {
     if (static_cast<int>(shown.size()) < s.corners_size()) {
       int over = 0;
       for (const v1::CornerSummary& c : s.corners()) over += c.within_tolerance() ? 0 : 1;
-      std::printf("  (%zu of %d corners shown, those nearest their tolerance; %d over it; "
-                  "--json lists all)\n",
-                  shown.size(), s.corners_size(), over);
+      std::printf(
+          "  (%zu of %d corners shown, those nearest their tolerance; %d over it; "
+          "--json lists all)\n",
+          shown.size(), s.corners_size(), over);
     }
   }
   std::printf("straight sections deviation %.3g mm\n", s.straight_deviation_mm());

@@ -74,7 +74,7 @@ absl::Status StreamSamples(const JobSamples& source, TrajectoryValidator* valida
     }
   };
   queue_positions();
-  double release = 0;                     // time of the first sample of the block being filled
+  double release = 0;  // time of the first sample of the block being filled
   size_t next_kept = 0;
   absl::Status planning;
   const auto next_sample = [&](JointSample* s) -> bool {
@@ -90,8 +90,8 @@ absl::Status StreamSamples(const JobSamples& source, TrajectoryValidator* valida
       planning = planner->PlanUntil(source.sampler->next_time());
       if (!planning.ok()) return false;
       if (validator != nullptr) {
-        validator->AddPlanned(
-            std::span<const PlanNote>(plan.notes.data() + notes_seen, plan.notes.size() - notes_seen));
+        validator->AddPlanned(std::span<const PlanNote>(plan.notes.data() + notes_seen,
+                                                        plan.notes.size() - notes_seen));
       }
       notes_seen = plan.notes.size();
       builder.AddBlends(plan);
@@ -142,17 +142,19 @@ absl::Status StreamSamples(const JobSamples& source, TrajectoryValidator* valida
       const bool last = !has_next && offset + size == pending.size();
       // The waypoints up to the last sample's target (queued from next_position −
       // positions.size() on), the corners passed.
-      const int reached = chunk.back().move + 2 - (next_position - static_cast<int>(positions.size()));
+      const int reached =
+          chunk.back().move + 2 - (next_position - static_cast<int>(positions.size()));
       const size_t point_count =
-          last ? positions.size() : std::min(positions.size(), static_cast<size_t>(std::max(0, reached)));
+          last ? positions.size()
+               : std::min(positions.size(), static_cast<size_t>(std::max(0, reached)));
       chunk_positions.assign(positions.begin(),
                              positions.begin() + static_cast<std::ptrdiff_t>(point_count));
-      positions.erase(positions.begin(), positions.begin() + static_cast<std::ptrdiff_t>(point_count));
+      positions.erase(positions.begin(),
+                      positions.begin() + static_cast<std::ptrdiff_t>(point_count));
       chunk_corners.clear();
       builder.TakeCorners(last ? std::numeric_limits<double>::infinity() : chunk.back().t,
                           &chunk_corners);
-      if (absl::Status s = sink->OnSamples(first, chunk, chunk_positions, chunk_corners);
-          !s.ok()) {
+      if (absl::Status s = sink->OnSamples(first, chunk, chunk_positions, chunk_corners); !s.ok()) {
         return s;
       }
       first += size;
@@ -240,8 +242,7 @@ absl::Status RunPlanJob(const PreparedCell& cell, const Toolpath& toolpath,
   std::optional<TrajectoryValidator> validator;
   const auto make_validator = [&](const MotionPlan& plan) {
     if (world != nullptr) {
-      validator.emplace(plan.context, &plan, nullptr, world, cell.validation_options(),
-                        &interrupt);
+      validator.emplace(plan.context, &plan, nullptr, world, cell.validation_options(), &interrupt);
     }
   };
 

@@ -46,10 +46,10 @@ struct PlanJobOptions {
 
 /// What a job knows before its first sample (after pass 1 over the toolpath).
 struct PlanOutline {
-  int input_waypoints = 0;   ///< poses of the input toolpath
-  int moves = 0;             ///< linear moves (repeated poses dropped)
-  size_t samples = 0;        ///< samples the job delivers
-  double duration = 0;       ///< [s]
+  int input_waypoints = 0;  ///< poses of the input toolpath
+  int moves = 0;            ///< linear moves (repeated poses dropped)
+  size_t samples = 0;       ///< samples the job delivers
+  double duration = 0;      ///< [s]
 };
 
 /// What the job achieved, after the last chunk (trajectory.corners is empty: the corners

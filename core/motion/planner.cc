@@ -154,7 +154,8 @@ class Planner {
       if (!more.ok()) return more.status();
       if (!*more) break;
       if (count > 0) {
-        absl::StatusOr<LinearMove> m = MakeMove(previous, *previous_source, current, *source, count);
+        absl::StatusOr<LinearMove> m =
+            MakeMove(previous, *previous_source, current, *source, count);
         if (!m.ok()) return m.status();
         tip_speed = std::max(tip_speed, m->length / m->duration);
         angular_speed = std::max(angular_speed, m->rotation_angle / m->duration);
@@ -165,9 +166,8 @@ class Planner {
       ++count;
     }
     if (count < 2) {
-      return absl::InvalidArgumentError(
-          absl::StrCat(toolpath.source, ": a toolpath needs at least two distinct poses, got ",
-                       count));
+      return absl::InvalidArgumentError(absl::StrCat(
+          toolpath.source, ": a toolpath needs at least two distinct poses, got ", count));
     }
     const MotionOptions& o = plan_.options;
     double acceleration = std::numeric_limits<double>::infinity(), jerk = acceleration;
@@ -226,7 +226,8 @@ class Planner {
     }
     size_t blends = 0;
     while (blends < plan_.blends.size() && plan_.blends[blends].t_end() < t) ++blends;
-    plan_.blends.erase(plan_.blends.begin(), plan_.blends.begin() + static_cast<std::ptrdiff_t>(blends));
+    plan_.blends.erase(plan_.blends.begin(),
+                       plan_.blends.begin() + static_cast<std::ptrdiff_t>(blends));
     plan_.first_blend += static_cast<int>(blends);
   }
 
@@ -239,8 +240,8 @@ class Planner {
   // The next cleaned waypoint from the cursor (base frame), its input waypoint in *source;
   // false after the last. A pose repeating the last one kept is dropped (a note in *notes,
   // when given). InvalidArgumentError for a non-finite pose.
-  absl::StatusOr<bool> NextWaypoint(CleanCursor* cursor, PlanWaypoint* out,
-                                    const Waypoint** source, std::vector<PlanNote>* notes) const {
+  absl::StatusOr<bool> NextWaypoint(CleanCursor* cursor, PlanWaypoint* out, const Waypoint** source,
+                                    std::vector<PlanNote>* notes) const {
     const Toolpath& toolpath = *toolpath_;
     const Isometry3& X_BP = plan_.context.X_BP;
     for (; cursor->next < static_cast<int>(toolpath.waypoints.size()); ++cursor->next) {
@@ -280,9 +281,8 @@ class Planner {
                                       const PlanWaypoint& to, const Waypoint& to_source,
                                       int to_index) const {
     const MotionOptions& o = plan_.options;
-    const double feed = o.feed_override
-                            ? *o.feed_override
-                            : to_source.feed.value_or(toolpath_->feed.value_or(o.feed));
+    const double feed = o.feed_override ? *o.feed_override
+                                        : to_source.feed.value_or(toolpath_->feed.value_or(o.feed));
     Waypoint a = from_source, b = to_source;
     a.p = from.p, a.R = from.R;
     b.p = to.p, b.R = to.R;
@@ -338,8 +338,8 @@ class Planner {
   // first] set when corner k got a blend); stops early once *stop is set (another range
   // failed) or the interrupt fires. Reads the plan, writes only its own slots and *out:
   // ranges run in parallel.
-  void BlendRange(int first, int last, int slot0, const std::atomic<bool>* stop,
-                  CornerBlend* slots, char* made, CornerOutput* out) {
+  void BlendRange(int first, int last, int slot0, const std::atomic<bool>* stop, CornerBlend* slots,
+                  char* made, CornerOutput* out) {
     for (int k = first; k < last; ++k) {
       if (stop->load(std::memory_order_relaxed)) return;
       if (absl::Status s = Check(); !s.ok()) {

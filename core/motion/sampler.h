@@ -36,8 +36,8 @@ struct JointSample {
   /// Deviation of the FK tip from the commanded polyline [m]: from the current move's
   /// segment on linear sections, from the nearer of the corner's two segments in a blend.
   double deviation = 0;
-  int move = 0;    ///< the move's index in the whole path (MotionPlan::move)
-  int blend = -1;  ///< the blend's index in the whole path (MotionPlan::blend), −1 outside
+  int move = 0;          ///< the move's index in the whole path (MotionPlan::move)
+  int blend = -1;        ///< the blend's index in the whole path (MotionPlan::blend), −1 outside
   int source_index = 0;  ///< the move's target waypoint in the input toolpath
   int source_line = 0;   ///< its line in the toolpath file, 0 when unknown
   Configuration configuration;

@@ -28,8 +28,8 @@ struct TrajectorySummary {
   size_t samples = 0;
   /// The corners (Summarize: all of them; SummaryBuilder: those not taken yet).
   std::vector<CornerSummary> corners;
-  int corner_count = 0;                   ///< every corner, taken or not
-  bool corners_within_tolerance = true;   ///< of the corners taken (Summarize: all)
+  int corner_count = 0;                  ///< every corner, taken or not
+  bool corners_within_tolerance = true;  ///< of the corners taken (Summarize: all)
   double straight_deviation = 0;  ///< max tip deviation outside blends [m], reachable samples
   std::array<double, kDof> peak_velocity{}, velocity_limit{};          ///< [rad/s]
   std::array<double, kDof> peak_acceleration{}, acceleration_limit{};  ///< [rad/s²]

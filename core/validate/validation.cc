@@ -459,7 +459,7 @@ struct TrajectoryValidator::Impl {
   // The planner's notes, by move; [0, first_open_note) are closed (events added).
   std::vector<NoteEvent> notes;
   size_t first_open_note = 0;
-  int blends_seen = 0;  // the plan's blends [0, blends_seen) are in the summary
+  int blends_seen = 0;   // the plan's blends [0, blends_seen) are in the summary
   bool monotone = true;  // the samples' moves never decreased so far
   int last_move = std::numeric_limits<int>::min();
 };

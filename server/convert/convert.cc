@@ -659,14 +659,16 @@ void ToProto(size_t first, std::span<const core::JointSample> samples,
   auto* points = out->mutable_waypoint_positions();
   while (points->size() > static_cast<int>(waypoint_positions.size())) points->RemoveLast();
   for (size_t i = 0; i < waypoint_positions.size(); ++i) {
-    ToProto(waypoint_positions[i],
-            static_cast<int>(i) < points->size() ? points->Mutable(static_cast<int>(i)) : points->Add());
+    ToProto(waypoint_positions[i], static_cast<int>(i) < points->size()
+                                       ? points->Mutable(static_cast<int>(i))
+                                       : points->Add());
   }
   auto* summaries = out->mutable_corners();
   while (summaries->size() > static_cast<int>(corners.size())) summaries->RemoveLast();
   for (size_t i = 0; i < corners.size(); ++i) {
-    ToProto(corners[i], static_cast<int>(i) < summaries->size() ? summaries->Mutable(static_cast<int>(i))
-                                                                : summaries->Add());
+    ToProto(corners[i], static_cast<int>(i) < summaries->size()
+                            ? summaries->Mutable(static_cast<int>(i))
+                            : summaries->Add());
   }
   const size_t n = samples.size();
   out->set_first_sample_index(static_cast<int64_t>(first));

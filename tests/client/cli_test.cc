@@ -96,12 +96,14 @@ TEST(CliTest, ADenseProgramsCornerTableShowsTheTenNearestTheirTolerance) {
            ",704,5," + std::to_string(-30 + (i % 7)) + ",10\n";
   }
   const std::string path = TempFile("cellpath_dense_corners.csv", csv);
-  const std::string json = (std::filesystem::temp_directory_path() / "cellpath_dense.json").string();
+  const std::string json =
+      (std::filesystem::temp_directory_path() / "cellpath_dense.json").string();
   const Result r = RunCli("plan --cell " + kCell + " --toolpath " + path + " --json " + json);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const size_t note = r.output.find("(10 of ");
   ASSERT_NE(note, std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("corners shown, those nearest their tolerance; 0 over it"), std::string::npos)
+  EXPECT_NE(r.output.find("corners shown, those nearest their tolerance; 0 over it"),
+            std::string::npos)
       << r.output;
   int rows = 0;
   for (size_t at = r.output.find("  ok\n"); at != std::string::npos && at < note;

@@ -185,7 +185,8 @@ TEST(MalformedInputTest, LimitsAreResourceExhausted) {
   ServerLimits uploads;
   uploads.max_samples = 300;
   testing::TestServer upload_server(testing::kSourceCells, uploads);
-  EXPECT_TRUE(Plan(upload_server.trajectories(), CellToolpathRequest("paper", "table3")).status.ok());
+  EXPECT_TRUE(
+      Plan(upload_server.trajectories(), CellToolpathRequest("paper", "table3")).status.ok());
 }
 
 }  // namespace

@@ -151,7 +151,7 @@ TEST(PlanJobTest, ALongProgramPlannedAsItStreamsEqualsTheWholePipeline) {
   for (int i = 0; i < static_cast<int>(toolpath.waypoints.size()); ++i) {
     Waypoint& w = toolpath.waypoints[static_cast<size_t>(i)];
     if (i % 1300 >= 600 && i % 1300 < 603) w.p = Vector3(3.0, 0, 0.7);  // out of reach
-    if (i >= 2500 && i < 2540) w.p.z() -= 0.1;  // the holder into the blank
+    if (i >= 2500 && i < 2540) w.p.z() -= 0.1;                          // the holder into the blank
     if (i % 911 == 3) toolpath.waypoints[static_cast<size_t>(i) + 1].p = w.p;  // nearly repeated
   }
   PlanJobOptions options;

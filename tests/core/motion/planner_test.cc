@@ -457,8 +457,7 @@ Toolpath LongZigZag(int count) {
     if (i % 1500 >= 700 && i % 1500 < 703) {
       toolpath.waypoints.push_back(PaperWaypoint(3000, 0, 700, 0, 0, 0, i + 1));
     } else {
-      toolpath.waypoints.push_back(
-          PaperWaypoint(x, y, 704 + (i % 3), 5, -30 + (i % 7), 10, i + 1));
+      toolpath.waypoints.push_back(PaperWaypoint(x, y, 704 + (i % 3), 5, -30 + (i % 7), 10, i + 1));
     }
     if (i % 997 == 5) toolpath.waypoints.push_back(toolpath.waypoints.back());  // repeated
   }
