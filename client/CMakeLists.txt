@@ -11,7 +11,7 @@ list(REMOVE_ITEM client_sources ${CMAKE_CURRENT_SOURCE_DIR}/plot.cc
      ${CMAKE_CURRENT_SOURCE_DIR}/main.cc)
 add_library(cellpath_client_lib STATIC ${client_sources})
 target_include_directories(cellpath_client_lib PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(cellpath_client_lib PUBLIC cellpath_proto cellpath_client_plot
+target_link_libraries(cellpath_client_lib PUBLIC cellpath_proto cellpath_api cellpath_client_plot
                       gRPC::grpc++ PRIVATE cellpath_warnings)
 add_executable(cellpath main.cc)
 target_link_libraries(cellpath PRIVATE cellpath_client_lib cellpath_warnings)

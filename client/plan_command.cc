@@ -19,6 +19,7 @@
 #include "client/report.h"
 #include "client/rpc.h"
 #include "client/trajectory_csv.h"
+#include "proto/joint_sample_chunks.h"
 
 namespace cellpath::client {
 namespace {
@@ -291,7 +292,7 @@ int ValidateTrajectoryFile(const Flags& flags, const std::string& cell_id) {
   for (int first = 0; open && first < samples.sample_count(); first += kChunk) {
     v1::ValidateTrajectoryRequest chunk;
     *chunk.mutable_sample_chunk() =
-        SliceJointSamples(samples, first, std::min(kChunk, samples.sample_count() - first));
+        api::SliceJointSamples(samples, first, std::min(kChunk, samples.sample_count() - first));
     open = writer->Write(chunk);
   }
   writer->WritesDone();

@@ -40,10 +40,6 @@ class TrajectoryCsvWriter {
 bool ReadJointTrajectoryCsv(const std::string& path, v1::JointSampleChunk* samples,
                             std::string* error);
 
-/// Samples [first, first + count) of `samples` (as ReadJointTrajectoryCsv made them) as one
-/// chunk of a ValidateTrajectory stream.
-v1::JointSampleChunk SliceJointSamples(const v1::JointSampleChunk& samples, int first, int count);
-
 /// Appends the chunk's samples in the plot's form; `chunk` passes SampleChunkError.
 void AppendPlotSamples(const v1::SampleChunk& chunk, std::vector<PlotSample>* samples);
 

@@ -50,7 +50,7 @@ endif()
 if(CELLPATH_BUILD_SERVER)
   # A real cellpathd on loopback (in process, and the binary for the signal tests), called
   # through the generated stubs.
-  cellpath_test(server_test DIR server LIBS cellpath_server_lib)
+  cellpath_test(server_test DIR server LIBS cellpath_server_lib cellpath_api)
   # GCC 12's -Wnull-dereference fires inside gRPC's inline headers (grpcpp/impl/
   # call_op_set.h, through the generic stub the health and reflection clients use): a false
   # positive in code we do not own.

@@ -145,13 +145,19 @@ class EventBuilder {
     o.event.p_b = p_b;
     o.body_a = body_a;
     o.body_b = body_b;
-    o.first_sample = o.last_sample = index;
-    // The move and line are those where the violation starts (the plan may not keep them
-    // until it closes).
+    o.last_sample = index;
+    // The move and line are those where the violation starts (taken now: the plan may not
+    // keep them until the event closes).
     if (plan_ != nullptr) {
       const PlanWaypoint& w = plan_->waypoint(plan_->move(s.move).waypoint);
       o.event.move = w.source_index;
       o.event.source_line = w.source_line;
+    } else if (origins_ != nullptr && !origins_->empty()) {
+      o.event.move = (*origins_)[index].move;
+      o.event.source_line = (*origins_)[index].source_line;
+    } else {
+      o.event.move = -1;
+      o.event.source_line = 0;
     }
     open_[key] = o;
   }
@@ -201,17 +207,11 @@ class EventBuilder {
   struct Open {
     Event event;
     int body_a = -1, body_b = -1;
-    size_t first_sample = 0, last_sample = 0;
+    size_t last_sample = 0;
   };
 
   std::map<Key, Open>::iterator Close(std::map<Key, Open>::iterator it) {
     Open& o = it->second;
-    // The move and line are those where the violation starts (with a plan, set then).
-    if (plan_ == nullptr) {
-      const bool known = origins_ != nullptr && !origins_->empty();
-      o.event.move = known ? (*origins_)[o.first_sample].move : -1;
-      o.event.source_line = known ? (*origins_)[o.first_sample].source_line : 0;
-    }
     if (bodies_ != nullptr && o.body_a >= 0) {
       o.event.body_a = (*bodies_)[o.body_a].name;
       o.event.body_b = (*bodies_)[o.body_b].name;

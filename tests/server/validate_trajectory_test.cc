@@ -2,6 +2,7 @@
 
 #include <functional>
 
+#include "proto/joint_sample_chunks.h"
 #include "tests/server/server_fixture.h"
 
 namespace cellpath::server {
@@ -16,23 +17,6 @@ struct Sent {
   grpc::Status status;
   v1::ValidateTrajectoryResponse response;
 };
-
-// Samples [first, first + count) of `all` as one chunk.
-v1::JointSampleChunk Slice(const v1::JointSampleChunk& all, int first, int count) {
-  v1::JointSampleChunk slice;
-  slice.set_sample_count(count);
-  const auto copy = [&](const auto& from, int per_sample, auto* to) {
-    if (from.empty()) return;
-    to->Add(from.begin() + per_sample * first, from.begin() + per_sample * (first + count));
-  };
-  copy(all.times_s(), 1, slice.mutable_times_s());
-  copy(all.joint_positions_deg(), 6, slice.mutable_joint_positions_deg());
-  copy(all.joint_velocities_deg_per_s(), 6, slice.mutable_joint_velocities_deg_per_s());
-  copy(all.joint_accelerations_deg_per_s2(), 6, slice.mutable_joint_accelerations_deg_per_s2());
-  copy(all.moves(), 1, slice.mutable_moves());
-  copy(all.source_lines(), 1, slice.mutable_source_lines());
-  return slice;
-}
 
 // Streams settings, then the samples in chunks of `chunk`; `alter` (optional) may change
 // each chunk (its index, the chunk) before it is sent.
@@ -51,7 +35,7 @@ Sent Validate(const std::string& cell, const v1::JointSampleChunk& all, int chun
   for (int first = 0, k = 0; first < all.sample_count(); first += chunk, ++k) {
     message.Clear();
     *message.mutable_sample_chunk() =
-        Slice(all, first, std::min(chunk, all.sample_count() - first));
+        api::SliceJointSamples(all, first, std::min(chunk, all.sample_count() - first));
     if (alter) alter(k, message.mutable_sample_chunk());
     if (!writer->Write(message)) break;
   }

@@ -55,6 +55,31 @@ Toolpath LongToolpath(int moves) {
   return toolpath;
 }
 
+// The events and the validation summary of a job equal a reference's, bit for bit.
+void ExpectSameEvents(const std::vector<Event>& events, const std::vector<Event>& reference) {
+  ASSERT_EQ(events.size(), reference.size());
+  for (size_t k = 0; k < events.size(); ++k) {
+    const Event &a = events[k], &b = reference[k];
+    EXPECT_EQ(a.kind, b.kind) << k;
+    EXPECT_EQ(a.t_start, b.t_start) << k;
+    EXPECT_EQ(a.t_end, b.t_end) << k;
+    EXPECT_EQ(a.value, b.value) << k;
+    EXPECT_EQ(a.move, b.move) << k;
+    EXPECT_EQ(a.source_line, b.source_line) << k;
+    EXPECT_EQ(a.message, b.message) << k;
+  }
+}
+
+void ExpectSameValidation(const ValidationSummary& v, const ValidationSummary& reference) {
+  EXPECT_EQ(v.errors, reference.errors);
+  EXPECT_EQ(v.warnings, reference.warnings);
+  EXPECT_EQ(v.counts, reference.counts);
+  EXPECT_EQ(v.max_deviation, reference.max_deviation);
+  EXPECT_EQ(v.min_clearance, reference.min_clearance);
+  EXPECT_EQ(v.jerk_ratio, reference.jerk_ratio);
+  EXPECT_EQ(v.exact_collision_queries, reference.exact_collision_queries);
+}
+
 // Records what the job delivers.
 class RecordingSink : public PlanJobSink {
  public:
@@ -190,30 +215,10 @@ TEST(PlanJobTest, ALongProgramPlannedAsItStreamsEqualsTheWholePipeline) {
     ASSERT_EQ(a.source_line, b.source_line) << i;
     ASSERT_EQ(a.flags, b.flags) << i;
   }
-  int collisions = 0, unreachable = 0;
-  ASSERT_EQ(sink.events.size(), report->events.size());
-  for (size_t k = 0; k < sink.events.size(); ++k) {
-    const Event &a = sink.events[k], &b = report->events[k];
-    EXPECT_EQ(a.kind, b.kind);
-    EXPECT_EQ(a.t_start, b.t_start);
-    EXPECT_EQ(a.t_end, b.t_end);
-    EXPECT_EQ(a.value, b.value);
-    EXPECT_EQ(a.move, b.move);
-    EXPECT_EQ(a.source_line, b.source_line);
-    EXPECT_EQ(a.message, b.message);
-    collisions += a.kind == EventKind::kCollision;
-    unreachable += a.kind == EventKind::kUnreachable;
-  }
-  EXPECT_GT(collisions, 0);
-  EXPECT_GE(unreachable, 3);
-  const ValidationSummary& v = sink.summary.validation;
-  EXPECT_EQ(v.errors, report->summary.errors);
-  EXPECT_EQ(v.warnings, report->summary.warnings);
-  EXPECT_EQ(v.counts, report->summary.counts);
-  EXPECT_EQ(v.max_deviation, report->summary.max_deviation);
-  EXPECT_EQ(v.min_clearance, report->summary.min_clearance);
-  EXPECT_EQ(v.jerk_ratio, report->summary.jerk_ratio);
-  EXPECT_EQ(v.exact_collision_queries, report->summary.exact_collision_queries);
+  ExpectSameEvents(sink.events, report->events);
+  EXPECT_GT(report->summary.counts[static_cast<int>(EventKind::kCollision)], 0);
+  EXPECT_GE(report->summary.counts[static_cast<int>(EventKind::kUnreachable)], 3);
+  ExpectSameValidation(sink.summary.validation, report->summary);
   const TrajectorySummary& t = sink.summary.trajectory;
   EXPECT_EQ(t.cycle_time, trajectory.cycle_time);
   EXPECT_EQ(t.straight_deviation, trajectory.straight_deviation);
@@ -631,21 +636,8 @@ TEST(PlanJobTest, StreamedValidationEqualsWholeTrajectoryValidation) {
       for (size_t i = 0; i < samples.size(); ++i) {
         ASSERT_EQ(sink.samples[i].flags, samples[i].flags) << "sample " << i;
       }
-      ASSERT_EQ(sink.events.size(), report->events.size());
-      for (size_t k = 0; k < sink.events.size(); ++k) {
-        EXPECT_EQ(sink.events[k].kind, report->events[k].kind);
-        EXPECT_EQ(sink.events[k].t_start, report->events[k].t_start);
-        EXPECT_EQ(sink.events[k].t_end, report->events[k].t_end);
-        EXPECT_EQ(sink.events[k].value, report->events[k].value);
-        EXPECT_EQ(sink.events[k].message, report->events[k].message);
-      }
-      const ValidationSummary& v = sink.summary.validation;
-      EXPECT_EQ(v.errors, report->summary.errors);
-      EXPECT_EQ(v.warnings, report->summary.warnings);
-      EXPECT_EQ(v.counts, report->summary.counts);
-      EXPECT_EQ(v.min_clearance, report->summary.min_clearance);
-      EXPECT_EQ(v.jerk_ratio, report->summary.jerk_ratio);
-      EXPECT_EQ(v.exact_collision_queries, report->summary.exact_collision_queries);
+      ExpectSameEvents(sink.events, report->events);
+      ExpectSameValidation(sink.summary.validation, report->summary);
     }
   }
   EXPECT_GT(crossing, 0) << "no event crosses a block boundary: the test proves little";

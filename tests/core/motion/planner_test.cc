@@ -47,6 +47,17 @@ void ExpectAllFinite(const std::vector<JointSample>& samples) {
   }
 }
 
+// Two plans' blends are the same, bit for bit.
+void ExpectSameBlend(const CornerBlend& a, const CornerBlend& b) {
+  EXPECT_EQ(a.waypoint, b.waypoint);
+  EXPECT_EQ(a.t_center, b.t_center);
+  EXPECT_EQ(a.duration, b.duration);
+  EXPECT_EQ(a.deviation, b.deviation);
+  EXPECT_EQ(a.angular_deviation, b.angular_deviation);
+  EXPECT_EQ(a.start.q, b.start.q);
+  EXPECT_EQ(a.end.a, b.end.a);
+}
+
 TEST(PlannerTest, Table1StaysOnLineAndGreatCircleInSync) {
   const Toolpath toolpath = PaperToolpath("table1.csv");
   ASSERT_EQ(toolpath.waypoints.size(), 2u);
@@ -430,13 +441,7 @@ TEST(PlannerTest, PlanDoesNotDependOnThePlanningThreads) {
   ASSERT_FALSE(one.notes.empty());
   for (const MotionPlan& p : plans) {
     ASSERT_EQ(p.blends.size(), one.blends.size());
-    for (size_t b = 0; b < one.blends.size(); ++b) {
-      EXPECT_EQ(p.blends[b].waypoint, one.blends[b].waypoint);
-      EXPECT_EQ(p.blends[b].duration, one.blends[b].duration);
-      EXPECT_EQ(p.blends[b].deviation, one.blends[b].deviation);
-      EXPECT_EQ(p.blends[b].start.q, one.blends[b].start.q);
-      EXPECT_EQ(p.blends[b].end.a, one.blends[b].end.a);
-    }
+    for (size_t b = 0; b < one.blends.size(); ++b) ExpectSameBlend(p.blends[b], one.blends[b]);
     ASSERT_EQ(p.notes.size(), one.notes.size());
     for (size_t n = 0; n < one.notes.size(); ++n)
       EXPECT_EQ(p.notes[n].message, one.notes[n].message);
@@ -474,16 +479,6 @@ void ExpectSameWaypoint(const PlanWaypoint& a, const PlanWaypoint& b) {
   if (a.reachable) {
     EXPECT_EQ(a.anchor.q, b.anchor.q);
   }
-}
-
-void ExpectSameBlend(const CornerBlend& a, const CornerBlend& b) {
-  EXPECT_EQ(a.waypoint, b.waypoint);
-  EXPECT_EQ(a.t_center, b.t_center);
-  EXPECT_EQ(a.duration, b.duration);
-  EXPECT_EQ(a.deviation, b.deviation);
-  EXPECT_EQ(a.angular_deviation, b.angular_deviation);
-  EXPECT_EQ(a.start.q, b.start.q);
-  EXPECT_EQ(a.end.a, b.end.a);
 }
 
 // The incremental planner keeps a bounded stretch of the whole plan, bit for bit, as it
