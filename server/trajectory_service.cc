@@ -7,6 +7,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "core/cell/plan_job.h"
+#include "core/cell/validation_job.h"
 #include "core/toolpath/toolpath_reader.h"
 #include "server/convert/convert.h"
 #include "server/plan_stream.h"

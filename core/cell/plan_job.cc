@@ -12,21 +12,11 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "core/cell/job_world_internal.h"
 #include "core/validate/feed_adaptation.h"
 
 namespace cellpath::core {
 namespace {
-
-// The collision world of a job: the cell's, or one of its own with the workpiece replaced.
-absl::StatusOr<const CollisionWorld*> JobWorld(const PreparedCell& cell,
-                                               const WorkpieceOverride& workpiece,
-                                               std::unique_ptr<CollisionWorld>* own) {
-  if (workpiece.empty()) return &cell.world();
-  absl::StatusOr<std::unique_ptr<CollisionWorld>> world = cell.WorldWithWorkpiece(workpiece);
-  if (!world.ok()) return world.status();
-  *own = std::move(*world);
-  return own->get();
-}
 
 absl::Status CheckPositive(const std::optional<double>& value, const char* name, double scale,
                            const char* unit) {
@@ -39,149 +29,85 @@ absl::Status CheckPositive(const std::optional<double>& value, const char* name,
 
 }  // namespace
 
-namespace {
+// The job's state between steps. Samples come from the sampler of an incremental plan
+// (planned ahead as samples are taken) or from the samples feed adaptation kept. With an
+// incremental planner, each sample is planned before it is taken (the new blends go to the
+// summary, the new notes to the validator) and what lies before the block being filled is
+// released. The job holds the planner's steps, one block (kValidationBlock samples when
+// validating, one chunk otherwise), the sample after it and the samples of a chunk not yet
+// full: its memory grows with neither samples nor moves (feed adaptation's kept samples
+// aside).
+struct PlanJob::Impl {
+  Impl(const PreparedCell& cell_in, const Toolpath& toolpath_in, const PlanJobOptions& options_in,
+       const Interrupt& interrupt_in)
+      : cell(cell_in), toolpath(toolpath_in), options(options_in), interrupt(interrupt_in) {}
 
-// Where a job's samples come from: the sampler of a whole plan or of an incremental one
-// (planned ahead as samples are taken), or the samples feed adaptation kept.
-struct JobSamples {
+  absl::Status Start();
+  absl::Status Step(PlanJobSink* sink);
+  bool NextSample(JointSample* s);
+  void QueuePositions();
+
+  const PreparedCell& cell;
+  const Toolpath& toolpath;
+  const PlanJobOptions options;
+  const Interrupt& interrupt;
+  PlanJobSummary summary;
+  PlanOutline outline;
+  bool done = false;
+
+  std::unique_ptr<CollisionWorld> own_world;
+  const CollisionWorld* world = nullptr;
+  std::optional<AdaptedTrajectory> adapted;  // feed adaptation: the whole plan and its samples
+  std::unique_ptr<IncrementalPlanner> planner;
   const MotionPlan* plan = nullptr;
-  IncrementalPlanner* planner = nullptr;  // plans ahead of `sampler` (null: the plan is whole)
-  TrajectorySampler* sampler = nullptr;   // null: `kept`
-  const std::vector<JointSample>* kept = nullptr;
-};
+  std::optional<TrajectorySampler> sampler;  // unset: adapted->samples
+  std::optional<TrajectoryValidator> validator;
+  std::optional<SummaryBuilder> builder;
 
-// Hands a job's samples to the sink chunk by chunk, validating them block by block first
-// when `validator` is set. With an incremental planner, each sample is planned before it is
-// taken (the new blends go to the summary, the new notes to the validator) and what lies
-// before the block being filled is released. The job holds the planner's steps, one block
-// (kValidationBlock samples when validating, one chunk otherwise), the sample after it and
-// the samples of a chunk not yet full: its memory grows with neither samples nor moves
-// (feed adaptation's kept samples aside).
-absl::Status StreamSamples(const JobSamples& source, TrajectoryValidator* validator,
-                           const PlanJobOptions& options, const Interrupt& interrupt,
-                           PlanJobSummary* summary, PlanJobSink* sink) {
-  const MotionPlan& plan = *source.plan;
-  SummaryBuilder builder(plan);
-  size_t notes_seen = plan.notes.size();  // the validator and builder have these
+  size_t notes_seen = 0;  // the validator and builder have these
   // The polyline's points planned and not handed out yet: waypoints [next_position −
   // positions.size(), next_position).
   std::deque<Vector3> positions;
   int next_position = 0;
-  const auto queue_positions = [&] {
-    const int end = plan.first_waypoint + static_cast<int>(plan.waypoints.size());
-    for (; next_position < end; ++next_position) {
-      positions.push_back(plan.waypoint(next_position).p);
-    }
-  };
-  queue_positions();
   double release = 0;  // time of the first sample of the block being filled
   size_t next_kept = 0;
   absl::Status planning;
-  const auto next_sample = [&](JointSample* s) -> bool {
-    if (source.sampler == nullptr) {
-      if (next_kept == source.kept->size()) return false;
-      *s = (*source.kept)[next_kept++];
-      return true;
-    }
-    IncrementalPlanner* planner = source.planner;
-    if (planner != nullptr && !source.sampler->done() &&
-        !(source.sampler->next_time() < planner->covered())) {
-      planner->Release(release);
-      planning = planner->PlanUntil(source.sampler->next_time());
-      if (!planning.ok()) return false;
-      if (validator != nullptr) {
-        validator->AddPlanned(std::span<const PlanNote>(plan.notes.data() + notes_seen,
-                                                        plan.notes.size() - notes_seen));
-      }
-      notes_seen = plan.notes.size();
-      builder.AddBlends(plan);
-      queue_positions();
-    }
-    return source.sampler->Next(s);
-  };
-  const size_t chunk_size = options.chunk_samples;
-  const size_t block_size = validator != nullptr ? kValidationBlock : chunk_size;
   std::vector<JointSample> pending;  // samples not handed out yet; the block at the end
-  pending.reserve(block_size + chunk_size);
-  std::vector<Event> events;  // validated, not handed out from next_event on
+  std::vector<Event> events;         // validated, not handed out from next_event on
   size_t next_event = 0, first = 0;
   std::vector<Vector3> chunk_positions;
   std::vector<CornerSummary> chunk_corners;
   JointSample next;
-  bool has_next = next_sample(&next);
-  while (has_next) {
-    if (absl::Status s = interrupt.Check("sampling"); !s.ok()) return s;
-    release = next.t;
-    const size_t begin = pending.size();
-    pending.resize(begin + block_size);
-    pending[begin] = next;
-    size_t n = 1;
-    while (n < block_size && next_sample(&pending[begin + n])) ++n;
-    if (!planning.ok()) return planning;
-    pending.resize(begin + n);
-    has_next = n == block_size && next_sample(&next);
-    if (!planning.ok()) return planning;
-    const std::span<JointSample> block(pending.data() + begin, n);
-    if (validator != nullptr) {
-      if (absl::Status s = validator->Validate(block, has_next ? &next : nullptr); !s.ok()) {
-        return s;
-      }
-      if (has_next) {
-        validator->TakeEvents(&events);
-      } else {
-        summary->validation = validator->Finish(&events);
-      }
-    }
-    for (const JointSample& sample : block) builder.Add(sample);
-    // Full chunks; after the last block, the rest. Each is followed by the events that start
-    // up to its last sample and are complete (all of them after the last chunk).
-    size_t offset = 0;
-    while (pending.size() - offset >= chunk_size || (!has_next && offset < pending.size())) {
-      const size_t size = std::min(chunk_size, pending.size() - offset);
-      const std::span<const JointSample> chunk(pending.data() + offset, size);
-      const bool last = !has_next && offset + size == pending.size();
-      // The waypoints up to the last sample's target (queued from next_position −
-      // positions.size() on), the corners passed.
-      const int reached =
-          chunk.back().move + 2 - (next_position - static_cast<int>(positions.size()));
-      const size_t point_count =
-          last ? positions.size()
-               : std::min(positions.size(), static_cast<size_t>(std::max(0, reached)));
-      chunk_positions.assign(positions.begin(),
-                             positions.begin() + static_cast<std::ptrdiff_t>(point_count));
-      positions.erase(positions.begin(),
-                      positions.begin() + static_cast<std::ptrdiff_t>(point_count));
-      chunk_corners.clear();
-      builder.TakeCorners(last ? std::numeric_limits<double>::infinity() : chunk.back().t,
-                          &chunk_corners);
-      if (absl::Status s = sink->OnSamples(first, chunk, chunk_positions, chunk_corners); !s.ok()) {
-        return s;
-      }
-      first += size;
-      offset += size;
-      size_t end = next_event;
-      while (end < events.size() && (last || events[end].t_start <= chunk.back().t)) ++end;
-      if (absl::Status s =
-              sink->OnEvents(std::span<const Event>(events.data() + next_event, end - next_event));
-          !s.ok()) {
-        return s;
-      }
-      next_event = end;
-    }
-    pending.erase(pending.begin(), pending.begin() + static_cast<std::ptrdiff_t>(offset));
-    events.erase(events.begin(), events.begin() + static_cast<std::ptrdiff_t>(next_event));
-    next_event = 0;
-  }
-  summary->trajectory = builder.summary();
-  summary->notes = InToolpathOrder(plan.notes);
-  return sink->OnSummary(*summary);
+  bool has_next = false;
+};
+
+void PlanJob::Impl::QueuePositions() {
+  const int end = plan->first_waypoint + static_cast<int>(plan->waypoints.size());
+  for (; next_position < end; ++next_position) positions.push_back(plan->waypoint(next_position).p);
 }
 
-}  // namespace
+bool PlanJob::Impl::NextSample(JointSample* s) {
+  if (!sampler) {
+    if (next_kept == adapted->samples.size()) return false;
+    *s = adapted->samples[next_kept++];
+    return true;
+  }
+  if (planner != nullptr && !sampler->done() && !(sampler->next_time() < planner->covered())) {
+    planner->Release(release);
+    planning = planner->PlanUntil(sampler->next_time());
+    if (!planning.ok()) return false;
+    if (validator) {
+      validator->AddPlanned(std::span<const PlanNote>(plan->notes.data() + notes_seen,
+                                                      plan->notes.size() - notes_seen));
+    }
+    notes_seen = plan->notes.size();
+    builder->AddBlends(*plan);
+    QueuePositions();
+  }
+  return sampler->Next(s);
+}
 
-absl::Status RunPlanJob(const PreparedCell& cell, const Toolpath& toolpath,
-                        const PlanJobOptions& options, const Interrupt& interrupt,
-                        PlanJobSink* sink) {
+absl::Status PlanJob::Impl::Start() {
   const Cell& c = cell.cell();
   if (toolpath.waypoints.size() > options.max_waypoints) {
     return absl::ResourceExhaustedError(
@@ -201,7 +127,6 @@ absl::Status RunPlanJob(const PreparedCell& cell, const Toolpath& toolpath,
     return absl::InvalidArgumentError("chunk_samples must be >= 1, got 0");
   }
 
-  PlanJobSummary summary;
   MotionOptions& motion = summary.options;
   motion = c.motion;
   if (toolpath.feed) motion.feed = *toolpath.feed;
@@ -228,81 +153,162 @@ absl::Status RunPlanJob(const PreparedCell& cell, const Toolpath& toolpath,
         toolpath.source, ": frame must be 'base' or 'workpiece', got '", summary.frame, "'"));
   }
 
-  std::unique_ptr<CollisionWorld> own_world;
-  const CollisionWorld* world = nullptr;
   if (options.validate) {
-    absl::StatusOr<const CollisionWorld*> w = JobWorld(cell, options.workpiece, &own_world);
+    absl::StatusOr<const CollisionWorld*> w =
+        internal::JobWorld(cell, options.workpiece, &own_world);
     if (!w.ok()) return w.status();
     world = *w;
     summary.validated = true;
     summary.unchecked_pairs = cell.UncheckedPairs();  // a job's own world has the same
   }
-  PlanOutline outline;
   outline.input_waypoints = static_cast<int>(toolpath.waypoints.size());
-  std::optional<TrajectoryValidator> validator;
-  const auto make_validator = [&](const MotionPlan& plan) {
-    if (world != nullptr) {
-      validator.emplace(plan.context, &plan, nullptr, world, cell.validation_options(), &interrupt);
-    }
-  };
 
   if (motion.adapt_feed) {
     // Feed adaptation re-plans the whole path until the limits hold and keeps the samples
     // it validated: its memory grows with the path.
-    absl::StatusOr<AdaptedTrajectory> adapted = PlanWithFeedAdaptation(
+    absl::StatusOr<AdaptedTrajectory> result = PlanWithFeedAdaptation(
         context, toolpath, motion, /*max_iterations=*/12, options.max_samples, &interrupt);
-    if (!adapted.ok()) return adapted.status();
-    const MotionPlan& plan = adapted->plan;
+    if (!result.ok()) return result.status();
+    adapted.emplace(std::move(*result));
+    plan = &adapted->plan;
     summary.plans = adapted->iterations;
-    outline.moves = plan.move_count();
+    outline.moves = plan->move_count();
     outline.samples = adapted->samples.size();
-    outline.duration = plan.duration();
-    if (absl::Status s = sink->OnPlanned(outline, summary); !s.ok()) return s;
-    make_validator(plan);
-    JobSamples source;
-    source.plan = &plan;
-    source.kept = &adapted->samples;
-    return StreamSamples(source, validator ? &*validator : nullptr, options, interrupt, &summary,
-                         sink);
+    outline.duration = plan->duration();
+  } else {
+    absl::StatusOr<std::unique_ptr<IncrementalPlanner>> created =
+        IncrementalPlanner::Create(context, toolpath, motion, &interrupt);
+    if (!created.ok()) return created.status();
+    planner = std::move(*created);
+    plan = &planner->plan();
+    if (absl::Status s = CheckSampling(*plan, motion.period, options.max_samples, &outline.samples);
+        !s.ok()) {
+      return s;
+    }
+    outline.moves = plan->move_count();
+    outline.duration = plan->duration();
+    // The first step: the start configuration the sampler begins from.
+    if (absl::Status s = planner->PlanUntil(0.0); !s.ok()) return s;
+    sampler.emplace(*plan, motion.period);
   }
-
-  absl::StatusOr<std::unique_ptr<IncrementalPlanner>> planner =
-      IncrementalPlanner::Create(context, toolpath, motion, &interrupt);
-  if (!planner.ok()) return planner.status();
-  const MotionPlan& plan = (*planner)->plan();
-  if (absl::Status s = CheckSampling(plan, motion.period, options.max_samples, &outline.samples);
-      !s.ok()) {
-    return s;
+  if (world != nullptr) {
+    validator.emplace(plan->context, plan, world, cell.validation_options(), &interrupt);
   }
-  outline.moves = plan.move_count();
-  outline.duration = plan.duration();
-  if (absl::Status s = sink->OnPlanned(outline, summary); !s.ok()) return s;
-  // The first step: the start configuration the sampler begins from.
-  if (absl::Status s = (*planner)->PlanUntil(0.0); !s.ok()) return s;
-  make_validator(plan);
-  TrajectorySampler sampler(plan, motion.period);
-  JobSamples source;
-  source.plan = &plan;
-  source.planner = planner->get();
-  source.sampler = &sampler;
-  return StreamSamples(source, validator ? &*validator : nullptr, options, interrupt, &summary,
-                       sink);
+  builder.emplace(*plan);
+  notes_seen = plan->notes.size();
+  QueuePositions();
+  const size_t block_size = validator ? kValidationBlock : options.chunk_samples;
+  pending.reserve(block_size + options.chunk_samples);
+  has_next = NextSample(&next);
+  return planning;
 }
 
-absl::StatusOr<ValidationReport> RunValidationJob(const PreparedCell& cell,
-                                                  JointTrajectory* trajectory,
-                                                  const WorkpieceOverride& workpiece,
-                                                  size_t max_samples, const Interrupt& interrupt) {
-  if (trajectory->samples.size() > max_samples) {
-    return absl::ResourceExhaustedError(
-        absl::StrFormat("the trajectory has %zu samples, more than the %zu allowed",
-                        trajectory->samples.size(), max_samples));
+absl::Status PlanJob::Impl::Step(PlanJobSink* sink) {
+  if (has_next) {
+    if (absl::Status s = interrupt.Check("sampling"); !s.ok()) return s;
+    const size_t chunk_size = options.chunk_samples;
+    const size_t block_size = validator ? kValidationBlock : chunk_size;
+    release = next.t;
+    const size_t begin = pending.size();
+    pending.resize(begin + block_size);
+    pending[begin] = next;
+    size_t n = 1;
+    while (n < block_size && NextSample(&pending[begin + n])) ++n;
+    if (!planning.ok()) return planning;
+    pending.resize(begin + n);
+    has_next = n == block_size && NextSample(&next);
+    if (!planning.ok()) return planning;
+    const std::span<JointSample> block(pending.data() + begin, n);
+    if (validator) {
+      if (absl::Status s = validator->Validate(block, has_next ? &next : nullptr); !s.ok()) {
+        return s;
+      }
+      if (has_next) {
+        validator->TakeEvents(&events);
+      } else {
+        summary.validation = validator->Finish(&events);
+      }
+    }
+    for (const JointSample& sample : block) builder->Add(sample);
+    // Full chunks; after the last block, the rest. Each is followed by the events that start
+    // up to its last sample and are complete (all of them after the last chunk).
+    size_t offset = 0;
+    while (pending.size() - offset >= chunk_size || (!has_next && offset < pending.size())) {
+      const size_t size = std::min(chunk_size, pending.size() - offset);
+      const std::span<const JointSample> chunk(pending.data() + offset, size);
+      const bool last = !has_next && offset + size == pending.size();
+      // The waypoints up to the last sample's target (queued from next_position −
+      // positions.size() on), the corners passed.
+      const int reached =
+          chunk.back().move + 2 - (next_position - static_cast<int>(positions.size()));
+      const size_t point_count =
+          last ? positions.size()
+               : std::min(positions.size(), static_cast<size_t>(std::max(0, reached)));
+      chunk_positions.assign(positions.begin(),
+                             positions.begin() + static_cast<std::ptrdiff_t>(point_count));
+      positions.erase(positions.begin(),
+                      positions.begin() + static_cast<std::ptrdiff_t>(point_count));
+      chunk_corners.clear();
+      builder->TakeCorners(last ? std::numeric_limits<double>::infinity() : chunk.back().t,
+                           &chunk_corners);
+      if (absl::Status s = sink->OnSamples(first, chunk, chunk_positions, chunk_corners); !s.ok()) {
+        return s;
+      }
+      first += size;
+      offset += size;
+      size_t end = next_event;
+      while (end < events.size() && (last || events[end].t_start <= chunk.back().t)) ++end;
+      if (absl::Status s =
+              sink->OnEvents(std::span<const Event>(events.data() + next_event, end - next_event));
+          !s.ok()) {
+        return s;
+      }
+      next_event = end;
+    }
+    pending.erase(pending.begin(), pending.begin() + static_cast<std::ptrdiff_t>(offset));
+    events.erase(events.begin(), events.begin() + static_cast<std::ptrdiff_t>(next_event));
+    next_event = 0;
+    if (has_next) return absl::OkStatus();
   }
-  std::unique_ptr<CollisionWorld> own_world;
-  absl::StatusOr<const CollisionWorld*> world = JobWorld(cell, workpiece, &own_world);
-  if (!world.ok()) return world.status();
-  return ValidateJointTrajectory(cell.context(), trajectory, *world, cell.validation_options(),
-                                 &interrupt);
+  summary.trajectory = builder->summary();
+  summary.notes = InToolpathOrder(plan->notes);
+  done = true;
+  return sink->OnSummary(summary);
+}
+
+PlanJob::PlanJob(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+PlanJob::~PlanJob() = default;
+
+absl::StatusOr<std::unique_ptr<PlanJob>> PlanJob::Start(const PreparedCell& cell,
+                                                        const Toolpath& toolpath,
+                                                        const PlanJobOptions& options,
+                                                        const Interrupt& interrupt) {
+  auto impl = std::make_unique<Impl>(cell, toolpath, options, interrupt);
+  if (absl::Status s = impl->Start(); !s.ok()) return s;
+  return std::unique_ptr<PlanJob>(new PlanJob(std::move(impl)));
+}
+
+const PlanOutline& PlanJob::outline() const { return impl_->outline; }
+const PlanJobSummary& PlanJob::summary() const { return impl_->summary; }
+bool PlanJob::done() const { return impl_->done; }
+
+absl::Status PlanJob::Step(PlanJobSink* sink) {
+  if (impl_->done) return absl::FailedPreconditionError("the plan job is done");
+  absl::Status status = impl_->Step(sink);
+  if (!status.ok()) impl_->done = true;
+  return status;
+}
+
+absl::Status RunPlanJob(const PreparedCell& cell, const Toolpath& toolpath,
+                        const PlanJobOptions& options, const Interrupt& interrupt,
+                        PlanJobSink* sink) {
+  absl::StatusOr<std::unique_ptr<PlanJob>> job = PlanJob::Start(cell, toolpath, options, interrupt);
+  if (!job.ok()) return job.status();
+  if (absl::Status s = sink->OnPlanned((*job)->outline(), (*job)->summary()); !s.ok()) return s;
+  while (!(*job)->done()) {
+    if (absl::Status s = (*job)->Step(sink); !s.ok()) return s;
+  }
+  return absl::OkStatus();
 }
 
 }  // namespace cellpath::core

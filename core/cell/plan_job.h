@@ -4,9 +4,11 @@
 /// feed adaptation when asked) → sample at the controller period → validate (limits,
 /// singularities, collisions along the motion) → summary, delivered in chunks through a
 /// sink while honouring a deadline and a cancel flag. The server's PlanToolpath and the
-/// command line run the same pipeline; a samples-only validation job sits beside it.
+/// command line run the same pipeline; a samples-only validation job sits beside it
+/// (validation_job.h).
 
 #include <cstddef>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -97,28 +99,57 @@ class PlanJobSink {
   virtual absl::Status OnSummary(const PlanJobSummary& summary) = 0;
 };
 
-/// Runs the pipeline above for `toolpath` on `cell`. Options resolve as the command line
-/// does: cell.motion, then the toolpath's feed, tolerance and angular tolerance, then
-/// `options`. A toolpath in the workpiece frame is placed by options.workpiece.X_WP or the
-/// cell's workpiece. Collisions are checked against the cell's world, or a world with the
-/// workpiece replaced when options.workpiece is set.
-/// @returns OK after OnSummary; InvalidArgumentError for bad options or a toolpath the
-///          planner rejects (naming the value and the line); FailedPreconditionError for the
-///          workpiece frame on a cell without a workpiece; ResourceExhaustedError above
-///          max_waypoints or max_samples; DeadlineExceededError / CancelledError once
-///          `interrupt` fires (checked during planning, sampling, validation and between
-///          chunks); a sink's error as the sink returned it.
+/// The pipeline above as a job that runs a step at a time, so that a caller (the server)
+/// can run each step on a worker thread of its choice and stop between steps while its
+/// client is not reading, holding memory but no thread: Start does pass 1 (or, with feed
+/// adaptation, the whole adaptation); each Step samples, validates and delivers the next
+/// block (kValidationBlock samples when validating, a chunk otherwise) through a sink, and
+/// the last one delivers the summary. The cell, the toolpath and the interrupt must outlive
+/// the job.
+class PlanJob {
+ public:
+  /// Options resolve as the command line does: cell.motion, then the toolpath's feed,
+  /// tolerance and angular tolerance, then `options`. A toolpath in the workpiece frame is
+  /// placed by options.workpiece.X_WP or the cell's workpiece. Collisions are checked
+  /// against the cell's world, or a world with the workpiece replaced when
+  /// options.workpiece is set.
+  /// @returns InvalidArgumentError for bad options or a toolpath the planner rejects (naming
+  ///          the value and the line); FailedPreconditionError for the workpiece frame on a
+  ///          cell without a workpiece; ResourceExhaustedError above max_waypoints or
+  ///          max_samples; DeadlineExceededError / CancelledError once `interrupt` fires.
+  static absl::StatusOr<std::unique_ptr<PlanJob>> Start(const PreparedCell& cell,
+                                                        const Toolpath& toolpath,
+                                                        const PlanJobOptions& options,
+                                                        const Interrupt& interrupt);
+  ~PlanJob();
+  PlanJob(const PlanJob&) = delete;
+  PlanJob& operator=(const PlanJob&) = delete;
+
+  /// What the job delivers (known after Start).
+  const PlanOutline& outline() const;
+  /// The options as resolved, the frame and whether the job validates; the rest is filled
+  /// by the last Step.
+  const PlanJobSummary& summary() const;
+
+  /// Plans, samples, validates and hands the next block to `sink` (OnSamples chunk by chunk,
+  /// each followed by OnEvents); the last step also calls OnSummary. Call it only while
+  /// !done(). @returns the planner's errors, DeadlineExceededError / CancelledError once
+  /// the interrupt fires (checked during planning, sampling and validation), or a sink's
+  /// error as the sink returned it; after an error the job is done.
+  absl::Status Step(PlanJobSink* sink);
+  /// True once the summary was delivered (or a step failed).
+  bool done() const;
+
+ private:
+  struct Impl;
+  explicit PlanJob(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Runs a PlanJob to its end: Start, OnPlanned, then Step until done.
+/// @returns OK after OnSummary; PlanJob::Start's and PlanJob::Step's errors.
 absl::Status RunPlanJob(const PreparedCell& cell, const Toolpath& toolpath,
                         const PlanJobOptions& options, const Interrupt& interrupt,
                         PlanJobSink* sink);
-
-/// Validates a joint trajectory (ValidateJointTrajectory) on `cell` with its validation
-/// thresholds and its collision world (or one with the workpiece replaced).
-/// @returns the errors of ValidateJointTrajectory and PreparedCell::WorldWithWorkpiece;
-///          ResourceExhaustedError above max_samples.
-absl::StatusOr<ValidationReport> RunValidationJob(const PreparedCell& cell,
-                                                  JointTrajectory* trajectory,
-                                                  const WorkpieceOverride& workpiece,
-                                                  size_t max_samples, const Interrupt& interrupt);
 
 }  // namespace cellpath::core

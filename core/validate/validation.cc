@@ -107,11 +107,10 @@ bool EventBefore(const Event& a, const Event& b) {
 // the samples themselves may be gone by the time an event closes.
 class EventBuilder {
  public:
-  // `plan` null: samples without a plan, whose moves and lines come from `origins` (may be
-  // null or empty: unknown).
-  EventBuilder(const RobotModel& robot, const MotionPlan* plan,
-               const std::vector<SampleOrigin>* origins, const std::vector<BodyInfo>* bodies)
-      : robot_(robot), plan_(plan), origins_(origins), bodies_(bodies) {}
+  // `plan` null: samples without a plan, whose moves and lines are their own source_index
+  // and source_line (−1 / 0: unknown).
+  EventBuilder(const RobotModel& robot, const MotionPlan* plan, const std::vector<BodyInfo>* bodies)
+      : robot_(robot), plan_(plan), bodies_(bodies) {}
 
   // Records that sample `index` (`s`) violates; `smaller_is_worse` for distances and margins.
   void Violation(size_t index, const JointSample& s, EventKind kind, Severity severity, int joint,
@@ -152,12 +151,9 @@ class EventBuilder {
       const PlanWaypoint& w = plan_->waypoint(plan_->move(s.move).waypoint);
       o.event.move = w.source_index;
       o.event.source_line = w.source_line;
-    } else if (origins_ != nullptr && !origins_->empty()) {
-      o.event.move = (*origins_)[index].move;
-      o.event.source_line = (*origins_)[index].source_line;
     } else {
-      o.event.move = -1;
-      o.event.source_line = 0;
+      o.event.move = s.source_index;
+      o.event.source_line = s.source_line;
     }
     open_[key] = o;
   }
@@ -222,7 +218,6 @@ class EventBuilder {
 
   const RobotModel& robot_;
   const MotionPlan* plan_;
-  const std::vector<SampleOrigin>* origins_;
   const std::vector<BodyInfo>* bodies_;
   std::map<Key, Open> open_;
   std::vector<Event> done_;
@@ -327,8 +322,6 @@ bool PlannedJointsAt(const MotionPlan& plan, double t, const Joints& q_near, Joi
 
 namespace {
 
-// Minimum time between samples of a samples-only trajectory [s] (guards the differences).
-constexpr double kMinSampleStep = 1e-9;
 // A joint step above this between consecutive samples is a jump [rad]: no motion to sweep.
 constexpr double kJumpBetweenSamples = 0.5;
 
@@ -347,16 +340,14 @@ absl::Status CheckSampleTimes(const std::vector<JointSample>& samples) {
 }  // namespace
 
 struct TrajectoryValidator::Impl {
-  Impl(const PlanContext& context_in, const MotionPlan* plan_in,
-       const std::vector<SampleOrigin>* origins, const CollisionWorld* world_in,
+  Impl(const PlanContext& context_in, const MotionPlan* plan_in, const CollisionWorld* world_in,
        const ValidationOptions& options_in, const Interrupt* interrupt_in)
       : context(context_in),
         plan(plan_in),
         world(world_in),
         options(options_in),
         interrupt(interrupt_in),
-        events(*context_in.robot, plan_in, origins,
-               world_in != nullptr ? &world_in->bodies() : nullptr),
+        events(*context_in.robot, plan_in, world_in != nullptr ? &world_in->bodies() : nullptr),
         poller(interrupt_in, 64) {
     summary.min_clearance = std::numeric_limits<double>::infinity();
     if (world != nullptr) {
@@ -678,11 +669,10 @@ void TrajectoryValidator::Impl::Take(std::vector<Event>* out, size_t first) {
 }
 
 TrajectoryValidator::TrajectoryValidator(const PlanContext& context, const MotionPlan* plan,
-                                         const std::vector<SampleOrigin>* origins,
                                          const CollisionWorld* world,
                                          const ValidationOptions& options,
                                          const Interrupt* interrupt)
-    : impl_(std::make_unique<Impl>(context, plan, origins, world, options, interrupt)) {}
+    : impl_(std::make_unique<Impl>(context, plan, world, options, interrupt)) {}
 
 TrajectoryValidator::~TrajectoryValidator() = default;
 
@@ -740,12 +730,13 @@ ValidationSummary TrajectoryValidator::Finish(std::vector<Event>* events) {
 
 namespace {
 
-// Runs a TrajectoryValidator over `samples` in blocks of kValidationBlock.
-absl::StatusOr<ValidationReport> ValidateInBlocks(
-    const PlanContext& context, const MotionPlan* plan, const std::vector<SampleOrigin>* origins,
-    std::vector<JointSample>& samples, const CollisionWorld* world,
-    const ValidationOptions& options, const Interrupt* interrupt) {
-  TrajectoryValidator validator(context, plan, origins, world, options, interrupt);
+// Runs a TrajectoryValidator over the samples of `plan` in blocks of kValidationBlock.
+absl::StatusOr<ValidationReport> ValidateInBlocks(const MotionPlan& plan,
+                                                  std::vector<JointSample>& samples,
+                                                  const CollisionWorld* world,
+                                                  const ValidationOptions& options,
+                                                  const Interrupt* interrupt) {
+  TrajectoryValidator validator(plan.context, &plan, world, options, interrupt);
   ValidationReport report;
   for (size_t first = 0; first < samples.size(); first += kValidationBlock) {
     const size_t n = std::min(kValidationBlock, samples.size() - first);
@@ -760,32 +751,6 @@ absl::StatusOr<ValidationReport> ValidateInBlocks(
   return report;
 }
 
-// q̇ (or q̈ from q̇) by the derivative of the parabola through each sample and its two
-// neighbours (second order on uneven steps); one-sided differences at the ends.
-void Differentiate(const std::vector<JointSample>& samples, Joints JointState::*from,
-                   Joints JointState::*to, std::vector<JointSample>* out) {
-  const size_t n = samples.size();
-  std::vector<JointSample>& o = *out;
-  if (n == 1) {
-    o[0].joints.*to = Joints::Zero();
-    return;
-  }
-  std::vector<Joints> d(n);
-  for (size_t i = 0; i < n; ++i) {
-    const Joints& x = samples[i].joints.*from;
-    if (i == 0) {
-      d[i] = (samples[1].joints.*from - x) / (samples[1].t - samples[0].t);
-    } else if (i + 1 == n) {
-      d[i] = (x - samples[i - 1].joints.*from) / (samples[i].t - samples[i - 1].t);
-    } else {
-      const double h1 = samples[i].t - samples[i - 1].t, h2 = samples[i + 1].t - samples[i].t;
-      d[i] = -h2 / (h1 * (h1 + h2)) * samples[i - 1].joints.*from + (h2 - h1) / (h1 * h2) * x +
-             h1 / (h2 * (h1 + h2)) * samples[i + 1].joints.*from;
-    }
-  }
-  for (size_t i = 0; i < n; ++i) o[i].joints.*to = d[i];
-}
-
 }  // namespace
 
 absl::StatusOr<ValidationReport> ValidateTrajectory(const MotionPlan& plan,
@@ -794,60 +759,7 @@ absl::StatusOr<ValidationReport> ValidateTrajectory(const MotionPlan& plan,
                                                     const ValidationOptions& options,
                                                     const Interrupt* interrupt) {
   if (absl::Status status = CheckSampleTimes(*samples); !status.ok()) return status;
-  return ValidateInBlocks(plan.context, &plan, nullptr, *samples, world, options, interrupt);
-}
-
-absl::StatusOr<ValidationReport> ValidateJointTrajectory(const PlanContext& context,
-                                                         JointTrajectory* trajectory,
-                                                         const CollisionWorld* world,
-                                                         const ValidationOptions& options,
-                                                         const Interrupt* interrupt) {
-  if (context.robot == nullptr || context.ik == nullptr) {
-    return absl::InvalidArgumentError("the validation context has no robot or IK solver");
-  }
-  std::vector<JointSample>& samples = trajectory->samples;
-  if (absl::Status status = CheckSampleTimes(samples); !status.ok()) return status;
-  if (!trajectory->origins.empty() && trajectory->origins.size() != samples.size()) {
-    return absl::InvalidArgumentError(
-        absl::StrFormat("the trajectory has %zu samples but %zu sample origins", samples.size(),
-                        trajectory->origins.size()));
-  }
-  for (size_t i = 0; i < samples.size(); ++i) {
-    const JointSample& s = samples[i];
-    if (!std::isfinite(s.t)) {
-      return absl::InvalidArgumentError(absl::StrFormat("samples[%zu].t is not finite", i));
-    }
-    if (i > 0 && s.t - samples[i - 1].t < kMinSampleStep) {
-      return absl::InvalidArgumentError(
-          absl::StrFormat("samples[%zu].t is only %g s after samples[%zu].t (at least %g s)", i,
-                          s.t - samples[i - 1].t, i - 1, kMinSampleStep));
-    }
-    const std::pair<const Joints*, const char*> vectors[] = {
-        {&s.joints.q, "q"}, {&s.joints.v, "v"}, {&s.joints.a, "a"}};
-    for (const auto& [vector, name] : vectors) {
-      if (vector == &s.joints.v && !trajectory->has_velocities) continue;
-      if (vector == &s.joints.a && !trajectory->has_accelerations) continue;
-      for (int j = 0; j < kDof; ++j) {
-        if (!std::isfinite((*vector)[j])) {
-          return absl::InvalidArgumentError(
-              absl::StrFormat("samples[%zu].%s[%d] is not finite", i, name, j));
-        }
-      }
-    }
-  }
-  if (!trajectory->has_velocities) Differentiate(samples, &JointState::q, &JointState::v, &samples);
-  if (!trajectory->has_accelerations) {
-    Differentiate(samples, &JointState::v, &JointState::a, &samples);
-  }
-  for (JointSample& s : samples) {
-    s.flags = 0;
-    s.blend = -1;
-    s.move = 0;
-    s.deviation = 0;
-    s.configuration = context.ik->ConfigurationOf(s.joints.q);
-  }
-  return ValidateInBlocks(context, nullptr, &trajectory->origins, samples, world, options,
-                          interrupt);
+  return ValidateInBlocks(plan, *samples, world, options, interrupt);
 }
 
 }  // namespace cellpath::core

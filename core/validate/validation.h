@@ -110,12 +110,12 @@ inline constexpr size_t kValidationBlock = 1024;
 /// and nothing found later can come before them.
 class TrajectoryValidator {
  public:
-  /// `plan` null: samples without a plan, whose moves and lines come from `origins` (by
-  /// index in the trajectory; may be null or empty: unknown). `world` may be null (no
+  /// `plan` null: samples without a plan, whose moves and lines are their source_index and
+  /// source_line (−1 / 0: unknown). `world` may be null (no
   /// collision checks), `interrupt` too. All must outlive the validator.
   TrajectoryValidator(const PlanContext& context, const MotionPlan* plan,
-                      const std::vector<SampleOrigin>* origins, const CollisionWorld* world,
-                      const ValidationOptions& options, const Interrupt* interrupt = nullptr);
+                      const CollisionWorld* world, const ValidationOptions& options,
+                      const Interrupt* interrupt = nullptr);
   ~TrajectoryValidator();
   TrajectoryValidator(const TrajectoryValidator&) = delete;
   TrajectoryValidator& operator=(const TrajectoryValidator&) = delete;

@@ -1,6 +1,7 @@
 // RunPlanJob, RunValidationJob, PreparedCell and SolveTcpPose: the pipeline of a request.
 
 #include "core/cell/plan_job.h"
+#include "core/cell/validation_job.h"
 
 #include <algorithm>
 #include <atomic>
@@ -609,7 +610,7 @@ TEST(PlanJobTest, StreamedValidationEqualsWholeTrajectoryValidation) {
     // pair's estimate above the margin): one block over everything finds the same events.
     {
       std::vector<JointSample> whole = *SampleTrajectory(*plan, motion.period);
-      TrajectoryValidator validator(plan->context, &*plan, nullptr, &(*cell)->world(),
+      TrajectoryValidator validator(plan->context, &*plan, &(*cell)->world(),
                                     (*cell)->validation_options());
       ASSERT_TRUE(validator.Validate(whole, nullptr).ok());
       std::vector<Event> events;
