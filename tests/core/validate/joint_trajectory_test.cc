@@ -1,13 +1,16 @@
 // ValidateJointTrajectory: samples without their plan are checked like planned ones.
 
+#include <algorithm>
 #include <atomic>
 #include <memory>
+#include <random>
 #include <string>
 
 #include <gtest/gtest.h>
 #include "core/cell/cell.h"
 #include "core/scene/collision_world.h"
 #include "core/toolpath/pose_csv.h"
+#include "core/validate/joint_trajectory_validator.h"
 #include "core/validate/validation.h"
 #include "tests/core/motion/paper_cell.h"
 #include "tests/core/validate/planned.h"
@@ -155,6 +158,128 @@ TEST(JointTrajectoryTest, CollisionBetweenSamplesIsFoundWithLinearJointMotion) {
   };
   ASSERT_FALSE(collisions(p.report).empty());
   EXPECT_EQ(collisions(*r), collisions(p.report));
+}
+
+// q̇ from q (or q̈ from q̇) over a whole vector, written out independently of the validator:
+// the derivative of the parabola through each sample and its neighbours, one-sided at the
+// ends.
+std::vector<Joints> Derivative(const std::vector<JointSample>& s, bool of_velocity) {
+  const auto x = [&](size_t i) { return of_velocity ? s[i].joints.v : s[i].joints.q; };
+  std::vector<Joints> d(s.size(), Joints::Zero());
+  const size_t n = s.size();
+  for (size_t i = 0; n > 1 && i < n; ++i) {
+    if (i == 0) {
+      d[i] = (x(1) - x(0)) / (s[1].t - s[0].t);
+    } else if (i + 1 == n) {
+      d[i] = (x(i) - x(i - 1)) / (s[i].t - s[i - 1].t);
+    } else {
+      const double h1 = s[i].t - s[i - 1].t, h2 = s[i + 1].t - s[i].t;
+      d[i] = -h2 / (h1 * (h1 + h2)) * x(i - 1) + (h2 - h1) / (h1 * h2) * x(i) +
+             h1 / (h2 * (h1 + h2)) * x(i + 1);
+    }
+  }
+  return d;
+}
+
+TEST(JointTrajectoryTest, StreamedInPiecesOfAnySizeItEqualsTheWholeVector) {
+  // cells/violations thin_plate at 0.1 ms: several blocks, a collision between samples.
+  const std::string dir = std::string(CELLPATH_SOURCE_DIR) + "/cells/violations";
+  absl::StatusOr<Cell> cell = LoadCell(dir);
+  ASSERT_TRUE(cell.ok()) << cell.status();
+  InverseKinematics ik(cell->robot);
+  PlanContext context;
+  context.robot = &cell->robot;
+  context.ik = &ik;
+  context.X_FT = cell->tool.X_FT;
+  absl::StatusOr<SceneDescription> scene = BuildScene(*cell);
+  ASSERT_TRUE(scene.ok()) << scene.status();
+  absl::StatusOr<std::unique_ptr<CollisionWorld>> world =
+      CollisionWorld::Create(cell->robot, *scene);
+  ASSERT_TRUE(world.ok()) << world.status();
+  absl::StatusOr<Toolpath> toolpath = ReadPoseCsv(dir + "/toolpaths/thin_plate.csv");
+  ASSERT_TRUE(toolpath.ok());
+  MotionOptions options = cell->motion;
+  if (toolpath->feed) options.feed = *toolpath->feed;
+  options.period = 0.0001;
+  ValidationOptions validation;
+  validation.clearance = cell->validation.clearance;
+  const Planned p = PlanSampleValidate(context, *toolpath, options, world->get(), validation);
+  ASSERT_GT(p.samples.size(), 3 * kValidationBlock);
+  for (const bool derivatives : {false, true}) {
+    JointTrajectory whole = FromPlanned(p, derivatives);
+    const std::vector<JointSample> sent = whole.samples;
+    absl::StatusOr<ValidationReport> reference =
+        ValidateJointTrajectory(context, &whole, world->get(), validation);
+    ASSERT_TRUE(reference.ok()) << reference.status();
+    ASSERT_GT(reference->summary.counts[static_cast<int>(EventKind::kCollision)], 0);
+    if (!derivatives) {
+      // The validated samples carry the derivatives of the whole vector, block edges included.
+      const std::vector<Joints> v = Derivative(sent, false);
+      for (size_t i = 0; i < sent.size(); ++i) {
+        ASSERT_LT((whole.samples[i].joints.v - v[i]).norm(), 1e-9 * (1 + v[i].norm())) << i;
+      }
+      const std::vector<Joints> a = Derivative(whole.samples, true);
+      for (size_t i = 0; i < sent.size(); ++i) {
+        ASSERT_LT((whole.samples[i].joints.a - a[i]).norm(), 1e-9 * (1 + a[i].norm())) << i;
+      }
+      // The jerk is the change of q̈ to the next sample, across block edges too.
+      for (int j = 0; j < kDof; ++j) {
+        double worst = 0;
+        for (size_t i = 0; i + 1 < sent.size(); ++i) {
+          worst = std::max(worst, std::abs(a[i + 1][j] - a[i][j]) / (sent[i + 1].t - sent[i].t));
+        }
+        const double ratio = worst / cell->robot.joints()[static_cast<size_t>(j)].limits.jerk;
+        EXPECT_NEAR(reference->summary.jerk_ratio[static_cast<size_t>(j)], ratio, 1e-6 * ratio)
+            << j;
+      }
+    }
+    std::mt19937 random(derivatives ? 11 : 12);
+    for (int round = 0; round < 4; ++round) {
+      JointTrajectoryValidator validator(context, derivatives, derivatives, world->get(),
+                                         validation);
+      std::vector<JointSample> validated;
+      validator.set_validated_samples([&](std::span<const JointSample> block) {
+        validated.insert(validated.end(), block.begin(), block.end());
+      });
+      std::vector<Event> events;
+      for (size_t first = 0; first < sent.size();) {
+        const size_t n =
+            std::min<size_t>(sent.size() - first, 1 + random() % (round == 0 ? 3 : 2500));
+        std::vector<JointSample> piece(sent.begin() + static_cast<std::ptrdiff_t>(first),
+                                       sent.begin() + static_cast<std::ptrdiff_t>(first + n));
+        for (size_t i = 0; i < n; ++i) {
+          piece[i].source_index = whole.origins[first + i].move;
+          piece[i].source_line = whole.origins[first + i].source_line;
+        }
+        ASSERT_TRUE(validator.Add(piece).ok());
+        validator.TakeEvents(&events);
+        first += n;
+      }
+      absl::StatusOr<ValidationSummary> summary = validator.Finish(&events);
+      ASSERT_TRUE(summary.ok()) << summary.status();
+      ASSERT_EQ(events.size(), reference->events.size());
+      for (size_t i = 0; i < events.size(); ++i) {
+        EXPECT_EQ(events[i].kind, reference->events[i].kind) << i;
+        EXPECT_EQ(events[i].t_start, reference->events[i].t_start) << i;
+        EXPECT_EQ(events[i].t_end, reference->events[i].t_end) << i;
+        EXPECT_EQ(events[i].value, reference->events[i].value) << i;
+        EXPECT_EQ(events[i].move, reference->events[i].move) << i;
+        EXPECT_EQ(events[i].source_line, reference->events[i].source_line) << i;
+        EXPECT_EQ(events[i].body_a, reference->events[i].body_a) << i;
+        EXPECT_EQ(events[i].message, reference->events[i].message) << i;
+      }
+      EXPECT_EQ(summary->errors, reference->summary.errors);
+      EXPECT_EQ(summary->min_clearance, reference->summary.min_clearance);
+      EXPECT_EQ(summary->jerk_ratio, reference->summary.jerk_ratio);
+      EXPECT_EQ(summary->acceleration_ratio, reference->summary.acceleration_ratio);
+      EXPECT_EQ(summary->exact_collision_queries, reference->summary.exact_collision_queries);
+      ASSERT_EQ(validated.size(), sent.size());
+      for (size_t i = 0; i < sent.size(); ++i) {
+        ASSERT_EQ(validated[i].joints.a, whole.samples[i].joints.a) << i;
+        ASSERT_EQ(validated[i].flags, whole.samples[i].flags) << i;
+      }
+    }
+  }
 }
 
 TEST(JointTrajectoryTest, AJointJumpBetweenSamplesIsAConfigurationChangeError) {
