@@ -142,9 +142,21 @@ int RunCells(int argc, char** argv) {
     std::printf("%s\n", MessageJson(all).c_str());
     return kExitPass;
   }
-  std::printf("%-20s %-24s %s\n", "cell", "robot", "description");
+  const auto state = [](const v1::CellSummary& c) {
+    switch (c.load_state()) {
+      case v1::CELL_LOAD_STATE_LOADED:
+        return "loaded";
+      case v1::CELL_LOAD_STATE_LOADING:
+        return "loading";
+      case v1::CELL_LOAD_STATE_FAILED:
+        return "failed";
+      default:
+        return "-";
+    }
+  };
+  std::printf("%-20s %-24s %-8s %s\n", "cell", "robot", "loaded", "description");
   for (const v1::CellSummary& c : cells) {
-    std::printf("%-20s %-24s %s\n", c.cell_id().c_str(), c.robot_name().c_str(),
+    std::printf("%-20s %-24s %-8s %s\n", c.cell_id().c_str(), c.robot_name().c_str(), state(c),
                 c.load_error().empty() ? c.description().c_str()
                                        : ("cannot load: " + c.load_error()).c_str());
   }

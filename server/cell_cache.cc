@@ -8,18 +8,66 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "core/cell/cell_header.h"
 
 namespace cellpath::server {
 namespace fs = std::filesystem;
+namespace {
 
-absl::StatusOr<std::unique_ptr<CellCache>> CellCache::Create(const std::string& root) {
+// The memory a loaded cell holds [bytes], as estimated: its collision models (FCL's own
+// count), the scene's meshes and a fixed part for the rest (robot, IK, names).
+std::size_t EstimateBytes(const core::PreparedCell& cell) {
+  std::size_t bytes = cell.world().memory_bytes() + (std::size_t{1} << 20);
+  for (const core::BodyDescription& body : cell.scene().bodies) {
+    bytes += body.mesh.vertices.capacity() * sizeof(core::Vector3) +
+             body.mesh.triangles.capacity() * sizeof(std::array<int, 3>);
+  }
+  return bytes;
+}
+
+}  // namespace
+
+absl::StatusOr<std::unique_ptr<CellCache>> CellCache::Create(const std::string& root,
+                                                             const CellCacheOptions& options) {
   std::error_code error;
   const fs::path canonical = fs::canonical(root, error);
   if (error) return absl::NotFoundError(absl::StrCat("cells root '", root, "' not found"));
   if (!fs::is_directory(canonical, error)) {
     return absl::InvalidArgumentError(absl::StrCat("cells root '", root, "' is not a folder"));
   }
-  return std::unique_ptr<CellCache>(new CellCache(canonical.string()));
+  return std::unique_ptr<CellCache>(new CellCache(canonical.string(), options));
+}
+
+CellCache::CellCache(std::string root, const CellCacheOptions& options)
+    : root_(std::move(root)), options_(options) {
+  const int threads = std::max(1, options_.load_threads);
+  for (int i = 0; i < threads; ++i) loaders_.emplace_back([this] { LoadLoop(); });
+}
+
+CellCache::~CellCache() { Shutdown(); }
+
+void CellCache::Shutdown() {
+  std::vector<Callback> failed;
+  {
+    const std::lock_guard lock(mutex_);
+    if (shut_down_) return;
+    shut_down_ = true;
+    stopping_ = true;
+    load_queue_.clear();
+    for (auto& [directory, slot] : slots_) {
+      if (slot.state != State::kLoading) continue;
+      for (Callback& waiter : slot.waiters) failed.push_back(std::move(waiter));
+      slot.waiters.clear();
+    }
+  }
+  load_ready_.notify_all();
+  for (std::thread& t : loaders_) {
+    if (t.joinable()) t.join();
+  }
+  for (Callback& waiter : failed) {
+    waiter(absl::UnavailableError("the server is shutting down"));
+  }
 }
 
 bool CellCache::InsideRoot(const std::string& canonical) const {
@@ -72,40 +120,245 @@ std::vector<CellCache::FileStamp> CellCache::Stamp(const std::vector<std::string
   return stamps;
 }
 
-absl::StatusOr<std::shared_ptr<const core::PreparedCell>> CellCache::Get(
-    const std::string& cell_id) {
+bool CellCache::Unchanged(const std::vector<FileStamp>& stamps) {
+  std::vector<std::string> paths;
+  paths.reserve(stamps.size());
+  for (const FileStamp& s : stamps) paths.push_back(s.path);
+  return Stamp(paths) == stamps;
+}
+
+void CellCache::Acquire(const std::string& cell_id, Callback done) {
   absl::StatusOr<std::string> directory = CellDirectory(cell_id);
-  if (!directory.ok()) return directory.status();
-  std::shared_ptr<Slot> slot;
+  if (!directory.ok()) {
+    done(directory.status());
+    return;
+  }
+  std::vector<FileStamp> stamps;
   {
-    std::lock_guard<std::mutex> lock(mutex_);
-    std::shared_ptr<Slot>& entry = slots_[*directory];
-    if (entry == nullptr) entry = std::make_shared<Slot>();
-    slot = entry;
+    const std::lock_guard lock(mutex_);
+    if (shut_down_) {
+      done(absl::UnavailableError("the server is shutting down"));
+      return;
+    }
+    Slot& slot = slots_[*directory];
+    slot.id = cell_id;
+    if (slot.state == State::kLoading) {
+      slot.waiters.push_back(std::move(done));
+      return;
+    }
+    stamps = slot.stamps;
   }
-  std::lock_guard<std::mutex> lock(slot->mutex);
-  if (slot->cell != nullptr) {
-    std::vector<std::string> paths;
-    paths.reserve(slot->stamps.size());
-    for (const FileStamp& s : slot->stamps) paths.push_back(s.path);
-    if (Stamp(paths) == slot->stamps) return slot->cell;
+  // Stat the files outside the lock (a cell names a few dozen).
+  const bool unchanged = !stamps.empty() && Unchanged(stamps);
+  Result ready = absl::UnknownError("");
+  {
+    const std::lock_guard lock(mutex_);
+    if (shut_down_) {
+      ready = absl::UnavailableError("the server is shutting down");
+    } else {
+      Slot& slot = slots_[*directory];
+      if (slot.state == State::kLoading) {
+        slot.waiters.push_back(std::move(done));
+        return;
+      }
+      if (unchanged && slot.stamps == stamps && slot.state == State::kLoaded) {
+        slot.last_used = ++tick_;
+        ready = slot.cell;
+      } else if (unchanged && slot.stamps == stamps && slot.state == State::kFailed) {
+        ready = slot.error;
+      } else {
+        // Not loaded, changed, or unloaded since: (re)load it.
+        if (slot.state == State::kLoaded) bytes_ -= slot.bytes;
+        slot.state = State::kLoading;
+        slot.cell.reset();
+        slot.bytes = 0;
+        slot.waiters.push_back(std::move(done));
+        load_queue_.push_back(*directory);
+        load_ready_.notify_one();
+        return;
+      }
+    }
   }
-  // Stamp before loading: a file changed during the load makes the next request reload.
+  done(std::move(ready));
+}
+
+CellCache::Result CellCache::Get(const std::string& cell_id, const core::Interrupt& wait) {
+  struct Waiter {
+    std::mutex mutex;
+    std::condition_variable done;
+    std::optional<Result> result;
+  };
+  auto waiter = std::make_shared<Waiter>();
+  Acquire(cell_id, [waiter](Result result) {
+    const std::lock_guard lock(waiter->mutex);
+    waiter->result = std::move(result);
+    waiter->done.notify_all();
+  });
+  std::unique_lock lock(waiter->mutex);
+  while (!waiter->result) {
+    if (absl::Status s = wait.Check("wait for the cell's load"); !s.ok()) return s;
+    waiter->done.wait_for(lock, std::chrono::milliseconds(10));
+  }
+  return std::move(*waiter->result);
+}
+
+void CellCache::LoadLoop() {
+  for (;;) {
+    std::string directory;
+    {
+      std::unique_lock lock(mutex_);
+      load_ready_.wait(lock, [&] { return stopping_ || !load_queue_.empty(); });
+      if (stopping_) return;
+      directory = std::move(load_queue_.front());
+      load_queue_.pop_front();
+    }
+    Load(directory);
+  }
+}
+
+void CellCache::Load(const std::string& directory) {
+  const Clock::time_point deadline =
+      Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                         std::chrono::duration<double>(options_.load_budget_s));
+  const core::Interrupt interrupt(deadline, &stopping_);
+  // What the load reads: cell.yaml at least, whatever the load got to.
+  const std::string cell_file = (fs::path(directory) / "cell.yaml").string();
+  std::vector<FileStamp> before = Stamp({cell_file});
   absl::StatusOr<std::unique_ptr<const core::PreparedCell>> loaded =
-      core::PreparedCell::Load(*directory);
+      core::PreparedCell::Load(directory);
+  if (loaded.ok()) {
+    if (absl::Status s = interrupt.Check("cell's load"); !s.ok()) loaded = s;
+  }
+  std::vector<Callback> waiters;
+  Result result = absl::UnknownError("");
   {
-    std::lock_guard<std::mutex> count(mutex_);
+    const std::lock_guard lock(mutex_);
     ++loads_;
+    Slot& slot = slots_[directory];
+    waiters = std::move(slot.waiters);
+    slot.waiters.clear();
+    if (loaded.ok()) {
+      std::shared_ptr<const core::PreparedCell> cell = std::move(*loaded);
+      slot.state = State::kLoaded;
+      slot.stamps = Stamp(cell->files());
+      slot.bytes = EstimateBytes(*cell);
+      slot.last_used = ++tick_;
+      slot.cell = cell;
+      bytes_ += slot.bytes;
+      EvictLocked();
+      result = std::move(cell);
+    } else {
+      absl::Status error = loaded.status();
+      if (error.code() == absl::StatusCode::kDeadlineExceeded && !stopping_) {
+        error = absl::FailedPreconditionError(absl::StrFormat(
+            "the cell's load took more than the server's load budget of %g s (cellpathd "
+            "--cell-load-s)",
+            options_.load_budget_s));
+      }
+      error = absl::Status(error.code(), absl::StrCat("cell '", slot.id, "': ", error.message()));
+      if (stopping_) {
+        slot.state = State::kNotLoaded;  // not the cell's fault: nothing to keep
+        slot.stamps.clear();
+      } else {
+        slot.state = State::kFailed;
+        slot.error = error;
+        slot.stamps = std::move(before);
+      }
+      result = error;
+    }
   }
-  if (!loaded.ok()) {
-    slot->cell.reset();
-    return absl::Status(loaded.status().code(),
-                        absl::StrCat("cell '", cell_id, "': ", loaded.status().message()));
+  for (Callback& waiter : waiters) waiter(result);
+}
+
+void CellCache::EvictLocked() {
+  while (bytes_ > options_.memory_budget_bytes) {
+    Slot* oldest = nullptr;
+    for (auto& [directory, slot] : slots_) {
+      if (slot.state != State::kLoaded || slot.cell.use_count() > 1) continue;
+      if (oldest == nullptr || slot.last_used < oldest->last_used) oldest = &slot;
+    }
+    // Keep the newest cell loaded however big it is; the others are held by requests.
+    if (oldest == nullptr || oldest->last_used == tick_) return;
+    bytes_ -= oldest->bytes;
+    oldest->state = State::kNotLoaded;
+    oldest->cell.reset();
+    oldest->bytes = 0;
+    oldest->stamps.clear();
   }
-  std::shared_ptr<const core::PreparedCell> cell = std::move(*loaded);
-  slot->stamps = Stamp(cell->files());
-  slot->cell = std::move(cell);
-  return slot->cell;
+}
+
+CellCache::Summary CellCache::ReadSummary(const std::string& directory,
+                                          const FileStamp& stamp) const {
+  Summary summary;
+  summary.stamp = stamp;
+  absl::StatusOr<core::CellHeader> header = core::ReadCellHeader(directory);
+  if (header.ok()) {
+    summary.name = header->name;
+    summary.description = header->description;
+    summary.robot_name = header->robot_name;
+  } else {
+    summary.error = header.status();
+  }
+  return summary;
+}
+
+std::vector<CellListing> CellCache::List() {
+  std::vector<CellListing> listings;
+  for (const std::string& id : ListIds()) {
+    absl::StatusOr<std::string> directory = CellDirectory(id);
+    if (!directory.ok()) continue;
+    CellListing listing;
+    listing.id = id;
+    const FileStamp stamp = Stamp({(fs::path(*directory) / "cell.yaml").string()}).front();
+    {
+      const std::lock_guard lock(mutex_);
+      auto it = slots_.find(*directory);
+      if (it != slots_.end()) {
+        const Slot& slot = it->second;
+        switch (slot.state) {
+          case State::kNotLoaded:
+            break;
+          case State::kLoading:
+            listing.state = CellListing::State::kLoading;
+            break;
+          case State::kLoaded:
+            listing.state = CellListing::State::kLoaded;
+            listing.name = slot.cell->cell().name;
+            listing.description = slot.cell->cell().description;
+            listing.robot_name = slot.cell->cell().robot.name();
+            break;
+          case State::kFailed:
+            listing.state = CellListing::State::kFailed;
+            listing.error = slot.error;
+            break;
+        }
+      }
+      if (listing.state == CellListing::State::kLoaded) {
+        listings.push_back(std::move(listing));
+        continue;
+      }
+      auto known = summaries_.find(*directory);
+      if (known != summaries_.end() && known->second.stamp == stamp) {
+        listing.name = known->second.name;
+        listing.description = known->second.description;
+        listing.robot_name = known->second.robot_name;
+        if (listing.state != CellListing::State::kFailed) listing.error = known->second.error;
+        listings.push_back(std::move(listing));
+        continue;
+      }
+    }
+    Summary summary = ReadSummary(*directory, stamp);
+    listing.name = summary.name;
+    listing.description = summary.description;
+    listing.robot_name = summary.robot_name;
+    if (listing.state != CellListing::State::kFailed) listing.error = summary.error;
+    {
+      const std::lock_guard lock(mutex_);
+      summaries_[*directory] = std::move(summary);
+    }
+    listings.push_back(std::move(listing));
+  }
+  return listings;
 }
 
 std::vector<std::string> CellCache::ListIds() const {
@@ -153,8 +406,20 @@ absl::StatusOr<std::string> CellCache::ResolveCellPath(const core::PreparedCell&
 }
 
 int CellCache::load_count() const {
-  std::lock_guard<std::mutex> lock(mutex_);
+  const std::lock_guard lock(mutex_);
   return loads_;
+}
+
+int CellCache::loaded_count() const {
+  const std::lock_guard lock(mutex_);
+  int n = 0;
+  for (const auto& [directory, slot] : slots_) n += slot.state == State::kLoaded ? 1 : 0;
+  return n;
+}
+
+std::size_t CellCache::memory_bytes() const {
+  const std::lock_guard lock(mutex_);
+  return bytes_;
 }
 
 }  // namespace cellpath::server

@@ -1,34 +1,82 @@
 #pragma once
 // The cells a server knows: folders under its cells root with a cell.yaml. A cell loads on
-// first use (core::PreparedCell::Load: cell, IK solver, collision world) and is shared
-// read-only between concurrent requests; it reloads when cell.yaml or a file it names
-// changes on disk (modification time or size). Every path a request names is confined to
-// the cells root.
+// first use (core::PreparedCell::Load: cell, IK solver, collision world) on a loader thread
+// of the cache, under a load budget, and is shared read-only between concurrent requests; it
+// reloads when cell.yaml or a file it names changes on disk (modification time or size).
+// A failed load is kept, with the files it read, until one of them changes: a broken cell
+// is not read again on every request. Loaded cells are kept least recently used first
+// within a memory budget. Callers wait for a load without holding a thread (Acquire), and a
+// listing never waits for one (List). Every path a request names is confined to the root.
 
 #include <chrono>
+#include <condition_variable>
 #include <cstdint>
+#include <deque>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "absl/status/statusor.h"
 #include "core/cell/prepared_cell.h"
+#include "core/common/interrupt.h"
 
 namespace cellpath::server {
 
+struct CellCacheOptions {
+  /// Most memory the loaded cells may hold [bytes] (collision models and meshes, as
+  /// estimated); beyond it the least recently used cells no request holds are unloaded. A
+  /// cell bigger than the budget still loads (and then stays alone).
+  std::size_t memory_budget_bytes = std::size_t{2} << 30;
+  /// Longest a cell's load may take [s]: then it stops and fails (FAILED_PRECONDITION),
+  /// and the failure is kept until a file of the cell changes.
+  double load_budget_s = 120;
+  /// Cells loading at once.
+  int load_threads = 2;
+};
+
+/// What a listing says of a cell without loading it.
+struct CellListing {
+  enum class State { kNotLoaded, kLoading, kLoaded, kFailed };
+  std::string id;
+  State state = State::kNotLoaded;
+  std::string name, description;  ///< from cell.yaml (read alone, cheaply), when it has them
+  std::string robot_name;         ///< the URDF's robot name (read alone when not loaded)
+  absl::Status error;             ///< kFailed: the load's error; else a problem reading cell.yaml
+};
+
 class CellCache {
  public:
-  /// @returns NotFoundError / InvalidArgumentError when `root` is not a readable folder.
-  static absl::StatusOr<std::unique_ptr<CellCache>> Create(const std::string& root);
+  using Clock = std::chrono::steady_clock;
+  using Result = absl::StatusOr<std::shared_ptr<const core::PreparedCell>>;
+  using Callback = std::function<void(Result)>;
 
-  /// The cell `cell_id` (a folder name under the root), loaded or from the cache.
-  /// @returns InvalidArgumentError for an id that is empty, has a '/', is '.' or '..', or
-  ///          resolves outside the root (a symbolic link out of it); NotFoundError for no
-  ///          such folder or no cell.yaml in it; the loader's error for a broken cell (with
-  ///          its file, line and key).
-  absl::StatusOr<std::shared_ptr<const core::PreparedCell>> Get(const std::string& cell_id);
+  /// @returns NotFoundError / InvalidArgumentError when `root` is not a readable folder.
+  static absl::StatusOr<std::unique_ptr<CellCache>> Create(const std::string& root,
+                                                           const CellCacheOptions& options = {});
+  /// Shutdown().
+  ~CellCache();
+
+  /// Calls `done` with the cell `cell_id` (a folder name under the root): at once, on the
+  /// calling thread, when it is loaded and unchanged (or its failure is kept and its files
+  /// unchanged) or the id is bad; else from a loader thread once its load has ended. `done`
+  /// must be quick (post the work that follows elsewhere).
+  /// Errors: InvalidArgumentError for an id that is empty, has a '/', is '.' or '..', or
+  /// resolves outside the root; NotFoundError for no such folder or no cell.yaml in it; the
+  /// loader's error for a broken cell (with its file, line and key); FailedPreconditionError
+  /// when the load exceeded the load budget; UnavailableError once the cache shuts down.
+  void Acquire(const std::string& cell_id, Callback done);
+
+  /// Acquire, waiting on the calling thread until the load ends or `wait` fires (then its
+  /// DeadlineExceededError / CancelledError; the load goes on). For tests and tools.
+  Result Get(const std::string& cell_id, const core::Interrupt& wait = core::Interrupt());
+
+  /// The cells under the root, sorted by id, with what is known of them now. Never waits
+  /// for a load, never starts one; reads each cell.yaml that changed since the last listing.
+  std::vector<CellListing> List();
 
   /// The ids of the folders under the root that have a cell.yaml, sorted.
   std::vector<std::string> ListIds() const;
@@ -41,10 +89,17 @@ class CellCache {
                                               const std::string& relative,
                                               const std::string& field) const;
 
+  /// Stops the loads in progress (their interrupt fires), fails their waiters with
+  /// UnavailableError and joins the loader threads. Acquire fails from then on.
+  void Shutdown();
+
   /// The canonical cells root.
   const std::string& root() const { return root_; }
-  /// How many times cells were loaded (first loads and reloads), for tests and logs.
+  /// How many times cells were loaded (first loads and reloads, failed or not).
   int load_count() const;
+  /// Cells loaded now, and the memory they hold as estimated [bytes].
+  int loaded_count() const;
+  std::size_t memory_bytes() const;
 
  private:
   struct FileStamp {
@@ -53,22 +108,49 @@ class CellCache {
     std::int64_t size = -1;
     friend bool operator==(const FileStamp&, const FileStamp&) = default;
   };
+  enum class State { kNotLoaded, kLoading, kLoaded, kFailed };
   struct Slot {
-    std::mutex mutex;  // held while checking stamps and (re)loading this cell
-    std::shared_ptr<const core::PreparedCell> cell;
-    std::vector<FileStamp> stamps;
+    std::string id;
+    State state = State::kNotLoaded;
+    std::shared_ptr<const core::PreparedCell> cell;  // kLoaded
+    absl::Status error;                              // kFailed
+    std::vector<FileStamp> stamps;                   // kLoaded, kFailed: the files read
+    std::size_t bytes = 0;                           // kLoaded
+    std::uint64_t last_used = 0;                     // kLoaded: LRU tick
+    std::vector<Callback> waiters;                   // kLoading
+  };
+  // cell.yaml's name and description, kept with the stamp of the file they came from.
+  struct Summary {
+    FileStamp stamp;
+    std::string name, description, robot_name;
+    absl::Status error;
   };
 
-  explicit CellCache(std::string root) : root_(std::move(root)) {}
+  CellCache(std::string root, const CellCacheOptions& options);
   // The canonical folder of a cell id, confined to the root.
   absl::StatusOr<std::string> CellDirectory(const std::string& cell_id) const;
   static std::vector<FileStamp> Stamp(const std::vector<std::string>& files);
+  static bool Unchanged(const std::vector<FileStamp>& stamps);
   bool InsideRoot(const std::string& canonical) const;
+  void LoadLoop();
+  void Load(const std::string& directory);
+  // Unloads least recently used cells nobody holds until the budget holds; mutex_ held.
+  void EvictLocked();
+  Summary ReadSummary(const std::string& directory, const FileStamp& stamp) const;
 
-  std::string root_;
-  mutable std::mutex mutex_;  // guards slots_ and loads_
-  std::map<std::string, std::shared_ptr<Slot>> slots_;
+  const std::string root_;
+  const CellCacheOptions options_;
+  std::atomic<bool> stopping_{false};
+  mutable std::mutex mutex_;  // guards everything below
+  std::condition_variable load_ready_;
+  std::map<std::string, Slot> slots_;  // by canonical directory
+  std::map<std::string, Summary> summaries_;
+  std::deque<std::string> load_queue_;  // directories to load
+  std::vector<std::thread> loaders_;
+  std::size_t bytes_ = 0;
+  std::uint64_t tick_ = 0;
   int loads_ = 0;
+  bool shut_down_ = false;
 };
 
 }  // namespace cellpath::server

@@ -5,51 +5,73 @@
 
 #include "absl/strings/str_cat.h"
 #include "server/convert/convert.h"
-#include "server/request_log.h"
 #include "server/status.h"
+#include "server/unary_call.h"
 
 namespace cellpath::server {
+namespace {
 
-grpc::Status CellServiceImpl::ListCells(grpc::ServerContext*, const v1::ListCellsRequest* request,
-                                        v1::ListCellsResponse* response) {
-  RequestLog log("ListCells");
-  return log.Finish(GuardHandler("ListCells", [&] {
-    if (request->page_size() < 0) {
-      return ToGrpcStatus(absl::InvalidArgumentError(
-          absl::StrCat("page_size must be >= 0, got ", request->page_size())));
-    }
-    const int page_size = request->page_size() == 0 ? 100 : std::min(request->page_size(), 1000);
-    const std::vector<std::string> ids = cells_->ListIds();
-    auto it = std::upper_bound(ids.begin(), ids.end(), request->page_token());
-    if (request->page_token().empty()) it = ids.begin();
-    for (; it != ids.end() && response->cells_size() < page_size; ++it) {
-      v1::CellSummary* summary = response->add_cells();
-      summary->set_cell_id(*it);
-      absl::StatusOr<std::shared_ptr<const core::PreparedCell>> cell = cells_->Get(*it);
-      if (!cell.ok()) {
-        summary->set_load_error(ToGrpcStatus(cell.status()).error_message());
-        continue;
-      }
-      summary->set_name((*cell)->cell().name);
-      summary->set_description((*cell)->cell().description);
-      summary->set_robot_name((*cell)->cell().robot.name());
-    }
-    if (it != ids.end()) response->set_next_page_token(response->cells().rbegin()->cell_id());
-    return grpc::Status::OK;
-  }));
+v1::CellLoadState ToProto(CellListing::State state) {
+  switch (state) {
+    case CellListing::State::kNotLoaded:
+      return v1::CELL_LOAD_STATE_NOT_LOADED;
+    case CellListing::State::kLoading:
+      return v1::CELL_LOAD_STATE_LOADING;
+    case CellListing::State::kLoaded:
+      return v1::CELL_LOAD_STATE_LOADED;
+    case CellListing::State::kFailed:
+      return v1::CELL_LOAD_STATE_FAILED;
+  }
+  return v1::CELL_LOAD_STATE_UNSPECIFIED;
 }
 
-grpc::Status CellServiceImpl::GetCell(grpc::ServerContext*, const v1::GetCellRequest* request,
-                                      v1::GetCellResponse* response) {
-  RequestLog log("GetCell");
-  log.set_cell(request->cell_id());
-  return log.Finish(GuardHandler("GetCell", [&] {
-    absl::StatusOr<std::shared_ptr<const core::PreparedCell>> cell =
-        cells_->Get(request->cell_id());
-    if (!cell.ok()) return ToGrpcStatus(cell.status());
-    convert::ToProto(**cell, request->cell_id(), response->mutable_cell());
-    return grpc::Status::OK;
-  }));
+}  // namespace
+
+grpc::ServerUnaryReactor* CellServiceImpl::ListCells(grpc::CallbackServerContext* context,
+                                                     const v1::ListCellsRequest* request,
+                                                     v1::ListCellsResponse* response) {
+  CellCache* cells = env_->cells;
+  return UnaryCall::Start(
+      env_, context, "ListCells", std::nullopt,
+      [cells, request, response](const std::shared_ptr<const core::PreparedCell>&,
+                                 const core::Interrupt&, RequestLog*) {
+        if (request->page_size() < 0) {
+          return ToGrpcStatus(absl::InvalidArgumentError(
+              absl::StrCat("page_size must be >= 0, got ", request->page_size())));
+        }
+        const int page_size =
+            request->page_size() == 0 ? 100 : std::min(request->page_size(), 1000);
+        const std::vector<CellListing> listings = cells->List();
+        auto it = request->page_token().empty()
+                      ? listings.begin()
+                      : std::upper_bound(listings.begin(), listings.end(), request->page_token(),
+                                         [](const std::string& token, const CellListing& l) {
+                                           return token < l.id;
+                                         });
+        for (; it != listings.end() && response->cells_size() < page_size; ++it) {
+          v1::CellSummary* summary = response->add_cells();
+          summary->set_cell_id(it->id);
+          summary->set_name(it->name);
+          summary->set_description(it->description);
+          summary->set_robot_name(it->robot_name);
+          summary->set_load_state(ToProto(it->state));
+          if (!it->error.ok()) summary->set_load_error(ToGrpcStatus(it->error).error_message());
+        }
+        if (it != listings.end())
+          response->set_next_page_token(response->cells().rbegin()->cell_id());
+        return grpc::Status::OK;
+      });
+}
+
+grpc::ServerUnaryReactor* CellServiceImpl::GetCell(grpc::CallbackServerContext* context,
+                                                   const v1::GetCellRequest* request,
+                                                   v1::GetCellResponse* response) {
+  return UnaryCall::Start(env_, context, "GetCell", request->cell_id(),
+                          [request, response](const std::shared_ptr<const core::PreparedCell>& cell,
+                                              const core::Interrupt&, RequestLog*) {
+                            convert::ToProto(*cell, request->cell_id(), response->mutable_cell());
+                            return grpc::Status::OK;
+                          });
 }
 
 }  // namespace cellpath::server

@@ -1,24 +1,27 @@
 #pragma once
-// cellpath.v1.CellService: the cells under the server's cells root.
+// cellpath.v1.CellService on gRPC's callback API: ListCells (what the cache knows, never
+// waiting for a load) and GetCell (the cell, loaded on first use), each a UnaryCall.
 
 #include <grpcpp/grpcpp.h>
 
 #include "cellpath/v1/cell_service.grpc.pb.h"
-#include "server/cell_cache.h"
+#include "server/server_call.h"
 
 namespace cellpath::server {
 
-class CellServiceImpl final : public v1::CellService::Service {
+class CellServiceImpl final : public v1::CellService::CallbackService {
  public:
-  explicit CellServiceImpl(CellCache* cells) : cells_(cells) {}
+  explicit CellServiceImpl(CallEnv* env) : env_(env) {}
 
-  grpc::Status ListCells(grpc::ServerContext* context, const v1::ListCellsRequest* request,
-                         v1::ListCellsResponse* response) override;
-  grpc::Status GetCell(grpc::ServerContext* context, const v1::GetCellRequest* request,
-                       v1::GetCellResponse* response) override;
+  grpc::ServerUnaryReactor* ListCells(grpc::CallbackServerContext* context,
+                                      const v1::ListCellsRequest* request,
+                                      v1::ListCellsResponse* response) override;
+  grpc::ServerUnaryReactor* GetCell(grpc::CallbackServerContext* context,
+                                    const v1::GetCellRequest* request,
+                                    v1::GetCellResponse* response) override;
 
  private:
-  CellCache* cells_;
+  CallEnv* env_;
 };
 
 }  // namespace cellpath::server

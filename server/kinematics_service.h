@@ -1,23 +1,23 @@
 #pragma once
-// cellpath.v1.KinematicsService: inverse kinematics of a cell's robot.
+// cellpath.v1.KinematicsService on gRPC's callback API: SolveInverseKinematics, a UnaryCall.
 
 #include <grpcpp/grpcpp.h>
 
 #include "cellpath/v1/kinematics_service.grpc.pb.h"
-#include "server/cell_cache.h"
+#include "server/server_call.h"
 
 namespace cellpath::server {
 
-class KinematicsServiceImpl final : public v1::KinematicsService::Service {
+class KinematicsServiceImpl final : public v1::KinematicsService::CallbackService {
  public:
-  explicit KinematicsServiceImpl(CellCache* cells) : cells_(cells) {}
+  explicit KinematicsServiceImpl(CallEnv* env) : env_(env) {}
 
-  grpc::Status SolveInverseKinematics(grpc::ServerContext* context,
-                                      const v1::SolveInverseKinematicsRequest* request,
-                                      v1::SolveInverseKinematicsResponse* response) override;
+  grpc::ServerUnaryReactor* SolveInverseKinematics(
+      grpc::CallbackServerContext* context, const v1::SolveInverseKinematicsRequest* request,
+      v1::SolveInverseKinematicsResponse* response) override;
 
  private:
-  CellCache* cells_;
+  CallEnv* env_;
 };
 
 }  // namespace cellpath::server

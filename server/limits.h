@@ -1,11 +1,7 @@
 #pragma once
-// What one request may ask of the server, and its deadline and cancellation as core sees them.
+// What one request may ask of the server.
 
 #include <cstddef>
-
-#include <grpcpp/server_context.h>
-
-#include "core/common/interrupt.h"
 
 namespace cellpath::server {
 
@@ -17,16 +13,17 @@ struct ServerLimits {
   /// Most samples a PlanToolpath may plan: 50,000,000 is 55 hours of motion at 4 ms. The job
   /// holds no sample and no plan, so this bounds the work (with max_request_s), not memory.
   std::size_t max_planned_samples = 50'000'000;
-  /// Most samples a ValidateTrajectory may send: they are held (about 300 bytes each).
-  std::size_t max_samples = 1'000'000;
+  /// Most samples a ValidateTrajectory may send. They are validated as they arrive and not
+  /// held, so this too bounds the work, not memory.
+  std::size_t max_samples = 10'000'000;
   /// Most events listed in a ValidateTrajectory response.
   int max_events = 10'000;
   /// Longest time a request may run [s], whatever its deadline says.
   double max_request_s = 600;
+  /// A stream that makes no progress for this long [s] is cancelled: a PlanToolpath whose
+  /// client reads nothing (a write outstanding), a ValidateTrajectory whose client sends
+  /// nothing (a read outstanding).
+  double stall_s = 30;
 };
-
-/// The call's deadline (capped at max_request_s from now) and its cancellation (client
-/// cancel, deadline, server shutdown) as a core::Interrupt.
-core::Interrupt MakeInterrupt(grpc::ServerContext* context, const ServerLimits& limits);
 
 }  // namespace cellpath::server

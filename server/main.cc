@@ -23,22 +23,34 @@
 namespace {
 
 constexpr char kUsage[] =
-    "usage: cellpathd [--listen HOST:PORT] [--cells DIR] [--max-message-mb N] [--max-moves N]\n"
-    "                 [--max-planned-samples N] [--max-samples N] [--max-events N]\n"
-    "                 [--max-request-s S] [--drain-s S]\n"
-    "                 [--threads N]\n"
+    "usage: cellpathd [--listen HOST:PORT] [--cells DIR] [limits...]\n"
     "  --listen HOST:PORT   address to serve on (default 127.0.0.1:50051; port 0: any free)\n"
     "  --cells DIR          cells root: folders with a cell.yaml (default cells)\n"
+    "requests:\n"
     "  --max-message-mb N   largest request message (default 64)\n"
     "  --max-moves N        most toolpath moves per request (default 1000000)\n"
     "  --max-planned-samples N  most samples a PlanToolpath may plan (default 50000000:\n"
     "                       55 h at 4 ms; the server holds none of them)\n"
     "  --max-samples N      most joint samples a ValidateTrajectory may send (default\n"
-    "                       1000000; they are held)\n"
+    "                       10000000; validated as they arrive, not held)\n"
     "  --max-events N       most events in a ValidateTrajectory answer (default 10000)\n"
     "  --max-request-s S    longest a request may run, whatever its deadline (default 600)\n"
-    "  --drain-s S          on SIGTERM/SIGINT, time in-flight calls get to finish (default 10)\n"
-    "  --threads N          most calls served at once (default 64)\n";
+    "  --stall-s S          a stream whose client neither reads nor sends for S seconds\n"
+    "                       is cancelled (default 30)\n"
+    "load:\n"
+    "  --workers N          threads for the calls' work (default: hardware threads, >= 2)\n"
+    "  --max-calls N        most calls in flight; more are RESOURCE_EXHAUSTED (default 256)\n"
+    "  --max-calls-per-client N  most calls in flight from one client address (default 128)\n"
+    "  --max-call-memory-mb N    most memory the calls in flight may hold (default 4096)\n"
+    "cells:\n"
+    "  --cell-cache-mb N    memory for loaded cells, least recently used unloaded first\n"
+    "                       (default 2048)\n"
+    "  --cell-load-s S      longest a cell's load may take (default 120)\n"
+    "connections:\n"
+    "  --max-connection-idle-s S  close a connection idle this long (default 300)\n"
+    "  --max-connection-age-s S   ask a connection to close after this long (default 7200)\n"
+    "  --keepalive-s S      ping quiet connections this often, drop unanswered (default 60)\n"
+    "  --drain-s S          on SIGTERM/SIGINT, time in-flight calls get to finish (default 10)\n";
 
 bool ParseNumber(const std::string& flag, const std::string& text, double low, double high,
                  double* value) {
@@ -55,18 +67,29 @@ bool ParseNumber(const std::string& flag, const std::string& text, double low, d
 int main(int argc, char** argv) {
   cellpath::server::ServerOptions options;
   double drain_s = 10;
-  double max_message_mb = 64, max_moves = 1e6, max_planned_samples = 5e7, max_samples = 1e6;
-  double max_events = 1e4;
-  double max_request_s = 600, threads = 64;
+  double max_message_mb = 64, max_moves = 1e6, max_planned_samples = 5e7, max_samples = 1e7;
+  double max_events = 1e4, max_request_s = 600, stall_s = 30;
+  double workers = 0, max_calls = 256, max_calls_per_client = 128, max_call_memory_mb = 4096;
+  double cell_cache_mb = 2048, cell_load_s = 120;
+  double max_idle_s = 300, max_age_s = 7200, keepalive_s = 60;
   const std::map<std::string, std::tuple<double*, double, double>> numbers = {
       {"--max-message-mb", {&max_message_mb, 1, 2000}},
       {"--max-moves", {&max_moves, 1, 1e8}},
       {"--max-planned-samples", {&max_planned_samples, 1, 1e12}},
-      {"--max-samples", {&max_samples, 1, 1e9}},
+      {"--max-samples", {&max_samples, 1, 1e10}},
       {"--max-events", {&max_events, 1, 1e7}},
       {"--max-request-s", {&max_request_s, 0.001, 1e7}},
-      {"--drain-s", {&drain_s, 0, 3600}},
-      {"--threads", {&threads, 2, 10000}}};
+      {"--stall-s", {&stall_s, 0.1, 1e6}},
+      {"--workers", {&workers, 1, 1024}},
+      {"--max-calls", {&max_calls, 1, 1e6}},
+      {"--max-calls-per-client", {&max_calls_per_client, 1, 1e6}},
+      {"--max-call-memory-mb", {&max_call_memory_mb, 16, 1e7}},
+      {"--cell-cache-mb", {&cell_cache_mb, 1, 1e7}},
+      {"--cell-load-s", {&cell_load_s, 0.1, 1e6}},
+      {"--max-connection-idle-s", {&max_idle_s, 1, 1e7}},
+      {"--max-connection-age-s", {&max_age_s, 1, 1e7}},
+      {"--keepalive-s", {&keepalive_s, 1, 1e6}},
+      {"--drain-s", {&drain_s, 0, 3600}}};
   for (int i = 1; i < argc; ++i) {
     const std::string flag = argv[i];
     if (flag == "--help" || flag == "-h") {
@@ -90,13 +113,23 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  options.limits.max_message_bytes = static_cast<int>(max_message_mb * 1024 * 1024);
+  constexpr double kMiB = 1024.0 * 1024.0;
+  options.limits.max_message_bytes = static_cast<int>(max_message_mb * kMiB);
   options.limits.max_moves = static_cast<size_t>(max_moves);
   options.limits.max_planned_samples = static_cast<size_t>(max_planned_samples);
   options.limits.max_samples = static_cast<size_t>(max_samples);
   options.limits.max_events = static_cast<int>(max_events);
   options.limits.max_request_s = max_request_s;
-  options.max_threads = static_cast<int>(threads);
+  options.limits.stall_s = stall_s;
+  options.workers = static_cast<int>(workers);
+  options.admission.max_calls = static_cast<int>(max_calls);
+  options.admission.max_calls_per_client = static_cast<int>(max_calls_per_client);
+  options.admission.max_memory_bytes = static_cast<size_t>(max_call_memory_mb * kMiB);
+  options.cell_cache.memory_budget_bytes = static_cast<size_t>(cell_cache_mb * kMiB);
+  options.cell_cache.load_budget_s = cell_load_s;
+  options.connections.max_idle_s = max_idle_s;
+  options.connections.max_age_s = max_age_s;
+  options.connections.keepalive_s = keepalive_s;
 
   // Signals go to one thread that waits for them; every other thread (gRPC's included,
   // started later) inherits the blocked mask.

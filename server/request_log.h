@@ -14,6 +14,7 @@ class RequestLog {
   explicit RequestLog(const char* method)
       : method_(method), start_(std::chrono::steady_clock::now()) {}
 
+  const char* method() const { return method_; }
   void set_cell(const std::string& cell) { cell_ = cell; }
   void set_moves(std::int64_t moves) { moves_ = moves; }
   void set_samples(std::int64_t samples) { samples_ = samples; }

@@ -4,20 +4,44 @@
 #include <grpcpp/health_check_service_interface.h>
 #include <grpcpp/resource_quota.h>
 
+#include <algorithm>
+#include <thread>
+
 #include "absl/strings/str_cat.h"
 
 namespace cellpath::server {
+namespace {
+
+int Milliseconds(double seconds) {
+  return static_cast<int>(std::clamp(seconds * 1000.0, 1.0, 2.0e9));
+}
+
+}  // namespace
 
 absl::StatusOr<std::unique_ptr<CellpathServer>> CellpathServer::Start(
     const ServerOptions& options) {
-  absl::StatusOr<std::unique_ptr<CellCache>> cells = CellCache::Create(options.cells);
+  absl::StatusOr<std::unique_ptr<CellCache>> cells =
+      CellCache::Create(options.cells, options.cell_cache);
   if (!cells.ok()) return cells.status();
   std::unique_ptr<CellpathServer> server(new CellpathServer());
+  CellpathServer* self = server.get();
   server->cells_ = std::move(*cells);
-  server->cell_service_ = std::make_unique<CellServiceImpl>(server->cells_.get());
-  server->trajectory_service_ =
-      std::make_unique<TrajectoryServiceImpl>(server->cells_.get(), options.limits);
-  server->kinematics_service_ = std::make_unique<KinematicsServiceImpl>(server->cells_.get());
+  const int workers = options.workers > 0
+                          ? options.workers
+                          : std::max(2, static_cast<int>(std::thread::hardware_concurrency()));
+  server->scheduler_ = std::make_unique<Scheduler>(workers);
+  server->admission_ = std::make_unique<Admission>(
+      options.admission, [self](bool saturated) { self->SetServing(!saturated); });
+  server->monitor_ = std::make_unique<CallMonitor>();
+  CallEnv& env = server->env_;
+  env.cells = server->cells_.get();
+  env.scheduler = server->scheduler_.get();
+  env.admission = server->admission_.get();
+  env.monitor = server->monitor_.get();
+  env.limits = options.limits;
+  server->cell_service_ = std::make_unique<CellServiceImpl>(&env);
+  server->trajectory_service_ = std::make_unique<TrajectoryServiceImpl>(&env);
+  server->kinematics_service_ = std::make_unique<KinematicsServiceImpl>(&env);
 
   // Both are process-wide switches read when a server is built.
   grpc::EnableDefaultHealthCheckService(true);
@@ -25,9 +49,19 @@ absl::StatusOr<std::unique_ptr<CellpathServer>> CellpathServer::Start(
   grpc::ServerBuilder builder;
   builder.AddListeningPort(options.listen, grpc::InsecureServerCredentials(), &server->port_);
   builder.SetMaxReceiveMessageSize(options.limits.max_message_bytes);
-  grpc::ResourceQuota quota("cellpathd");
-  quota.SetMaxThreads(options.max_threads);
-  builder.SetResourceQuota(quota);
+  const ConnectionOptions& c = options.connections;
+  builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_IDLE_MS, Milliseconds(c.max_idle_s));
+  builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_AGE_MS, Milliseconds(c.max_age_s));
+  builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_AGE_GRACE_MS,
+                             Milliseconds(options.limits.max_request_s));
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIME_MS, Milliseconds(c.keepalive_s));
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, Milliseconds(c.keepalive_timeout_s));
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
+  // Clients may ping every 10 s without data; more often is a strike, two strikes close the
+  // connection (a ping flood costs the server nothing then).
+  builder.AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS, 10'000);
+  builder.AddChannelArgument(GRPC_ARG_HTTP2_MAX_PING_STRIKES, 2);
+  builder.AddChannelArgument(GRPC_ARG_MAX_CONCURRENT_STREAMS, std::max(1, c.max_streams));
   builder.RegisterService(server->cell_service_.get());
   builder.RegisterService(server->trajectory_service_.get());
   builder.RegisterService(server->kinematics_service_.get());
@@ -40,16 +74,36 @@ absl::StatusOr<std::unique_ptr<CellpathServer>> CellpathServer::Start(
 
 CellpathServer::~CellpathServer() {
   if (server_ != nullptr) {
-    server_->Shutdown(std::chrono::system_clock::now());
+    Shutdown(std::chrono::milliseconds(0));
     server_->Wait();
   }
 }
 
-void CellpathServer::Shutdown(std::chrono::milliseconds grace) {
+void CellpathServer::SetServing(bool serving) {
+  const std::lock_guard lock(health_mutex_);
+  if (shutting_down_ || server_ == nullptr) return;
   if (grpc::HealthCheckServiceInterface* health = server_->GetHealthCheckService()) {
-    health->SetServingStatus(false);
+    health->SetServingStatus(serving);
   }
-  server_->Shutdown(std::chrono::system_clock::now() + grace);
+}
+
+void CellpathServer::Shutdown(std::chrono::milliseconds grace) {
+  std::call_once(shutdown_once_, [&] {
+    {
+      const std::lock_guard lock(health_mutex_);
+      shutting_down_ = true;
+      if (grpc::HealthCheckServiceInterface* health = server_->GetHealthCheckService()) {
+        health->SetServingStatus(false);
+      }
+    }
+    // Returns once every call is done: at the grace deadline gRPC cancels those left, whose
+    // work stops at its next interrupt check.
+    server_->Shutdown(std::chrono::system_clock::now() + grace);
+    env_.stopping = true;  // tasks still queued for finished calls stop at once
+    cells_->Shutdown();    // loads in progress stop, their waiters fail
+    scheduler_->Stop();
+    monitor_.reset();
+  });
 }
 
 void CellpathServer::Wait() { server_->Wait(); }

@@ -1,21 +1,41 @@
 #pragma once
-// cellpathd assembled: the three services over one cell cache, health checking and server
-// reflection, on one listening address. main.cc and the server tests start it the same way.
+// cellpathd assembled: the three services over one cell cache, a scheduler of worker
+// threads, admission and the call monitor, health checking and server reflection, on one
+// listening address. main.cc and the server tests start it the same way.
 
+#include <atomic>
 #include <chrono>
 #include <memory>
+#include <mutex>
 #include <string>
 
 #include <grpcpp/grpcpp.h>
 
 #include "absl/status/statusor.h"
+#include "server/admission.h"
 #include "server/cell_cache.h"
 #include "server/cell_service.h"
 #include "server/kinematics_service.h"
 #include "server/limits.h"
+#include "server/scheduler.h"
+#include "server/server_call.h"
 #include "server/trajectory_service.h"
 
 namespace cellpath::server {
+
+/// How the server treats its connections (HTTP/2 and TCP), in seconds.
+struct ConnectionOptions {
+  /// A connection with no call for this long is closed (clients reconnect on their next call).
+  double max_idle_s = 300;
+  /// A connection is asked to close after this long (its calls get max_request_s to end).
+  double max_age_s = 7200;
+  /// The server pings a quiet connection this often, and drops it when a ping is not
+  /// answered within keepalive_timeout_s: a vanished client's calls end.
+  double keepalive_s = 60;
+  double keepalive_timeout_s = 20;
+  /// Most calls at once on one connection (HTTP/2 streams); a client's further calls wait.
+  int max_streams = 128;
+};
 
 struct ServerOptions {
   /// host:port to listen on; port 0 picks a free one (see CellpathServer::port()).
@@ -23,9 +43,11 @@ struct ServerOptions {
   /// The cells root: folders with a cell.yaml.
   std::string cells = "cells";
   ServerLimits limits;
-  /// Most threads serving calls at once (gRPC resource quota); further calls wait or fail
-  /// with RESOURCE_EXHAUSTED.
-  int max_threads = 64;
+  AdmissionLimits admission;
+  CellCacheOptions cell_cache;
+  ConnectionOptions connections;
+  /// Worker threads for the calls' work (0: the machine's hardware threads, at least 2).
+  int workers = 0;
 };
 
 class CellpathServer {
@@ -38,22 +60,35 @@ class CellpathServer {
   /// The bound port (the one picked for port 0).
   int port() const { return port_; }
   CellCache& cells() { return *cells_; }
-  /// Trajectory calls (PlanToolpath, ValidateTrajectory) whose handlers are still running.
-  int active_trajectory_calls() const { return trajectory_service_->active_calls(); }
+  /// Calls in flight (admitted or refused, until their last reference goes).
+  int active_calls() const { return env_.calls.load(); }
+  int active_trajectory_calls() const { return active_calls(); }
+  const Admission& admission() const { return *admission_; }
+  const Scheduler& scheduler() const { return *scheduler_; }
   /// Stops accepting calls, lets in-flight calls finish until `grace` has passed, then
-  /// cancels them (their work stops within 100 ms) and returns.
+  /// cancels them (their work stops within 100 ms), stops the cell loads and the workers,
+  /// and returns.
   void Shutdown(std::chrono::milliseconds grace);
   /// Blocks until Shutdown has finished.
   void Wait();
 
  private:
   CellpathServer() = default;
+  // Health follows admission: NOT_SERVING while a budget is full or once shutting down.
+  void SetServing(bool serving);
 
+  CallEnv env_;
   std::unique_ptr<CellCache> cells_;
+  std::unique_ptr<Scheduler> scheduler_;
+  std::unique_ptr<Admission> admission_;
+  std::unique_ptr<CallMonitor> monitor_;
   std::unique_ptr<CellServiceImpl> cell_service_;
   std::unique_ptr<TrajectoryServiceImpl> trajectory_service_;
   std::unique_ptr<KinematicsServiceImpl> kinematics_service_;
   std::unique_ptr<grpc::Server> server_;
+  std::mutex health_mutex_;
+  bool shutting_down_ = false;  // guarded by health_mutex_
+  std::once_flag shutdown_once_;
   int port_ = 0;
 };
 

@@ -52,24 +52,32 @@ class Interrupt {
     // The cancel callback may take a lock in the transport (gRPC's IsCancelled does): ask it
     // at most once per kCancelPollInterval of work, which keeps a stop within ~1 ms of the
     // cancellation while a planner checking per corner does not pay for it per corner.
+    // Once seen, a cancellation stays seen: Fired() and a Check() after it agree.
     const int64_t ticks = now.time_since_epoch().count();
-    if (cancelled_ && ticks >= next_cancel_poll_.load(std::memory_order_relaxed)) {
+    if (cancelled_ && !seen_cancelled_.load(std::memory_order_relaxed) &&
+        ticks >= next_cancel_poll_.load(std::memory_order_relaxed)) {
       next_cancel_poll_.store(
           ticks + std::chrono::duration_cast<Clock::duration>(kCancelPollInterval).count(),
           std::memory_order_relaxed);
-      if (cancelled_()) {
-        return absl::CancelledError(std::string("the request was cancelled during the ") + what);
-      }
+      if (cancelled_()) seen_cancelled_.store(true, std::memory_order_relaxed);
+    }
+    if (seen_cancelled_.load(std::memory_order_relaxed)) {
+      return absl::CancelledError(std::string("the request was cancelled during the ") + what);
     }
     return absl::OkStatus();
   }
 
   Interrupt(const Interrupt& other)
-      : deadline_(other.deadline_), cancelled_(other.cancelled_), next_cancel_poll_(0) {}
+      : deadline_(other.deadline_),
+        cancelled_(other.cancelled_),
+        next_cancel_poll_(0),
+        seen_cancelled_(other.seen_cancelled_.load(std::memory_order_relaxed)) {}
   Interrupt& operator=(const Interrupt& other) {
     deadline_ = other.deadline_;
     cancelled_ = other.cancelled_;
     next_cancel_poll_.store(0, std::memory_order_relaxed);
+    seen_cancelled_.store(other.seen_cancelled_.load(std::memory_order_relaxed),
+                          std::memory_order_relaxed);
     return *this;
   }
 
@@ -80,6 +88,7 @@ class Interrupt {
   // Clock ticks from which the cancel callback is asked again (relaxed: a hint shared by the
   // threads that may check one interrupt).
   mutable std::atomic<int64_t> next_cancel_poll_{0};
+  mutable std::atomic<bool> seen_cancelled_{false};
 };
 
 /// Checks `interrupt` (may be null: never fires) every `period` calls of Poll(), so a loop

@@ -438,9 +438,8 @@ absl::StatusOr<core::PlanJobOptions> FromProto(const v1::PlanOptions& options, b
   return job;
 }
 
-absl::Status AppendFromProto(const v1::JointSampleChunk& chunk, JointSampleLayout* layout,
-                             core::JointTrajectory* trajectory) {
-  const size_t first = trajectory->samples.size();
+absl::Status AppendFromProto(const v1::JointSampleChunk& chunk, size_t first,
+                             JointSampleLayout* layout, core::JointTrajectory* trajectory) {
   const int n = chunk.sample_count();
   const std::string which = absl::StrCat("the chunk from samples[", first, "]");
   if (n < 1) {

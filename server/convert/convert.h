@@ -75,12 +75,13 @@ struct JointSampleLayout {
   bool velocities = false, accelerations = false;
 };
 
-/// Appends a chunk of joint samples (deg → rad) to `trajectory`. A column of the wrong
-/// size names the chunk by its first sample's index in the whole stream (`the chunk from
-/// samples[1000]: sample_chunk.joint_positions_deg has 5999 values, expected 6000`), a bad
-/// value its sample (`samples[1203].joint_positions_deg[2] must be finite`).
-absl::Status AppendFromProto(const v1::JointSampleChunk& chunk, JointSampleLayout* layout,
-                             core::JointTrajectory* trajectory);
+/// Appends a chunk of joint samples (deg → rad) to `trajectory` (samples and origins);
+/// `first` is the index of the chunk's first sample in the whole stream. A column of the
+/// wrong size names the chunk by it (`the chunk from samples[1000]:
+/// sample_chunk.joint_positions_deg has 5999 values, expected 6000`), a bad value its sample
+/// (`samples[1203].joint_positions_deg[2] must be finite`).
+absl::Status AppendFromProto(const v1::JointSampleChunk& chunk, size_t first,
+                             JointSampleLayout* layout, core::JointTrajectory* trajectory);
 
 // ---- core → responses -----------------------------------------------------------------
 

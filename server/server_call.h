@@ -1,0 +1,127 @@
+#pragma once
+// What every call of cellpathd shares: the server's parts it uses (CallEnv) and a base class
+// (ServerCall) for the reactors of gRPC's callback API, one per RPC kind. A call is admitted
+// first (Admission), then runs its work as tasks on the server's Scheduler and never blocks a
+// gRPC thread; it is kept alive by references (each posted task, each wait for a cell, the
+// monitor's watch, gRPC until OnDone) and deleted by the last one. Its work sees one
+// core::Interrupt: the client's deadline capped at the server's, the client's cancellation,
+// the monitor's stall verdict and the server's stop.
+
+#include <atomic>
+#include <chrono>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <set>
+#include <string>
+#include <thread>
+
+#include <grpcpp/grpcpp.h>
+
+#include "absl/status/status.h"
+#include "core/common/interrupt.h"
+#include "server/admission.h"
+#include "server/cell_cache.h"
+#include "server/limits.h"
+#include "server/request_log.h"
+#include "server/scheduler.h"
+
+namespace cellpath::server {
+
+class CallMonitor;
+
+/// The parts of the server a call uses; they outlive every call.
+struct CallEnv {
+  CellCache* cells = nullptr;
+  Scheduler* scheduler = nullptr;
+  Admission* admission = nullptr;
+  CallMonitor* monitor = nullptr;
+  ServerLimits limits;
+  /// Set when the server stops for good (SIGTERM's grace is over): every call's work stops.
+  std::atomic<bool> stopping{false};
+  /// Calls in flight (admitted, not yet done), for tests and logs.
+  std::atomic<int> calls{0};
+};
+
+class ServerCall {
+ public:
+  using Clock = core::Interrupt::Clock;
+
+  ServerCall(CallEnv* env, grpc::CallbackServerContext* context, const char* method);
+  virtual ~ServerCall();
+  ServerCall(const ServerCall&) = delete;
+  ServerCall& operator=(const ServerCall&) = delete;
+
+  void Ref() { refs_.fetch_add(1, std::memory_order_relaxed); }
+  void Unref() {
+    if (refs_.fetch_sub(1, std::memory_order_acq_rel) == 1) delete this;
+  }
+
+  /// Marks the call cancelled: its work's next interrupt check fires. A non-OK `reason` (the
+  /// first one is kept) is the status the call finishes with; without one, CancelStatus
+  /// tells the deadline from a cancellation. Thread-safe.
+  void Cancel(const absl::Status& reason = absl::OkStatus());
+  bool cancelled() const { return cancelled_.load(std::memory_order_relaxed); }
+
+  /// Called by the monitor every ~100 ms while the call is watched: stops a call past the
+  /// server's time limit, and lets the call look for a stall (Stalled).
+  void Monitor(Clock::time_point now);
+
+ protected:
+  /// Admits the call from its peer with `bytes` of request; false (and the call finished
+  /// through FinishRefused) when a budget is full.
+  absl::Status Admit(std::size_t bytes);
+  /// Posts `task` on the scheduler under this call's client and admission order, holding a
+  /// reference until it has run.
+  void Post(bool urgent, std::function<void()> task);
+  /// Watches the call (monitor) until Unwatch; OnDone must call Unwatch.
+  void Watch();
+  void Unwatch();
+  /// The status to finish with once the work stopped for a cancellation: the reason given
+  /// to Cancel, DEADLINE_EXCEEDED when the deadline passed, else CANCELLED.
+  absl::Status CancelStatus() const;
+  /// Whether the call waits on its client with no progress since `since` for longer than
+  /// the stall limit; the derived class answers under its own lock.
+  virtual bool Stalled(Clock::time_point now) = 0;
+  /// Called once a stall or the time limit cancelled the call: a derived class whose
+  /// client holds an operation open asks gRPC to cancel it (TryCancel).
+  virtual void OnMonitorCancel() { context_->TryCancel(); }
+
+  CallEnv* const env_;
+  grpc::CallbackServerContext* const context_;
+  const std::string client_;
+  RequestLog log_;
+  Admission::Ticket ticket_;
+  const core::Interrupt interrupt_;
+
+ private:
+  std::atomic<int> refs_{1};  // gRPC's, released in OnDone
+  std::atomic<bool> cancelled_{false};
+  mutable std::mutex reason_mutex_;
+  absl::Status reason_;            // guarded by reason_mutex_
+  const Clock::time_point limit_;  // the server's time limit for this call
+  bool watched_ = false;
+};
+
+/// Calls Monitor on every watched call about every 100 ms, on a thread of its own.
+class CallMonitor {
+ public:
+  CallMonitor();
+  ~CallMonitor();
+  void Add(ServerCall* call);     // takes a reference
+  void Remove(ServerCall* call);  // drops it
+ private:
+  void Loop();
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  std::set<ServerCall*> calls_;
+  bool stopped_ = false;
+  std::thread thread_;
+};
+
+/// The interrupt of a call's work: `deadline`, or once `cancelled` or `stopping` is set.
+core::Interrupt CallInterrupt(core::Interrupt::Clock::time_point deadline,
+                              const std::atomic<bool>* cancelled,
+                              const std::atomic<bool>* stopping);
+
+}  // namespace cellpath::server

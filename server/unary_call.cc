@@ -1,0 +1,77 @@
+#include "server/unary_call.h"
+
+#include <utility>
+
+#include "server/status.h"
+
+namespace cellpath::server {
+
+grpc::ServerUnaryReactor* UnaryCall::Start(CallEnv* env, grpc::CallbackServerContext* context,
+                                           const char* method,
+                                           const std::optional<std::string>& cell_id, Body body) {
+  auto* call = new UnaryCall(env, context, method, std::move(body));
+  if (cell_id) call->log_.set_cell(*cell_id);
+  if (absl::Status admitted = call->Admit(0); !admitted.ok()) {
+    call->FinishOnce(ToGrpcStatus(admitted));
+    return call;
+  }
+  call->Watch();
+  if (!cell_id) {
+    call->Post(/*urgent=*/true, [call] { call->Run(nullptr); });
+    return call;
+  }
+  call->Ref();
+  env->cells->Acquire(*cell_id, [call](CellCache::Result cell) {
+    if (!cell.ok()) {
+      call->FinishOnce(ToGrpcStatus(cell.status()));
+    } else {
+      call->Post(/*urgent=*/true, [call, cell = std::move(*cell)] { call->Run(cell); });
+    }
+    call->Unref();
+  });
+  return call;
+}
+
+void UnaryCall::Run(std::shared_ptr<const core::PreparedCell> cell) {
+  {
+    const std::lock_guard lock(mutex_);
+    if (finished_) return;
+    running_ = true;
+  }
+  const grpc::Status status = GuardHandler(log_.method(), [&] {
+    if (absl::Status s = interrupt_.Check("request"); !s.ok()) return ToGrpcStatus(s);
+    return body_(cell, interrupt_, &log_);
+  });
+  {
+    const std::lock_guard lock(mutex_);
+    running_ = false;
+  }
+  FinishOnce(status);
+}
+
+void UnaryCall::FinishOnce(const grpc::Status& status) {
+  {
+    const std::lock_guard lock(mutex_);
+    if (finished_) return;
+    finished_ = true;
+  }
+  Finish(log_.Finish(status));
+}
+
+void UnaryCall::OnCancel() {
+  Cancel();
+  bool idle;
+  {
+    const std::lock_guard lock(mutex_);
+    idle = !running_;
+  }
+  if (idle) FinishOnce(ToGrpcStatus(CancelStatus()));
+}
+
+void UnaryCall::OnDone() {
+  Unwatch();
+  ticket_.Release();
+  Unref();
+}
+
+}  // namespace cellpath::server
