@@ -164,6 +164,7 @@ void CellCache::Acquire(const std::string& cell_id, Callback done) {
       if (unchanged && slot.stamps == stamps && slot.state == State::kLoaded) {
         slot.last_used = ++tick_;
         ready = slot.cell;
+        EvictLocked();  // cells released since the last load
       } else if (unchanged && slot.stamps == stamps && slot.state == State::kFailed) {
         ready = slot.error;
       } else {

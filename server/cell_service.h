@@ -12,6 +12,9 @@ namespace cellpath::server {
 class CellServiceImpl final : public v1::CellService::CallbackService {
  public:
   explicit CellServiceImpl(CallEnv* env) : env_(env) {}
+  // The generated base keeps the sync-API signatures beside the callback ones.
+  using v1::CellService::CallbackService::GetCell;
+  using v1::CellService::CallbackService::ListCells;
 
   grpc::ServerUnaryReactor* ListCells(grpc::CallbackServerContext* context,
                                       const v1::ListCellsRequest* request,

@@ -11,6 +11,8 @@ namespace cellpath::server {
 class KinematicsServiceImpl final : public v1::KinematicsService::CallbackService {
  public:
   explicit KinematicsServiceImpl(CallEnv* env) : env_(env) {}
+  // The generated base keeps the sync-API signature beside the callback one.
+  using v1::KinematicsService::CallbackService::SolveInverseKinematics;
 
   grpc::ServerUnaryReactor* SolveInverseKinematics(
       grpc::CallbackServerContext* context, const v1::SolveInverseKinematicsRequest* request,

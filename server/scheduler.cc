@@ -47,11 +47,18 @@ std::size_t Scheduler::waiting() const {
   return waiting_;
 }
 
+std::size_t Scheduler::running() const {
+  const std::lock_guard lock(mutex_);
+  return running_;
+}
+
 void Scheduler::Work() {
+  bool ran = false;
   for (;;) {
     std::function<void()> run;
     {
       std::unique_lock lock(mutex_);
+      if (ran) --running_;
       ready_.wait(lock, [&] { return stopped_ || !turns_.empty(); });
       if (stopped_) return;
       const std::string client = std::move(turns_.front());
@@ -61,6 +68,7 @@ void Scheduler::Work() {
       run = std::move(const_cast<Task&>(it->second.top()).run);
       it->second.pop();
       --waiting_;
+      ++running_;
       if (it->second.empty()) {
         queues_.erase(it);
       } else {
@@ -68,6 +76,8 @@ void Scheduler::Work() {
       }
     }
     run();
+    run = nullptr;  // what the task holds goes before the worker counts as free
+    ran = true;
   }
 }
 

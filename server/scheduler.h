@@ -41,8 +41,9 @@ class Scheduler {
   /// Runs no task that has not started, waits for the running ones, joins the workers.
   void Stop();
 
-  /// Tasks waiting for a worker.
+  /// Tasks waiting for a worker, and tasks running.
   std::size_t waiting() const;
+  std::size_t running() const;
   int workers() const { return static_cast<int>(threads_.size()); }
 
  private:
@@ -66,6 +67,7 @@ class Scheduler {
   std::map<std::string, std::priority_queue<Task>> queues_;  // by client; guarded by mutex_
   std::deque<std::string> turns_;  // clients with waiting tasks, next first; guarded by mutex_
   std::size_t waiting_ = 0;        // guarded by mutex_
+  std::size_t running_ = 0;        // guarded by mutex_
   std::uint64_t sequence_ = 0;     // guarded by mutex_
   bool stopped_ = false;           // guarded by mutex_
   std::vector<std::thread> threads_;

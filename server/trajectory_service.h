@@ -12,6 +12,9 @@ namespace cellpath::server {
 class TrajectoryServiceImpl final : public v1::TrajectoryService::CallbackService {
  public:
   explicit TrajectoryServiceImpl(CallEnv* env) : env_(env) {}
+  // The generated base keeps the sync-API signatures beside the callback ones.
+  using v1::TrajectoryService::CallbackService::PlanToolpath;
+  using v1::TrajectoryService::CallbackService::ValidateTrajectory;
 
   grpc::ServerWriteReactor<v1::PlanToolpathResponse>* PlanToolpath(
       grpc::CallbackServerContext* context, const v1::PlanToolpathRequest* request) override;

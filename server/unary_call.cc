@@ -25,7 +25,8 @@ grpc::ServerUnaryReactor* UnaryCall::Start(CallEnv* env, grpc::CallbackServerCon
     if (!cell.ok()) {
       call->FinishOnce(ToGrpcStatus(cell.status()));
     } else {
-      call->Post(/*urgent=*/true, [call, cell = std::move(*cell)] { call->Run(cell); });
+      call->Post(/*urgent=*/true,
+                 [call, cell = std::move(*cell)]() mutable { call->Run(std::move(cell)); });
     }
     call->Unref();
   });
@@ -42,6 +43,7 @@ void UnaryCall::Run(std::shared_ptr<const core::PreparedCell> cell) {
     if (absl::Status s = interrupt_.Check("request"); !s.ok()) return ToGrpcStatus(s);
     return body_(cell, interrupt_, &log_);
   });
+  cell.reset();  // before the answer: the cache may unload a cell nobody holds
   {
     const std::lock_guard lock(mutex_);
     running_ = false;

@@ -52,14 +52,15 @@ class Interrupt {
     // The cancel callback may take a lock in the transport (gRPC's IsCancelled does): ask it
     // at most once per kCancelPollInterval of work, which keeps a stop within ~1 ms of the
     // cancellation while a planner checking per corner does not pay for it per corner.
-    // Once seen, a cancellation stays seen: Fired() and a Check() after it agree.
+    // Between polls an OK answer stands; a cancellation is asked again on every check (the
+    // work stops then anyway), so Fired() and a Check() right after it agree.
     const int64_t ticks = now.time_since_epoch().count();
-    if (cancelled_ && !seen_cancelled_.load(std::memory_order_relaxed) &&
-        ticks >= next_cancel_poll_.load(std::memory_order_relaxed)) {
+    if (cancelled_ && (seen_cancelled_.load(std::memory_order_relaxed) ||
+                       ticks >= next_cancel_poll_.load(std::memory_order_relaxed))) {
       next_cancel_poll_.store(
           ticks + std::chrono::duration_cast<Clock::duration>(kCancelPollInterval).count(),
           std::memory_order_relaxed);
-      if (cancelled_()) seen_cancelled_.store(true, std::memory_order_relaxed);
+      seen_cancelled_.store(cancelled_(), std::memory_order_relaxed);
     }
     if (seen_cancelled_.load(std::memory_order_relaxed)) {
       return absl::CancelledError(std::string("the request was cancelled during the ") + what);

@@ -32,11 +32,11 @@ inline const std::string kSourceCells = std::string(CELLPATH_SOURCE_DIR) + "/cel
 /// A server over `cells` on a free loopback port, with stubs.
 class TestServer {
  public:
-  explicit TestServer(const std::string& cells = kSourceCells, ServerLimits limits = {}) {
-    ServerOptions options;
+  explicit TestServer(const std::string& cells = kSourceCells, ServerLimits limits = {})
+      : TestServer(Options(cells, limits)) {}
+
+  explicit TestServer(ServerOptions options) {
     options.listen = "127.0.0.1:0";
-    options.cells = cells;
-    options.limits = limits;
     absl::StatusOr<std::unique_ptr<CellpathServer>> server = CellpathServer::Start(options);
     EXPECT_TRUE(server.ok()) << server.status();
     if (!server.ok()) return;
@@ -46,6 +46,13 @@ class TestServer {
     cells_ = v1::CellService::NewStub(channel_);
     trajectories_ = v1::TrajectoryService::NewStub(channel_);
     kinematics_ = v1::KinematicsService::NewStub(channel_);
+  }
+
+  static ServerOptions Options(const std::string& cells, ServerLimits limits = {}) {
+    ServerOptions options;
+    options.cells = cells;
+    options.limits = limits;
+    return options;
   }
 
   std::shared_ptr<grpc::Channel> NewChannel() const {

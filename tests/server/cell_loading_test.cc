@@ -1,0 +1,219 @@
+// How the server's cell cache loads cells, on a real server: a load never holds a caller's
+// thread nor a listing, a waiting caller stops at its deadline, a failed load is kept until a
+// file it read changes, a load beyond the load budget fails, and loaded cells stay within
+// the cache's memory budget, least recently used unloaded first.
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+
+#include "tests/server/server_fixture.h"
+
+namespace cellpath::server {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+using testing::TempFolder;
+using testing::TestServer;
+
+double SecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+// A binary STL of a rippled 0.1 m square sheet cut into cells² squares of two triangles.
+void WriteSheetStl(const fs::path& path, int cells) {
+  std::ofstream out(path, std::ios::binary);
+  char header[80] = "cellpath test sheet";
+  out.write(header, sizeof header);
+  const std::uint32_t count = static_cast<std::uint32_t>(2 * cells * cells);
+  out.write(reinterpret_cast<const char*>(&count), sizeof count);
+  const float step = 0.1f / static_cast<float>(cells);
+  const auto corner = [&](int i, int j) {
+    return std::array<float, 3>{
+        step * static_cast<float>(i) - 0.05f, step * static_cast<float>(j) - 0.05f,
+        static_cast<float>(0.002 * std::sin(0.37 * i) * std::cos(0.23 * j))};
+  };
+  const float normal[3] = {0, 0, 1};
+  const std::uint16_t attributes = 0;
+  for (int i = 0; i < cells; ++i) {
+    for (int j = 0; j < cells; ++j) {
+      const std::array<std::array<float, 3>, 4> p = {corner(i, j), corner(i + 1, j),
+                                                     corner(i + 1, j + 1), corner(i, j + 1)};
+      for (const std::array<int, 3>& t : {std::array{0, 1, 2}, std::array{0, 2, 3}}) {
+        out.write(reinterpret_cast<const char*>(normal), sizeof normal);
+        for (int k : t) {
+          out.write(reinterpret_cast<const char*>(p[static_cast<size_t>(k)].data()),
+                    3 * sizeof(float));
+        }
+        out.write(reinterpret_cast<const char*>(&attributes), sizeof attributes);
+      }
+    }
+  }
+}
+
+std::string ReadFile(const fs::path& path) {
+  std::ifstream in(path);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+void WriteFile(const fs::path& path, const std::string& text) { std::ofstream(path) << text; }
+
+// A copy of cells/paper named `id` whose workpiece is a sheet of 2·cells² triangles (a large
+// one takes seconds to load: its collision tree is built).
+void AddSheetCell(const std::string& root, const std::string& id, int cells) {
+  const fs::path folder = fs::path(root) / id;
+  fs::copy(fs::path(root) / "paper", folder, fs::copy_options::recursive);
+  WriteSheetStl(folder / "sheet.stl", cells);
+  std::string yaml = ReadFile(folder / "cell.yaml");
+  const std::string mesh = "package://cellpath_meshes/workpieces/paper_blank.stl";
+  yaml.replace(yaml.find(mesh), mesh.size(), "sheet.stl");
+  WriteFile(folder / "cell.yaml", yaml);
+}
+
+grpc::Status GetCell(TestServer& server, const std::string& id, double deadline_s = 600) {
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() +
+                       std::chrono::milliseconds(static_cast<int>(deadline_s * 1000)));
+  v1::GetCellRequest request;
+  request.set_cell_id(id);
+  v1::GetCellResponse response;
+  return server.cells().GetCell(&context, request, &response);
+}
+
+const v1::CellSummary* Find(const v1::ListCellsResponse& list, const std::string& id) {
+  for (const v1::CellSummary& c : list.cells()) {
+    if (c.cell_id() == id) return &c;
+  }
+  return nullptr;
+}
+
+v1::ListCellsResponse List(TestServer& server, grpc::Status* status, double deadline_s = 5) {
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() +
+                       std::chrono::milliseconds(static_cast<int>(deadline_s * 1000)));
+  v1::ListCellsResponse response;
+  *status = server.cells().ListCells(&context, v1::ListCellsRequest(), &response);
+  return response;
+}
+
+TEST(CellLoadingTest, AListingNeverWaitsForALoadAndAWaitingCallerStopsAtItsDeadline) {
+  TempFolder folder;
+  const std::string root = testing::CopyPaperCell(folder);
+  AddSheetCell(root, "sheet", 700);  // ~1 M triangles
+  TestServer server(root);
+  grpc::Status listed;
+  v1::ListCellsResponse before = List(server, &listed);
+  ASSERT_TRUE(listed.ok()) << listed.error_message();
+  ASSERT_NE(Find(before, "sheet"), nullptr);
+  EXPECT_EQ(Find(before, "sheet")->load_state(), v1::CELL_LOAD_STATE_NOT_LOADED);
+  EXPECT_EQ(Find(before, "sheet")->name(), "paper");
+  EXPECT_EQ(Find(before, "sheet")->robot_name(), Find(before, "paper")->robot_name());
+  EXPECT_FALSE(Find(before, "sheet")->robot_name().empty());
+  EXPECT_EQ(server.server().cells().load_count(), 0);  // listing loads nothing
+
+  // A caller with a short deadline gives up waiting; the load goes on for the next one.
+  const Clock::time_point start = Clock::now();
+  const grpc::Status impatient = GetCell(server, "sheet", 0.2);
+  EXPECT_EQ(impatient.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED)
+      << impatient.error_message();
+  EXPECT_LT(SecondsSince(start), 0.2 + 0.5 * CELLPATH_SLOWDOWN);
+  grpc::Status patient;
+  std::thread waiter([&] { patient = GetCell(server, "sheet"); });
+  // Meanwhile listings answer at once, and other cells load and serve.
+  const Clock::time_point list_start = Clock::now();
+  v1::ListCellsResponse during = List(server, &listed, 1.0);
+  ASSERT_TRUE(listed.ok()) << listed.error_message();
+  EXPECT_LT(SecondsSince(list_start), 0.5 * CELLPATH_SLOWDOWN);
+  EXPECT_EQ(Find(during, "sheet")->load_state(), v1::CELL_LOAD_STATE_LOADING);
+  EXPECT_TRUE(GetCell(server, "paper").ok());
+  waiter.join();
+  EXPECT_TRUE(patient.ok()) << patient.error_message();
+  EXPECT_EQ(server.server().cells().load_count(), 2);  // one load of the sheet for both
+  v1::ListCellsResponse after = List(server, &listed);
+  EXPECT_EQ(Find(after, "sheet")->load_state(), v1::CELL_LOAD_STATE_LOADED);
+}
+
+TEST(CellLoadingTest, AFailedLoadIsKeptUntilAFileItReadChanges) {
+  TempFolder folder;
+  const std::string root = testing::CopyPaperCell(folder);
+  const fs::path yaml = fs::path(root) / "paper" / "cell.yaml";
+  const std::string good = ReadFile(yaml);
+  WriteFile(yaml, good + "\nunknown_key: 1\n");
+  TestServer server(root);
+  const grpc::Status first = GetCell(server, "paper");
+  EXPECT_EQ(first.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(first.error_message().find("unknown_key"), std::string::npos) << first.error_message();
+  for (int i = 0; i < 5; ++i) {
+    const grpc::Status again = GetCell(server, "paper");
+    EXPECT_EQ(again.error_code(), first.error_code());
+    EXPECT_EQ(again.error_message(), first.error_message());
+  }
+  grpc::Status listed;
+  v1::ListCellsResponse list = List(server, &listed);
+  EXPECT_EQ(Find(list, "paper")->load_state(), v1::CELL_LOAD_STATE_FAILED);
+  EXPECT_NE(Find(list, "paper")->load_error().find("unknown_key"), std::string::npos);
+  EXPECT_EQ(server.server().cells().load_count(), 1);  // read once, not on every request
+  WriteFile(yaml, good);
+  EXPECT_TRUE(GetCell(server, "paper").ok());
+  EXPECT_EQ(server.server().cells().load_count(), 2);
+}
+
+TEST(CellLoadingTest, ALoadBeyondTheLoadBudgetFailsAndStaysFailed) {
+  TempFolder folder;
+  const std::string root = testing::CopyPaperCell(folder);
+  AddSheetCell(root, "sheet", 700);
+  ServerOptions options = TestServer::Options(root);
+  options.cell_cache.load_budget_s = 0.2;
+  TestServer server(options);
+  const grpc::Status status = GetCell(server, "sheet");
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::FAILED_PRECONDITION) << status.error_message();
+  EXPECT_NE(status.error_message().find("--cell-load-s"), std::string::npos)
+      << status.error_message();
+  EXPECT_EQ(GetCell(server, "sheet").error_message(), status.error_message());
+  EXPECT_EQ(server.server().cells().load_count(), 1);
+}
+
+TEST(CellLoadingTest, LoadedCellsStayWithinTheMemoryBudgetLeastRecentlyUsedFirst) {
+  TempFolder folder;
+  const std::string root = testing::CopyPaperCell(folder);
+  AddSheetCell(root, "small", 10);
+  ServerOptions options = TestServer::Options(root);
+  options.cell_cache.memory_budget_bytes = 1;  // room for the newest cell alone
+  TestServer server(options);
+  CellCache& cache = server.server().cells();
+  ASSERT_TRUE(GetCell(server, "paper").ok());
+  EXPECT_EQ(cache.loaded_count(), 1);
+  const std::size_t paper_bytes = cache.memory_bytes();
+  EXPECT_GT(paper_bytes, 1u << 20);
+  ASSERT_TRUE(GetCell(server, "small").ok());
+  EXPECT_EQ(cache.loaded_count(), 1);  // paper unloaded
+  EXPECT_EQ(cache.load_count(), 2);
+  ASSERT_TRUE(GetCell(server, "small").ok());
+  EXPECT_EQ(cache.load_count(), 2);  // cached
+  ASSERT_TRUE(GetCell(server, "paper").ok());
+  EXPECT_EQ(cache.load_count(), 3);  // loaded again
+  EXPECT_EQ(cache.loaded_count(), 1);
+  EXPECT_EQ(cache.memory_bytes(), paper_bytes);
+
+  // With room for both, both stay.
+  options.cell_cache.memory_budget_bytes = std::size_t{1} << 30;
+  TestServer roomy(options);
+  ASSERT_TRUE(GetCell(roomy, "paper").ok());
+  ASSERT_TRUE(GetCell(roomy, "small").ok());
+  EXPECT_EQ(roomy.server().cells().loaded_count(), 2);
+}
+
+}  // namespace
+}  // namespace cellpath::server
