@@ -10,9 +10,11 @@
 
 namespace cellpath::server {
 
-grpc::Status CellServiceImpl::ListCells(grpc::ServerContext*, const v1::ListCellsRequest* request,
+grpc::Status CellServiceImpl::ListCells(grpc::ServerContext* context,
+                                        const v1::ListCellsRequest* request,
                                         v1::ListCellsResponse* response) {
   RequestLog log("ListCells");
+  if (auto s = Authorize(*context, *authenticator_); !s.ok()) return log.Finish(ToGrpcStatus(s));
   return log.Finish(GuardHandler("ListCells", [&] {
     if (request->page_size() < 0) {
       return ToGrpcStatus(absl::InvalidArgumentError(
@@ -39,10 +41,12 @@ grpc::Status CellServiceImpl::ListCells(grpc::ServerContext*, const v1::ListCell
   }));
 }
 
-grpc::Status CellServiceImpl::GetCell(grpc::ServerContext*, const v1::GetCellRequest* request,
+grpc::Status CellServiceImpl::GetCell(grpc::ServerContext* context,
+                                      const v1::GetCellRequest* request,
                                       v1::GetCellResponse* response) {
   RequestLog log("GetCell");
   log.set_cell(request->cell_id());
+  if (auto s = Authorize(*context, *authenticator_); !s.ok()) return log.Finish(ToGrpcStatus(s));
   return log.Finish(GuardHandler("GetCell", [&] {
     absl::StatusOr<std::shared_ptr<const core::PreparedCell>> cell =
         cells_->Get(request->cell_id());

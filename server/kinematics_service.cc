@@ -10,10 +10,11 @@
 namespace cellpath::server {
 
 grpc::Status KinematicsServiceImpl::SolveInverseKinematics(
-    grpc::ServerContext*, const v1::SolveInverseKinematicsRequest* request,
+    grpc::ServerContext* context, const v1::SolveInverseKinematicsRequest* request,
     v1::SolveInverseKinematicsResponse* response) {
   RequestLog log("SolveInverseKinematics");
   log.set_cell(request->cell_id());
+  if (auto s = Authorize(*context, *authenticator_); !s.ok()) return log.Finish(ToGrpcStatus(s));
   return log.Finish(GuardHandler("SolveInverseKinematics", [&] {
     absl::StatusOr<std::shared_ptr<const core::PreparedCell>> cell =
         cells_->Get(request->cell_id());

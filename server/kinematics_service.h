@@ -4,13 +4,16 @@
 #include <grpcpp/grpcpp.h>
 
 #include "cellpath/v1/kinematics_service.grpc.pb.h"
+#include "server/auth.h"
 #include "server/cell_cache.h"
 
 namespace cellpath::server {
 
 class KinematicsServiceImpl final : public v1::KinematicsService::Service {
  public:
-  explicit KinematicsServiceImpl(CellCache* cells) : cells_(cells) {}
+  /// `authenticator` (auth.h) checks every call; it outlives the service.
+  KinematicsServiceImpl(CellCache* cells, const Authenticator* authenticator)
+      : cells_(cells), authenticator_(authenticator) {}
 
   grpc::Status SolveInverseKinematics(grpc::ServerContext* context,
                                       const v1::SolveInverseKinematicsRequest* request,
@@ -18,6 +21,7 @@ class KinematicsServiceImpl final : public v1::KinematicsService::Service {
 
  private:
   CellCache* cells_;
+  const Authenticator* authenticator_;
 };
 
 }  // namespace cellpath::server

@@ -1,13 +1,17 @@
 // cellpathd: the cellpath gRPC server.
 //
-//   cellpathd [--listen 127.0.0.1:50051] [--cells cells/] [limits...]
+//   cellpathd [--listen 127.0.0.1:50051] [--cells cells/] [security...] [limits...]
 //
 // Serves cellpath.v1 (CellService, TrajectoryService, KinematicsService) with health checking
-// and server reflection. Listens on loopback unless --listen names another address.
+// and, with --reflection, server reflection. Listens on loopback unless --listen names another
+// address, which needs TLS (--tls-cert, --tls-key) or --insecure. --tls-client-ca requires
+// client certificates, --token-file bearer tokens on every cellpath.v1 call (health checking
+// needs none).
 // SIGTERM or SIGINT stops accepting calls, lets in-flight calls finish for --drain-s seconds,
 // cancels what is left and exits 0.
 
 #include <signal.h>
+#include <sys/stat.h>
 
 #include <cmath>
 #include <cstdio>
@@ -26,9 +30,20 @@ constexpr char kUsage[] =
     "usage: cellpathd [--listen HOST:PORT] [--cells DIR] [--max-message-mb N] [--max-moves N]\n"
     "                 [--max-planned-samples N] [--max-samples N] [--max-events N]\n"
     "                 [--max-request-s S] [--drain-s S]\n"
-    "                 [--threads N]\n"
-    "  --listen HOST:PORT   address to serve on (default 127.0.0.1:50051; port 0: any free)\n"
+    "                 [--threads N] [--tls-cert FILE --tls-key FILE [--tls-client-ca FILE]]\n"
+    "                 [--token-file FILE] [--insecure] [--reflection]\n"
+    "  --listen HOST:PORT   address to serve on (default 127.0.0.1:50051; port 0: any free).\n"
+    "                       Beyond loopback (127.0.0.0/8, [::1], localhost) it needs TLS or\n"
+    "                       --insecure\n"
     "  --cells DIR          cells root: folders with a cell.yaml (default cells)\n"
+    "  --tls-cert FILE      PEM certificate chain: serve TLS (with --tls-key)\n"
+    "  --tls-key FILE       PEM private key of --tls-cert (unencrypted)\n"
+    "  --tls-client-ca FILE PEM CA certificates: require client certificates they sign (mTLS)\n"
+    "  --token-file FILE    bearer tokens, one per line ('#' comments): every cellpath.v1 call\n"
+    "                       must send 'authorization: Bearer TOKEN' (health checks need none)\n"
+    "  --insecure           serve plaintext beyond loopback (no TLS): anyone on the network\n"
+    "                       can read and send calls\n"
+    "  --reflection         serve gRPC server reflection (off by default)\n"
     "  --max-message-mb N   largest request message (default 64)\n"
     "  --max-moves N        most toolpath moves per request (default 1000000)\n"
     "  --max-planned-samples N  most samples a PlanToolpath may plan (default 50000000:\n"
@@ -73,6 +88,10 @@ int main(int argc, char** argv) {
       std::fputs(kUsage, stdout);
       return 0;
     }
+    if (flag == "--insecure" || flag == "--reflection") {
+      (flag == "--insecure" ? options.security.insecure : options.security.reflection) = true;
+      continue;
+    }
     if (i + 1 >= argc) {
       std::fprintf(stderr, "cellpathd: %s needs a value\n%s", flag.c_str(), kUsage);
       return 2;
@@ -82,6 +101,14 @@ int main(int argc, char** argv) {
       options.listen = value;
     } else if (flag == "--cells") {
       options.cells = value;
+    } else if (flag == "--tls-cert") {
+      options.security.tls_cert = value;
+    } else if (flag == "--tls-key") {
+      options.security.tls_key = value;
+    } else if (flag == "--tls-client-ca") {
+      options.security.tls_client_ca = value;
+    } else if (flag == "--token-file") {
+      options.security.token_file = value;
     } else if (auto it = numbers.find(flag); it != numbers.end()) {
       auto [out, low, high] = it->second;
       if (!ParseNumber(flag, value, low, high, out)) return 2;
@@ -116,6 +143,19 @@ int main(int argc, char** argv) {
   std::printf("cellpathd: listening on %s:%d, cells root %s\n", host.c_str(), (*server)->port(),
               (*server)->cells().root().c_str());
   std::fflush(stdout);
+  const cellpath::server::SecurityOptions& security = options.security;
+  std::fprintf(stderr, "cellpathd: %s%s%s%s\n",
+               security.tls_cert.empty() ? "plaintext (no TLS)" : "TLS",
+               security.tls_client_ca.empty() ? "" : ", client certificates required",
+               security.token_file.empty() ? ", no token required" : ", bearer token required",
+               security.reflection ? ", reflection on" : "");
+  for (const std::string& secret : {security.tls_key, security.token_file}) {
+    struct stat info;
+    if (!secret.empty() && ::stat(secret.c_str(), &info) == 0 && (info.st_mode & S_IROTH) != 0) {
+      std::fprintf(stderr, "cellpathd: warning: %s is readable by every user (chmod o-r it)\n",
+                   secret.c_str());
+    }
+  }
 
   std::thread waiter([&] {
     int signal = 0;

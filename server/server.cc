@@ -1,6 +1,5 @@
 #include "server/server.h"
 
-#include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/health_check_service_interface.h>
 #include <grpcpp/resource_quota.h>
 
@@ -10,20 +9,25 @@ namespace cellpath::server {
 
 absl::StatusOr<std::unique_ptr<CellpathServer>> CellpathServer::Start(
     const ServerOptions& options) {
+  absl::StatusOr<ServerSecurity> security = LoadServerSecurity(options.security, options.listen);
+  if (!security.ok()) return security.status();
   absl::StatusOr<std::unique_ptr<CellCache>> cells = CellCache::Create(options.cells);
   if (!cells.ok()) return cells.status();
   std::unique_ptr<CellpathServer> server(new CellpathServer());
   server->cells_ = std::move(*cells);
-  server->cell_service_ = std::make_unique<CellServiceImpl>(server->cells_.get());
+  server->message_root_ = std::make_unique<MessageRoot>(server->cells_->root());
+  server->authenticator_ = security->authenticator;
+  const Authenticator* authenticator = server->authenticator_.get();
+  server->cell_service_ = std::make_unique<CellServiceImpl>(server->cells_.get(), authenticator);
   server->trajectory_service_ =
-      std::make_unique<TrajectoryServiceImpl>(server->cells_.get(), options.limits);
-  server->kinematics_service_ = std::make_unique<KinematicsServiceImpl>(server->cells_.get());
+      std::make_unique<TrajectoryServiceImpl>(server->cells_.get(), options.limits, authenticator);
+  server->kinematics_service_ =
+      std::make_unique<KinematicsServiceImpl>(server->cells_.get(), authenticator);
 
-  // Both are process-wide switches read when a server is built.
+  // A process-wide switch read when a server is built (health needs no token: probes use it).
   grpc::EnableDefaultHealthCheckService(true);
-  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
-  builder.AddListeningPort(options.listen, grpc::InsecureServerCredentials(), &server->port_);
+  security->Apply(options.listen, &builder, &server->port_);  // credentials; reflection if asked
   builder.SetMaxReceiveMessageSize(options.limits.max_message_bytes);
   grpc::ResourceQuota quota("cellpathd");
   quota.SetMaxThreads(options.max_threads);

@@ -1,6 +1,7 @@
 #pragma once
-// cellpathd assembled: the three services over one cell cache, health checking and server
-// reflection, on one listening address. main.cc and the server tests start it the same way.
+// cellpathd assembled: the three services over one cell cache, health checking and (when
+// asked for) server reflection, on one listening address with the transport security and
+// tokens of credentials.h. main.cc and the server tests start it the same way.
 
 #include <chrono>
 #include <memory>
@@ -11,8 +12,10 @@
 #include "absl/status/statusor.h"
 #include "server/cell_cache.h"
 #include "server/cell_service.h"
+#include "server/credentials.h"
 #include "server/kinematics_service.h"
 #include "server/limits.h"
+#include "server/status.h"
 #include "server/trajectory_service.h"
 
 namespace cellpath::server {
@@ -26,12 +29,15 @@ struct ServerOptions {
   /// Most threads serving calls at once (gRPC resource quota); further calls wait or fail
   /// with RESOURCE_EXHAUSTED.
   int max_threads = 64;
+  /// TLS, client certificates, tokens, --insecure and reflection (credentials.h).
+  SecurityOptions security;
 };
 
 class CellpathServer {
  public:
   /// Builds and starts the server. @returns NotFoundError / InvalidArgumentError for a bad
-  /// cells root, UnavailableError when the address cannot be bound.
+  /// cells root or bad security options (LoadServerSecurity: files, plaintext beyond
+  /// loopback), UnavailableError when the address cannot be bound.
   static absl::StatusOr<std::unique_ptr<CellpathServer>> Start(const ServerOptions& options);
   ~CellpathServer();
 
@@ -50,6 +56,8 @@ class CellpathServer {
   CellpathServer() = default;
 
   std::unique_ptr<CellCache> cells_;
+  std::unique_ptr<MessageRoot> message_root_;  // error messages name paths relative to it
+  std::shared_ptr<const Authenticator> authenticator_;
   std::unique_ptr<CellServiceImpl> cell_service_;
   std::unique_ptr<TrajectoryServiceImpl> trajectory_service_;
   std::unique_ptr<KinematicsServiceImpl> kinematics_service_;

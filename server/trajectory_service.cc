@@ -100,6 +100,7 @@ grpc::Status TrajectoryServiceImpl::PlanToolpath(
   const ActiveCall active(&active_);
   RequestLog log("PlanToolpath");
   log.set_cell(request->cell_id());
+  if (auto s = Authorize(*context, *authenticator_); !s.ok()) return log.Finish(ToGrpcStatus(s));
   return log.Finish(GuardHandler("PlanToolpath", [&] {
     const core::Interrupt interrupt = MakeInterrupt(context, limits_);
     absl::StatusOr<std::shared_ptr<const core::PreparedCell>> cell =
@@ -126,6 +127,7 @@ grpc::Status TrajectoryServiceImpl::ValidateTrajectory(
     v1::ValidateTrajectoryResponse* response) {
   const ActiveCall active(&active_);
   RequestLog log("ValidateTrajectory");
+  if (auto s = Authorize(*context, *authenticator_); !s.ok()) return log.Finish(ToGrpcStatus(s));
   return log.Finish(GuardHandler("ValidateTrajectory", [&] {
     const core::Interrupt interrupt = MakeInterrupt(context, limits_);
     v1::ValidateTrajectoryRequest message;

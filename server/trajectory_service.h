@@ -9,6 +9,7 @@
 #include "absl/status/statusor.h"
 #include "cellpath/v1/trajectory_service.grpc.pb.h"
 #include "core/toolpath/toolpath.h"
+#include "server/auth.h"
 #include "server/cell_cache.h"
 #include "server/limits.h"
 
@@ -16,8 +17,10 @@ namespace cellpath::server {
 
 class TrajectoryServiceImpl final : public v1::TrajectoryService::Service {
  public:
-  TrajectoryServiceImpl(CellCache* cells, const ServerLimits& limits)
-      : cells_(cells), limits_(limits) {}
+  /// `authenticator` (auth.h) checks every call; it outlives the service.
+  TrajectoryServiceImpl(CellCache* cells, const ServerLimits& limits,
+                        const Authenticator* authenticator)
+      : cells_(cells), limits_(limits), authenticator_(authenticator) {}
 
   grpc::Status PlanToolpath(grpc::ServerContext* context, const v1::PlanToolpathRequest* request,
                             grpc::ServerWriter<v1::PlanToolpathResponse>* writer) override;
@@ -37,6 +40,7 @@ class TrajectoryServiceImpl final : public v1::TrajectoryService::Service {
 
   CellCache* cells_;
   ServerLimits limits_;
+  const Authenticator* authenticator_;
   std::atomic<int> active_{0};
 };
 
