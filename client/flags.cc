@@ -5,6 +5,17 @@
 #include <cstdlib>
 
 namespace cellpath::client {
+namespace {
+
+// The connection flags of rpc.h (kConnectionUsage), which every command takes.
+const std::set<std::string>& ConnectionValueFlags() {
+  static const std::set<std::string> flags = {"--server",  "--tls-ca",          "--tls-cert",
+                                              "--tls-key", "--tls-server-name", "--token-file"};
+  return flags;
+}
+constexpr char kConnectionSwitch[] = "--tls";
+
+}  // namespace
 
 std::string Flags::Get(const std::string& name, const std::string& fallback) const {
   const auto it = values.find(name);
@@ -27,7 +38,11 @@ std::string ParseFlags(int argc, char** argv, int first, const FlagSpec& spec, F
       arg = arg.substr(0, equals);
     }
     if (flags->Has(arg)) return "flag " + arg + " given twice";
-    if (spec.switches.count(arg) > 0) {
+    if (arg == "--token") {
+      return "--token is not a flag: a token on the command line shows in ps; put it in a file "
+             "for --token-file FILE or in the CELLPATH_TOKEN environment variable";
+    }
+    if (spec.switches.count(arg) > 0 || arg == kConnectionSwitch) {
       if (inline_value) return "flag " + arg + " takes no value";
       flags->switches.insert(arg);
     } else if (spec.optional_values.count(arg) > 0) {
@@ -38,7 +53,7 @@ std::string ParseFlags(int argc, char** argv, int first, const FlagSpec& spec, F
       } else {
         flags->switches.insert(arg);
       }
-    } else if (spec.values.count(arg) > 0) {
+    } else if (spec.values.count(arg) > 0 || ConnectionValueFlags().count(arg) > 0) {
       if (inline_value) {
         flags->values[arg] = *inline_value;
       } else {

@@ -30,7 +30,9 @@ struct Flags {
   std::string Get(const std::string& name, const std::string& fallback = "") const;
 };
 
-/// Parses argv[first..argc). Returns an error message naming the flag, or empty.
+/// Parses argv[first..argc). Every command also takes the connection flags of rpc.h
+/// (kConnectionUsage: --server, --tls, --tls-ca, ...), whatever `spec` lists. Returns an error
+/// message naming the flag, or empty (`--token` is refused: a token belongs in a file).
 std::string ParseFlags(int argc, char** argv, int first, const FlagSpec& spec, Flags* flags);
 
 /// A flag's value as a number > 0 (or ≥ 0 when allow_zero). Returns an error message naming

@@ -7,8 +7,10 @@
 //   cellpath ik --cell ID --pose x,y,z,a,b,c       every IK solution of a TCP pose
 //   cellpath regress DIR [--bless]                 replay the cell fixtures under DIR
 //
-// Every command takes --server ADDR (default 127.0.0.1:50051). Exit codes: 0 pass, 1
-// violations, 2 bad input (one message naming the file, line and field), 3 no server.
+// Every command takes --server ADDR (default 127.0.0.1:50051) and the TLS and token flags of
+// rpc.h (kConnectionUsage). Exit codes: 0 pass, 1 violations, 2 bad input (one message naming
+// the file, line and field; also a failed TLS handshake and UNAUTHENTICATED, with what to
+// pass), 3 no server.
 
 #include <cstring>
 #include <iostream>
@@ -35,7 +37,7 @@ constexpr char kUsage[] =
 int main(int argc, char** argv) {
   using namespace cellpath::client;
   if (argc < 2 || std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0) {
-    std::cerr << kUsage;
+    std::cerr << kUsage << kConnectionUsage;
     return argc < 2 ? kExitBadInput : kExitPass;
   }
   const std::string command = argv[1];

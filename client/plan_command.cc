@@ -278,9 +278,9 @@ int ValidateTrajectoryFile(const Flags& flags, const std::string& cell_id) {
   std::string error;
   v1::JointSampleChunk samples;
   if (!ReadJointTrajectoryCsv(flags.Get("--trajectory"), &samples, &error)) return Fail(error);
-  auto channel =
-      Connect(flags.Get("--server", kDefaultServer), std::chrono::milliseconds(3000), &error);
-  if (!channel) return Fail(error, kExitUnreachable);
+  int connect_exit = kExitUnreachable;
+  auto channel = Connect(flags, std::chrono::milliseconds(3000), &error, &connect_exit);
+  if (!channel) return Fail(error, connect_exit);
   auto stub = v1::TrajectoryService::NewStub(channel);
   grpc::ClientContext context;
   v1::ValidateTrajectoryResponse response;
@@ -442,9 +442,9 @@ int RunPlan(int argc, char** argv, bool validate) {
     if (want_plot) AppendPlotSamples(chunk, &plot_samples);
   };
 
-  auto channel =
-      Connect(flags.Get("--server", kDefaultServer), std::chrono::milliseconds(3000), &error);
-  if (!channel) return Fail(error, kExitUnreachable);
+  int connect_exit = kExitUnreachable;
+  auto channel = Connect(flags, std::chrono::milliseconds(3000), &error, &connect_exit);
+  if (!channel) return Fail(error, connect_exit);
   PlanResult result;
   const grpc::Status status = RunPlanCall(channel, call, &result);
   if (!status.ok()) return Fail(status);

@@ -104,8 +104,9 @@ int RunCells(int argc, char** argv) {
     return Fail(error);
   }
   std::string error;
-  auto channel = Connect(flags.Get("--server", kDefaultServer), kConnectTimeout, &error);
-  if (!channel) return Fail(error, kExitUnreachable);
+  int connect_exit = kExitUnreachable;
+  auto channel = Connect(flags, kConnectTimeout, &error, &connect_exit);
+  if (!channel) return Fail(error, connect_exit);
   auto stub = v1::CellService::NewStub(channel);
   const bool json = flags.Has("--json");
   if (!flags.positional.empty()) {
@@ -187,8 +188,9 @@ int RunIk(int argc, char** argv) {
   } else {
     return Fail("--frame must be base or workpiece, got '" + frame + "'");
   }
-  auto channel = Connect(flags.Get("--server", kDefaultServer), kConnectTimeout, &error);
-  if (!channel) return Fail(error, kExitUnreachable);
+  int connect_exit = kExitUnreachable;
+  auto channel = Connect(flags, kConnectTimeout, &error, &connect_exit);
+  if (!channel) return Fail(error, connect_exit);
   auto stub = v1::KinematicsService::NewStub(channel);
   grpc::ClientContext context;
   context.set_deadline(std::chrono::system_clock::now() + kQueryDeadline);

@@ -197,9 +197,9 @@ int RunRegress(int argc, char** argv) {
   if (cells.empty()) return Fail("no cell folders (with a cell.yaml) in " + root.string());
 
   std::string error;
-  auto channel =
-      Connect(flags.Get("--server", kDefaultServer), std::chrono::milliseconds(3000), &error);
-  if (!channel) return Fail(error, kExitUnreachable);
+  int connect_exit = kExitUnreachable;
+  auto channel = Connect(flags, std::chrono::milliseconds(3000), &error, &connect_exit);
+  if (!channel) return Fail(error, connect_exit);
   auto cell_stub = v1::CellService::NewStub(channel);
   const bool bless = flags.Has("--bless");
   int replayed = 0, differing = 0, written = 0;

@@ -1,5 +1,6 @@
 #pragma once
-// The client's side of the cellpath.v1 API: one channel to cellpathd, exit codes from gRPC
+// The client's side of the cellpath.v1 API: one channel to cellpathd (plaintext or TLS, with a
+// client certificate and a bearer token when the server asks for them), exit codes from gRPC
 // status codes, and the shared printing of failures.
 
 #include <chrono>
@@ -7,6 +8,8 @@
 #include <string>
 
 #include <grpcpp/grpcpp.h>
+
+#include "client/flags.h"
 
 namespace cellpath::client {
 
@@ -19,14 +22,62 @@ inline constexpr int kExitUnreachable = 3;  ///< no server at --server (or it we
 /// Default address of cellpathd.
 inline constexpr char kDefaultServer[] = "127.0.0.1:50051";
 
-/// A channel to `address` whose connection is established within `connect_timeout`; null
-/// (and *error set) when no server answers there.
+/// The flags of every command that say how to reach cellpathd (flags.h accepts them for
+/// every command), for the usage texts.
+inline constexpr char kConnectionUsage[] =
+    "connection (every command):\n"
+    "  --server ADDR           cellpathd's address (default 127.0.0.1:50051)\n"
+    "  --tls                   TLS, the server's certificate checked against the system's CA\n"
+    "                          certificates (/etc/ssl/certs/ca-certificates.crt)\n"
+    "  --tls-ca FILE           TLS, the server's certificate checked against FILE's (PEM)\n"
+    "  --tls-cert FILE --tls-key FILE\n"
+    "                          a client certificate and its key (PEM) for servers that ask\n"
+    "                          for one (cellpathd --tls-client-ca); implies TLS\n"
+    "  --tls-server-name NAME  the name the server's certificate must carry (default: the\n"
+    "                          host of --server)\n"
+    "  --token-file FILE       the bearer token (the file's first line) for servers started\n"
+    "                          with --token-file; otherwise the CELLPATH_TOKEN environment\n"
+    "                          variable. Never on the command line: ps shows it.\n";
+
+/// How to reach cellpathd, from the flags of kConnectionUsage.
+struct ConnectionOptions {
+  std::string server = kDefaultServer;
+  bool tls = false;      ///< --tls, or implied by --tls-ca / --tls-cert
+  std::string tls_ca;    ///< PEM file; empty: the system's CA certificates
+  std::string tls_cert;  ///< PEM files of a client certificate (both or neither)
+  std::string tls_key;
+  std::string server_name;   ///< --tls-server-name
+  std::string token;         ///< sent as `authorization: Bearer <token>` when not empty
+  std::string token_source;  ///< "--token-file FILE" or "CELLPATH_TOKEN", for messages
+};
+
+/// The options of `flags` (and CELLPATH_TOKEN). Returns an error message naming the flag
+/// (never a token), or empty.
+std::string ConnectionFromFlags(const Flags& flags, ConnectionOptions* options);
+
+/// A channel to options.server whose connection is established within `connect_timeout`,
+/// with TLS and the token as `options` say. Null when it fails, with *error saying why and
+/// what to pass, and *exit_code: kExitBadInput for bad files or a TLS handshake that fails
+/// (a server answers, but not with what the flags expect), kExitUnreachable when nothing
+/// answers.
+std::shared_ptr<grpc::Channel> Connect(const ConnectionOptions& options,
+                                       std::chrono::milliseconds connect_timeout,
+                                       std::string* error, int* exit_code);
+
+/// Connect with the options of `flags` (ConnectionFromFlags); a bad flag is kExitBadInput.
+std::shared_ptr<grpc::Channel> Connect(const Flags& flags,
+                                       std::chrono::milliseconds connect_timeout,
+                                       std::string* error, int* exit_code);
+
+/// A plaintext channel to `address` without a token (ConnectionOptions{address}); null (and
+/// *error set) when no server answers there.
 std::shared_ptr<grpc::Channel> Connect(const std::string& address,
                                        std::chrono::milliseconds connect_timeout,
                                        std::string* error);
 
-/// The exit code for a failed call: kExitUnreachable for UNAVAILABLE (the server is gone),
-/// kExitBadInput for every other code (the message says what and where).
+/// The exit code for a failed call: kExitUnreachable for UNAVAILABLE (the server is gone)
+/// unless the TLS handshake failed, kExitBadInput for every other code (the message says what
+/// and where; UNAUTHENTICATED: which token to pass).
 int ExitCodeFor(const grpc::Status& status);
 
 /// Prints `cellpath: <message> (<CODE>)` on stderr and returns ExitCodeFor(status).
