@@ -15,6 +15,7 @@
 
 #include "client/regress.h"
 #include "tests/common/cellpathd_process.h"
+#include "tests/common/test_certificates.h"
 
 namespace {
 
@@ -374,6 +375,136 @@ TEST(CliTest, PostedGcodeOfATrunnionMachineNeedsItsRotaryAxes) {
   EXPECT_EQ(bad.exit_code, 2) << bad.output;
   EXPECT_NE(bad.output.find("machine.rotary_axes[0].letter must be A, B or C"), std::string::npos)
       << bad.output;
+}
+
+// ---------------------------------------------------------------------------------------------
+// TLS, client certificates and tokens: cellpathd with --tls-cert/--tls-key (and --token-file or
+// --tls-client-ca), certificates made by openssl at test time.
+
+const std::string kToken = "cli-test-token-5b8e1f0c2d7a";
+
+// A token file for the secure servers.
+const std::string& TokenFile() {
+  static const std::string path = TempFile("cellpath_cli_tokens", "# test\n" + kToken + "\n");
+  return path;
+}
+
+// One cellpathd per flag set, started on first use and stopped when the tests end.
+const cellpath::testing::CellpathdProcess& SecureServer(bool client_certificates) {
+  static std::unique_ptr<cellpath::testing::CellpathdProcess> servers[2];
+  std::unique_ptr<cellpath::testing::CellpathdProcess>& server = servers[client_certificates];
+  if (server == nullptr) {
+    const cellpath::testing::TestCertificates& certificates = cellpath::testing::Certificates();
+    std::vector<std::string> flags = {"--tls-cert", certificates.server_cert, "--tls-key",
+                                      certificates.server_key};
+    if (client_certificates) {
+      flags.insert(flags.end(), {"--tls-client-ca", certificates.ca});
+    } else {
+      flags.insert(flags.end(), {"--token-file", TokenFile()});
+    }
+    server = std::make_unique<cellpath::testing::CellpathdProcess>(
+        CELLPATHD, std::string(CELLPATH_SOURCE_DIR) + "/cells", flags);
+  }
+  return *server;
+}
+
+// `cellpath <arguments> --server <a secure server>`.
+Result RunSecure(const std::string& arguments, bool client_certificates = false) {
+  return RunCli(arguments + " --server " + SecureServer(client_certificates).address(), false);
+}
+
+TEST(CliSecurityTest, TlsCaAndTokenFileReachATlsServerThatWantsAToken) {
+  const cellpath::testing::TestCertificates& certificates = cellpath::testing::Certificates();
+  ASSERT_TRUE(certificates.ok);
+  const std::string tls = " --tls-ca " + certificates.ca;
+  const Result cell = RunSecure("cells paper" + tls + " --token-file " + TokenFile());
+  EXPECT_EQ(cell.exit_code, 0) << cell.output;
+  EXPECT_NE(cell.output.find("kuka_kr6_r900"), std::string::npos) << cell.output;
+  const Result plan = RunSecure("plan --cell paper --toolpath " + kToolpaths + "table1.csv" + tls +
+                                " --token-file " + TokenFile());
+  EXPECT_EQ(plan.exit_code, 0) << plan.output;
+  EXPECT_NE(plan.output.find("cycle time"), std::string::npos) << plan.output;
+  // The token from the environment.
+  setenv("CELLPATH_TOKEN", kToken.c_str(), 1);  // popen's child inherits it
+  const Result environment = RunSecure("cells paper" + tls);
+  unsetenv("CELLPATH_TOKEN");
+  EXPECT_EQ(environment.exit_code, 0) << environment.output;
+  // The certificate names localhost too; --tls-server-name overrides the name checked.
+  const Result named =
+      RunSecure("cells paper" + tls + " --tls-server-name localhost --token-file " + TokenFile());
+  EXPECT_EQ(named.exit_code, 0) << named.output;
+}
+
+TEST(CliSecurityTest, AMissingOrWrongTokenIsExitTwoSayingWhatToPass) {
+  const cellpath::testing::TestCertificates& certificates = cellpath::testing::Certificates();
+  ASSERT_TRUE(certificates.ok);
+  const std::string tls = " --tls-ca " + certificates.ca;
+  const Result none = RunSecure("cells paper" + tls);
+  EXPECT_EQ(none.exit_code, 2) << none.output;
+  EXPECT_NE(none.output.find("UNAUTHENTICATED"), std::string::npos) << none.output;
+  EXPECT_NE(none.output.find("--token-file FILE"), std::string::npos) << none.output;
+  EXPECT_NE(none.output.find("CELLPATH_TOKEN"), std::string::npos) << none.output;
+  const std::string wrong_token = "wrong-cli-token-00112233";
+  const Result wrong = RunSecure("cells paper" + tls + " --token-file " +
+                                 TempFile("cellpath_cli_wrong_token", wrong_token + "\n"));
+  EXPECT_EQ(wrong.exit_code, 2) << wrong.output;
+  EXPECT_NE(wrong.output.find("UNAUTHENTICATED"), std::string::npos) << wrong.output;
+  EXPECT_NE(wrong.output.find("--token-file"), std::string::npos) << wrong.output;
+  EXPECT_EQ(wrong.output.find(wrong_token), std::string::npos) << wrong.output;
+  EXPECT_EQ(wrong.output.find(kToken), std::string::npos) << wrong.output;
+  // A token on the command line is refused before anything is sent.
+  const Result argument = RunSecure("cells paper" + tls + " --token " + kToken);
+  EXPECT_EQ(argument.exit_code, 2) << argument.output;
+  EXPECT_NE(argument.output.find("--token-file"), std::string::npos) << argument.output;
+}
+
+TEST(CliSecurityTest, AFailedTlsHandshakeIsExitTwoSayingWhatToPass) {
+  const cellpath::testing::TestCertificates& certificates = cellpath::testing::Certificates();
+  ASSERT_TRUE(certificates.ok);
+  const std::string token = " --token-file " + TokenFile();
+  // Plaintext to a TLS server.
+  const Result plaintext = RunSecure("cells paper" + token);
+  EXPECT_EQ(plaintext.exit_code, 2) << plaintext.output;
+  EXPECT_NE(plaintext.output.find("--tls-ca FILE"), std::string::npos) << plaintext.output;
+  // A CA that did not sign the server's certificate; a name it does not carry.
+  const Result other_ca = RunSecure("cells paper --tls-ca " + certificates.other_ca + token);
+  EXPECT_EQ(other_ca.exit_code, 2) << other_ca.output;
+  EXPECT_NE(other_ca.output.find("certificate"), std::string::npos) << other_ca.output;
+  EXPECT_NE(other_ca.output.find("--tls-ca FILE"), std::string::npos) << other_ca.output;
+  const Result misnamed = RunSecure("cells paper --tls-ca " + certificates.ca +
+                                    " --tls-server-name wrong.example" + token);
+  EXPECT_EQ(misnamed.exit_code, 2) << misnamed.output;
+  // TLS to the plaintext server of the other tests.
+  const Result to_plaintext = RunCli("cells paper --tls-ca " + certificates.ca);
+  EXPECT_EQ(to_plaintext.exit_code, 2) << to_plaintext.output;
+  EXPECT_NE(to_plaintext.output.find("does not speak TLS"), std::string::npos)
+      << to_plaintext.output;
+  // Nothing listening stays exit 3.
+  const Result nobody = RunCli("cells --server 127.0.0.1:1 --tls-ca " + certificates.ca, false);
+  EXPECT_EQ(nobody.exit_code, 3) << nobody.output;
+}
+
+TEST(CliSecurityTest, TlsCertAndTlsKeyGiveTheClientCertificateAServerRequires) {
+  const cellpath::testing::TestCertificates& certificates = cellpath::testing::Certificates();
+  ASSERT_TRUE(certificates.ok);
+  const std::string tls = " --tls-ca " + certificates.ca;
+  const Result with = RunSecure("cells paper" + tls + " --tls-cert " + certificates.client_cert +
+                                    " --tls-key " + certificates.client_key,
+                                true);
+  EXPECT_EQ(with.exit_code, 0) << with.output;
+  const Result without = RunSecure("cells paper" + tls, true);
+  EXPECT_EQ(without.exit_code, 2) << without.output;
+  EXPECT_NE(without.output.find("--tls-cert FILE --tls-key FILE"), std::string::npos)
+      << without.output;
+  const Result wrong_ca =
+      RunSecure("cells paper" + tls + " --tls-cert " + certificates.other_client_cert +
+                    " --tls-key " + certificates.other_client_key,
+                true);
+  EXPECT_EQ(wrong_ca.exit_code, 2) << wrong_ca.output;
+  const Result half =
+      RunSecure("cells paper" + tls + " --tls-cert " + certificates.client_cert, true);
+  EXPECT_EQ(half.exit_code, 2) << half.output;
+  EXPECT_NE(half.output.find("--tls-cert needs --tls-key"), std::string::npos) << half.output;
 }
 
 }  // namespace

@@ -29,14 +29,26 @@ namespace cellpath::server::testing {
 
 inline const std::string kSourceCells = std::string(CELLPATH_SOURCE_DIR) + "/cells";
 
+/// How the clients of a TestServer reach it (security_test.cc: TLS, client certificates).
+struct TestClientCredentials {
+  /// Null: plaintext.
+  std::shared_ptr<grpc::ChannelCredentials> credentials;
+  /// TLS: the name the server's certificate must carry (empty: the address's host).
+  std::string server_name;
+};
+
 /// A server over `cells` on a free loopback port, with stubs.
 class TestServer {
  public:
-  explicit TestServer(const std::string& cells = kSourceCells, ServerLimits limits = {}) {
-    ServerOptions options;
+  /// Plaintext, no token, with server reflection (health_reflection_test.cc lists the
+  /// services through the shared server; cellpathd's default is off).
+  explicit TestServer(const std::string& cells = kSourceCells, ServerLimits limits = {})
+      : TestServer(DefaultOptions(cells, limits), TestClientCredentials{}) {}
+
+  /// A server with `options` on 127.0.0.1 and a free port (whatever options.listen says),
+  /// its channel and stubs reaching it with `client`.
+  TestServer(ServerOptions options, TestClientCredentials client) : client_(std::move(client)) {
     options.listen = "127.0.0.1:0";
-    options.cells = cells;
-    options.limits = limits;
     absl::StatusOr<std::unique_ptr<CellpathServer>> server = CellpathServer::Start(options);
     EXPECT_TRUE(server.ok()) << server.status();
     if (!server.ok()) return;
@@ -48,10 +60,28 @@ class TestServer {
     kinematics_ = v1::KinematicsService::NewStub(channel_);
   }
 
-  std::shared_ptr<grpc::Channel> NewChannel() const {
+  static ServerOptions DefaultOptions(const std::string& cells = kSourceCells,
+                                      ServerLimits limits = {}) {
+    ServerOptions options;
+    options.listen = "127.0.0.1:0";
+    options.cells = cells;
+    options.limits = limits;
+    options.security.reflection = true;
+    return options;
+  }
+
+  /// A new channel with the server's client credentials.
+  std::shared_ptr<grpc::Channel> NewChannel() const { return NewChannel(client_); }
+
+  /// A new channel with other credentials.
+  std::shared_ptr<grpc::Channel> NewChannel(const TestClientCredentials& client) const {
     grpc::ChannelArguments arguments;
     arguments.SetMaxReceiveMessageSize(-1);
-    return grpc::CreateCustomChannel(address_, grpc::InsecureChannelCredentials(), arguments);
+    if (!client.server_name.empty()) arguments.SetSslTargetNameOverride(client.server_name);
+    return grpc::CreateCustomChannel(
+        address_,
+        client.credentials != nullptr ? client.credentials : grpc::InsecureChannelCredentials(),
+        arguments);
   }
 
   CellpathServer& server() { return *server_; }
@@ -62,6 +92,7 @@ class TestServer {
   std::shared_ptr<grpc::Channel> channel() { return channel_; }
 
  private:
+  TestClientCredentials client_;
   std::unique_ptr<CellpathServer> server_;
   std::string address_;
   std::shared_ptr<grpc::Channel> channel_;
