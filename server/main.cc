@@ -149,6 +149,12 @@ int main(int argc, char** argv) {
                security.tls_client_ca.empty() ? "" : ", client certificates required",
                security.token_file.empty() ? ", no token required" : ", bearer token required",
                security.reflection ? ", reflection on" : "");
+  if (!security.token_file.empty() && security.tls_cert.empty() &&
+      !cellpath::server::IsLoopbackAddress(options.listen)) {
+    std::fprintf(stderr,
+                 "cellpathd: warning: without TLS the bearer tokens cross the network in "
+                 "clear text (--tls-cert, --tls-key)\n");
+  }
   for (const std::string& secret : {security.tls_key, security.token_file}) {
     struct stat info;
     if (!secret.empty() && ::stat(secret.c_str(), &info) == 0 && (info.st_mode & S_IROTH) != 0) {

@@ -37,7 +37,11 @@ absl::StatusOr<std::unique_ptr<CellpathServer>> CellpathServer::Start(
   builder.RegisterService(server->kinematics_service_.get());
   server->server_ = builder.BuildAndStart();
   if (server->server_ == nullptr || server->port_ == 0) {
-    return absl::UnavailableError(absl::StrCat("cannot listen on ", options.listen));
+    return absl::UnavailableError(absl::StrCat(
+        "cannot listen on ", options.listen,
+        security->tls ? " (or gRPC refused --tls-cert / --tls-key, e.g. a key that does not match "
+                        "the certificate: its log above says which)"
+                      : ""));
   }
   return server;
 }
