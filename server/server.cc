@@ -1,6 +1,5 @@
 #include "server/server.h"
 
-#include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/health_check_service_interface.h>
 #include <grpcpp/resource_quota.h>
 
@@ -20,12 +19,16 @@ int Milliseconds(double seconds) {
 
 absl::StatusOr<std::unique_ptr<CellpathServer>> CellpathServer::Start(
     const ServerOptions& options) {
+  absl::StatusOr<ServerSecurity> security = LoadServerSecurity(options.security, options.listen);
+  if (!security.ok()) return security.status();
   absl::StatusOr<std::unique_ptr<CellCache>> cells =
       CellCache::Create(options.cells, options.cell_cache);
   if (!cells.ok()) return cells.status();
   std::unique_ptr<CellpathServer> server(new CellpathServer());
   CellpathServer* self = server.get();
   server->cells_ = std::move(*cells);
+  server->message_root_ = std::make_unique<MessageRoot>(server->cells_->root());
+  server->authenticator_ = security->authenticator;
   const int workers = options.workers > 0
                           ? options.workers
                           : std::max(2, static_cast<int>(std::thread::hardware_concurrency()));
@@ -39,15 +42,15 @@ absl::StatusOr<std::unique_ptr<CellpathServer>> CellpathServer::Start(
   env.admission = server->admission_.get();
   env.monitor = server->monitor_.get();
   env.limits = options.limits;
+  env.authenticator = server->authenticator_.get();
   server->cell_service_ = std::make_unique<CellServiceImpl>(&env);
   server->trajectory_service_ = std::make_unique<TrajectoryServiceImpl>(&env);
   server->kinematics_service_ = std::make_unique<KinematicsServiceImpl>(&env);
 
-  // Both are process-wide switches read when a server is built.
+  // A process-wide switch read when a server is built (health needs no token: probes use it).
   grpc::EnableDefaultHealthCheckService(true);
-  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
-  builder.AddListeningPort(options.listen, grpc::InsecureServerCredentials(), &server->port_);
+  security->Apply(options.listen, &builder, &server->port_);  // credentials; reflection if asked
   builder.SetMaxReceiveMessageSize(options.limits.max_message_bytes);
   const ConnectionOptions& c = options.connections;
   builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_IDLE_MS, Milliseconds(c.max_idle_s));
@@ -67,7 +70,11 @@ absl::StatusOr<std::unique_ptr<CellpathServer>> CellpathServer::Start(
   builder.RegisterService(server->kinematics_service_.get());
   server->server_ = builder.BuildAndStart();
   if (server->server_ == nullptr || server->port_ == 0) {
-    return absl::UnavailableError(absl::StrCat("cannot listen on ", options.listen));
+    return absl::UnavailableError(absl::StrCat(
+        "cannot listen on ", options.listen,
+        security->tls ? " (or gRPC refused --tls-cert / --tls-key, e.g. a key that does not match "
+                        "the certificate: its log above says which)"
+                      : ""));
   }
   return server;
 }

@@ -1,7 +1,8 @@
 #pragma once
 // cellpathd assembled: the three services over one cell cache, a scheduler of worker
-// threads, admission and the call monitor, health checking and server reflection, on one
-// listening address. main.cc and the server tests start it the same way.
+// threads, admission and the call monitor, health checking and (when asked for) server
+// reflection, on one listening address with the transport security and tokens of
+// credentials.h. main.cc and the server tests start it the same way.
 
 #include <atomic>
 #include <chrono>
@@ -15,10 +16,12 @@
 #include "server/admission.h"
 #include "server/cell_cache.h"
 #include "server/cell_service.h"
+#include "server/credentials.h"
 #include "server/kinematics_service.h"
 #include "server/limits.h"
 #include "server/scheduler.h"
 #include "server/server_call.h"
+#include "server/status.h"
 #include "server/trajectory_service.h"
 
 namespace cellpath::server {
@@ -48,12 +51,15 @@ struct ServerOptions {
   ConnectionOptions connections;
   /// Worker threads for the calls' work (0: the machine's hardware threads, at least 2).
   int workers = 0;
+  /// TLS, client certificates, tokens, --insecure and reflection (credentials.h).
+  SecurityOptions security;
 };
 
 class CellpathServer {
  public:
   /// Builds and starts the server. @returns NotFoundError / InvalidArgumentError for a bad
-  /// cells root, UnavailableError when the address cannot be bound.
+  /// cells root or bad security options (LoadServerSecurity: files, plaintext beyond
+  /// loopback), UnavailableError when the address cannot be bound.
   static absl::StatusOr<std::unique_ptr<CellpathServer>> Start(const ServerOptions& options);
   ~CellpathServer();
 
@@ -79,6 +85,8 @@ class CellpathServer {
 
   CallEnv env_;
   std::unique_ptr<CellCache> cells_;
+  std::unique_ptr<MessageRoot> message_root_;  // error messages name paths relative to it
+  std::shared_ptr<const Authenticator> authenticator_;
   std::unique_ptr<Scheduler> scheduler_;
   std::unique_ptr<Admission> admission_;
   std::unique_ptr<CallMonitor> monitor_;

@@ -86,6 +86,9 @@ void ServerCall::Monitor(Clock::time_point now) {
 }
 
 absl::Status ServerCall::Admit(std::size_t bytes) {
+  if (env_->authenticator != nullptr) {
+    if (absl::Status s = Authorize(*context_, *env_->authenticator); !s.ok()) return s;
+  }
   absl::StatusOr<Admission::Ticket> ticket = env_->admission->Admit(client_, bytes);
   if (!ticket.ok()) return ticket.status();
   ticket_ = std::move(*ticket);

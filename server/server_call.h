@@ -21,6 +21,7 @@
 #include "absl/status/status.h"
 #include "core/common/interrupt.h"
 #include "server/admission.h"
+#include "server/auth.h"
 #include "server/cell_cache.h"
 #include "server/limits.h"
 #include "server/request_log.h"
@@ -33,6 +34,8 @@ class CallMonitor;
 /// The parts of the server a call uses; they outlive every call.
 struct CallEnv {
   CellCache* cells = nullptr;
+  /// The tokens calls must bring (null: none).
+  const Authenticator* authenticator = nullptr;
   Scheduler* scheduler = nullptr;
   Admission* admission = nullptr;
   CallMonitor* monitor = nullptr;
@@ -68,8 +71,9 @@ class ServerCall {
   void Monitor(Clock::time_point now);
 
  protected:
-  /// Admits the call from its peer with `bytes` of request; false (and the call finished
-  /// through FinishRefused) when a budget is full.
+  /// Authorizes the call (its bearer token, server/auth.h), then admits it from its peer
+  /// with `bytes` of request. @returns UnauthenticatedError, or ResourceExhaustedError
+  /// naming the budget that is full.
   absl::Status Admit(std::size_t bytes);
   /// Posts `task` on the scheduler under this call's client and admission order, holding a
   /// reference until it has run.
