@@ -13,6 +13,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
 #include "absl/strings/string_view.h"
+#include "core/common/input_ranges.h"
 #include "core/toolpath/toolpath_reader_internal.h"
 
 namespace cellpath::core {
@@ -213,7 +214,25 @@ class AptParser {
       return Error(
           absl::StrCat(record, " field ", index + 1, " must be finite, got ", Quote(field)));
     }
+    if (std::fpclassify(*value) == FP_SUBNORMAL) {
+      return Error(absl::StrCat(record, " field ", index + 1,
+                                " must not be a denormal number, got ", Quote(field)));
+    }
     return absl::OkStatus();
+  }
+
+  // The unit of lengths in the records now.
+  InputUnit LengthUnitNow() const {
+    return InputUnit{Scale(), internal::LengthUnitName(unit_).data()};
+  }
+
+  // InvalidArgumentError "<record> <what> <violation>" when `value` (in the file's current
+  // length unit) is outside `range`.
+  absl::Status CheckLength(absl::string_view record, absl::string_view what, double value,
+                           const InputRange& range) const {
+    const std::string v = RangeViolation(value, range, LengthUnitNow());
+    if (v.empty()) return absl::OkStatus();
+    return Error(absl::StrCat(record, " ", what, " ", v));
   }
 
   // The numbers of a record with at most kMaxFields fields (the callers check the count).
@@ -223,6 +242,17 @@ class AptParser {
                        Values* values) const {
     for (std::size_t i = 0; i < fields.size() && i < kMaxFields; ++i) {
       if (absl::Status s = Number(record, i, fields[i], &(*values)[i]); !s.ok()) return s;
+    }
+    return absl::OkStatus();
+  }
+
+  // x, y, z of a point (values[first..first + 2]), each within the coordinate range.
+  absl::Status CheckPoint(absl::string_view record, const Values& v, std::size_t first) const {
+    for (std::size_t k = 0; k < 3; ++k) {
+      const char name[2] = {"xyz"[k], '\0'};
+      if (absl::Status s = CheckLength(record, name, v[first + k], kCoordinateRange); !s.ok()) {
+        return s;
+      }
     }
     return absl::OkStatus();
   }
@@ -290,6 +320,7 @@ class AptParser {
     }
     Values v{};
     if (absl::Status s = Numbers(major, fields, &v); !s.ok()) return s;
+    if (absl::Status s = CheckPoint(major, v, 0); !s.ok()) return s;
     const Vector3 p = ToOutputPoint(Vector3(v[0], v[1], v[2]) * Scale());
     Vector3 axis = axis_given_ ? axis_ : ToOutputVector(Vector3::UnitZ());
     if (fields.size() == 6) {
@@ -316,6 +347,14 @@ class AptParser {
     if (!p.allFinite() || !axis.allFinite()) {
       return absl::InvalidArgumentError(absl::StrCat(
           toolpath_.source, ":", line, ": the pose is out of range (numbers too large)"));
+    }
+    for (int k = 0; k < 3; ++k) {
+      // The MCS mapped to the absolute frame (apt_apply_msys) may move a point out.
+      if (std::string v = RangeViolation(p[k] / Scale(), kCoordinateRange, LengthUnitNow());
+          !v.empty()) {
+        return absl::InvalidArgumentError(absl::StrCat(toolpath_.source, ":", line, ": the pose's ",
+                                                       std::string(1, "xyz"[k]), " ", v));
+      }
     }
     Waypoint waypoint;
     waypoint.p = p;
@@ -398,6 +437,10 @@ class AptParser {
     }
     if (!(v[6] > 0))
       return Error(absl::StrCat("CIRCLE radius must be > 0, got ", Quote(fields[6])));
+    if (absl::Status s = CheckPoint("CIRCLE centre", v, 0); !s.ok()) return s;
+    if (absl::Status s = CheckLength("CIRCLE", "radius", v[6], kPrimitiveSizeRange); !s.ok()) {
+      return s;
+    }
     Circle circle;
     circle.line = line_;
     circle.center = ToOutputPoint(Vector3(v[0], v[1], v[2]) * Scale());
@@ -431,7 +474,14 @@ class AptParser {
     }
     if (!value) return Error(absl::StrCat("FEDRAT has no feed value: ", Quote(text)));
     if (!(*value > 0)) return Error(absl::StrCat("FEDRAT must be > 0: ", Quote(text)));
-    feed_ = *value * internal::MetresPer(unit.value_or(unit_)) / internal::kSecondsPerMinute;
+    const LengthUnit feed_unit = unit.value_or(unit_);
+    const std::string unit_name = absl::StrCat(internal::LengthUnitName(feed_unit), "/min");
+    const InputUnit per_minute{internal::MetresPer(feed_unit) / internal::kSecondsPerMinute,
+                               unit_name.c_str()};
+    if (std::string v = RangeViolation(*value, kFeedRange, per_minute); !v.empty()) {
+      return Error(absl::StrCat("FEDRAT ", v, ": ", Quote(text)));
+    }
+    feed_ = *value * internal::MetresPer(feed_unit) / internal::kSecondsPerMinute;
     return absl::OkStatus();
   }
 
@@ -454,6 +504,7 @@ class AptParser {
     }
     Values v{};
     if (absl::Status s = Numbers("MSYS", fields, &v); !s.ok()) return s;
+    if (absl::Status s = CheckPoint("MSYS origin", v, 0); !s.ok()) return s;
     Vector3 x_axis = Vector3::UnitX(), y_axis = Vector3::UnitY();
     if (absl::Status s = UnitVector("MSYS x axis", Vector3(v[3], v[4], v[5]), &x_axis); !s.ok()) {
       return s;

@@ -20,7 +20,10 @@
 /// A record is `MAJOR/arguments` or a bare `MAJOR` (case-insensitive, blanks around `/` and
 /// `,` allowed). `$$` starts a comment (a whole line or the end of a record); a `$` that ends
 /// a line (after its comment is cut) continues the record on the next line. Blank lines are
-/// skipped; LF and CRLF ends and a UTF-8 byte order mark are accepted.
+/// skipped; LF and CRLF ends and a UTF-8 byte order mark are accepted. Numbers are finite
+/// and not denormal; GOTO points, CIRCLE centres, the MSYS origin and every pose made are
+/// within ±100 m, CIRCLE radii in [1 µm, 200 m] and FEDRAT in the feed range (0.06 to 6e6
+/// mm/min; core/common/input_ranges.h), else an error naming the line and the field.
 ///
 /// - `GOTO/x,y,z[,i,j,k]` (and `FROM/`, the start pose, read the same way): a waypoint at
 ///   tip x, y, z with tool axis (i, j, k) (cutter tip → spindle). Without i, j, k the axis

@@ -14,6 +14,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/string_view.h"
+#include "core/common/input_ranges.h"
 #include "core/toolpath/toolpath_reader_internal.h"
 
 namespace cellpath::core {
@@ -264,6 +265,44 @@ class GcodeParser {
   double LengthScale() const {
     return internal::MetresPer(units_.value_or(options_.default_length_unit));
   }
+  const char* LengthUnitName() const {
+    return units_.value_or(options_.default_length_unit) == LengthUnit::kIn ? "in" : "mm";
+  }
+
+  // The lengths (X Y Z I J K R) and angles (A B C) of a block, each within its range
+  // (core/common/input_ranges.h).
+  absl::Status CheckAxisWords(const std::array<const Word*, 26>& single) const {
+    const InputUnit length{LengthScale(), LengthUnitName()};
+    for (char letter : {'X', 'Y', 'Z', 'I', 'J', 'K', 'R', 'A', 'B', 'C'}) {
+      const Word* w = single[letter - 'A'];
+      if (w == nullptr) continue;
+      const bool angle = letter == 'A' || letter == 'B' || letter == 'C';
+      const std::string v = angle ? RangeViolation(w->value, kAngleRange, kUnitDeg)
+                                  : RangeViolation(w->value, kCoordinateRange, length);
+      if (!v.empty()) {
+        return Error(absl::StrCat(std::string(1, letter), " ", v, " (", Quote(w->text), ")"));
+      }
+    }
+    return absl::OkStatus();
+  }
+
+  // A move's target after incremental words (G91) added up: within the ranges too.
+  absl::Status CheckTarget(const Vector3& p, const std::array<bool, 3>& p_known,
+                           const std::array<double, 3>& angle) const {
+    const InputUnit length{LengthScale(), LengthUnitName()};
+    for (int i = 0; i < 3; ++i) {
+      if (p_known[i]) {
+        if (std::string v = RangeViolation(p[i] / LengthScale(), kCoordinateRange, length);
+            !v.empty()) {
+          return Error(absl::StrCat("the position's ", std::string(1, "XYZ"[i]), " ", v));
+        }
+      }
+      if (std::string v = RangeViolation(angle[i] / kDegree, kAngleRange, kUnitDeg); !v.empty()) {
+        return Error(absl::StrCat("the angle ", std::string(1, "ABC"[i]), " ", v));
+      }
+    }
+    return absl::OkStatus();
+  }
 
   // Records what shows the program was posted for a machine; refuses A/B/C read as angles then.
   absl::Status NoteMachineSignature(absl::string_view what) {
@@ -469,6 +508,11 @@ class GcodeParser {
     }
     if (const Word* f = word_of('F')) {
       if (!(f->value > 0)) return Error(absl::StrCat("feed must be > 0: ", Quote(f->text)));
+      const std::string unit = absl::StrCat(LengthUnitName(), "/min");
+      const InputUnit per_minute{LengthScale() / internal::kSecondsPerMinute, unit.c_str()};
+      if (std::string v = RangeViolation(f->value, kFeedRange, per_minute); !v.empty()) {
+        return Error(absl::StrCat("feed ", v, " (", Quote(f->text), ")"));
+      }
       feed_ = f->value * LengthScale() / internal::kSecondsPerMinute;
     }
     if (const Word* s = word_of('S'); s != nullptr && s->value < 0) {
@@ -485,6 +529,7 @@ class GcodeParser {
     }
 
     if (non_modal == 40) return Dwell(single);
+    if (absl::Status s = CheckAxisWords(single); !s.ok()) return s;
     if (const Word* p = word_of('P')) {
       return Error(absl::StrCat("word ", Quote(p->text), " is only read with G4 (dwell)"));
     }
@@ -649,8 +694,12 @@ class GcodeParser {
                                                        ": more than the limit of ",
                                                        kMaxGcodeWaypoints, " waypoints"));
     }
-    if (!p.allFinite()) {
-      return Error("the position is out of range (numbers too large)");
+    for (int i = 0; i < 3; ++i) {
+      const InputUnit length{LengthScale(), LengthUnitName()};
+      if (std::string v = RangeViolation(p[i] / LengthScale(), kCoordinateRange, length);
+          !v.empty()) {
+        return Error(absl::StrCat("the position's ", std::string(1, "XYZ"[i]), " ", v));
+      }
     }
     Waypoint waypoint;
     waypoint.p = p;
@@ -668,6 +717,7 @@ class GcodeParser {
     std::array<bool, 3> p_known, angle_known;
     std::array<double, 3> angle;
     Target(single, &p, &p_known, &angle, &angle_known);
+    if (absl::Status s = CheckTarget(p, p_known, angle); !s.ok()) return s;
     position_ = p;
     position_known_ = p_known;
     angle_ = angle;
@@ -703,6 +753,7 @@ class GcodeParser {
     std::array<bool, 3> end_known, angle_known;
     std::array<double, 3> angle;
     Target(single, &end, &end_known, &angle, &angle_known);
+    if (absl::Status s = CheckTarget(end, end_known, angle); !s.ok()) return s;
     const Vector3 start = position_;
     Vector3 normal = Vector3::Zero();
     normal[n] = motion_ == Motion::kArcCounterclockwise ? 1.0 : -1.0;

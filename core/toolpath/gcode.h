@@ -18,6 +18,10 @@
 ///   note there). A block with words after M2/M30 is an error.
 /// - Blank lines are skipped; LF and CRLF ends are accepted; a UTF-8 byte order mark is
 ///   skipped.
+/// - Numbers are in their ranges (core/common/input_ranges.h), else an error naming the line
+///   and the word: X Y Z I J K R and every position a move reaches (after G91 increments)
+///   within ±100 m, A B C and the angles they add up to within ±36000°, F within the feed
+///   range (0.06 to 6e6 mm/min).
 ///
 /// Words read
 /// ----------

@@ -20,6 +20,7 @@
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "absl/strings/string_view.h"
+#include "core/common/input_ranges.h"
 
 namespace cellpath::core {
 namespace {
@@ -31,6 +32,21 @@ enum Column { kX = 0, kY, kZ, kAlpha, kBeta, kGamma, kFeed, kColumnCount };
 
 constexpr std::array<absl::string_view, kColumnCount> kColumnNames = {
     "x_mm", "y_mm", "z_mm", "alpha_deg", "beta_deg", "gamma_deg", "feed_mm_per_s"};
+
+// The accepted range of each column (core/common/input_ranges.h) and its unit.
+struct ColumnRange {
+  InputRange range;
+  InputUnit unit;
+};
+constexpr std::array<ColumnRange, kColumnCount> kColumnRanges = {{
+    {kCoordinateRange, kUnitMm},
+    {kCoordinateRange, kUnitMm},
+    {kCoordinateRange, kUnitMm},
+    {kAngleRange, kUnitDeg},
+    {kAngleRange, kUnitDeg},
+    {kAngleRange, kUnitDeg},
+    {kFeedRange, kUnitMmPerS},
+}};
 
 constexpr std::array<absl::string_view, 4> kDirectiveKeys = {"feed_mm_per_s", "tolerance_mm",
                                                              "angular_tolerance_deg", "frame"};
@@ -146,8 +162,14 @@ class Parser {
       toolpath_.frame = std::string(value);
       return absl::OkStatus();
     }
+    const ColumnRange range = key == "feed_mm_per_s" ? ColumnRange{kFeedRange, kUnitMmPerS}
+                              : key == "tolerance_mm"
+                                  ? ColumnRange{kToleranceRange, kUnitMm}
+                                  : ColumnRange{kAngularToleranceRange, kUnitDeg};
     double number = 0;
-    if (absl::Status status = ParsePositive(key, value, &number); !status.ok()) return status;
+    if (absl::Status status = ParseInRange(key, value, range, &number); !status.ok()) {
+      return status;
+    }
     if (key == "feed_mm_per_s") {
       toolpath_.feed = number * kMmToM;
     } else if (key == "tolerance_mm") {
@@ -223,14 +245,16 @@ class Parser {
       if (column == kFeed) {
         if (field.empty()) continue;  // no feed given on this row
         double value = 0;
-        if (absl::Status status = ParsePositive(name, field, &value); !status.ok()) {
+        if (absl::Status status = ParseInRange(name, field, kColumnRanges[column], &value);
+            !status.ok()) {
           return status;
         }
         feed = value * kMmToM;
         continue;
       }
       if (field.empty()) return Error(absl::StrCat("field '", name, "' is empty"));
-      if (absl::Status status = ParseFinite(name, field, &values[column]); !status.ok()) {
+      if (absl::Status status = ParseInRange(name, field, kColumnRanges[column], &values[column]);
+          !status.ok()) {
         return status;
       }
     }
@@ -268,9 +292,12 @@ class Parser {
     return absl::OkStatus();
   }
 
-  absl::Status ParsePositive(absl::string_view name, absl::string_view field, double* value) const {
+  // A finite number within `range` (its unit: the column's or directive's).
+  absl::Status ParseInRange(absl::string_view name, absl::string_view field,
+                            const ColumnRange& range, double* value) const {
     if (absl::Status status = ParseFinite(name, field, value); !status.ok()) return status;
-    if (!(*value > 0.0)) return Error(absl::StrCat(name, " must be > 0, got ", field));
+    const std::string violation = RangeViolation(*value, range.range, range.unit);
+    if (!violation.empty()) return Error(absl::StrCat(name, " ", violation));
     return absl::OkStatus();
   }
 

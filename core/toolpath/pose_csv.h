@@ -18,7 +18,11 @@
 ///   optional 7th column feed_mm_per_s [mm/s]: the feed of the move arriving at that row
 ///   (ignored on the first row). An empty feed field means "no feed given on this row".
 /// - Fields are separated by commas; spaces and tabs around a value are ignored. Numbers are
-///   decimal or scientific (`5`, `-25.0`, `1e2`, `+3`); NaN and infinities are rejected.
+///   decimal or scientific (`5`, `-25.0`, `1e2`, `+3`); NaN, infinities and denormal
+///   numbers are rejected, and every number must lie in its range (core/common/
+///   input_ranges.h): x, y, z within ±100000 mm, α β γ within ±36000°, feeds in
+///   [0.001, 100000] mm/s, tolerance_mm in [0.0001, 1000], angular_tolerance_deg in
+///   [5.7e-5, 90].
 /// - An optional header row, before the first pose, names the columns: x_mm, y_mm, z_mm,
 ///   alpha_deg, beta_deg, gamma_deg (all required) and feed_mm_per_s (optional), in any
 ///   order. A row is a header row when every field starts with a letter (and is not "nan"
@@ -26,9 +30,10 @@
 /// - Lines whose first non-blank character is `#` are comments. A comment of the form
 ///   `# key: value`, where key is one word of letters, digits and underscores, is a
 ///   directive; other comments are free text. Directives (each at most once, anywhere):
-///     - `feed_mm_per_s: F`          default feed of the file [mm/s], > 0
-///     - `tolerance_mm: E`           cornering tolerance of the tip [mm], > 0
-///     - `angular_tolerance_deg: A`  cornering tolerance of the tool axis [deg], > 0
+///     - `feed_mm_per_s: F`          default feed of the file [mm/s] (kFeedRange)
+///     - `tolerance_mm: E`           cornering tolerance of the tip [mm] (kToleranceRange)
+///     - `angular_tolerance_deg: A`  cornering tolerance of the tool axis [deg]
+///                                   (kAngularToleranceRange)
 ///     - `frame: base|workpiece`     frame of the poses (default: base)
 ///   An unknown directive key is an error.
 /// - Blank lines are skipped; LF and CRLF line ends are accepted; a UTF-8 byte order mark
@@ -63,9 +68,10 @@ absl::StatusOr<Toolpath> ReadPoseCsv(const std::string& path);
 /// Parses pose CSV text (format above); `source` names it in messages and becomes
 /// Toolpath::source.
 /// @returns InvalidArgumentError naming source, line and field, e.g.
-///          `table3.csv:5: field 'beta_deg' is not a number: 'abc'`, for a malformed row or
-///          directive, a non-finite value, a feed or tolerance <= 0, a second header row or
-///          a text with no poses; ResourceExhaustedError above kMaxPoseCsvBytes or
+///          `table3.csv:5: field 'beta_deg' is not a number: 'abc'` or
+///          `table3.csv:12: x_mm must be within ±100000 mm, got 1e+300`, for a malformed row
+///          or directive, a non-finite or denormal value, a value out of its range, a second
+///          header row or a text with no poses; ResourceExhaustedError above kMaxPoseCsvBytes or
 ///          kMaxPoseCsvLines; DeadlineExceededError / CancelledError once `interrupt` (may
 ///          be null, checked every 256 lines) fires.
 absl::StatusOr<Toolpath> ParsePoseCsv(std::string_view text, const std::string& source,

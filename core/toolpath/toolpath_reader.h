@@ -97,11 +97,11 @@ inline constexpr double kToolAxisReversalAngle = 1e-9;
 /// Settings a reader needs beyond the file itself.
 struct ToolpathReadOptions {
   /// Largest chord error allowed where an arc (APT CIRCLE, G2/G3) is replaced by moves [m],
-  /// > 0.
+  /// in kArcToleranceRange (core/common/input_ranges.h).
   double arc_tolerance = 0.01e-3;
-  /// Feed given to rapid moves (G0, APT RAPID) [m/s], > 0. Unset: a rapid's waypoint has no
-  /// feed (the toolpath's or the cell's default feed applies, not a machine tool's rapid
-  /// speed); Waypoint::rapid marks it either way.
+  /// Feed given to rapid moves (G0, APT RAPID) [m/s], in kFeedRange. Unset: a rapid's waypoint has
+  /// no feed (the toolpath's or the cell's default feed applies, not a machine tool's rapid speed);
+  /// Waypoint::rapid marks it either way.
   std::optional<double> rapid_feed;
   /// Unit of lengths when the file does not say (G-code before any G20/G21; APT CL data with
   /// no UNITS record and no FEDRAT unit word, see apt_cl.h).

@@ -5,6 +5,7 @@
 
 #include "absl/strings/escaping.h"
 #include "absl/strings/str_cat.h"
+#include "core/common/input_ranges.h"
 
 namespace cellpath::core::internal {
 
@@ -66,13 +67,17 @@ absl::Status CheckLine(const std::string& source, int line_number, absl::string_
 }
 
 absl::Status ValidateReadOptions(const ToolpathReadOptions& options) {
-  if (!(std::isfinite(options.arc_tolerance) && options.arc_tolerance > 0)) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "ToolpathReadOptions.arc_tolerance must be > 0 [m], got ", options.arc_tolerance));
+  if (absl::Status s = CheckInputRange(options.arc_tolerance, kArcToleranceRange, kUnitM,
+                                       "ToolpathReadOptions.arc_tolerance");
+      !s.ok()) {
+    return s;
   }
-  if (options.rapid_feed && !(std::isfinite(*options.rapid_feed) && *options.rapid_feed > 0)) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "ToolpathReadOptions.rapid_feed must be > 0 [m/s], got ", *options.rapid_feed));
+  if (options.rapid_feed) {
+    if (absl::Status s = CheckInputRange(*options.rapid_feed, kFeedRange, kUnitMPerS,
+                                         "ToolpathReadOptions.rapid_feed");
+        !s.ok()) {
+      return s;
+    }
   }
   if (options.machine) {
     const std::vector<RotaryAxis>& axes = options.machine->rotary_axes;

@@ -17,6 +17,7 @@
 #include "absl/strings/str_cat.h"
 #include "core/toolpath/apt_cl.h"
 #include "core/toolpath/toolpath_reader.h"
+#include "core/toolpath/toolpath_reader_internal.h"
 
 namespace cellpath::core {
 namespace {
@@ -557,13 +558,49 @@ TEST(GcodeTest, TooManyLinesIsResourceExhausted) {
 }
 
 TEST(GcodeTest, TooManyArcPointsIsResourceExhausted) {
+  // An arc tolerance below its range (core/common/input_ranges.h) is refused first; within
+  // the ranges one arc needs at most some 10^5 points (a 141 m radius at 0.1 µm), below the
+  // waypoint limit, which the interpolation still honours.
   ToolpathReadOptions options;
-  options.arc_tolerance = 1e-15;  // every arc needs a huge number of points
+  options.arc_tolerance = 1e-15;
   absl::StatusOr<Toolpath> toolpath =
       ParseGcode("G0 X1000 Y0 Z0\nG2 X1000 Y0 I-1000 F100\n", "arc.nc", options);
   ASSERT_FALSE(toolpath.ok());
-  EXPECT_EQ(toolpath.status().code(), absl::StatusCode::kResourceExhausted);
-  EXPECT_TRUE(Contains(toolpath.status().message(), "arc.nc:2: the arc needs more than the limit"));
+  EXPECT_EQ(toolpath.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_TRUE(Contains(toolpath.status().message(),
+                       "ToolpathReadOptions.arc_tolerance must be within [1e-07, 1] m"));
+  internal::Arc arc{Vector3(100, 0, 0), Vector3(100, 0, 0), Vector3::Zero(), Vector3::UnitZ(),
+                    2 * std::numbers::pi};
+  std::vector<internal::ArcPoint> points;
+  EXPECT_FALSE(internal::InterpolateArc(arc, 1e-7, 1000, &points));
+  EXPECT_TRUE(points.empty());
+  EXPECT_TRUE(internal::InterpolateArc(arc, 1e-7, 100000, &points));
+  EXPECT_GT(points.size(), 1000u);
+}
+
+// Issue 10: every number within its range, refused naming the line and the word.
+TEST(GcodeTest, NumbersOutOfRangeAreRefusedNamingTheLineAndWord) {
+  const std::pair<std::string, std::string> cases[] = {
+      {"G1 X1000000000 Y0 Z0 F600\n", "bad.nc:1: X must be within ±100000 mm, got 1e+09"},
+      {"G20 G1 X0 Y0 Z4000 F60\n", "bad.nc:1: Z must be within ±3937.01 in, got 4000"},
+      {"G1 X0 Y0 Z0 F600\nG2 X0 Y0 I200000\n", "bad.nc:2: I must be within"},
+      {"G1 X0 Y0 Z0 A40000 F600\n", "bad.nc:1: A must be within ±36000 deg"},
+      {"G1 X0 Y0 Z0 F0.000000001\n",
+       "bad.nc:1: feed must be within [0.06, 6e+06] mm/min, got 1e-09"},
+      {"G1 X0 Y0 Z0 F100000000000\n", "bad.nc:1: feed must be within"},
+      // Increments add up past the range: the position is refused, not the word.
+      {"G90 G1 X0 Y0 Z0 F600\nG91 X60000\nX60000\n",
+       "bad.nc:3: the position's X must be within ±100000 mm, got 120000"},
+      {"G90 G1 X0 Y0 Z0 C30000 F600\nG91 C30000\n",
+       "bad.nc:2: the angle C must be within ±36000 deg"},
+  };
+  for (const auto& [text, message] : cases) {
+    SCOPED_TRACE(text);
+    absl::StatusOr<Toolpath> toolpath = ParseGcode(text, "bad.nc");
+    ASSERT_FALSE(toolpath.ok());
+    EXPECT_EQ(toolpath.status().code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_TRUE(Contains(toolpath.status().message(), message));
+  }
 }
 
 // Random corruption of real programs: a status or a result, never a crash or a hang.
