@@ -68,9 +68,11 @@ class ThreeSegmentProfile {
 
   /// Position, velocity, acceleration at t ∈ [0, T_C] (clamped), and the jerk in force.
   void Evaluate(double t, Vector* s, Vector* v, Vector* a, Vector* j = nullptr) const {
-    t = t < 0 ? 0 : (t > duration_ ? duration_ : t);
-    int i = static_cast<int>(t / third_);
-    if (i > 2) i = 2;
+    // Clamped to [0, duration]; NaN counts as 0, so that the segment index below is always
+    // 0, 1 or 2 (a NaN cast to int indexed far outside the arrays).
+    t = t > 0 ? (t < duration_ ? t : duration_) : 0;
+    const double segment = third_ > 0 ? t / third_ : 0;
+    const int i = segment >= 2 ? 2 : (segment >= 1 ? 1 : 0);
     const double h = t - i * third_;
     const auto jerk = jerks_.col(i);
     *s = s_[i] + v_[i] * h + a_[i] * (h * h / 2) + jerk * (h * h * h / 6);
