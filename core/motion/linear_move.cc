@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "absl/strings/str_cat.h"
+#include "core/common/input_ranges.h"
 
 namespace cellpath::core {
 namespace {
@@ -35,14 +36,14 @@ void LinearMove::Motion(double u, double u_dot, double u_ddot, Vector3* p, Matri
 
 absl::StatusOr<LinearMove> MakeLinearMove(const Waypoint& from, const Waypoint& to, int to_index,
                                           double feed, double angular_feed) {
-  if (!(feed > 0.0) || !std::isfinite(feed)) {
-    return absl::InvalidArgumentError(absl::StrCat("waypoint ", to_index, " (line ", to.source_line,
-                                                   "): feed must be > 0, got ", feed * 1e3,
-                                                   " mm/s"));
+  if (std::string v = RangeViolation(feed * 1e3, kFeedRange, kUnitMmPerS); !v.empty()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("waypoint ", to_index, " (line ", to.source_line, "): feed ", v));
   }
-  if (!(angular_feed > 0.0) || !std::isfinite(angular_feed)) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "angular feed must be > 0, got ", angular_feed * 180 / std::numbers::pi, " deg/s"));
+  if (std::string v = RangeViolation(angular_feed / kDegree, kAngularFeedRange, kUnitDegPerS);
+      !v.empty()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("waypoint ", to_index, " (line ", to.source_line, "): angular feed ", v));
   }
   LinearMove m;
   m.p1 = from.p;

@@ -45,8 +45,10 @@ struct LinearMove {
 };
 
 /// Builds the move from waypoint `from` to waypoint `to` (index `to_index`).
-/// @param feed tip feed F [m/s], > 0; angular_feed Ω [rad/s], > 0: the duration is
-///        max(L/F, θ/Ω), so a pure re-orientation (L = 0) runs at Ω instead of dividing by 0.
+/// @param feed tip feed F [m/s] in kFeedRange; angular_feed Ω [rad/s] in kAngularFeedRange
+///        (core/common/input_ranges.h; else InvalidArgumentError naming the waypoint): the
+///        duration is max(L/F, θ/Ω), so a pure re-orientation (L = 0) runs at Ω instead of
+///        dividing by 0.
 /// Callers drop waypoints that repeat the previous pose; a zero move here is an error.
 absl::StatusOr<LinearMove> MakeLinearMove(const Waypoint& from, const Waypoint& to, int to_index,
                                           double feed, double angular_feed);

@@ -13,6 +13,7 @@
 #include <Eigen/LU>
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "core/common/input_ranges.h"
 
 namespace cellpath::core {
 namespace {
@@ -38,6 +39,10 @@ constexpr int kRefinedMaxima = 2;
 constexpr double kRefineRatio = 0.5;
 constexpr int kGoldenIterations = 14;
 constexpr int kMaxShrinkSteps = 60;
+// Shortest move accepted, as a fraction of the path's duration: 45 units in the last place
+// of a double, so that the waypoints' times, the blends' ends and the samples between them
+// stay distinct.
+constexpr double kTimeResolution = 1e-14;
 
 std::string Line(int line) { return line > 0 ? absl::StrCat(" (line ", line, ")") : ""; }
 
@@ -46,31 +51,32 @@ std::string ConfigurationName(const Configuration& c) {
                       c.wrist >= 0 ? "noflip" : "flip");
 }
 
-absl::Status CheckPositive(double value, const char* name, double scale, const char* unit) {
-  if (!(value > 0.0) || !std::isfinite(value)) {
-    return absl::InvalidArgumentError(
-        absl::StrFormat("%s must be > 0, got %g %s", name, value * scale, unit));
-  }
-  return absl::OkStatus();
+// An option in SI, checked against its range and reported in `unit` (the API's).
+absl::Status CheckOption(double value, const InputRange& range, const InputUnit& unit,
+                         const char* name) {
+  return CheckInputRange(value / unit.si_per_unit, range, unit,
+                         absl::StrCat("MotionOptions.", name));
 }
 
 absl::Status ValidateOptions(const MotionOptions& o) {
-  const double deg = 180.0 / std::numbers::pi;
   for (const absl::Status& s : {
-           CheckPositive(o.feed, "feed", 1e3, "mm/s"),
-           CheckPositive(o.tolerance, "tolerance", 1e3, "mm"),
-           CheckPositive(o.angular_tolerance, "angular_tolerance", deg, "deg"),
-           CheckPositive(o.angular_feed, "angular_feed", deg, "deg/s"),
-           CheckPositive(o.path_acceleration, "path_acceleration", 1e3, "mm/s^2"),
-           CheckPositive(o.path_jerk, "path_jerk", 1e3, "mm/s^3"),
-           CheckPositive(o.angular_acceleration, "angular_acceleration", deg, "deg/s^2"),
-           CheckPositive(o.angular_jerk, "angular_jerk", deg, "deg/s^3"),
-           CheckPositive(o.period, "period", 1.0, "s"),
+           CheckOption(o.feed, kFeedRange, kUnitMmPerS, "feed"),
+           CheckOption(o.tolerance, kToleranceRange, kUnitMm, "tolerance"),
+           CheckOption(o.angular_tolerance, kAngularToleranceRange, kUnitDeg, "angular_tolerance"),
+           CheckOption(o.angular_feed, kAngularFeedRange, kUnitDegPerS, "angular_feed"),
+           CheckOption(o.path_acceleration, kPathAccelerationRange, kUnitMmPerS2,
+                       "path_acceleration"),
+           CheckOption(o.path_jerk, kPathJerkRange, kUnitMmPerS3, "path_jerk"),
+           CheckOption(o.angular_acceleration, kAngularAccelerationRange, kUnitDegPerS2,
+                       "angular_acceleration"),
+           CheckOption(o.angular_jerk, kAngularJerkRange, kUnitDegPerS3, "angular_jerk"),
+           CheckOption(o.period, kPeriodRange, kUnitS, "period"),
        }) {
     if (!s.ok()) return s;
   }
   if (o.feed_override) {
-    if (absl::Status s = CheckPositive(*o.feed_override, "feed override", 1e3, "mm/s"); !s.ok()) {
+    if (absl::Status s = CheckOption(*o.feed_override, kFeedRange, kUnitMmPerS, "feed_override");
+        !s.ok()) {
       return s;
     }
   }
@@ -146,6 +152,9 @@ class Planner {
     // tip speed and the fastest tool rotation of the path, so no move exceeds the path's
     // acceleration and jerk during the ramps.
     double tip_speed = 0, angular_speed = 0, tau = 0;
+    // The shortest move, for the check of the time resolution below.
+    double shortest = std::numeric_limits<double>::infinity();
+    int shortest_waypoint = 0, shortest_line = 0;
     int count = 0;
     InterruptPoller poller(interrupt_, 256);
     for (;;) {
@@ -160,6 +169,11 @@ class Planner {
         tip_speed = std::max(tip_speed, m->length / m->duration);
         angular_speed = std::max(angular_speed, m->rotation_angle / m->duration);
         tau += m->duration;
+        if (m->duration < shortest) {
+          shortest = m->duration;
+          shortest_waypoint = current.source_index;
+          shortest_line = current.source_line;
+        }
       }
       previous = current;
       previous_source = source;
@@ -181,6 +195,25 @@ class Planner {
     }
     plan_.feed = FeedProfile(tau, acceleration, jerk);
     plan_.waypoint_count = count;
+    // A plan exists only with a finite, positive duration (the input ranges keep it so; this
+    // guards the arithmetic that derives it).
+    const double duration = plan_.feed.duration();
+    if (!(std::isfinite(tau) && tau > 0 && std::isfinite(duration) && duration > 0)) {
+      return absl::InvalidArgumentError(absl::StrFormat(
+          "%s: the path's duration is not finite and > 0 (%g s at the programmed feeds, %g s "
+          "with the ramps)",
+          toolpath.source, tau, duration));
+    }
+    // Every move must last long enough to be told apart in time from its neighbours at the
+    // end of the path: its blends, samples and walk need distinct times (a move of 1e-11 s
+    // in a plan of 1e7 s is below the resolution of a double there).
+    if (shortest < kTimeResolution * duration) {
+      return absl::InvalidArgumentError(absl::StrFormat(
+          "%s: the move to waypoint %d%s lasts %g s, too short to resolve in a path of %g s "
+          "(at least %g of it): lower its feed or join it to its neighbours",
+          toolpath.source, shortest_waypoint, Line(shortest_line), shortest, duration,
+          kTimeResolution));
+    }
     return absl::OkStatus();
   }
 
@@ -251,8 +284,21 @@ class Planner {
         return absl::InvalidArgumentError(
             absl::StrCat(toolpath.source, ": waypoint ", i, Line(w.source_line), " is not finite"));
       }
+      // The readers and the server check their numbers; a toolpath built in code is checked
+      // here (core/common/input_ranges.h).
+      for (int k = 0; k < 3; ++k) {
+        if (std::string v = RangeViolation(w.p[k] * 1e3, kCoordinateRange, kUnitMm); !v.empty()) {
+          return absl::InvalidArgumentError(absl::StrCat(toolpath.source, ": waypoint ", i,
+                                                         Line(w.source_line), ": ",
+                                                         std::string(1, "xyz"[k]), " ", v));
+        }
+      }
       const Vector3 p = X_BP * w.p;
       const Matrix3 R = X_BP.linear() * w.R;
+      if (!p.allFinite() || !R.allFinite()) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            toolpath.source, ": waypoint ", i, Line(w.source_line), " is not finite when placed"));
+      }
       if (cursor->has_last && (p - cursor->p).norm() < 1e-9 && RotationAngle(R, cursor->R) < 1e-9) {
         if (notes != nullptr) {
           notes->push_back({PlanNoteKind::kDroppedPose, i, w.source_line, -1, 0.0,
@@ -526,7 +572,9 @@ class Planner {
     if (solutions.count == 0) return false;
     std::array<std::pair<double, int>, IkSolutions::kCapacity> order;
     for (int j = 0; j < solutions.count; ++j) {
-      order[j] = {(solutions.solutions[j].q - reference).squaredNorm(), j};
+      // A NaN distance would break std::sort's ordering (and its bounds): it sorts last.
+      const double d = (solutions.solutions[j].q - reference).squaredNorm();
+      order[j] = {std::isnan(d) ? std::numeric_limits<double>::infinity() : d, j};
     }
     std::sort(order.begin(), order.begin() + solutions.count);
     const int horizon = std::min(kLookaheadMoves, plan_.move_count() - i);
@@ -585,8 +633,10 @@ class Planner {
   }
 
   // Joint state of the unblended trajectory at time t inside move k, following the branch
-  // from the anchor at waypoint `anchor_waypoint` (k or k + 1).
-  absl::Status StateAt(int k, double t, int anchor_waypoint, JointState* state) {
+  // from the anchor at waypoint `anchor_waypoint` (k or k + 1). False when the path from the
+  // anchor meets a pose without an IK solution within limits (at progress *u_failed) that
+  // the walk stepped over: the caller reports the move unreachable.
+  bool StateAt(int k, double t, int anchor_waypoint, JointState* state, double* u_failed) {
     double tau, tau_dot, tau_ddot;
     plan_.feed.Evaluate(t, &tau, &tau_dot, &tau_ddot);
     const LinearMove& m = plan_.moves[L(k)];
@@ -595,14 +645,13 @@ class Planner {
     m.Motion(u, tau_dot / m.duration, tau_ddot / m.duration, &path.p, &path.R, &path.V, &path.A);
     const double u_anchor = anchor_waypoint == k ? 0.0 : 1.0;
     IkSolution solution;
-    double u_failed = 0;
     if (!Follow(k, u_anchor, plan_.waypoints[L(anchor_waypoint)].anchor, u, &solution,
-                /*record=*/false, nullptr, &u_failed)) {
-      return absl::FailedPreconditionError(UnreachableMessage(k, u_failed));
+                /*record=*/false, nullptr, u_failed)) {
+      return false;
     }
     state->q = solution.q;
     JointDerivatives(plan_.context, path.V, path.A, state);
-    return absl::OkStatus();
+    return true;
   }
 
   // Worst tip distance [m] and tool-axis angle [rad] of the blend from the two commanded
@@ -722,11 +771,31 @@ class Planner {
     const double room_after =
         (plan_.waypoints[L(k + 1)].time - w.time) * (k + 1 == n_moves ? 1.0 : 0.5);
     double T_C = std::min(blend.duration_eq17, 2.0 * std::min(room_before, room_after));
+    // Outline's check of the time resolution keeps T_C > 0 with distinct ends; a blend of no
+    // duration would divide by zero.
+    if (!(T_C > 0 && std::isfinite(T_C) && blend.t_center - 0.5 * T_C < blend.t_center &&
+          blend.t_center + 0.5 * T_C > blend.t_center)) {
+      return absl::InvalidArgumentError(absl::StrFormat(
+          "%s: the corner at waypoint %d%s cannot be blended: its moves are too short to resolve "
+          "in time (T_C = %g s at t = %g s)",
+          toolpath_->source, w.source_index, Line(w.source_line), T_C, w.time));
+    }
 
     for (int iteration = 0;; ++iteration) {
       blend.duration = T_C;
-      if (absl::Status s = StateAt(k - 1, blend.t_start(), k, &blend.start); !s.ok()) return s;
-      if (absl::Status s = StateAt(k, blend.t_end(), k, &blend.end); !s.ok()) return s;
+      // An unreachable pose inside a move the walk passed (between two of its steps) is a
+      // violation like any other: the move is noted unreachable, the corner left unblended
+      // (the samples there are flagged unreachable), and the rest is planned.
+      double u_failed = 0;
+      if (!StateAt(k - 1, blend.t_start(), k, &blend.start, &u_failed)) {
+        Note(PlanNoteKind::kUnreachable, k - 1, u_failed, UnreachableMessage(k - 1, u_failed),
+             notes);
+        return absl::OkStatus();
+      }
+      if (!StateAt(k, blend.t_end(), k, &blend.end, &u_failed)) {
+        Note(PlanNoteKind::kUnreachable, k, u_failed, UnreachableMessage(k, u_failed), notes);
+        return absl::OkStatus();
+      }
       AxisState<kDof> start{blend.start.q, blend.start.v, blend.start.a};
       AxisState<kDof> end{blend.end.q, blend.end.v, blend.end.a};
       blend.profile = ThreeSegmentProfile<kDof>(start, end, T_C);

@@ -2,15 +2,32 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "absl/strings/str_format.h"
+#include "core/common/input_ranges.h"
 
 namespace cellpath::core {
 
-size_t SampleCount(double duration, double period) {
-  // Samples at i·period for i·period < T (minus a hair), then T itself.
+namespace {
+
+// SampleCount in double, where it cannot overflow: samples at i·period for i·period < T
+// (minus a hair), then T itself; at least t = 0 and T when T > 0 (a path that moves has two
+// samples however short it is), one sample when T = 0. NaN for a NaN or infinite input.
+double SampleCountInDouble(double duration, double period) {
+  if (!(duration > 0)) return duration == 0 ? 1.0 : std::numeric_limits<double>::quiet_NaN();
   const double n = std::ceil(duration / period - 1e-9);
-  return static_cast<size_t>(std::max(0.0, n)) + 1;
+  return std::max(1.0, n) + 1;
+}
+
+}  // namespace
+
+size_t SampleCount(double duration, double period) {
+  const double n = SampleCountInDouble(duration, period);
+  // Saturates where a size_t cannot hold the count (CheckSampling refuses such a plan first).
+  constexpr double kMax = 1.8e19;  // below 2^64
+  if (!(n < kMax)) return std::numeric_limits<size_t>::max();
+  return static_cast<size_t>(n);
 }
 
 TrajectorySampler::TrajectorySampler(const MotionPlan& plan, double period)
@@ -110,15 +127,21 @@ void TrajectorySampler::SampleBlend(double t, int b, JointSample* s) {
 
 absl::Status CheckSampling(const MotionPlan& plan, double period, size_t max_samples,
                            size_t* count) {
-  if (!(period > 0.0) || !std::isfinite(period)) {
-    return absl::InvalidArgumentError(absl::StrFormat("period must be > 0, got %g s", period));
+  if (absl::Status s = CheckInputRange(period, kPeriodRange, kUnitS, "period"); !s.ok()) return s;
+  const double duration = plan.duration();
+  if (!(std::isfinite(duration) && duration > 0)) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("the plan's duration must be finite and > 0, got %g s", duration));
   }
-  *count = SampleCount(plan.duration(), period);
-  if (*count > max_samples) {
-    return absl::ResourceExhaustedError(
-        absl::StrFormat("the trajectory has %zu samples at period %g s, more than the %zu allowed",
-                        *count, period, max_samples));
+  // Compared in double, before any conversion to an integer: a count near or past 2^64
+  // would wrap (a 1e302 s plan became one sample).
+  const double n = SampleCountInDouble(duration, period);
+  if (!(n <= static_cast<double>(max_samples))) {
+    return absl::ResourceExhaustedError(absl::StrFormat(
+        "the trajectory has %.0f samples (%g s at period %g s), more than the %zu allowed", n,
+        duration, period, max_samples));
   }
+  *count = static_cast<size_t>(n);
   return absl::OkStatus();
 }
 

@@ -44,7 +44,9 @@ struct JointSample {
   uint32_t flags = 0;
 };
 
-/// Samples of a trajectory of `duration` [s] at `period` [s]: t = 0, period, … and the end.
+/// Samples of a trajectory of `duration` [s] at `period` [s]: t = 0, period, … and the end;
+/// at least two (t = 0 and the end) when duration > 0. Computed in double; saturates at
+/// SIZE_MAX where a size_t cannot hold it (CheckSampling refuses such a plan).
 size_t SampleCount(double duration, double period);
 
 class TrajectorySampler {
@@ -78,12 +80,14 @@ class TrajectorySampler {
 };
 
 /// What SampleTrajectory checks before it samples, for callers that sample chunk by chunk
-/// with a TrajectorySampler: InvalidArgumentError if period is not > 0, ResourceExhaustedError
-/// when the plan has more than max_samples samples at that period; *count gets the number.
+/// with a TrajectorySampler: InvalidArgumentError if period is outside kPeriodRange
+/// (core/common/input_ranges.h) or the plan's duration is not finite and > 0,
+/// ResourceExhaustedError when the plan has more than max_samples samples at that period
+/// (counted in double, so that no count wraps); *count gets the number.
 absl::Status CheckSampling(const MotionPlan& plan, double period, size_t max_samples,
                            size_t* count);
 
-/// Samples the whole plan. InvalidArgumentError if period ≤ 0; ResourceExhaustedError above
+/// Samples the whole plan. InvalidArgumentError as CheckSampling; ResourceExhaustedError above
 /// max_samples; DeadlineExceededError / CancelledError once `interrupt` (may be null, checked
 /// every 256 samples) fires.
 absl::StatusOr<std::vector<JointSample>> SampleTrajectory(const MotionPlan& plan, double period,

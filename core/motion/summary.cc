@@ -77,4 +77,17 @@ TrajectorySummary Summarize(const MotionPlan& plan, const std::vector<JointSampl
   return summary;
 }
 
+bool PlanPasses(const TrajectorySummary& summary, std::span<const PlanNote> notes) {
+  if (summary.unreachable_samples > 0 || !summary.corners_within_tolerance) return false;
+  for (const CornerSummary& c : summary.corners) {
+    if (!c.within_tolerance) return false;
+  }
+  for (const PlanNote& note : notes) {
+    if (note.kind == PlanNoteKind::kUnreachable || note.kind == PlanNoteKind::kToleranceNotMet) {
+      return false;
+    }
+  }
+  return true;
+}
+
 }  // namespace cellpath::core

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <deque>
+#include <span>
 #include <vector>
 
 #include "core/motion/sampler.h"
@@ -38,6 +39,13 @@ struct TrajectorySummary {
 
 /// The summary of `plan` sampled as `samples` (SummaryBuilder over all of them).
 TrajectorySummary Summarize(const MotionPlan& plan, const std::vector<JointSample>& samples);
+
+/// The verdict of a plan that is not validated (`cellpath plan`): every pose reachable and
+/// every corner within its tolerance. Reachability is judged by the planner's notes (its IK
+/// walk of every move, which no sampling can miss) as well as the samples: an unreachable
+/// stretch shorter than a period, or a plan sampled too coarsely, still fails. `summary`
+/// with every corner taken; `notes` all of the plan's.
+bool PlanPasses(const TrajectorySummary& summary, std::span<const PlanNote> notes);
 
 /// Summarize for samples that arrive in pieces (a job streaming its trajectory without
 /// keeping it): Add every sample once, in any grouping, then summary(). A streaming job also
