@@ -10,6 +10,7 @@
 
 #include <Eigen/Eigenvalues>
 #include "absl/strings/str_format.h"
+#include "core/common/input_ranges.h"
 
 namespace cellpath::core {
 namespace {
@@ -86,6 +87,11 @@ void Describe(const RobotModel& robot, Event* e) {
               ? absl::StrFormat("joint jump of %.1f deg between two samples at %s", e->value * kDeg,
                                 where)
               : absl::StrFormat("the configuration (shoulder/elbow/wrist) changes at %s", where);
+      break;
+    case EventKind::kUnreachable:
+      // The planner's notes carry their own message; this is a sample whose pose the
+      // planner's walk found reachable but the sampler's IK did not.
+      e->message = absl::StrFormat("no IK solution within joint limits at %s", where);
       break;
     default:
       e->message = where;
@@ -328,7 +334,7 @@ bool PlannedJointsAt(const MotionPlan& plan, double t, const Joints& q_near, Joi
 namespace {
 
 // Minimum time between samples of a samples-only trajectory [s] (guards the differences).
-constexpr double kMinSampleStep = 1e-9;
+constexpr double kMinSampleStep = kMinSampleInterval;
 // A joint step above this between consecutive samples is a jump [rad]: no motion to sweep.
 constexpr double kJumpBetweenSamples = 0.5;
 
@@ -430,7 +436,7 @@ struct TrajectoryValidator::Impl {
   };
 
   void Sample(size_t index, JointSample& s, const JointSample* after);
-  void UpdateNotes(const JointSample& s);
+  bool UpdateNotes(const JointSample& s);
   void CloseNotesBefore(int move);
   double NotesStart() const;
   absl::Status Sweep(std::span<JointSample> block, JointSample* next);
@@ -467,8 +473,17 @@ struct TrajectoryValidator::Impl {
 void TrajectoryValidator::Impl::Sample(size_t i, JointSample& s, const JointSample* after) {
   const RobotModel& robot = *context.robot;
   const auto& joints = robot.joints();
-  if (plan != nullptr && !notes.empty()) UpdateNotes(s);
-  if (s.flags & kSampleUnreachable) return;  // reported from the planner's notes
+  const bool noted_unreachable = plan != nullptr && !notes.empty() && UpdateNotes(s);
+  if (s.flags & kSampleUnreachable) {
+    // Reported from the planner's notes (a move the walk marked unreachable has one, on it
+    // or on its unreachable waypoint); an unreachable sample on a move the walk passed, that
+    // no note covers, is an event of its own, so that no unreachable pose passes.
+    if (plan != nullptr && !noted_unreachable && plan->move(s.move).reachable) {
+      events.Violation(i, s, EventKind::kUnreachable, Severity::kError, -1, -1, -1, 1.0, 0.0,
+                       false);
+    }
+    return;
+  }
   for (int j = 0; j < kDof; ++j) {
     const JointLimits& l = joints[j].limits;
     const double q = s.joints.q[j], mid = 0.5 * (l.upper + l.lower);
@@ -570,7 +585,9 @@ void TrajectoryValidator::Impl::Sample(size_t i, JointSample& s, const JointSamp
   }
 }
 
-void TrajectoryValidator::Impl::UpdateNotes(const JointSample& s) {
+// Extends the notes of the sample's move over it; true when one of them is an unreachable
+// note that covers the sample.
+bool TrajectoryValidator::Impl::UpdateNotes(const JointSample& s) {
   if (s.move < last_move) monotone = false;
   last_move = s.move;
   if (monotone) CloseNotesBefore(s.move);
@@ -578,12 +595,15 @@ void TrajectoryValidator::Impl::UpdateNotes(const JointSample& s) {
                                       [](const NoteEvent& n, int move) { return n.move < move; });
   const auto last = std::upper_bound(first, notes.end(), s.move,
                                      [](int move, const NoteEvent& n) { return move < n.move; });
+  bool unreachable = false;
   for (auto it = first; it != last; ++it) {
     if (it->unreachable && !(s.flags & kSampleUnreachable)) continue;
     if (!it->found) it->event.t_start = s.t;
     it->event.t_end = s.t;
     it->found = true;
+    unreachable = unreachable || it->unreachable;
   }
+  return unreachable;
 }
 
 void TrajectoryValidator::Impl::CloseNotesBefore(int move) {
@@ -817,20 +837,38 @@ absl::StatusOr<ValidationReport> ValidateJointTrajectory(const PlanContext& cont
     if (!std::isfinite(s.t)) {
       return absl::InvalidArgumentError(absl::StrFormat("samples[%zu].t is not finite", i));
     }
+    if (absl::Status status =
+            CheckInputRange(s.t, kSampleTimeRange, kUnitS, absl::StrFormat("samples[%zu].t", i));
+        !status.ok()) {
+      return status;
+    }
     if (i > 0 && s.t - samples[i - 1].t < kMinSampleStep) {
       return absl::InvalidArgumentError(
           absl::StrFormat("samples[%zu].t is only %g s after samples[%zu].t (at least %g s)", i,
                           s.t - samples[i - 1].t, i - 1, kMinSampleStep));
     }
-    const std::pair<const Joints*, const char*> vectors[] = {
-        {&s.joints.q, "q"}, {&s.joints.v, "v"}, {&s.joints.a, "a"}};
-    for (const auto& [vector, name] : vectors) {
-      if (vector == &s.joints.v && !trajectory->has_velocities) continue;
-      if (vector == &s.joints.a && !trajectory->has_accelerations) continue;
+    struct Column {
+      const Joints* values;
+      const char* name;
+      InputRange range;
+      InputUnit unit;
+    };
+    const Column columns[] = {{&s.joints.q, "q", kJointSamplePositionRange, kUnitRad},
+                              {&s.joints.v, "v", kJointSampleVelocityRange, kUnitRadPerS},
+                              {&s.joints.a, "a", kJointSampleAccelerationRange, kUnitRadPerS2}};
+    for (const Column& c : columns) {
+      if (c.values == &s.joints.v && !trajectory->has_velocities) continue;
+      if (c.values == &s.joints.a && !trajectory->has_accelerations) continue;
       for (int j = 0; j < kDof; ++j) {
-        if (!std::isfinite((*vector)[j])) {
+        if (!std::isfinite((*c.values)[j])) {
           return absl::InvalidArgumentError(
-              absl::StrFormat("samples[%zu].%s[%d] is not finite", i, name, j));
+              absl::StrFormat("samples[%zu].%s[%d] is not finite", i, c.name, j));
+        }
+        if (absl::Status status =
+                CheckInputRange((*c.values)[j], c.range, c.unit,
+                                absl::StrFormat("samples[%zu].%s[%d]", i, c.name, j));
+            !status.ok()) {
+          return status;
         }
       }
     }

@@ -185,5 +185,76 @@ TEST(FeedAdaptationTest, LeavesAFeasibleProgramAlone) {
   for (const PlanNote& n : adapted->plan.notes) EXPECT_NE(n.kind, PlanNoteKind::kFeedReduced);
 }
 
+// Issue 10: no unreachable pose passes. A sample the sampler's IK could not solve on a move
+// the planner's walk passed (its walk steps missed the gap), with no planner note for it,
+// is an unreachable event of its own: the verdict fails.
+TEST(ValidationTest, AnUnreachableSampleWithoutANoteFailsTheVerdict) {
+  const Toolpath toolpath = PaperToolpath("table3.csv");
+  absl::StatusOr<MotionPlan> plan =
+      PlanToolpath(PaperCell().context, toolpath, OptionsFor(toolpath));
+  ASSERT_TRUE(plan.ok()) << plan.status();
+  absl::StatusOr<std::vector<JointSample>> samples = SampleTrajectory(*plan, 0.004);
+  ASSERT_TRUE(samples.ok()) << samples.status();
+  ASSERT_TRUE(plan->notes.empty());
+  // What the sampler does where IK fails: q held, the sample flagged.
+  const size_t middle = samples->size() / 2;
+  for (size_t i = middle; i < middle + 3; ++i) {
+    (*samples)[i].flags |= kSampleUnreachable;
+    (*samples)[i].joints = (*samples)[middle - 1].joints;
+  }
+  absl::StatusOr<ValidationReport> report =
+      ValidateTrajectory(*plan, &*samples, nullptr, ValidationOptions{});
+  ASSERT_TRUE(report.ok()) << report.status();
+  EXPECT_FALSE(report->summary.pass);
+  EXPECT_EQ(Count(*report, EventKind::kUnreachable), 1);
+  for (const Event& e : report->events) {
+    if (e.kind != EventKind::kUnreachable) continue;
+    EXPECT_EQ(e.severity, Severity::kError);
+    EXPECT_EQ(e.t_start, (*samples)[middle].t);
+    EXPECT_EQ(e.t_end, (*samples)[middle + 2].t);
+    EXPECT_NE(e.message.find("no IK solution"), std::string::npos) << e.message;
+    EXPECT_GT(e.source_line, 0);
+  }
+}
+
+// Samples of a joint trajectory outside their ranges are refused naming the sample.
+TEST(ValidationTest, JointTrajectoryNumbersOutOfRangeAreRefused) {
+  const auto make = [] {
+    JointTrajectory trajectory;
+    for (int i = 0; i < 4; ++i) {
+      JointSample s;
+      s.t = 0.004 * i;
+      s.joints.q = Joints::Constant(0.1 * i);
+      trajectory.samples.push_back(s);
+    }
+    return trajectory;
+  };
+  const std::pair<void (*)(JointTrajectory*), const char*> cases[] = {
+      {[](JointTrajectory* t) { t->samples[2].joints.q[3] = 1e300; },
+       "samples[2].q[3] must be within"},
+      {[](JointTrajectory* t) { t->samples[1].joints.q[0] = 4.9e-324; },
+       "samples[1].q[0] must not be a denormal number"},
+      {[](JointTrajectory* t) {
+         for (JointSample& s : t->samples) s.t += 1e8;
+       },
+       "samples[0].t must be within"},
+      {[](JointTrajectory* t) {
+         t->has_velocities = true;
+         t->samples[3].joints.v[5] = -1e9;
+       },
+       "samples[3].v[5] must be within"},
+  };
+  for (const auto& [edit, message] : cases) {
+    SCOPED_TRACE(message);
+    JointTrajectory trajectory = make();
+    edit(&trajectory);
+    absl::StatusOr<ValidationReport> report =
+        ValidateJointTrajectory(PaperCell().context, &trajectory, nullptr, ValidationOptions{});
+    ASSERT_FALSE(report.ok());
+    EXPECT_EQ(report.status().code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_NE(report.status().message().find(message), std::string::npos) << report.status();
+  }
+}
+
 }  // namespace
 }  // namespace cellpath::core
