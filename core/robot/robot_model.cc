@@ -19,6 +19,7 @@
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "core/common/input_ranges.h"
 
 namespace cellpath::core {
 
@@ -110,8 +111,27 @@ Matrix3 AlignZTo(const Vector3& axis) {
   return A;
 }
 
+// A position (an `<origin xyz>`) within the coordinate range and a finite rotation, or why
+// not, naming `what`.
+std::string PoseViolation(const urdf::Pose& pose, const std::string& what) {
+  const urdf::Vector3& p = pose.position;
+  const double xyz[3] = {p.x, p.y, p.z};
+  for (int k = 0; k < 3; ++k) {
+    if (std::string v = RangeViolation(xyz[k], kCoordinateRange, kUnitM); !v.empty()) {
+      return absl::StrCat(what, " <origin xyz> ", std::string(1, "xyz"[k]), " ", v);
+    }
+  }
+  const urdf::Rotation& r = pose.rotation;
+  const double norm = std::sqrt(r.w * r.w + r.x * r.x + r.y * r.y + r.z * r.z);
+  if (!(std::isfinite(norm) && norm > 0.5)) {
+    return absl::StrCat(what, " <origin rpy> is not a finite rotation");
+  }
+  return "";
+}
+
 // The <collision> elements of `link` as data. urdfdom keeps them all in collision_array
-// (`collision` is its first element); an element without usable geometry is an error.
+// (`collision` is its first element); an element without usable geometry is an error, and
+// every size, radius, length and scale is within its range (core/common/input_ranges.h).
 absl::Status CollectCollisions(const urdf::Link& link, const std::string& where,
                                std::vector<CollisionGeometry>* out) {
   std::vector<urdf::CollisionSharedPtr> elements = link.collision_array;
@@ -123,10 +143,18 @@ absl::Status CollectCollisions(const urdf::Link& link, const std::string& where,
     if (collision == nullptr || collision->geometry == nullptr) {
       return absl::InvalidArgumentError(absl::StrCat(element, " has no geometry"));
     }
+    if (std::string v = PoseViolation(collision->origin, element); !v.empty()) {
+      return absl::InvalidArgumentError(v);
+    }
     CollisionGeometry geometry;
     geometry.X_LG = ToIsometry(collision->origin);
     const urdf::Geometry& shape = *collision->geometry;
-    const auto positive = [](double value) { return value > 0 && std::isfinite(value); };
+    // "<element> has a <what> that <violation>", or OK.
+    const auto size = [&](double value, const char* what) -> absl::Status {
+      std::string v = RangeViolation(value, kPrimitiveSizeRange, kUnitM);
+      if (v.empty()) return absl::OkStatus();
+      return absl::InvalidArgumentError(absl::StrCat(element, " has a ", what, " that ", v));
+    };
     switch (shape.type) {
       case urdf::Geometry::MESH: {
         const auto& mesh = static_cast<const urdf::Mesh&>(shape);
@@ -140,16 +168,31 @@ absl::Status CollectCollisions(const urdf::Link& link, const std::string& where,
           return absl::InvalidArgumentError(
               absl::StrCat(element, " has a mesh scale that is zero or not finite"));
         }
+        for (int k = 0; k < 3; ++k) {
+          // A negative factor mirrors the mesh; its magnitude is a scale like any other.
+          if (std::string v =
+                  RangeViolation(std::abs(geometry.scale[k]), kMeshScaleRange, kUnitNone);
+              !v.empty()) {
+            return absl::InvalidArgumentError(absl::StrCat(
+                element, " has a mesh scale whose ", std::string(1, "xyz"[k]), " magnitude ", v));
+          }
+        }
         break;
       }
       case urdf::Geometry::BOX: {
         const auto& box = static_cast<const urdf::Box&>(shape);
         geometry.type = CollisionGeometry::Type::kBox;
         geometry.size = Vector3(box.dim.x, box.dim.y, box.dim.z);
+        const auto positive = [](double value) { return value > 0 && std::isfinite(value); };
         if (!positive(box.dim.x) || !positive(box.dim.y) || !positive(box.dim.z)) {
           return absl::InvalidArgumentError(
               absl::StrCat(element, " has a box size that is not > 0: ", box.dim.x, " ", box.dim.y,
                            " ", box.dim.z, " m"));
+        }
+        for (const auto& [value, what] :
+             {std::pair{box.dim.x, "box size x"}, std::pair{box.dim.y, "box size y"},
+              std::pair{box.dim.z, "box size z"}}) {
+          if (absl::Status s = size(value, what); !s.ok()) return s;
         }
         break;
       }
@@ -158,27 +201,278 @@ absl::Status CollectCollisions(const urdf::Link& link, const std::string& where,
         geometry.type = CollisionGeometry::Type::kCylinder;
         geometry.radius = cylinder.radius;
         geometry.length = cylinder.length;
-        if (!positive(cylinder.radius) || !positive(cylinder.length)) {
-          return absl::InvalidArgumentError(absl::StrCat(
-              element, " has a cylinder radius or length that is not > 0: ", cylinder.radius,
-              " m, ", cylinder.length, " m"));
-        }
+        if (absl::Status s = size(cylinder.radius, "cylinder radius"); !s.ok()) return s;
+        if (absl::Status s = size(cylinder.length, "cylinder length"); !s.ok()) return s;
         break;
       }
       case urdf::Geometry::SPHERE: {
         const auto& sphere = static_cast<const urdf::Sphere&>(shape);
         geometry.type = CollisionGeometry::Type::kSphere;
         geometry.radius = sphere.radius;
-        if (!positive(sphere.radius)) {
-          return absl::InvalidArgumentError(
-              absl::StrCat(element, " has a sphere radius that is not > 0: ", sphere.radius, " m"));
-        }
+        if (absl::Status s = size(sphere.radius, "sphere radius"); !s.ok()) return s;
         break;
       }
       default:
         return absl::InvalidArgumentError(absl::StrCat(element, " has an unknown geometry type"));
     }
     out->push_back(std::move(geometry));
+  }
+  return absl::OkStatus();
+}
+
+// ---- the URDF text, before and beside urdfdom ------------------------------------------
+
+// What the XML text of a URDF holds, read by a scanner that does not recurse: the nesting
+// depth is checked before TinyXML 2.6 (which urdfdom uses, and which recurses once per
+// level) sees the text, and the <collision> elements are counted because urdfdom drops one
+// it cannot read (an unknown or empty <geometry>, a size that is not a number) without
+// failing the model.
+struct XmlElement {
+  std::string name;
+  std::string name_attribute;  // its name="..." (empty when absent)
+  int parent = -1;             // index of the enclosing element, −1 for the root
+  int line = 0;
+  std::vector<int> children;
+};
+
+struct XmlScan {
+  std::vector<XmlElement> elements;
+  bool complete = false;  // the scan reached the end of well-formed text
+};
+
+// Scans `xml`. An element nested deeper than kMaxUrdfDepth is an error (naming its line);
+// text the scanner cannot follow leaves scan->complete false (urdfdom then says what is
+// wrong with it).
+absl::Status ScanXml(std::string_view xml, const std::string& where, XmlScan* scan) {
+  std::vector<int> open;  // the elements enclosing the position
+  int line = 1;
+  std::size_t i = 0;
+  const std::size_t n = xml.size();
+  const auto advance_to = [&](std::size_t end) {  // to `end`, counting lines
+    for (; i < end && i < n; ++i) line += xml[i] == '\n' ? 1 : 0;
+  };
+  const auto skip_past = [&](std::string_view marker) {  // false when not found
+    const std::size_t at = xml.find(marker, i);
+    if (at == std::string_view::npos) return false;
+    advance_to(at + marker.size());
+    return true;
+  };
+  while (true) {
+    const std::size_t lt = xml.find('<', i);
+    if (lt == std::string_view::npos) break;
+    advance_to(lt);
+    const std::string_view rest = xml.substr(i);
+    if (rest.substr(0, 4) == "<!--") {
+      if (!skip_past("-->")) return absl::OkStatus();
+      continue;
+    }
+    if (rest.substr(0, 2) == "<?") {
+      if (!skip_past("?>")) return absl::OkStatus();
+      continue;
+    }
+    if (rest.substr(0, 9) == "<![CDATA[") {
+      if (!skip_past("]]>")) return absl::OkStatus();
+      continue;
+    }
+    if (rest.substr(0, 2) == "<!") {  // DOCTYPE and the like, with an internal subset
+      const std::size_t bracket = rest.find('['), close = rest.find('>');
+      if (close == std::string_view::npos) return absl::OkStatus();
+      if (bracket != std::string_view::npos && bracket < close) {
+        if (!skip_past("]>")) return absl::OkStatus();
+      } else {
+        advance_to(i + close + 1);
+      }
+      continue;
+    }
+    if (rest.substr(0, 2) == "</") {
+      if (open.empty()) return absl::OkStatus();
+      open.pop_back();
+      const std::size_t close = rest.find('>');
+      if (close == std::string_view::npos) return absl::OkStatus();
+      advance_to(i + close + 1);
+      continue;
+    }
+    // A start tag: its name, then attributes (quoted values may hold '>' and '/') to '>'.
+    XmlElement element;
+    element.line = line;
+    element.parent = open.empty() ? -1 : open.back();
+    std::size_t k = i + 1;
+    while (k < n && xml[k] != ' ' && xml[k] != '\t' && xml[k] != '\n' && xml[k] != '\r' &&
+           xml[k] != '/' && xml[k] != '>') {
+      ++k;
+    }
+    element.name = std::string(xml.substr(i + 1, k - i - 1));
+    if (element.name.empty()) return absl::OkStatus();
+    bool self_closing = false, closed = false;
+    while (k < n) {
+      const char c = xml[k];
+      if (c == '>') {
+        closed = true;
+        break;
+      }
+      if (c == '/' && k + 1 < n && xml[k + 1] == '>') {
+        self_closing = closed = true;
+        ++k;
+        break;
+      }
+      if (c == '"' || c == '\'') {
+        const std::size_t end = xml.find(c, k + 1);
+        if (end == std::string_view::npos) return absl::OkStatus();
+        // name="value": the attribute's name ends at the '=' before the quote.
+        std::size_t eq = k;
+        while (eq > i && (xml[eq - 1] == ' ' || xml[eq - 1] == '\t')) --eq;
+        if (eq > i && xml[eq - 1] == '=') {
+          std::size_t name_end = eq - 1;
+          while (name_end > i && (xml[name_end - 1] == ' ' || xml[name_end - 1] == '\t')) {
+            --name_end;
+          }
+          std::size_t name_begin = name_end;
+          while (name_begin > i && xml[name_begin - 1] != ' ' && xml[name_begin - 1] != '\t' &&
+                 xml[name_begin - 1] != '\n' && xml[name_begin - 1] != '\r') {
+            --name_begin;
+          }
+          if (xml.substr(name_begin, name_end - name_begin) == "name") {
+            element.name_attribute = std::string(xml.substr(k + 1, end - k - 1));
+          }
+        }
+        k = end + 1;
+        continue;
+      }
+      ++k;
+    }
+    if (!closed) return absl::OkStatus();
+    const int depth = static_cast<int>(open.size()) + 1;
+    if (depth > kMaxUrdfDepth) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(where, ":", element.line, ": <", element.name.substr(0, 40), "> is nested ",
+                       depth, " elements deep, more than the ", kMaxUrdfDepth, " a URDF may have"));
+    }
+    const int index = static_cast<int>(scan->elements.size());
+    if (element.parent >= 0) scan->elements[element.parent].children.push_back(index);
+    scan->elements.push_back(std::move(element));
+    if (!self_closing) open.push_back(index);
+    advance_to(k + 1);
+  }
+  scan->complete = open.empty() && !scan->elements.empty();
+  return absl::OkStatus();
+}
+
+// Checks the <collision> elements of each <link> in the text against what urdfdom read:
+// one it dropped is an error naming the link (an unknown or empty <geometry> by its name).
+absl::Status CheckCollisionsRead(const XmlScan& scan, const urdf::ModelInterface& model,
+                                 const std::string& where, const std::string& urdfdom_errors) {
+  if (!scan.complete) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(where, " could not be scanned for its <collision> elements"));
+  }
+  const XmlElement& robot = scan.elements.front();
+  for (int link_index : robot.children) {
+    const XmlElement& link = scan.elements[static_cast<std::size_t>(link_index)];
+    if (link.name != "link") continue;
+    int collisions = 0;
+    for (int child : link.children) {
+      const XmlElement& collision = scan.elements[static_cast<std::size_t>(child)];
+      if (collision.name != "collision") continue;
+      ++collisions;
+      const std::string element = absl::StrCat(where, ":", collision.line, ": link '",
+                                               link.name_attribute, "' <collision> #", collisions);
+      const XmlElement* geometry = nullptr;
+      for (int g : collision.children) {
+        if (scan.elements[static_cast<std::size_t>(g)].name == "geometry") {
+          geometry = &scan.elements[static_cast<std::size_t>(g)];
+          break;
+        }
+      }
+      if (geometry == nullptr) {
+        return absl::InvalidArgumentError(absl::StrCat(element, " has no <geometry>"));
+      }
+      if (geometry->children.empty()) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            element, " has an empty <geometry> (give a box, cylinder, sphere or mesh)"));
+      }
+      const std::string& shape =
+          scan.elements[static_cast<std::size_t>(geometry->children.front())].name;
+      if (shape != "box" && shape != "cylinder" && shape != "sphere" && shape != "mesh") {
+        return absl::InvalidArgumentError(absl::StrCat(element, " has an unknown geometry <",
+                                                       shape.substr(0, 40),
+                                                       "> (known: box, cylinder, sphere, mesh)"));
+      }
+    }
+    urdf::LinkConstSharedPtr read = model.getLink(link.name_attribute);
+    if (read == nullptr) continue;  // urdfdom keeps every link it returns a model with
+    std::size_t kept = read->collision_array.size();
+    if (kept == 0 && read->collision != nullptr) kept = 1;
+    if (kept != static_cast<std::size_t>(collisions)) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          where, ":", link.line, ": link '", link.name_attribute, "' has ", collisions,
+          " <collision> elements but urdfdom read ", kept,
+          urdfdom_errors.empty() ? "" : absl::StrCat(" (", urdfdom_errors.substr(0, 300), ")")));
+    }
+  }
+  return absl::OkStatus();
+}
+
+// The joints must form a tree: a cycle (which would make every walk down the tree run
+// forever) is an error naming a joint on it, found by a depth-first search over the
+// joints' parent → child edges that does not recurse; a link that is the child of two
+// joints is an error naming both.
+absl::Status CheckTree(const urdf::ModelInterface& model, const std::string& where) {
+  std::map<std::string, std::vector<const urdf::Joint*>> children;  // by parent link
+  std::map<std::string, const urdf::Joint*> parent_of;              // by child link
+  for (const auto& [name, joint] : model.joints_) {
+    if (joint == nullptr) continue;
+    children[joint->parent_link_name].push_back(joint.get());
+  }
+  enum Color { kWhite, kGray, kBlack };
+  std::map<std::string, Color> color;
+  for (const auto& [name, link] : model.links_) color[name] = kWhite;
+  for (const auto& [start, unused] : model.links_) {
+    if (color[start] != kWhite) continue;
+    // Each frame: a link and the next of its child joints to follow.
+    std::vector<std::pair<std::string, std::size_t>> stack = {{start, 0}};
+    color[start] = kGray;
+    while (!stack.empty()) {
+      auto& [link, next] = stack.back();
+      const auto found = children.find(link);
+      if (found == children.end() || next >= found->second.size()) {
+        color[link] = kBlack;
+        stack.pop_back();
+        continue;
+      }
+      const urdf::Joint* joint = found->second[next++];
+      const std::string& child = joint->child_link_name;
+      const Color c = color.count(child) != 0 ? color[child] : kBlack;  // unknown: urdfdom's
+      if (c == kGray) {
+        // A back edge: `joint` closes a cycle through the links on the stack from `child`.
+        std::vector<std::string> cycle;
+        bool on = false;
+        for (const auto& [l, unused_next] : stack) {
+          on = on || l == child;
+          if (on) cycle.push_back(l);
+        }
+        cycle.push_back(child);
+        return absl::InvalidArgumentError(absl::StrCat(
+            where, ": joint '", joint->name, "' closes a cycle of links (",
+            absl::StrJoin(cycle.size() > 8
+                              ? std::vector<std::string>(cycle.begin(), cycle.begin() + 8)
+                              : cycle,
+                          " -> "),
+            cycle.size() > 8 ? " -> ..." : "", "); the joints of a URDF must form a tree"));
+      }
+      if (c == kWhite) {
+        color[child] = kGray;
+        stack.push_back({child, 0});
+      }
+    }
+  }
+  for (const auto& [name, joint] : model.joints_) {
+    if (joint == nullptr) continue;
+    auto [it, inserted] = parent_of.emplace(joint->child_link_name, joint.get());
+    if (!inserted) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          where, ": link '", joint->child_link_name, "' is the child of two joints, '",
+          it->second->name, "' and '", joint->name, "'; the joints of a URDF must form a tree"));
+    }
   }
   return absl::OkStatus();
 }
@@ -196,13 +490,25 @@ absl::StatusOr<RobotModel> RobotModelBuilder::Build(const urdf::ModelInterface& 
                                                     const std::string& source,
                                                     const RobotModelOptions& options) {
   const std::string where = absl::StrCat("URDF '", source, "'");
-  if (!(options.default_acceleration > 0) || !std::isfinite(options.default_acceleration)) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "options.default_acceleration must be > 0 rad/s², got ", options.default_acceleration));
+  if (absl::Status s = CheckInputRange(options.default_acceleration, kJointAccelerationRange,
+                                       kUnitRadPerS2, "options.default_acceleration");
+      !s.ok()) {
+    return s;
   }
-  if (!(options.default_jerk > 0) || !std::isfinite(options.default_jerk)) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("options.default_jerk must be > 0 rad/s³, got ", options.default_jerk));
+  if (absl::Status s = CheckInputRange(options.default_jerk, kJointJerkRange, kUnitRadPerS3,
+                                       "options.default_jerk");
+      !s.ok()) {
+    return s;
+  }
+  // Before anything walks the tree: it must be one (a cycle makes every walk endless).
+  if (absl::Status s = CheckTree(model, where); !s.ok()) return s;
+  for (const auto& [name, joint] : model.joints_) {
+    if (joint == nullptr) continue;
+    if (std::string v = PoseViolation(joint->parent_to_joint_origin_transform,
+                                      absl::StrCat(where, ": joint '", joint->name, "'"));
+        !v.empty()) {
+      return absl::InvalidArgumentError(v);
+    }
   }
   urdf::LinkConstSharedPtr root = model.getRoot();
   if (root == nullptr) {
@@ -340,12 +646,24 @@ absl::StatusOr<RobotModel> RobotModelBuilder::Build(const urdf::ModelInterface& 
               absl::StrCat(where, ": joint '", joint->name, "' has lower limit ", limits.lower,
                            " rad not below upper limit ", limits.upper, " rad"));
         }
+        for (const auto& [value, what] :
+             {std::pair{limits.lower, "lower"}, std::pair{limits.upper, "upper"}}) {
+          if (std::string v = RangeViolation(value, kJointPositionLimitRange, kUnitRad);
+              !v.empty()) {
+            return absl::InvalidArgumentError(
+                absl::StrCat(where, ": joint '", joint->name, "' <limit ", what, "> ", v));
+          }
+        }
       }
       const double velocity = joint->limits ? joint->limits->velocity : 0.0;
       if (!(velocity > 0) || !std::isfinite(velocity)) {
         return absl::InvalidArgumentError(absl::StrCat(
             where, ": joint '", joint->name,
             "' needs a velocity limit > 0 rad/s (<limit velocity=...>), got ", velocity));
+      }
+      if (std::string v = RangeViolation(velocity, kJointVelocityRange, kUnitRadPerS); !v.empty()) {
+        return absl::InvalidArgumentError(
+            absl::StrCat(where, ": joint '", joint->name, "' <limit velocity> ", v));
       }
       limits.velocity = velocity;
       limits.acceleration = options.default_acceleration;
@@ -408,6 +726,27 @@ absl::StatusOr<RobotModel> RobotModelBuilder::Build(const urdf::ModelInterface& 
 absl::StatusOr<RobotModel> RobotModel::FromUrdfString(const std::string& xml,
                                                       const std::string& source,
                                                       const RobotModelOptions& options) {
+  const std::string where = absl::StrCat("URDF '", source, "'");
+  if (xml.size() > kMaxUrdfBytes) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        where, " is ", xml.size(), " bytes, more than the limit of ", kMaxUrdfBytes, " bytes"));
+  }
+  // Before TinyXML sees the text: its nesting (TinyXML recurses per level) and size.
+  XmlScan scan;
+  if (absl::Status s = ScanXml(xml, where, &scan); !s.ok()) return s;
+  std::size_t links = 0, joints = 0;
+  if (!scan.elements.empty()) {
+    for (int child : scan.elements.front().children) {
+      const std::string& name = scan.elements[static_cast<std::size_t>(child)].name;
+      links += name == "link" ? 1 : 0;
+      joints += name == "joint" ? 1 : 0;
+    }
+  }
+  if (links > kMaxUrdfLinks || joints > kMaxUrdfLinks) {
+    return absl::ResourceExhaustedError(absl::StrCat(where, " has ", links, " links and ", joints,
+                                                     " joints, more than the limit of ",
+                                                     kMaxUrdfLinks, " each"));
+  }
   try {
     urdf::ModelInterfaceSharedPtr model;
     std::string errors;
@@ -428,6 +767,7 @@ absl::StatusOr<RobotModel> RobotModel::FromUrdfString(const std::string& xml,
       return absl::InvalidArgumentError(absl::StrCat(
           "URDF '", source, "' could not be parsed: ", errors.empty() ? "malformed XML" : errors));
     }
+    if (absl::Status s = CheckCollisionsRead(scan, *model, where, errors); !s.ok()) return s;
     return RobotModelBuilder::Build(*model, source, options);
   } catch (const std::exception& e) {
     return absl::InvalidArgumentError(
@@ -442,9 +782,15 @@ absl::StatusOr<RobotModel> RobotModel::FromUrdfFile(const std::string& path,
   try {
     std::ifstream file(path, std::ios::binary);
     if (!file) return absl::NotFoundError(absl::StrCat("URDF file '", path, "' cannot be read"));
-    std::ostringstream text;
-    text << file.rdbuf();
-    return FromUrdfString(text.str(), path, options);
+    // At most one byte past the limit is read, whatever the file's size (FromUrdfString
+    // refuses it then).
+    std::string text;
+    std::array<char, 1 << 16> buffer;
+    while (file && text.size() <= kMaxUrdfBytes) {
+      file.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+      text.append(buffer.data(), static_cast<std::size_t>(file.gcount()));
+    }
+    return FromUrdfString(text, path, options);
   } catch (const std::exception& e) {
     return absl::InternalError(absl::StrCat("URDF file '", path, "': ", e.what()));
   }

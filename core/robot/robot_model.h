@@ -4,6 +4,7 @@
 /// between threads (pinocchio's Model); per-call scratch lives in the caller.
 
 #include <array>
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -14,6 +15,17 @@
 namespace cellpath::core {
 
 inline constexpr int kDof = 6;
+
+/// Largest URDF text accepted [bytes]: real robot descriptions are below 1 MB (meshes are
+/// separate files).
+inline constexpr std::size_t kMaxUrdfBytes = std::size_t{16} << 20;
+/// Deepest nesting of XML elements accepted (a URDF needs 5: robot, link, collision,
+/// geometry, mesh). TinyXML, which urdfdom parses with, recurses once per level, so this is
+/// checked on the text before it parses (a file nested 100,000 deep overflowed the stack).
+inline constexpr int kMaxUrdfDepth = 64;
+/// Most links (and most joints) a URDF may have: a robot has tens; the loader's walks are
+/// linear or quadratic in them.
+inline constexpr std::size_t kMaxUrdfLinks = 1000;
 
 /// Joint positions [rad], velocities [rad/s], accelerations [rad/s²] of the 6 chain joints.
 using Joints = Eigen::Matrix<double, kDof, 1>;
@@ -91,10 +103,17 @@ class RobotModel {
   /// needs `<limit velocity>` > 0. Axes are normalized; a zero axis is an error.
   /// NotFoundError: unreadable file, unknown base or flange link. InvalidArgumentError: XML
   /// or URDF that urdfdom rejects (its messages are included), lower ≥ upper, missing
-  /// velocity, zero axis, ambiguous flange, options.default_* ≤ 0, a `<collision>` with an
-  /// empty mesh filename, a zero or non-finite mesh scale, or a box size, cylinder or sphere
-  /// dimension that is not > 0 (naming the link and the element). UnimplementedError:
-  /// prismatic/floating/planar joints in the chain, or not exactly 6 revolute joints.
+  /// velocity, zero axis, ambiguous flange, options.default_* outside the joint ranges, a
+  /// `<collision>` with an empty mesh filename, a mesh scale whose magnitude is outside
+  /// kMeshScaleRange, a box size, cylinder or sphere dimension outside kPrimitiveSizeRange,
+  /// an origin outside kCoordinateRange, joint limits outside kJointPositionLimitRange and
+  /// kJointVelocityRange (core/common/input_ranges.h); a `<collision>` with no, an empty or an
+  /// unknown `<geometry>` (e.g. `<bogus/>`), or one urdfdom dropped (naming the link, as
+  /// urdfdom itself drops such elements silently); a joint cycle (naming a joint on it) or a
+  /// link that is the child of two joints, found before anything walks the tree; elements
+  /// nested deeper than kMaxUrdfDepth (checked before urdfdom parses). ResourceExhaustedError:
+  /// more than kMaxUrdfBytes or kMaxUrdfLinks. UnimplementedError: prismatic/floating/planar
+  /// joints in the chain, or not exactly 6 revolute joints.
   static absl::StatusOr<RobotModel> FromUrdfFile(const std::string& path,
                                                  const RobotModelOptions& options = {});
   /// As FromUrdfFile, from XML text; `source` names it in messages.

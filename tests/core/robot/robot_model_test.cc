@@ -488,5 +488,180 @@ TEST(RobotModelTest, MimicJointIsTreatedAsFixed) {
   }
 }
 
+// ---- issue 10: what the URDF hides -----------------------------------------------------
+
+// An unknown (`<bogus/>`, `<capsule>`) or empty geometry loaded with no collision body for
+// its link: urdfdom drops such an element silently. It is an error naming the link.
+TEST(RobotModelTest, UnknownOrEmptyCollisionGeometryIsAnErrorNamingTheLink) {
+  ExpectError(Kr6WithLinkBody("link_3", "<collision><geometry><bogus/></geometry></collision>"),
+              absl::StatusCode::kInvalidArgument,
+              "link 'link_3' <collision> #1 has an unknown geometry <bogus>");
+  // Harder: a shape other URDF dialects know, as the second element of a link with a good one.
+  ExpectError(Kr6WithLinkBody("link_2", R"(<collision><geometry><box size="0.1 0.1 0.1"/>
+                                          </geometry></collision><collision><geometry>
+                                          <capsule radius="0.05" length="0.3"/></geometry>
+                                          </collision>)"),
+              absl::StatusCode::kInvalidArgument,
+              "link 'link_2' <collision> #2 has an unknown geometry <capsule>");
+  ExpectError(Kr6WithLinkBody("link_4", "<collision><geometry/></collision>"),
+              absl::StatusCode::kInvalidArgument, "link 'link_4' <collision> #1 has an empty");
+  ExpectError(Kr6WithLinkBody("link_4", "<collision><geometry>  </geometry></collision>"),
+              absl::StatusCode::kInvalidArgument, "link 'link_4' <collision> #1 has an empty");
+  ExpectError(Kr6WithLinkBody("link_5", R"(<collision><origin xyz="0 0 0"/></collision>)"),
+              absl::StatusCode::kInvalidArgument, "link 'link_5' <collision> #1 has no <geometry>");
+  // Comments, CDATA and quoted '>' do not confuse the scan.
+  auto good = RobotModel::FromUrdfString(
+      Kr6WithLinkBody("link_1", R"(<!-- <collision><geometry><bogus/></geometry></collision> -->
+                                 <collision name="a>b/c"><geometry><![CDATA[<x>]]>
+                                 <sphere radius="0.1"/></geometry></collision>)"),
+      "good.urdf");
+  ASSERT_TRUE(good.ok()) << good.status();
+  ASSERT_EQ(FindLink(*good, "link_1")->collisions.size(), 1u);
+}
+
+// NaN box sizes, cylinder radii and mesh scales loaded and passed; infinite, zero and huge
+// ones too. Each is an error naming the link.
+TEST(RobotModelTest, NonFiniteOrHugeCollisionSizesAreErrorsNamingTheLink) {
+  const std::pair<const char*, const char*> cases[] = {
+      {R"(<box size="nan 0.1 0.1"/>)", "link_2"},
+      {R"(<box size="0.1 inf 0.1"/>)", "link_2"},
+      {R"(<box size="0.1 0.1 1e308"/>)", "link_2"},
+      {R"(<box size="0.1 0.1 1e-300"/>)", "link_2"},
+      {R"(<cylinder radius="nan" length="0.2"/>)", "link_3"},
+      {R"(<cylinder radius="0.1" length="1e308"/>)", "link_3"},
+      {R"(<cylinder radius="0" length="0.2"/>)", "link_3"},
+      {R"(<sphere radius="-inf"/>)", "link_4"},
+      {R"(<sphere radius="1e30"/>)", "link_4"},
+      {R"(<mesh filename="m.stl" scale="nan 1 1"/>)", "link_5"},
+      {R"(<mesh filename="m.stl" scale="1 1 1e308"/>)", "link_5"},
+      {R"(<mesh filename="m.stl" scale="1 -1e-9 1"/>)", "link_5"},
+  };
+  for (const auto& [shape, link] : cases) {
+    SCOPED_TRACE(shape);
+    ExpectError(Kr6WithLinkBody(
+                    link, std::string("<collision><geometry>") + shape + "</geometry></collision>"),
+                absl::StatusCode::kInvalidArgument, std::string("link '") + link + "' ");
+  }
+  // A mirrored mesh (negative scale) within the range loads.
+  auto mirrored = RobotModel::FromUrdfString(
+      Kr6WithLinkBody("link_5", R"(<collision><geometry><mesh filename="m.stl" scale="-1 1 1e-3"/>
+                                 </geometry></collision>)"),
+      "mirrored.urdf");
+  ASSERT_TRUE(mirrored.ok()) << mirrored.status();
+}
+
+// Origins, limits and velocities out of their ranges are errors naming the joint.
+TEST(RobotModelTest, OutOfRangeJointNumbersAreErrorsNamingTheJoint) {
+  RobotSpec spec = testing::Kr6Spec();
+  spec.joints[2].xyz = Vector3(0, 1e300, 0);
+  ExpectError(testing::ToUrdf(spec), absl::StatusCode::kInvalidArgument,
+              "joint 'joint_a3' <origin xyz> y must be within ±100 m, got 1e+300");
+  spec = testing::Kr6Spec();
+  spec.joints[3].lower = -1e300;
+  ExpectError(testing::ToUrdf(spec), absl::StatusCode::kInvalidArgument,
+              "joint 'joint_a4' <limit lower> must be within");
+  spec = testing::Kr6Spec();
+  spec.joints[4].velocity = 1e300;
+  ExpectError(testing::ToUrdf(spec), absl::StatusCode::kInvalidArgument,
+              "joint 'joint_a5' <limit velocity> must be within");
+  ExpectError(Kr6WithLinkBody("link_1", R"(<collision><origin xyz="0 0 -1e200"/><geometry>
+                                          <sphere radius="0.1"/></geometry></collision>)"),
+              absl::StatusCode::kInvalidArgument, "link 'link_1' <collision> #1 <origin xyz> z");
+}
+
+// A joint cycle made every walk down the tree run forever (memory grew 70-260 MB/s). It is an
+// error naming a joint of the cycle, found before anything walks the tree.
+TEST(RobotModelTest, AJointCycleIsAnErrorNamingAJointOfTheCycle) {
+  RobotSpec spec = testing::Kr6Spec();
+  JointSpec back = spec.joints[1];
+  back.name = "back_to_2";
+  back.parent = "link_5";
+  back.child = "link_2";
+  spec.joints.push_back(back);
+  auto robot = RobotModel::FromUrdfString(testing::ToUrdf(spec), "cycle.urdf");
+  ASSERT_FALSE(robot.ok());
+  EXPECT_EQ(robot.status().code(), absl::StatusCode::kInvalidArgument);
+  const std::string message(robot.status().message());
+  EXPECT_NE(message.find("closes a cycle"), std::string::npos) << message;
+  // A joint on the cycle link_2 → link_3 → link_4 → link_5 → link_2, not joint_a2.
+  bool named = false;
+  for (const char* joint : {"back_to_2", "joint_a3", "joint_a4", "joint_a5"}) {
+    named = named || message.find(std::string("joint '") + joint + "'") != std::string::npos;
+  }
+  EXPECT_TRUE(named) << message;
+
+  // Harder: a cycle off the chain, hanging from link_3, whose joints sort before the one
+  // that attaches it (urdfdom keeps the last parent it sees).
+  spec = testing::Kr6Spec();
+  spec.links.push_back("loop_a");
+  spec.links.push_back("loop_b");
+  JointSpec attach;
+  attach.name = "z_attach";
+  attach.type = "fixed";
+  attach.parent = "link_3";
+  attach.child = "loop_a";
+  JointSpec ab = attach, ba = attach;
+  ab.name = "a_ab";
+  ab.parent = "loop_a";
+  ab.child = "loop_b";
+  ba.name = "a_ba";
+  ba.parent = "loop_b";
+  ba.child = "loop_a";
+  spec.joints.push_back(attach);
+  spec.joints.push_back(ab);
+  spec.joints.push_back(ba);
+  robot = RobotModel::FromUrdfString(testing::ToUrdf(spec), "loop.urdf");
+  ASSERT_FALSE(robot.ok());
+  const std::string loop(robot.status().message());
+  EXPECT_NE(loop.find("closes a cycle"), std::string::npos) << loop;
+  EXPECT_TRUE(loop.find("joint 'a_ab'") != std::string::npos ||
+              loop.find("joint 'a_ba'") != std::string::npos)
+      << loop;
+
+  // Not a cycle but not a tree either: a link that is the child of two joints.
+  spec = testing::Kr6Spec();
+  spec.links.push_back("shared");
+  JointSpec first = attach, second = attach;
+  first.name = "to_shared_1";
+  first.parent = "link_1";
+  first.child = "shared";
+  second.name = "to_shared_2";
+  second.parent = "link_4";
+  second.child = "shared";
+  spec.joints.push_back(first);
+  spec.joints.push_back(second);
+  ExpectError(testing::ToUrdf(spec), absl::StatusCode::kInvalidArgument,
+              "link 'shared' is the child of two joints, 'to_shared_1' and 'to_shared_2'");
+}
+
+// TinyXML recurses once per nesting level: a URDF nested 100,000 deep overflowed the stack.
+// The depth is checked before urdfdom parses; a modest depth of unknown elements still loads.
+TEST(RobotModelTest, DeepNestingIsRefusedBeforeParsing) {
+  const auto nested = [](int depth) {
+    std::string body;
+    for (int i = 0; i < depth; ++i) body += "<x>";
+    for (int i = 0; i < depth; ++i) body += "</x>";
+    return body;
+  };
+  ExpectError(Kr6WithLinkBody("link_1", nested(100000)), absl::StatusCode::kInvalidArgument,
+              "elements deep, more than the 64");
+  // Nesting counts from the root: robot, link, then the x's.
+  ExpectError(Kr6WithLinkBody("link_1", nested(kMaxUrdfDepth - 1)),
+              absl::StatusCode::kInvalidArgument, "is nested 65 elements deep");
+  auto fine =
+      RobotModel::FromUrdfString(Kr6WithLinkBody("link_1", nested(kMaxUrdfDepth - 2)), "deep.urdf");
+  EXPECT_TRUE(fine.ok()) << fine.status();
+}
+
+TEST(RobotModelTest, HugeUrdfsAreResourceExhausted) {
+  std::string xml = testing::ToUrdf(testing::Kr6Spec());
+  xml.insert(xml.find("<robot"), "<!--" + std::string(kMaxUrdfBytes, ' ') + "-->\n");
+  ExpectError(xml, absl::StatusCode::kResourceExhausted, "more than the limit");
+  RobotSpec spec = testing::Kr6Spec();
+  for (std::size_t i = 0; i <= kMaxUrdfLinks; ++i)
+    spec.links.push_back("extra_" + std::to_string(i));
+  ExpectError(testing::ToUrdf(spec), absl::StatusCode::kResourceExhausted, "1009 links");
+}
+
 }  // namespace
 }  // namespace cellpath::core
