@@ -19,6 +19,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "core/cell/cell_internal.h"
+#include "core/common/input_ranges.h"
 
 namespace cellpath::core {
 namespace {
@@ -83,7 +84,8 @@ class CellLoader {
       if (absl::Status s = LoadEnvironment(environment); !s.ok()) return s;
     }
     if (const YAML::Node clearance = root["clearance_mm"]) {
-      if (absl::Status s = NonNegative(clearance, "clearance_mm", &cell_->validation.clearance);
+      if (absl::Status s = InRange(clearance, "clearance_mm", kClearanceRange, kUnitMm,
+                                   &cell_->validation.clearance);
           !s.ok()) {
         return s;
       }
@@ -214,18 +216,19 @@ class CellLoader {
     if (text.empty() || error != std::errc() || end != last || !std::isfinite(*out)) {
       return Error(node, path, absl::StrCat("must be a finite number, got ", Quote(node.Scalar())));
     }
+    if (std::fpclassify(*out) == FP_SUBNORMAL) {
+      return Error(node, path,
+                   absl::StrCat("must not be a denormal number, got ", Quote(node.Scalar())));
+    }
     return absl::OkStatus();
   }
 
-  static absl::Status Positive(const YAML::Node& node, const std::string& path, double* out) {
+  // A number within `range` (SI), written in `unit` (core/common/input_ranges.h); *out in
+  // `unit`.
+  static absl::Status InRange(const YAML::Node& node, const std::string& path,
+                              const InputRange& range, const InputUnit& unit, double* out) {
     if (absl::Status s = Number(node, path, out); !s.ok()) return s;
-    if (!(*out > 0.0)) return Error(node, path, absl::StrCat("must be > 0, got ", node.Scalar()));
-    return absl::OkStatus();
-  }
-
-  static absl::Status NonNegative(const YAML::Node& node, const std::string& path, double* out) {
-    if (absl::Status s = Number(node, path, out); !s.ok()) return s;
-    if (!(*out >= 0.0)) return Error(node, path, absl::StrCat("must be >= 0, got ", node.Scalar()));
+    if (std::string v = RangeViolation(*out, range, unit); !v.empty()) return Error(node, path, v);
     return absl::OkStatus();
   }
 
@@ -258,7 +261,8 @@ class CellLoader {
     return absl::OkStatus();
   }
 
-  static absl::Status Vector(const YAML::Node& node, const std::string& path, Vector3* out) {
+  static absl::Status Vector(const YAML::Node& node, const std::string& path, Vector3* out,
+                             const InputRange* range = nullptr, const InputUnit& unit = {}) {
     if (!node.IsSequence() || node.size() != 3) {
       return Error(node, path,
                    absl::StrCat("must be a list of 3 numbers, got ",
@@ -266,7 +270,10 @@ class CellLoader {
                                                   : TypeName(node)));
     }
     for (int i = 0; i < 3; ++i) {
-      if (absl::Status s = Number(node[i], absl::StrCat(path, "[", i, "]"), &(*out)[i]); !s.ok()) {
+      const std::string element = absl::StrCat(path, "[", i, "]");
+      if (absl::Status s = range != nullptr ? InRange(node[i], element, *range, unit, &(*out)[i])
+                                            : Number(node[i], element, &(*out)[i]);
+          !s.ok()) {
         return s;
       }
     }
@@ -279,10 +286,16 @@ class CellLoader {
     if (absl::Status s = CheckKeys(node, path, {"xyz_mm", "rpy_deg"}); !s.ok()) return s;
     Vector3 xyz = Vector3::Zero(), rpy = Vector3::Zero();
     if (const YAML::Node n = node["xyz_mm"]) {
-      if (absl::Status s = Vector(n, Join(path, "xyz_mm"), &xyz); !s.ok()) return s;
+      if (absl::Status s = Vector(n, Join(path, "xyz_mm"), &xyz, &kCoordinateRange, kUnitMm);
+          !s.ok()) {
+        return s;
+      }
     }
     if (const YAML::Node n = node["rpy_deg"]) {
-      if (absl::Status s = Vector(n, Join(path, "rpy_deg"), &rpy); !s.ok()) return s;
+      if (absl::Status s = Vector(n, Join(path, "rpy_deg"), &rpy, &kAngleRange, kUnitDeg);
+          !s.ok()) {
+        return s;
+      }
     }
     *X = TransformFromXyzRpy(xyz * kMmToM, rpy * kDegToRad);
     return absl::OkStatus();
@@ -403,7 +416,9 @@ class CellLoader {
       }
       if (const YAML::Node n = limits["position_margin_deg"]) {
         double margin = 0;
-        if (absl::Status s = NonNegative(n, Join(path, "position_margin_deg"), &margin); !s.ok()) {
+        if (absl::Status s = InRange(n, Join(path, "position_margin_deg"), kPositionMarginRange,
+                                     kUnitDeg, &margin);
+            !s.ok()) {
           return s;
         }
         joint_position_margins_[index] = margin * kDegToRad;
@@ -411,14 +426,19 @@ class CellLoader {
       const JointLimits& current = cell_->robot.joints()[index].limits;
       double acceleration = current.acceleration, jerk = current.jerk;
       if (const YAML::Node n = limits["acceleration_deg_per_s2"]) {
-        if (absl::Status s = Positive(n, Join(path, "acceleration_deg_per_s2"), &acceleration);
+        if (absl::Status s = InRange(n, Join(path, "acceleration_deg_per_s2"),
+                                     kJointAccelerationRange, kUnitDegPerS2, &acceleration);
             !s.ok()) {
           return s;
         }
         acceleration *= kDegToRad;
       }
       if (const YAML::Node n = limits["jerk_deg_per_s3"]) {
-        if (absl::Status s = Positive(n, Join(path, "jerk_deg_per_s3"), &jerk); !s.ok()) return s;
+        if (absl::Status s =
+                InRange(n, Join(path, "jerk_deg_per_s3"), kJointJerkRange, kUnitDegPerS3, &jerk);
+            !s.ok()) {
+          return s;
+        }
         jerk *= kDegToRad;
       }
       cell_->robot.SetDynamicLimits(index, acceleration, jerk);
@@ -555,6 +575,10 @@ class CellLoader {
                          absl::StrCat("must be > 0 in x, y and z, got ", fixture.size[k], " in ",
                                       std::string(1, "xyz"[k])));
           }
+          if (std::string v = RangeViolation(fixture.size[k], kPrimitiveSizeRange, kUnitMm);
+              !v.empty()) {
+            return Error(size[k], absl::StrCat(box_path, ".size_mm[", k, "]"), v);
+          }
         }
         fixture.size *= kMmToM;
       } else if (const YAML::Node cylinder = entry["cylinder"]) {
@@ -572,7 +596,11 @@ class CellLoader {
             return Error(cylinder, "",
                          absl::StrCat("missing required key '", cylinder_path, ".", key, "'"));
           }
-          if (absl::Status s = Positive(n, Join(cylinder_path, key), target); !s.ok()) return s;
+          if (absl::Status s =
+                  InRange(n, Join(cylinder_path, key), kPrimitiveSizeRange, kUnitMm, target);
+              !s.ok()) {
+            return s;
+          }
           *target *= kMmToM;
         }
       } else {
@@ -586,7 +614,9 @@ class CellLoader {
           return Error(sphere, "",
                        absl::StrCat("missing required key '", sphere_path, ".radius_mm'"));
         }
-        if (absl::Status s = Positive(n, sphere_path + ".radius_mm", &fixture.radius); !s.ok()) {
+        if (absl::Status s = InRange(n, sphere_path + ".radius_mm", kPrimitiveSizeRange, kUnitMm,
+                                     &fixture.radius);
+            !s.ok()) {
           return s;
         }
         fixture.radius *= kMmToM;
@@ -629,16 +659,17 @@ class CellLoader {
     if (absl::Status s = ExpectMap(node, "validation"); !s.ok()) return s;
     struct Field {
       const char* key;
-      double scale;
+      InputRange range;
+      InputUnit unit;
       double* target;
     };
     ValidationSettings& v = cell_->validation;
     const Field fields[] = {
-        {"wrist_singularity_deg", kDegToRad, &v.wrist_singularity},
-        {"shoulder_singularity_mm", kMmToM, &v.shoulder_singularity},
-        {"elbow_singularity_deg", kDegToRad, &v.elbow_singularity},
-        {"min_singular_value", 1.0, &v.min_singular_value},
-        {"position_margin_deg", kDegToRad, &v.position_margin},
+        {"wrist_singularity_deg", kSingularityAngleRange, kUnitDeg, &v.wrist_singularity},
+        {"shoulder_singularity_mm", kShoulderSingularityRange, kUnitMm, &v.shoulder_singularity},
+        {"elbow_singularity_deg", kSingularityAngleRange, kUnitDeg, &v.elbow_singularity},
+        {"min_singular_value", kSingularValueRange, kUnitNone, &v.min_singular_value},
+        {"position_margin_deg", kPositionMarginRange, kUnitDeg, &v.position_margin},
     };
     if (absl::Status s =
             CheckKeys(node, "validation",
@@ -651,10 +682,12 @@ class CellLoader {
       const YAML::Node n = node[field.key];
       if (!n) continue;
       double value = 0;
-      if (absl::Status s = NonNegative(n, Join("validation", field.key), &value); !s.ok()) {
+      if (absl::Status s =
+              InRange(n, Join("validation", field.key), field.range, field.unit, &value);
+          !s.ok()) {
         return s;
       }
-      *field.target = value * field.scale;
+      *field.target = value * field.unit.si_per_unit;
     }
     return absl::OkStatus();
   }
@@ -687,20 +720,22 @@ class CellLoader {
     if (absl::Status s = ExpectMap(motion, "motion"); !s.ok()) return s;
     struct Field {
       const char* key;
-      double scale;
+      InputRange range;
+      InputUnit unit;
       double* target;
     };
     MotionOptions& m = cell_->motion;
     const Field fields[] = {
-        {"feed_mm_per_s", kMmToM, &m.feed},
-        {"tolerance_mm", kMmToM, &m.tolerance},
-        {"angular_tolerance_deg", kDegToRad, &m.angular_tolerance},
-        {"angular_feed_deg_per_s", kDegToRad, &m.angular_feed},
-        {"path_acceleration_mm_per_s2", kMmToM, &m.path_acceleration},
-        {"path_jerk_mm_per_s3", kMmToM, &m.path_jerk},
-        {"angular_acceleration_deg_per_s2", kDegToRad, &m.angular_acceleration},
-        {"angular_jerk_deg_per_s3", kDegToRad, &m.angular_jerk},
-        {"period_s", 1.0, &m.period},
+        {"feed_mm_per_s", kFeedRange, kUnitMmPerS, &m.feed},
+        {"tolerance_mm", kToleranceRange, kUnitMm, &m.tolerance},
+        {"angular_tolerance_deg", kAngularToleranceRange, kUnitDeg, &m.angular_tolerance},
+        {"angular_feed_deg_per_s", kAngularFeedRange, kUnitDegPerS, &m.angular_feed},
+        {"path_acceleration_mm_per_s2", kPathAccelerationRange, kUnitMmPerS2, &m.path_acceleration},
+        {"path_jerk_mm_per_s3", kPathJerkRange, kUnitMmPerS3, &m.path_jerk},
+        {"angular_acceleration_deg_per_s2", kAngularAccelerationRange, kUnitDegPerS2,
+         &m.angular_acceleration},
+        {"angular_jerk_deg_per_s3", kAngularJerkRange, kUnitDegPerS3, &m.angular_jerk},
+        {"period_s", kPeriodRange, kUnitS, &m.period},
     };
     if (absl::Status s = CheckKeys(
             motion, "motion",
@@ -714,8 +749,12 @@ class CellLoader {
       const YAML::Node node = motion[field.key];
       if (!node) continue;
       double value = 0;
-      if (absl::Status s = Positive(node, Join("motion", field.key), &value); !s.ok()) return s;
-      *field.target = value * field.scale;
+      if (absl::Status s =
+              InRange(node, Join("motion", field.key), field.range, field.unit, &value);
+          !s.ok()) {
+        return s;
+      }
+      *field.target = value * field.unit.si_per_unit;
     }
     return absl::OkStatus();
   }

@@ -37,7 +37,7 @@
 ///               elbow_singularity_deg?: 5, min_singular_value?: 0.01, position_margin_deg?: 0}
 /// motion?: {feed_mm_per_s?, tolerance_mm?, angular_tolerance_deg?, angular_feed_deg_per_s?,
 ///           path_acceleration_mm_per_s2?, path_jerk_mm_per_s3?,
-///           angular_acceleration_deg_per_s2?, angular_jerk_deg_per_s3?, period_s?}   # all > 0
+///           angular_acceleration_deg_per_s2?, angular_jerk_deg_per_s3?, period_s?}
 /// toolpaths?: [{name: table3, file: toolpaths/table3.csv, description?: text}]
 /// ```
 /// rpy_deg is URDF roll-pitch-yaw, R = Rz(yaw)·Ry(pitch)·Rx(roll). length_unit is mm, m or in
@@ -50,6 +50,10 @@
 /// `fixture/<name>`, and `environment` for the OctoMap. The validation values are in
 /// degrees, mm, and dimensionless (min_singular_value: of J with its angular rows times 1 m),
 /// all ≥ 0; a joint's position_margin_deg overrides validation.position_margin_deg.
+/// Every number is finite, not denormal, and within its range (core/common/input_ranges.h):
+/// xyz_mm within ±100000, rpy_deg within ±36000, box sizes and radii and lengths in
+/// [0.001, 200000] mm, the motion values in the ranges of MotionOptions, joint accelerations
+/// and jerks in those of joint limits, the validation thresholds and the clearance in theirs.
 
 #include <array>
 #include <map>
@@ -172,7 +176,7 @@ inline constexpr std::size_t kMaxCellFileBytes = std::size_t{1} << 20;
 /// `cell.yaml:12: motion.feed_mm_per_s must be > 0, got 0`.
 /// @returns NotFoundError for a missing folder, cell.yaml, URDF, package folder, mesh or
 ///          toolpath file; InvalidArgumentError for bad YAML, unknown or missing keys, wrong
-///          types, non-finite or non-positive (negative for margins) values, an unknown
+///          types, non-finite, denormal or out-of-range values (naming the range), an unknown
 ///          length_unit, a fixture with no or several shapes, an OctoMap that is not .bt/.ot,
 ///          joint or body names not in the cell, duplicate names, and the robot loader's errors
 ///          (with their own code) for a bad URDF; ResourceExhaustedError above kMaxCellFileBytes.

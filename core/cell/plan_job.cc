@@ -12,6 +12,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "core/common/input_ranges.h"
 #include "core/validate/feed_adaptation.h"
 
 namespace cellpath::core {
@@ -28,13 +29,12 @@ absl::StatusOr<const CollisionWorld*> JobWorld(const PreparedCell& cell,
   return own->get();
 }
 
-absl::Status CheckPositive(const std::optional<double>& value, const char* name, double scale,
-                           const char* unit) {
-  if (value && !(*value > 0 && std::isfinite(*value))) {
-    return absl::InvalidArgumentError(
-        absl::StrFormat("%s must be > 0, got %g %s", name, *value * scale, unit));
-  }
-  return absl::OkStatus();
+// An option in SI within its range (core/common/input_ranges.h), reported in `unit`.
+absl::Status CheckOption(const std::optional<double>& value, const InputRange& range,
+                         const InputUnit& unit, const char* name) {
+  if (!value) return absl::OkStatus();
+  return CheckInputRange(*value / unit.si_per_unit, range, unit,
+                         absl::StrCat("PlanJobOptions.", name));
 }
 
 }  // namespace
@@ -189,11 +189,11 @@ absl::Status RunPlanJob(const PreparedCell& cell, const Toolpath& toolpath,
                         toolpath.source, toolpath.waypoints.size(), options.max_waypoints));
   }
   for (const absl::Status& s : {
-           CheckPositive(options.feed_override, "feed_override", 1e3, "mm/s"),
-           CheckPositive(options.tolerance, "tolerance", 1e3, "mm"),
-           CheckPositive(options.angular_tolerance, "angular_tolerance", 180 / std::numbers::pi,
-                         "deg"),
-           CheckPositive(options.period, "period", 1.0, "s"),
+           CheckOption(options.feed_override, kFeedRange, kUnitMmPerS, "feed_override"),
+           CheckOption(options.tolerance, kToleranceRange, kUnitMm, "tolerance"),
+           CheckOption(options.angular_tolerance, kAngularToleranceRange, kUnitDeg,
+                       "angular_tolerance"),
+           CheckOption(options.period, kPeriodRange, kUnitS, "period"),
        }) {
     if (!s.ok()) return s;
   }

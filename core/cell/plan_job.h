@@ -25,12 +25,12 @@
 namespace cellpath::core {
 
 /// What a request may change; unset values keep the toolpath's directives, then the cell's
-/// motion defaults. SI units.
+/// motion defaults. SI units; each number within its range (core/common/input_ranges.h).
 struct PlanJobOptions {
-  std::optional<double> feed_override;      ///< [m/s], > 0: replaces every feed
-  std::optional<double> tolerance;          ///< cornering tolerance of the tip [m], > 0
-  std::optional<double> angular_tolerance;  ///< of the tool axis [rad], > 0
-  std::optional<double> period;             ///< controller period [s], > 0
+  std::optional<double> feed_override;      ///< [m/s], kFeedRange: replaces every feed
+  std::optional<double> tolerance;          ///< cornering tolerance of the tip [m]
+  std::optional<double> angular_tolerance;  ///< of the tool axis [rad]
+  std::optional<double> period;             ///< controller period [s], kPeriodRange
   std::optional<bool> adapt_feed;           ///< unset: the cell's (off)
   /// Frame of the toolpath's poses, "base" or "workpiece"; unset: Toolpath::frame.
   std::optional<std::string> frame;

@@ -593,12 +593,90 @@ TEST_P(CellErrorTest, FailsWithCodeAndMessage) {
 constexpr auto kInvalid = absl::StatusCode::kInvalidArgument;
 constexpr auto kNotFound = absl::StatusCode::kNotFound;
 
+// Issue 10: a mesh scale or a cylinder length of 1e308 hung the load of a cell (the scene
+// tessellated or scaled it); a URDF joint cycle grew memory without end. Each is an error of
+// LoadCell now, naming cell.yaml's robot.urdf line and the link or joint.
+TEST_F(CellFolderTest, ABadUrdfOfACellIsAnErrorNamingTheLinkOrJoint) {
+  std::ifstream in(PaperDir() + "/robot/kr6_r900.urdf");
+  std::stringstream original;
+  original << in.rdbuf();
+  const std::string collision_mesh = "kr6_r900/link_2.stl\"/></geometry>\n    </collision>";
+  ASSERT_NE(original.str().find(collision_mesh), std::string::npos);
+  struct Case {
+    std::string from, to, message;
+  };
+  const Case cases[] = {
+      {collision_mesh, "kr6_r900/link_2.stl\" scale=\"1e308 1 1\"/></geometry>\n    </collision>",
+       "link 'link_2' <collision> #1 has a mesh scale whose x magnitude must be within"},
+      {collision_mesh,
+       "kr6_r900/link_2.stl\"/></geometry>\n    </collision>\n    <collision><geometry>"
+       "<cylinder radius=\"0.05\" length=\"1e308\"/></geometry></collision>",
+       "link 'link_2' <collision> #2 has a cylinder length that must be within"},
+      {collision_mesh,
+       "kr6_r900/link_2.stl\"/></geometry>\n    </collision>\n    <collision><geometry><bogus/>"
+       "</geometry></collision>",
+       "link 'link_2' <collision> #2 has an unknown geometry <bogus>"},
+      {"</robot>",
+       "<joint name=\"loop\" type=\"fixed\"><parent link=\"link_4\"/><child link=\"link_2\"/>"
+       "</joint>\n</robot>",
+       "joint 'loop' closes a cycle"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.message);
+    std::string urdf = original.str();
+    urdf.replace(urdf.find(c.from), c.from.size(), c.to);
+    std::ofstream(directory_ / "robot.urdf") << urdf;
+    std::string text = GoodText();
+    const std::string path = PaperDir() + "/robot/kr6_r900.urdf";
+    text.replace(text.find(path), path.size(), (directory_ / "robot.urdf").string());
+    absl::StatusOr<Cell> cell = LoadText(text);
+    ASSERT_FALSE(cell.ok());
+    EXPECT_EQ(cell.status().code(), absl::StatusCode::kInvalidArgument) << cell.status();
+    EXPECT_TRUE(Contains(cell.status().message(), "cell.yaml:3: robot.urdf: URDF '"));
+    EXPECT_TRUE(Contains(cell.status().message(), c.message));
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(
     Errors, CellErrorTest,
     ::testing::Values(
         CellErrorCase{"NotAMapping", "", "- a\n- b\n", kInvalid,
                       "cell.yaml:1: the file must be a mapping of keys"},
         CellErrorCase{"EmptyFile", "", "", kInvalid, "the file must be a mapping of keys"},
+        // Issue 10: every number within its range (core/common/input_ranges.h).
+        CellErrorCase{"PlacementHuge", "xyz_mm: [100, 0, 0]", "xyz_mm: [100, 1e300, 0]", kInvalid,
+                      "cell.yaml:9: robot.placement.xyz_mm[1] must be within ±100000 mm, got "
+                      "1e+300"},
+        CellErrorCase{"RpyHuge", "rpy_deg: [0, 0, 90]", "rpy_deg: [0, 0, 1e20]", kInvalid,
+                      "cell.yaml:10: robot.placement.rpy_deg[2] must be within ±36000 deg"},
+        CellErrorCase{"CylinderLengthHuge", "length_mm: 300", "length_mm: 1e308", kInvalid,
+                      "cell.yaml:32: fixtures[2].cylinder.length_mm must be within [0.001, "
+                      "200000] mm, got 1e+308"},
+        CellErrorCase{"SphereRadiusHuge", "radius_mm: 25", "radius_mm: 1e300", kInvalid,
+                      "cell.yaml:33: fixtures[3].sphere.radius_mm must be within"},
+        CellErrorCase{"BoxSizeHuge", "[400, 300, 20]", "[400, 3e8, 20]", kInvalid,
+                      "cell.yaml:31: fixtures[1].box.size_mm[1] must be within"},
+        CellErrorCase{"BoxSizeTiny", "[400, 300, 20]", "[400, 300, 1e-300]", kInvalid,
+                      "cell.yaml:31: fixtures[1].box.size_mm[2] must be within"},
+        CellErrorCase{"FeedTiny", "feed_mm_per_s: 50", "feed_mm_per_s: 1e-300", kInvalid,
+                      "cell.yaml:21: motion.feed_mm_per_s must be within [0.001, 100000] mm/s, "
+                      "got 1e-300"},
+        CellErrorCase{"FeedDenormal", "feed_mm_per_s: 50", "feed_mm_per_s: 4.9e-324", kInvalid,
+                      "cell.yaml:21: motion.feed_mm_per_s must not be a denormal number"},
+        CellErrorCase{"PeriodLong", "  feed_mm_per_s: 50\n",
+                      "  feed_mm_per_s: 50\n  period_s: 10\n", kInvalid,
+                      "cell.yaml:22: motion.period_s must be within [0.0001, 1] s, got 10"},
+        CellErrorCase{"ToleranceDenormal", "  feed_mm_per_s: 50\n",
+                      "  feed_mm_per_s: 50\n  tolerance_mm: 1e-310\n", kInvalid,
+                      "cell.yaml:22: motion.tolerance_mm must not be a denormal number"},
+        CellErrorCase{"AccelerationHuge", "acceleration_deg_per_s2: 100",
+                      "acceleration_deg_per_s2: 1e300", kInvalid,
+                      "cell.yaml:12: robot.joints.joint_a1.acceleration_deg_per_s2 must be within"},
+        CellErrorCase{"WristThresholdHuge", "wrist_singularity_deg: 4",
+                      "wrist_singularity_deg: 1000", kInvalid,
+                      "cell.yaml:39: validation.wrist_singularity_deg must be within [0, 90] deg"},
+        CellErrorCase{"ClearanceHuge", "clearance_mm: 3", "clearance_mm: 1e9", kInvalid,
+                      "cell.yaml:37: clearance_mm must be within [0, 1000] mm"},
         CellErrorCase{"YamlSyntax", "  joints:\n", "  joints: [\n", kInvalid, "invalid YAML"},
         CellErrorCase{"UnknownTopLevelKey", "name: test\n", "name: test\nrobots: 1\n", kInvalid,
                       "cell.yaml:2: unknown key 'robots'"},
