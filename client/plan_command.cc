@@ -471,14 +471,9 @@ int RunPlan(int argc, char** argv, bool validate) {
     if (!json_stdout) std::printf("wrote %s\n", path.c_str());
   }
 
-  // plan: a corner over its tolerance or an unreachable pose is a violation; validate: any
-  // error event.
-  bool pass = result.summary.pass();
-  for (const v1::CornerSummary& c : result.summary.trajectory().corners()) {
-    pass = pass && c.within_tolerance();
-  }
-  pass = pass && result.summary.trajectory().unreachable_sample_count() == 0;
-  return pass ? kExitPass : kExitViolation;
+  // plan: a corner over its tolerance or an unreachable pose (by the samples or the
+  // planner's notes) is a violation; validate: any error event as well.
+  return PlanPassed(result) ? kExitPass : kExitViolation;
 }
 
 }  // namespace cellpath::client

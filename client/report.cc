@@ -68,12 +68,27 @@ std::string Quote(const std::string& s) {
 
 }  // namespace
 
+bool PlanPassed(const PlanResult& result) {
+  const v1::PlanSummary& summary = result.summary;
+  if (!summary.pass() || summary.trajectory().unreachable_sample_count() != 0) return false;
+  for (const v1::CornerSummary& c : summary.trajectory().corners()) {
+    if (!c.within_tolerance()) return false;
+  }
+  for (const v1::PlanNote& note : summary.notes()) {
+    if (note.kind() == v1::PLAN_NOTE_KIND_UNREACHABLE ||
+        note.kind() == v1::PLAN_NOTE_KIND_TOLERANCE_NOT_MET) {
+      return false;
+    }
+  }
+  return true;
+}
+
 std::string PlanReportJson(const PlanResult& result) {
   const v1::PlanHeader& header = result.header;
   std::string json = "{\n";
   json += "  \"cell_id\": " + Quote(header.cell_id()) + ",\n";
   json += "  \"toolpath\": " + Quote(header.toolpath_name()) + ",\n";
-  json += "  \"verdict\": " + std::string(result.summary.pass() ? "\"pass\"" : "\"fail\"") + ",\n";
+  json += "  \"verdict\": " + std::string(PlanPassed(result) ? "\"pass\"" : "\"fail\"") + ",\n";
   json += "  \"header\": " + Indent(MessageJson(header), 2) + ",\n";
   json += "  \"summary\": " + Indent(SummaryJson(result.summary), 2) + ",\n";
   json += "  \"events\": [";

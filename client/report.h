@@ -20,8 +20,14 @@ struct PlanResult {
   bool has_header = false, has_summary = false;
 };
 
-/// The JSON report: {"cell_id", "toolpath", "verdict": "pass"|"fail", "header", "summary"
-/// (with the corners), "events"}; two-space indented, one key per line.
+/// The verdict of a plan (`cellpath plan` exits 1 without it, `validate` too): the
+/// summary's pass, every corner within its tolerance, no unreachable sample, and no planner
+/// note of an unreachable pose or a corner over its tolerance (an unreachable stretch that
+/// no sample hit, or a server that counted only the samples, still fails).
+bool PlanPassed(const PlanResult& result);
+
+/// The JSON report: {"cell_id", "toolpath", "verdict": "pass"|"fail" (PlanPassed), "header",
+/// "summary" (with the corners), "events"}; two-space indented, one key per line.
 std::string PlanReportJson(const PlanResult& result);
 
 /// The JSON report of a ValidateTrajectory answer: {"cell_id", "verdict", "response"}.

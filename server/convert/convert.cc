@@ -5,6 +5,8 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "core/common/input_ranges.h"
+#include "core/motion/summary.h"
 #include "core/validate/validation.h"
 
 namespace cellpath::server::convert {
@@ -21,11 +23,11 @@ std::string Join(const std::string& field, const std::string& sub) {
   return field.empty() ? sub : absl::StrCat(field, ".", sub);
 }
 
-absl::Status CheckPositive(const std::string& field, double value, const char* unit) {
-  if (!std::isfinite(value) || !(value > 0)) {
-    return Invalid(absl::StrFormat("%s must be > 0, got %g%s", field, value, unit));
-  }
-  return absl::OkStatus();
+// A request's number within its range (core/common/input_ranges.h), in the API's unit:
+// `options.tolerance_mm must be within [0.0001, 1000] mm, got 1e-300`.
+absl::Status CheckRange(const std::string& field, double value, const core::InputRange& range,
+                        const core::InputUnit& unit) {
+  return core::CheckInputRange(value, range, unit, field);
 }
 
 // The unit of an event's value and limit, and the factor from SI to it.
@@ -100,12 +102,27 @@ absl::StatusOr<core::Vector3> FromProto(const v1::Position& position, const std:
     return Invalid(
         absl::StrFormat("%s must be finite, got (%g, %g, %g) mm", field, p.x(), p.y(), p.z()));
   }
+  for (const auto& [value, name] :
+       {std::pair{p.x(), "x_mm"}, std::pair{p.y(), "y_mm"}, std::pair{p.z(), "z_mm"}}) {
+    if (absl::Status s =
+            CheckRange(Join(field, name), value, core::kCoordinateRange, core::kUnitMm);
+        !s.ok()) {
+      return s;
+    }
+  }
   return p / kMmPerM;
 }
 
 absl::StatusOr<core::Matrix3> FromProto(const v1::Quaternion& quaternion,
                                         const std::string& field) {
   const core::Quaternion q(quaternion.w(), quaternion.x(), quaternion.y(), quaternion.z());
+  for (const auto& [value, name] : {std::pair{q.w(), "w"}, std::pair{q.x(), "x"},
+                                    std::pair{q.y(), "y"}, std::pair{q.z(), "z"}}) {
+    if (std::fpclassify(value) == FP_SUBNORMAL) {
+      return Invalid(
+          absl::StrFormat("%s must not be a denormal number, got %g", Join(field, name), value));
+    }
+  }
   const double norm = q.norm();
   if (!std::isfinite(norm) || std::abs(norm - 1.0) > kUnitNormTolerance) {
     return Invalid(
@@ -135,6 +152,15 @@ absl::StatusOr<core::Isometry3> FromProto(const v1::ToolPose& pose, const std::s
         return Invalid(absl::StrFormat("%s must be finite, got (%g, %g, %g) deg",
                                        Join(field, "paper_angles"), a.alpha_deg(), a.beta_deg(),
                                        a.gamma_deg()));
+      }
+      for (const auto& [value, name] :
+           {std::pair{a.alpha_deg(), "alpha_deg"}, std::pair{a.beta_deg(), "beta_deg"},
+            std::pair{a.gamma_deg(), "gamma_deg"}}) {
+        if (absl::Status s = CheckRange(Join(field, absl::StrCat("paper_angles.", name)), value,
+                                        core::kAngleRange, core::kUnitDeg);
+            !s.ok()) {
+          return s;
+        }
       }
       X.linear() = core::RotationFromPaperAngles(
           a.alpha_deg() / kDegPerRad, a.beta_deg() / kDegPerRad, a.gamma_deg() / kDegPerRad);
@@ -172,8 +198,8 @@ absl::StatusOr<core::Toolpath> FromProto(const v1::InlineToolpath& toolpath,
   result.source = toolpath.name().empty() ? "inline" : toolpath.name();
   result.frame = "workpiece";
   if (toolpath.has_feed_mm_per_s()) {
-    if (absl::Status s =
-            CheckPositive(Join(field, "feed_mm_per_s"), toolpath.feed_mm_per_s(), " mm/s");
+    if (absl::Status s = CheckRange(Join(field, "feed_mm_per_s"), toolpath.feed_mm_per_s(),
+                                    core::kFeedRange, core::kUnitMmPerS);
         !s.ok()) {
       return s;
     }
@@ -189,15 +215,17 @@ absl::StatusOr<core::Toolpath> FromProto(const v1::InlineToolpath& toolpath,
     waypoint.p = X->translation();
     waypoint.R = X->linear();
     if (w.has_feed_mm_per_s()) {
-      if (absl::Status s = CheckPositive(Join(at, "feed_mm_per_s"), w.feed_mm_per_s(), " mm/s");
+      if (absl::Status s = CheckRange(Join(at, "feed_mm_per_s"), w.feed_mm_per_s(),
+                                      core::kFeedRange, core::kUnitMmPerS);
           !s.ok()) {
         return s;
       }
       waypoint.feed = w.feed_mm_per_s() / kMmPerM;
     }
     if (w.has_angular_feed_deg_per_s()) {
-      if (absl::Status s = CheckPositive(Join(at, "angular_feed_deg_per_s"),
-                                         w.angular_feed_deg_per_s(), " deg/s");
+      if (absl::Status s =
+              CheckRange(Join(at, "angular_feed_deg_per_s"), w.angular_feed_deg_per_s(),
+                         core::kAngularFeedRange, core::kUnitDegPerS);
           !s.ok()) {
         return s;
       }
@@ -240,16 +268,17 @@ absl::StatusOr<core::ToolpathReadOptions> ReadOptionsFromProto(const v1::PlanOpt
                                                                const std::string& field) {
   core::ToolpathReadOptions read;
   if (options.has_arc_tolerance_mm()) {
-    if (absl::Status s =
-            CheckPositive(Join(field, "arc_tolerance_mm"), options.arc_tolerance_mm(), " mm");
+    if (absl::Status s = CheckRange(Join(field, "arc_tolerance_mm"), options.arc_tolerance_mm(),
+                                    core::kArcToleranceRange, core::kUnitMm);
         !s.ok()) {
       return s;
     }
     read.arc_tolerance = options.arc_tolerance_mm() / kMmPerM;
   }
   if (options.has_rapid_feed_mm_per_s()) {
-    if (absl::Status s = CheckPositive(Join(field, "rapid_feed_mm_per_s"),
-                                       options.rapid_feed_mm_per_s(), " mm/s");
+    if (absl::Status s =
+            CheckRange(Join(field, "rapid_feed_mm_per_s"), options.rapid_feed_mm_per_s(),
+                       core::kFeedRange, core::kUnitMmPerS);
         !s.ok()) {
       return s;
     }
@@ -381,31 +410,32 @@ absl::StatusOr<core::WorkpieceOverride> FromProto(const v1::WorkpieceOverride& w
 absl::StatusOr<core::PlanJobOptions> FromProto(const v1::PlanOptions& options, bool inline_toolpath,
                                                const std::string& field) {
   core::PlanJobOptions job;
-  struct Positive {
+  struct Ranged {
     bool has;
     double value;
     const char* name;
-    const char* unit;
-    double scale;
+    core::InputRange range;
+    core::InputUnit unit;
+    double scale;  // API unit per SI unit
     std::optional<double>* out;
   };
-  const Positive positives[] = {
-      {options.has_tolerance_mm(), options.tolerance_mm(), "tolerance_mm", " mm", kMmPerM,
-       &job.tolerance},
+  const Ranged numbers[] = {
+      {options.has_tolerance_mm(), options.tolerance_mm(), "tolerance_mm", core::kToleranceRange,
+       core::kUnitMm, kMmPerM, &job.tolerance},
       {options.has_angular_tolerance_deg(), options.angular_tolerance_deg(),
-       "angular_tolerance_deg", " deg", kDegPerRad, &job.angular_tolerance},
-      {options.has_period_s(), options.period_s(), "period_s", " s", 1.0, &job.period},
+       "angular_tolerance_deg", core::kAngularToleranceRange, core::kUnitDeg, kDegPerRad,
+       &job.angular_tolerance},
+      {options.has_period_s(), options.period_s(), "period_s", core::kPeriodRange, core::kUnitS,
+       1.0, &job.period},
       {options.has_feed_override_mm_per_s(), options.feed_override_mm_per_s(),
-       "feed_override_mm_per_s", " mm/s", kMmPerM, &job.feed_override},
+       "feed_override_mm_per_s", core::kFeedRange, core::kUnitMmPerS, kMmPerM, &job.feed_override},
   };
-  for (const Positive& p : positives) {
-    if (!p.has) continue;
-    if (absl::Status s = CheckPositive(Join(field, p.name), p.value, p.unit); !s.ok()) return s;
-    *p.out = p.value / p.scale;
-  }
-  if (options.has_period_s() && options.period_s() < 1e-4) {
-    return Invalid(absl::StrFormat("%s must be >= 0.0001 s, got %g s", Join(field, "period_s"),
-                                   options.period_s()));
+  for (const Ranged& n : numbers) {
+    if (!n.has) continue;
+    if (absl::Status s = CheckRange(Join(field, n.name), n.value, n.range, n.unit); !s.ok()) {
+      return s;
+    }
+    *n.out = n.value / n.scale;
   }
   if (options.has_adapt_feed()) job.adapt_feed = options.adapt_feed();
   switch (options.toolpath_frame()) {
@@ -485,20 +515,30 @@ absl::Status AppendFromProto(const v1::JointSampleChunk& chunk, JointSampleLayou
     if (!std::isfinite(t)) {
       return Invalid(absl::StrFormat("samples[%zu].t_s must be finite, got %g", index, t));
     }
+    if (absl::Status s = CheckRange(absl::StrFormat("samples[%zu].t_s", index), t,
+                                    core::kSampleTimeRange, core::kUnitS);
+        !s.ok()) {
+      return s;
+    }
     core::JointSample sample;
     sample.t = t;
     struct Vector {
       const google::protobuf::RepeatedField<double>& values;
       const char* name;
       bool given;
+      core::InputRange range;
+      core::InputUnit unit;
       core::Joints* out;
     };
     for (const Vector& v : {
-             Vector{chunk.joint_positions_deg(), "joint_positions_deg", true, &sample.joints.q},
+             Vector{chunk.joint_positions_deg(), "joint_positions_deg", true,
+                    core::kJointSamplePositionRange, core::kUnitDeg, &sample.joints.q},
              Vector{chunk.joint_velocities_deg_per_s(), "joint_velocities_deg_per_s",
-                    layout->velocities, &sample.joints.v},
+                    layout->velocities, core::kJointSampleVelocityRange, core::kUnitDegPerS,
+                    &sample.joints.v},
              Vector{chunk.joint_accelerations_deg_per_s2(), "joint_accelerations_deg_per_s2",
-                    layout->accelerations, &sample.joints.a},
+                    layout->accelerations, core::kJointSampleAccelerationRange, core::kUnitDegPerS2,
+                    &sample.joints.a},
          }) {
       if (!v.given) continue;
       for (int j = 0; j < core::kDof; ++j) {
@@ -506,6 +546,11 @@ absl::Status AppendFromProto(const v1::JointSampleChunk& chunk, JointSampleLayou
         if (!std::isfinite(value)) {
           return Invalid(absl::StrFormat("samples[%zu].%s[%d] must be finite, got %g", index,
                                          v.name, j, value));
+        }
+        if (absl::Status s = CheckRange(absl::StrFormat("samples[%zu].%s[%d]", index, v.name, j),
+                                        value, v.range, v.unit);
+            !s.ok()) {
+          return s;
         }
         (*v.out)[j] = value / kDegPerRad;
       }
@@ -873,8 +918,9 @@ void ToProto(const core::PreparedCell& cell, const core::PlanJobSummary& summary
     ToProto(summary.validation, cell, summary.unchecked_pairs, out->mutable_validation());
     out->set_pass(summary.validation.pass);
   } else {
-    out->set_pass(summary.trajectory.unreachable_samples == 0 &&
-                  summary.trajectory.corners_within_tolerance);
+    // Unvalidated: the plan's own verdict, from its notes (an unreachable pose that no sample
+    // hit still fails) as well as its samples.
+    out->set_pass(core::PlanPasses(summary.trajectory, summary.notes));
   }
   out->set_corner_count(summary.trajectory.corner_count);
   out->set_plan_count(summary.plans);

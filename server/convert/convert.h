@@ -1,8 +1,11 @@
 #pragma once
 // All proto ↔ core conversion of the server, and the only place where units change: the API
 // speaks mm, deg, mm/s, deg/s (unit in every field name), core speaks SI. FromProto checks
-// what it converts and names the offending field by its path in the request
-// (`options.tolerance_mm must be > 0, got -1`); ToProto cannot fail.
+// what it converts — every number finite, not denormal and within its range
+// (core/common/input_ranges.h) — and names the offending field by its path in the request
+// (`options.tolerance_mm must be > 0, got -1`,
+// `inline_toolpath.waypoints[3].pose.position.y_mm must be within ±100000 mm, got 1e+30`);
+// ToProto cannot fail.
 
 #include <cstddef>
 #include <cstdint>

@@ -209,6 +209,68 @@ TEST(CliTest, ValidateBadInputExitsTwo) {
 
 namespace {
 
+// Issue 10: numbers out of range passed as PASS (a feed of 1e-300: one sample, a 1.4e302 s
+// cycle; x = 1e300 mm: a NaN cycle) or exited 0 (y = 1e30 mm). They are bad input now: exit
+// 2, naming the file, line and field.
+TEST(CliTest, OutOfRangeNumbersExitTwoNamingTheLine) {
+  const std::string header =
+      "# frame: base\nx_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg,feed_mm_per_s\n";
+  const std::string first = "550,10,700,5,-25,10,\n", last = "590,26,708,15,-45,15,\n";
+  struct Case {
+    std::string command, name, row, fragment;
+  };
+  const Case cases[] = {
+      {"validate", "cellpath_feed_1e-300.csv", "590,10,704,5,-45,10,1e-300\n",
+       "cellpath_feed_1e-300.csv:4: feed_mm_per_s must be within"},
+      {"validate", "cellpath_x_1e300.csv", "1e300,10,704,5,-45,10,\n",
+       "cellpath_x_1e300.csv:4: x_mm must be within ±100000 mm"},
+      {"plan", "cellpath_y_1e30.csv", "590,1e30,704,5,-45,10,\n",
+       "cellpath_y_1e30.csv:4: y_mm must be within ±100000 mm, got 1e+30"},
+  };
+  for (const Case& c : cases) {
+    const std::string path = TempFile(c.name, header + first + c.row + last);
+    const Result r = RunCli(c.command + " --cell " + kCell + " --toolpath " + path);
+    EXPECT_EQ(r.exit_code, 2) << c.name << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.fragment), std::string::npos) << r.output;
+    EXPECT_EQ(r.output.find("PASS"), std::string::npos) << r.output;
+  }
+}
+
+// An unreachable pose inside the ranges makes `plan` exit 1, and `validate` FAIL, even when
+// no sample falls on it: a spike out of reach at the largest feed, sampled once a second.
+TEST(CliTest, AnUnreachablePoseMakesPlanExitOne) {
+  const std::string path =
+      TempFile("cellpath_spike.csv",
+               "# frame: base\n# feed_mm_per_s: 80\n"
+               "x_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg,feed_mm_per_s\n"
+               "550,10,700,5,-25,10,\n590,10,704,5,-25,10,\n590,26,708,5,-25,10,\n"
+               "1500,26,708,5,-25,10,100000\n590,26,708,5,-25,10,100000\n"
+               "560,26,708,5,-25,10,\n560,40,708,5,-25,10,\n");
+  const std::string json =
+      (std::filesystem::temp_directory_path() / "cellpath_spike.json").string();
+  const Result plan =
+      RunCli("plan --cell " + kCell + " --toolpath " + path + " --period 1 --json " + json);
+  EXPECT_EQ(plan.exit_code, 1) << plan.output;
+  EXPECT_NE(plan.output.find("has no IK solution"), std::string::npos) << plan.output;
+  std::ifstream report(json);
+  std::stringstream text;
+  text << report.rdbuf();
+  EXPECT_NE(text.str().find("\"verdict\": \"fail\""), std::string::npos) << text.str();
+  const Result validate =
+      RunCli("validate --cell " + kCell + " --toolpath " + path + " --period 1");
+  EXPECT_EQ(validate.exit_code, 1) << validate.output;
+  EXPECT_NE(validate.output.find("verdict           FAIL"), std::string::npos) << validate.output;
+  // Planned at the cell's feed and period, the samples see it too.
+  const std::string slow = TempFile("cellpath_unreachable.csv",
+                                    "# frame: base\n550,10,700,5,-25,10\n2500,10,700,5,-25,10\n"
+                                    "590,26,708,15,-45,15\n");
+  EXPECT_EQ(RunCli("plan --cell " + kCell + " --toolpath " + slow).exit_code, 1);
+}
+
+}  // namespace
+
+namespace {
+
 TEST(CliTest, WorkpieceFrameToolpathIsPlacedByTheCell) {
   // Table 1 written relative to the blank (placed at 577, 26, 695 mm in cells/paper): the
   // same motion as Table 1 in the base frame, so the same summary.

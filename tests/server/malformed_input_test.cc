@@ -130,6 +130,70 @@ std::vector<Case> Cases() {
   cases.push_back({"missing path", missing, grpc::StatusCode::NOT_FOUND, "toolpaths/none.csv"});
   cases.push_back({"100 MB content", Csv(std::string(100u << 20, '1')),
                    grpc::StatusCode::RESOURCE_EXHAUSTED, ""});
+
+  // Issue 10: every number within its range, refused naming the line or the field.
+  const std::string first = "550,10,700,5,-25,10\n";
+  const std::string last = "590,26,708,15,-45,15\n";
+  cases.push_back(
+      {"y = 1e30 mm", Csv(std::string(kHeader) + first + "590,1e30,704,5,-45,10\n" + last),
+       grpc::StatusCode::INVALID_ARGUMENT, "bad.csv:3: y_mm must be within ±100000 mm, got 1e+30"});
+  cases.push_back({"x = 1e300 mm",
+                   Csv(std::string(kHeader) + first + "1e300,10,704,5,-45,10\n" + last),
+                   grpc::StatusCode::INVALID_ARGUMENT, "bad.csv:3: x_mm must be within"});
+  cases.push_back({"fields of 1e154 and -1e308",
+                   Csv(std::string(kHeader) + first +
+                       "1e154,1e154,704,5,-45,10\n-1e308,26,-1e308,5,-45,10\n" + last),
+                   grpc::StatusCode::INVALID_ARGUMENT, "bad.csv:3: x_mm must be within"});
+  cases.push_back({"feed of 1e-300",
+                   Csv("x_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg,feed_mm_per_s\n"
+                       "550,10,700,5,-25,10,\n590,10,704,5,-45,10,1e-300\n590,26,708,15,-45,15,\n"),
+                   grpc::StatusCode::INVALID_ARGUMENT,
+                   "bad.csv:3: feed_mm_per_s must be within [0.001, 100000] mm/s, got 1e-300"});
+  cases.push_back({"denormal tolerance",
+                   Csv("# angular_tolerance_deg: 1e-310\n" + std::string(kHeader) + good_rows),
+                   grpc::StatusCode::INVALID_ARGUMENT,
+                   "bad.csv:1: angular_tolerance_deg must not be a denormal number"});
+  cases.push_back({"gcode X of 1e9 mm",
+                   FileRequest("paper", "bad.nc", "G1 X1000000000 Y0 Z0 F600\n"),
+                   grpc::StatusCode::INVALID_ARGUMENT, "bad.nc:1: X must be within ±100000 mm"});
+  cases.push_back({"apt GOTO of 1e300", FileRequest("paper", "bad.cls", "GOTO/1e300,0,0\n"),
+                   grpc::StatusCode::INVALID_ARGUMENT, "bad.cls:1: GOTO x must be within"});
+  cases.push_back({"inline y of 1e30", Inline([](v1::InlineToolpath* t) {
+                     t->mutable_waypoints(1)->mutable_pose()->mutable_position()->set_y_mm(1e30);
+                   }),
+                   grpc::StatusCode::INVALID_ARGUMENT,
+                   "inline_toolpath.waypoints[1].pose.position.y_mm must be within ±100000 mm, got "
+                   "1e+30"});
+  cases.push_back({"inline feed of 1e-300", Inline([](v1::InlineToolpath* t) {
+                     t->mutable_waypoints(2)->set_feed_mm_per_s(1e-300);
+                   }),
+                   grpc::StatusCode::INVALID_ARGUMENT,
+                   "inline_toolpath.waypoints[2].feed_mm_per_s must be within"});
+  cases.push_back({"inline angle of 1e20", Inline([](v1::InlineToolpath* t) {
+                     t->mutable_waypoints(0)->mutable_pose()->mutable_paper_angles()->set_gamma_deg(
+                         1e20);
+                   }),
+                   grpc::StatusCode::INVALID_ARGUMENT,
+                   "inline_toolpath.waypoints[0].pose.paper_angles.gamma_deg must be within"});
+  const std::pair<void (*)(v1::PlanOptions*), const char*> options[] = {
+      {[](v1::PlanOptions* o) { o->set_feed_override_mm_per_s(1e-300); },
+       "options.feed_override_mm_per_s must be within"},
+      {[](v1::PlanOptions* o) { o->set_period_s(10); },
+       "options.period_s must be within [0.0001, 1] s, got 10"},
+      {[](v1::PlanOptions* o) { o->set_tolerance_mm(4.9e-324); },
+       "options.tolerance_mm must not be a denormal number"},
+      {[](v1::PlanOptions* o) { o->set_angular_tolerance_deg(1e300); },
+       "options.angular_tolerance_deg must be within"},
+      {[](v1::PlanOptions* o) { o->set_arc_tolerance_mm(1e-300); },
+       "options.arc_tolerance_mm must be within"},
+      {[](v1::PlanOptions* o) { o->set_rapid_feed_mm_per_s(1e300); },
+       "options.rapid_feed_mm_per_s must be within"},
+  };
+  for (const auto& [edit, fragment] : options) {
+    v1::PlanToolpathRequest request = CellToolpathRequest("paper", "table3");
+    edit(request.mutable_options());
+    cases.push_back({fragment, request, grpc::StatusCode::INVALID_ARGUMENT, fragment});
+  }
   return cases;
 }
 
@@ -187,6 +251,36 @@ TEST(MalformedInputTest, LimitsAreResourceExhausted) {
   testing::TestServer upload_server(testing::kSourceCells, uploads);
   EXPECT_TRUE(
       Plan(upload_server.trajectories(), CellToolpathRequest("paper", "table3")).status.ok());
+}
+
+// Issue 10: an unreachable pose made `plan` exit 0, the summary's pass counting only the
+// samples that hit it. A spike out of reach, run at the largest feed in the middle of a path
+// sampled once a second, has no unreachable sample: the unvalidated verdict fails on the
+// planner's notes, and the validated one on the events they make.
+TEST(MalformedInputTest, AnUnreachablePoseAlwaysFailsThePlan) {
+  const std::string csv =
+      "# frame: base\n# feed_mm_per_s: 80\n"
+      "x_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg,feed_mm_per_s\n"
+      "550,10,700,5,-25,10,\n590,10,704,5,-25,10,\n590,26,708,5,-25,10,\n"
+      "1500,26,708,5,-25,10,100000\n590,26,708,5,-25,10,100000\n"
+      "560,26,708,5,-25,10,\n560,40,708,5,-25,10,\n";
+  for (const bool validate : {false, true}) {
+    SCOPED_TRACE(validate ? "validated" : "not validated");
+    v1::PlanToolpathRequest request = FileRequest("paper", "spike.csv", csv);
+    request.mutable_options()->set_period_s(1.0);
+    request.mutable_options()->set_validate(validate);
+    const testing::PlanResult r = Plan(SharedServer().trajectories(), request);
+    ASSERT_TRUE(r.status.ok()) << r.status.error_message();
+    EXPECT_EQ(r.summary.trajectory().unreachable_sample_count(), 0);  // the scenario
+    bool noted = false;
+    for (const v1::PlanNote& note : r.summary.notes()) {
+      noted = noted || note.kind() == v1::PLAN_NOTE_KIND_UNREACHABLE;
+    }
+    EXPECT_TRUE(noted);
+    EXPECT_FALSE(r.summary.pass());
+  }
+  EXPECT_TRUE(
+      Plan(SharedServer().trajectories(), CellToolpathRequest("paper", "table1")).status.ok());
 }
 
 }  // namespace
