@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "absl/strings/str_format.h"
+#include "core/common/input_ranges.h"
 
 namespace cellpath::core {
 
@@ -30,6 +31,11 @@ absl::Status JointTrajectoryValidator::Add(std::span<const JointSample> samples)
       return failed_ =
                  absl::InvalidArgumentError(absl::StrFormat("samples[%zu].t is not finite", index));
     }
+    if (absl::Status status =
+            CheckInputRange(in.t, kSampleTimeRange, kUnitS, absl::StrFormat("samples[%zu].t", index));
+        !status.ok()) {
+      return failed_ = status;
+    }
     if (!buffer_.empty()) {
       const double previous = buffer_.back().t;
       if (!(in.t > previous)) {
@@ -43,15 +49,28 @@ absl::Status JointTrajectoryValidator::Add(std::span<const JointSample> samples)
                    in.t - previous, index - 1, kMinSampleStep));
       }
     }
-    const std::pair<const Joints*, const char*> vectors[] = {
-        {&in.joints.q, "q"}, {&in.joints.v, "v"}, {&in.joints.a, "a"}};
-    for (const auto& [vector, name] : vectors) {
-      if (vector == &in.joints.v && !has_velocities_) continue;
-      if (vector == &in.joints.a && !has_accelerations_) continue;
+    struct Column {
+      const Joints* values;
+      const char* name;
+      InputRange range;
+      InputUnit unit;
+    };
+    const Column columns[] = {{&in.joints.q, "q", kJointSamplePositionRange, kUnitRad},
+                              {&in.joints.v, "v", kJointSampleVelocityRange, kUnitRadPerS},
+                              {&in.joints.a, "a", kJointSampleAccelerationRange, kUnitRadPerS2}};
+    for (const Column& c : columns) {
+      if (c.values == &in.joints.v && !has_velocities_) continue;
+      if (c.values == &in.joints.a && !has_accelerations_) continue;
       for (int j = 0; j < kDof; ++j) {
-        if (!std::isfinite((*vector)[j])) {
+        if (!std::isfinite((*c.values)[j])) {
           return failed_ = absl::InvalidArgumentError(
-                     absl::StrFormat("samples[%zu].%s[%d] is not finite", index, name, j));
+                     absl::StrFormat("samples[%zu].%s[%d] is not finite", index, c.name, j));
+        }
+        if (absl::Status status =
+                CheckInputRange((*c.values)[j], c.range, c.unit,
+                                absl::StrFormat("samples[%zu].%s[%d]", index, c.name, j));
+            !status.ok()) {
+          return failed_ = status;
         }
       }
     }

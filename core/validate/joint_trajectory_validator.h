@@ -12,13 +12,14 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "core/common/input_ranges.h"
 #include "core/validate/validation.h"
 
 namespace cellpath::core {
 
 /// Minimum time between two samples of a trajectory without a plan [s]: the finite
 /// differences divide by it.
-inline constexpr double kMinSampleStep = 1e-9;
+inline constexpr double kMinSampleStep = kMinSampleInterval;
 
 class JointTrajectoryValidator {
  public:
