@@ -27,6 +27,19 @@ cellpath_module(scene DEPS cellpath_robot LIBS assimp::assimp fcl ${OCTOMAP_LIBR
 cellpath_module(validate DEPS cellpath_motion cellpath_scene)
 cellpath_module(cell DEPS cellpath_validate LIBS yaml-cpp)
 
+# The mesh sandbox's worker (core/scene/mesh_sandbox.h): parses untrusted meshes in a process
+# of its own. It sits beside cellpathd in the build tree (the server looks next to itself
+# first), and the library knows its build path for the tests.
+set(CELLPATH_MESH_WORKER_DIR ${PROJECT_BINARY_DIR}/server)
+add_executable(cellpath-mesh-worker scene/worker/mesh_worker_main.cc)
+target_link_libraries(cellpath-mesh-worker PRIVATE cellpath_scene cellpath_warnings)
+set_target_properties(cellpath-mesh-worker PROPERTIES RUNTIME_OUTPUT_DIRECTORY
+                      ${CELLPATH_MESH_WORKER_DIR})
+set_property(SOURCE scene/mesh_sandbox.cc APPEND PROPERTY COMPILE_DEFINITIONS
+             CELLPATH_MESH_WORKER_BUILD_PATH="${CELLPATH_MESH_WORKER_DIR}/cellpath-mesh-worker")
+# Whatever loads cells (the server, their tests, the benchmarks) gets the worker built.
+add_dependencies(cellpath_cell cellpath-mesh-worker)
+
 add_library(cellpath_core INTERFACE)
 target_link_libraries(cellpath_core INTERFACE cellpath_common cellpath_geometry cellpath_robot
                       cellpath_toolpath cellpath_motion cellpath_scene cellpath_validate

@@ -36,6 +36,7 @@ cellpath_test(core_robot_test DIR core/robot LIBS cellpath_robot)
 cellpath_test(core_toolpath_test DIR core/toolpath LIBS cellpath_toolpath)
 cellpath_test(core_motion_test DIR core/motion LIBS cellpath_motion cellpath_cell)
 cellpath_test(core_scene_test DIR core/scene LIBS cellpath_scene)
+add_dependencies(core_scene_test cellpath-mesh-worker)  # the mesh sandbox's tests start it
 cellpath_test(core_validate_test DIR core/validate LIBS cellpath_validate cellpath_cell)
 cellpath_test(core_cell_test DIR core/cell LIBS cellpath_cell)
 if(CELLPATH_BUILD_CLI AND CELLPATH_BUILD_SERVER)

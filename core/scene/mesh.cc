@@ -29,6 +29,10 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_replace.h"
+#include "core/common/interrupt.h"
+#include "core/scene/mesh_precheck.h"
+#include "core/scene/mesh_sandbox.h"
+#include "core/scene/mesh_sandbox_internal.h"
 
 namespace cellpath::core {
 namespace {
@@ -42,18 +46,6 @@ namespace {
 // matrices and its unit, never rotated for <up_axis>. So the up-axis conversion is switched
 // off, the root transformation then holds only the unit, and every node matrix is applied by
 // our own walk of the node tree (in double precision).
-enum class MeshFormat { kStl, kObj, kPly, kCollada };
-
-std::optional<MeshFormat> FormatOfExtension(std::string extension) {
-  std::transform(extension.begin(), extension.end(), extension.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  if (extension == ".stl") return MeshFormat::kStl;
-  if (extension == ".obj") return MeshFormat::kObj;
-  if (extension == ".ply") return MeshFormat::kPly;
-  if (extension == ".dae") return MeshFormat::kCollada;
-  return std::nullopt;
-}
-
 // assimp's error text as one short clause: whitespace collapsed, the full path replaced by the
 // file name, no trailing period, at most kMaxReasonChars characters.
 std::string BriefReason(const std::string& reason, const std::string& path,
@@ -118,7 +110,7 @@ Eigen::Affine3d ColladaRootTransform(const aiMatrix4x4& m) {
 // appended once per instance.
 absl::Status AppendNodeTree(const aiScene& scene, const aiNode& root,
                             const Eigen::Affine3d& X_out_root, const std::string& name,
-                            TriangleMesh* out) {
+                            const MeshLoadOptions& options, TriangleMesh* out) {
   struct Pending {
     const aiNode* node;
     Eigen::Affine3d X_out_parent;
@@ -156,6 +148,17 @@ absl::Status AppendNodeTree(const aiScene& scene, const aiNode& root,
       if (offset + mesh->mNumVertices > static_cast<std::size_t>(std::numeric_limits<int>::max())) {
         return absl::InvalidArgumentError(
             absl::StrCat(name, ": more than ", std::numeric_limits<int>::max(), " vertices"));
+      }
+      // Node instancing multiplies a file's meshes: the caps hold for what comes out.
+      if (offset + mesh->mNumVertices > options.max_vertices) {
+        return absl::InvalidArgumentError(absl::StrCat(name, ": the mesh has more than ",
+                                                       options.max_vertices,
+                                                       " vertices, the most allowed"));
+      }
+      if (out->triangles.size() + mesh->mNumFaces > options.max_triangles) {
+        return absl::InvalidArgumentError(absl::StrCat(name, ": the mesh has more than ",
+                                                       options.max_triangles,
+                                                       " triangles, the most allowed"));
       }
       out->vertices.reserve(offset + mesh->mNumVertices);
       for (unsigned int i = 0; i < mesh->mNumVertices; ++i) {
@@ -232,6 +235,10 @@ absl::Status CheckOptions(const MeshLoadOptions& options, const std::string& nam
           name, ": options.scale[", i, "] must be finite and nonzero, got ", options.scale[i]));
     }
   }
+  if (options.max_bytes == 0 || options.max_vertices == 0 || options.max_triangles == 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(name, ": options.max_bytes, max_vertices and max_triangles must be > 0"));
+  }
   return absl::OkStatus();
 }
 
@@ -278,6 +285,11 @@ std::optional<std::string> BinaryStlSizeMismatch(const std::array<char, 84>& hea
 
 absl::Status CannotRead(const std::string& name, MeshFormat format, const MeshInput& input,
                         const std::string& reason) {
+  // assimp catches a std::bad_alloc of its loaders and reports its what().
+  if (reason == "std::bad_alloc") {
+    return absl::InvalidArgumentError(
+        absl::StrCat(name, ": cannot read the mesh: it needs more memory than the parser may use"));
+  }
   std::optional<std::string> stl_reason;
   if (format == MeshFormat::kStl) stl_reason = BinaryStlSizeMismatch(input);
   return absl::InvalidArgumentError(
@@ -366,7 +378,8 @@ absl::StatusOr<TriangleMesh> Import(const MeshInput& input, const std::string& n
       X_out_root = X_out_root * Eigen::Scaling(options.unit);
       if (format != MeshFormat::kCollada) X_out_root = X_out_root * X_file_root;
     }
-    absl::Status status = AppendNodeTree(*scene, *scene->mRootNode, X_out_root, name, &mesh);
+    absl::Status status =
+        AppendNodeTree(*scene, *scene->mRootNode, X_out_root, name, options, &mesh);
     if (!status.ok()) return status;
   }
   if (mesh.triangles.empty()) {
@@ -408,7 +421,54 @@ TriangleMesh TriangleMesh::Transformed(const Isometry3& X) const {
   return result;
 }
 
-absl::StatusOr<TriangleMesh> LoadMesh(const std::string& path, const MeshLoadOptions& options) {
+namespace {
+
+// "<name>: <the interrupt's message>", keeping its code; OK when it has not fired.
+absl::Status CheckInterrupt(const MeshLoadOptions& options, const std::string& name) {
+  if (options.interrupt == nullptr) return absl::OkStatus();
+  absl::Status status = options.interrupt->Check("mesh parse");
+  if (status.ok()) return status;
+  return absl::Status(status.code(), absl::StrCat(name, ": ", status.message()));
+}
+
+// The parse of a checked file or buffer: in `session`, in a session of options.sandbox, or here.
+absl::StatusOr<TriangleMesh> Parse(const internal::MeshRequest& request, MeshFormat format,
+                                   const char* extension, MeshSandbox::Session* session) {
+  const std::string& name = request.name;
+  if (absl::Status s = CheckInterrupt(request.options, name); !s.ok()) return s;
+  if (session != nullptr) return internal::SessionAccess::Parse(*session, request);
+  if (request.options.sandbox != nullptr) {
+    MeshSandbox::Session own(*request.options.sandbox);
+    return internal::SessionAccess::Parse(own, request);
+  }
+  // assimp's memory reader names the buffer AI_MEMORYIO_MAGIC_FILENAME.<hint>; messages get
+  // `name` instead.
+  const MeshInput input =
+      request.in_memory
+          ? MeshInput{absl::StrCat("$$$___magic___$$$.", extension), true, request.data}
+          : MeshInput{request.path, false, {}};
+  // assimp reports import errors through the importer, but a throw from deeper down (a
+  // std::bad_alloc, a loader bug) must not leave core.
+  try {
+    return Import(input, name, format, request.options, request.in_memory ? extension : nullptr);
+  } catch (const std::bad_alloc&) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(name, ": cannot read the mesh: it needs more memory than the parser may use"));
+  } catch (const std::exception& e) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(name, ": cannot read the mesh: ", BriefReason(e.what(), input.path, name)));
+  } catch (...) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(name, ": cannot read the mesh: unknown exception in assimp"));
+  }
+}
+
+}  // namespace
+
+namespace internal {
+
+absl::StatusOr<TriangleMesh> LoadMesh(const std::string& path, const MeshLoadOptions& options,
+                                      MeshSandbox::Session* session) {
   namespace fs = std::filesystem;
   if (path.empty()) return absl::InvalidArgumentError("mesh file path is empty");
   const fs::path file(path);
@@ -421,7 +481,7 @@ absl::StatusOr<TriangleMesh> LoadMesh(const std::string& path, const MeshLoadOpt
   if (!fs::is_regular_file(status)) {
     return absl::InvalidArgumentError(absl::StrCat(name, ": is not a regular file"));
   }
-  const std::optional<MeshFormat> format = FormatOfExtension(file.extension().string());
+  const std::optional<MeshFormat> format = MeshFormatOfName(file.extension().string());
   if (!format) {
     return absl::InvalidArgumentError(absl::StrCat(name, ": unsupported mesh format '",
                                                    file.extension().string(),
@@ -432,43 +492,49 @@ absl::StatusOr<TriangleMesh> LoadMesh(const std::string& path, const MeshLoadOpt
     return absl::InvalidArgumentError(absl::StrCat(name, ": the mesh file is empty"));
   }
   if (absl::Status checked = CheckOptions(options, name); !checked.ok()) return checked;
-  // assimp reports import errors through the importer, but a throw from deeper down (a
-  // std::bad_alloc, a loader bug) must not leave core.
-  try {
-    return Import(MeshInput{path, false, {}}, name, *format, options, nullptr);
-  } catch (const std::exception& e) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(name, ": cannot read the mesh: ", BriefReason(e.what(), path, name)));
-  } catch (...) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(name, ": cannot read the mesh: unknown exception in assimp"));
+  if (absl::Status checked = PrecheckMeshFile(path, name, *format, options); !checked.ok()) {
+    return checked;
   }
+  MeshRequest request;
+  request.path = path;
+  request.name = name;
+  request.options = options;
+  return Parse(request, *format, nullptr, session);
 }
 
 absl::StatusOr<TriangleMesh> LoadMeshFromMemory(std::string_view data, const std::string& name,
-                                                const MeshLoadOptions& options) {
+                                                const MeshLoadOptions& options,
+                                                MeshSandbox::Session* session) {
   if (name.empty()) return absl::InvalidArgumentError("mesh name is empty");
   const std::string extension = std::filesystem::path(name).extension().string();
-  const std::optional<MeshFormat> format = FormatOfExtension(extension);
+  const std::optional<MeshFormat> format = MeshFormatOfName(extension);
   if (!format) {
     return absl::InvalidArgumentError(absl::StrCat(name, ": unsupported mesh format '", extension,
                                                    "', expected .stl, .obj, .ply or .dae"));
   }
   if (data.empty()) return absl::InvalidArgumentError(absl::StrCat(name, ": the mesh is empty"));
   if (absl::Status checked = CheckOptions(options, name); !checked.ok()) return checked;
-  // assimp's memory reader names the buffer AI_MEMORYIO_MAGIC_FILENAME.<hint>; messages get
-  // `name` instead.
-  const std::string hint = extension.substr(1);
-  MeshInput input{absl::StrCat("$$$___magic___$$$.", hint), true, data};
-  try {
-    return Import(input, name, *format, options, hint.c_str());
-  } catch (const std::exception& e) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(name, ": cannot read the mesh: ", BriefReason(e.what(), input.path, name)));
-  } catch (...) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(name, ": cannot read the mesh: unknown exception in assimp"));
+  if (absl::Status checked = PrecheckMeshData(data, name, *format, options); !checked.ok()) {
+    return checked;
   }
+  MeshRequest request;
+  request.in_memory = true;
+  request.name = name;
+  request.data = data;
+  request.options = options;
+  const std::string hint = extension.substr(1);
+  return Parse(request, *format, hint.c_str(), session);
+}
+
+}  // namespace internal
+
+absl::StatusOr<TriangleMesh> LoadMesh(const std::string& path, const MeshLoadOptions& options) {
+  return internal::LoadMesh(path, options, nullptr);
+}
+
+absl::StatusOr<TriangleMesh> LoadMeshFromMemory(std::string_view data, const std::string& name,
+                                                const MeshLoadOptions& options) {
+  return internal::LoadMeshFromMemory(data, name, options, nullptr);
 }
 
 TriangleMesh MakeBox(const Vector3& size) {

@@ -9,6 +9,8 @@
 /// files to Y_UP; that turn is switched off. Y_UP files were never turned.)
 
 #include <array>
+#include <cstddef>
+#include <cstdint>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -17,6 +19,9 @@
 #include "core/geometry/pose.h"
 
 namespace cellpath::core {
+
+class Interrupt;
+class MeshSandbox;
 
 struct TriangleMesh {
   std::vector<Vector3> vertices;              ///< [m]
@@ -37,6 +42,23 @@ struct MeshLoadOptions {
   bool override_collada_unit = false;
   /// Per-axis scale applied after the unit (URDF <mesh scale="…">).
   Vector3 scale = Vector3::Ones();
+
+  /// Caps: the file's size [bytes], and the mesh's vertices and triangles (what the file
+  /// declares where it does, PLY and binary STL, checked before parsing; what the parse gives,
+  /// after welding and triangulation, in every case). More is an InvalidArgumentError.
+  std::uint64_t max_bytes = std::uint64_t{256} << 20;
+  std::size_t max_vertices = 10'000'000;
+  std::size_t max_triangles = 10'000'000;
+
+  /// Parses the file in a worker process under limits (core/scene/mesh_sandbox.h) instead of
+  /// in this one, where a hostile file can crash, hang or exhaust the caller (assimp has no
+  /// limits of its own). The format checks (core/scene/mesh_precheck.h) run here either way.
+  /// Null: in this process. Not owned; outlives the call.
+  const MeshSandbox* sandbox = nullptr;
+  /// Stops the load once it fires (null: never): a sandboxed parse is killed within about
+  /// 10 ms, and the load returns the interrupt's DeadlineExceededError or CancelledError,
+  /// prefixed with the mesh's name. An in-process parse is checked before it starts only.
+  const Interrupt* interrupt = nullptr;
 };
 
 /// Loads a mesh file. Errors (InvalidArgumentError / NotFoundError) name the file: missing,
@@ -49,9 +71,14 @@ struct MeshLoadOptions {
 /// polygons triangulated, and triangles that name one vertex twice dropped; the winding of the
 /// file is kept (and restored where a node matrix or `options.scale` mirrors). A mesh that
 /// several COLLADA nodes instance appears once per instance.
+/// The format checks of core/scene/mesh_precheck.h run first, so that most malformed files
+/// never reach assimp, and `options.max_*` cap the file and the mesh.
 /// @returns the mesh with `source` = the file name (no directory); NotFoundError if the file
 ///          does not exist; InvalidArgumentError, "<file name>: <reason>", for the rest,
-///          including options.unit not finite and > 0 or a zero or non-finite options.scale.
+///          including options.unit not finite and > 0 or a zero or non-finite options.scale,
+///          and a sandboxed parse that crashed or was stopped by its limits ("<file name>: the
+///          mesh parser crashed (SIGSEGV; …)"); the interrupt's DeadlineExceededError or
+///          CancelledError; InternalError when the sandbox's worker cannot be started.
 absl::StatusOr<TriangleMesh> LoadMesh(const std::string& path, const MeshLoadOptions& options = {});
 
 /// As LoadMesh, from the bytes of a mesh file in memory (e.g. a mesh a client sends); `name`
