@@ -1,5 +1,6 @@
 #include "core/cell/cell.h"
 
+#include <algorithm>
 #include <array>
 #include <charconv>
 #include <cmath>
@@ -50,7 +51,9 @@ bool IsDirectory(const fs::path& path) {
 // Reads cell.yaml and turns it into a Cell. Every message is "cell.yaml:<line>: <key> ...".
 class CellLoader {
  public:
-  explicit CellLoader(Cell* cell) : cell_(cell) {}
+  // `files_read` (may be null) gets every file reference resolved, found or not.
+  CellLoader(Cell* cell, std::vector<std::string>* files_read)
+      : cell_(cell), files_read_(files_read) {}
 
   absl::Status Load(const YAML::Node& root) {
     if (!root.IsMap()) return Error(root, "", "the file must be a mapping of keys");
@@ -297,6 +300,7 @@ class CellLoader {
       return absl::Status(resolved.status().code(),
                           absl::StrCat(Prefix(node), path, ": ", resolved.status().message()));
     }
+    if (files_read_ != nullptr) files_read_->push_back(*resolved);
     if (!IsFile(*resolved))
       return NotFound(node, path, absl::StrCat("file not found: ", Quote(uri)));
     *out = *resolved;
@@ -756,6 +760,7 @@ class CellLoader {
   }
 
   Cell* cell_;
+  std::vector<std::string>* files_read_;
   std::array<std::optional<double>, kDof> joint_position_margins_;  // [rad] where given
 };
 
@@ -797,7 +802,21 @@ absl::StatusOr<std::string> ResolveUri(const Cell& cell, const std::string& uri)
   return path.lexically_normal().string();
 }
 
-absl::StatusOr<Cell> LoadCell(const std::string& directory) {
+absl::StatusOr<Cell> LoadCell(const std::string& directory) { return LoadCell(directory, {}); }
+
+absl::StatusOr<Cell> LoadCell(const std::string& directory, const CellLoadOptions& options) {
+  // Every file reference, then the caller's list without repeats.
+  std::vector<std::string> files;
+  struct Report {
+    std::vector<std::string>* files;
+    std::vector<std::string>* out;
+    ~Report() {
+      if (out == nullptr) return;
+      for (std::string& f : *files) {
+        if (std::find(out->begin(), out->end(), f) == out->end()) out->push_back(std::move(f));
+      }
+    }
+  } report{&files, options.files_read};
   if (directory.empty()) return absl::InvalidArgumentError("cell folder is empty");
   std::error_code error;
   fs::path folder = fs::absolute(fs::path(directory), error);
@@ -809,6 +828,7 @@ absl::StatusOr<Cell> LoadCell(const std::string& directory) {
     return absl::NotFoundError(absl::StrCat("cell folder ", Quote(cell_name), " not found"));
   }
   const fs::path file = folder / kCellFile;
+  files.push_back(file.string());
   if (!IsFile(file)) {
     return absl::NotFoundError(
         absl::StrCat(kCellFile, " not found in cell folder ", Quote(cell_name)));
@@ -827,7 +847,7 @@ absl::StatusOr<Cell> LoadCell(const std::string& directory) {
   cell.directory = folder.string();
   try {
     const YAML::Node root = YAML::Load(text.str());
-    if (absl::Status status = CellLoader(&cell).Load(root); !status.ok()) return status;
+    if (absl::Status status = CellLoader(&cell, &files).Load(root); !status.ok()) return status;
   } catch (const YAML::Exception& e) {
     // e.msg without yaml-cpp's own "line x, column y:" prefix, which e.mark carries.
     const std::string where = e.mark.is_null() ? absl::StrCat(kCellFile, ": ")

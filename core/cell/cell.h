@@ -163,6 +163,24 @@ struct Cell {
   std::map<std::string, std::string> packages;  ///< package name → absolute folder
 };
 
+class MeshSandbox;
+
+/// How a cell's files are read (LoadCell, BuildScene, PreparedCell::Load).
+struct CellLoadOptions {
+  /// Checked between the meshes and passed into each mesh parse (a sandboxed parse is killed
+  /// when it fires) and into CollisionWorld::Create; the load then returns its
+  /// DeadlineExceededError or CancelledError. Null: never fires.
+  const Interrupt* interrupt = nullptr;
+  /// Parses the meshes in worker processes under limits (core/scene/mesh_sandbox.h), a cell's
+  /// meshes in one worker; null: in this process (where a hostile mesh can crash or hang it).
+  const MeshSandbox* sandbox = nullptr;
+  /// Receives (appended, each path once) the absolute path of every file the load read or
+  /// looked for, until it succeeded or failed: cell.yaml, the URDF, the files cell.yaml names
+  /// (a missing one too) and the meshes parsed. A failed load can be kept until one of them
+  /// changes. Null: not reported.
+  std::vector<std::string>* files_read = nullptr;
+};
+
 /// Largest cell.yaml accepted [bytes].
 inline constexpr std::size_t kMaxCellFileBytes = std::size_t{1} << 20;
 
@@ -177,6 +195,8 @@ inline constexpr std::size_t kMaxCellFileBytes = std::size_t{1} << 20;
 ///          joint or body names not in the cell, duplicate names, and the robot loader's errors
 ///          (with their own code) for a bad URDF; ResourceExhaustedError above kMaxCellFileBytes.
 absl::StatusOr<Cell> LoadCell(const std::string& directory);
+/// As LoadCell, reporting the files it read or looked for in options.files_read.
+absl::StatusOr<Cell> LoadCell(const std::string& directory, const CellLoadOptions& options);
 
 /// Resolves a URI as cell files use them: `package://<name>/<path>` through Cell::packages,
 /// `file:///abs/path`, an absolute path, or a path relative to Cell::directory. The file need
@@ -200,5 +220,9 @@ std::vector<std::string> SceneBodyNames(const Cell& cell);
 ///          for a mesh LoadMesh rejects or an allowed pair naming an unknown body; messages
 ///          name the cell, the body and the file (and the cell.yaml line of a pair).
 absl::StatusOr<SceneDescription> BuildScene(const Cell& cell);
+/// As BuildScene, with the meshes read as `options` says (in one sandbox worker, under the
+/// interrupt, each mesh file reported in files_read before it is read). Also the interrupt's
+/// DeadlineExceededError / CancelledError, and InternalError when a sandbox worker cannot start.
+absl::StatusOr<SceneDescription> BuildScene(const Cell& cell, const CellLoadOptions& options);
 
 }  // namespace cellpath::core

@@ -1,5 +1,6 @@
 #include "core/cell/prepared_cell.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <set>
 #include <utility>
@@ -39,24 +40,37 @@ std::vector<std::string> FilesOf(const Cell& cell) {
 }  // namespace
 
 absl::StatusOr<std::unique_ptr<const PreparedCell>> PreparedCell::Load(
-    const std::string& directory) {
-  absl::StatusOr<Cell> cell = LoadCell(directory);
+    const std::string& directory, const CellLoadOptions& options) {
+  auto interrupted = [&]() -> absl::Status {
+    if (options.interrupt == nullptr) return absl::OkStatus();
+    return options.interrupt->Check("cell load");
+  };
+  if (absl::Status s = interrupted(); !s.ok()) return s;
+  absl::StatusOr<Cell> cell = LoadCell(directory, options);
   if (!cell.ok()) return cell.status();
+  if (absl::Status s = interrupted(); !s.ok()) return s;
   std::unique_ptr<PreparedCell> prepared(new PreparedCell());
   prepared->cell_ = std::move(*cell);
   // The solver and the world refer to cell_.robot, which stays where it is from here on.
   prepared->ik_ = std::make_unique<InverseKinematics>(prepared->cell_.robot);
-  absl::StatusOr<SceneDescription> scene = BuildScene(prepared->cell_);
+  absl::StatusOr<SceneDescription> scene = BuildScene(prepared->cell_, options);
   if (!scene.ok()) return scene.status();
   prepared->scene_ = std::move(*scene);
+  if (absl::Status s = interrupted(); !s.ok()) return s;
   absl::StatusOr<std::unique_ptr<CollisionWorld>> world =
-      CollisionWorld::Create(prepared->cell_.robot, prepared->scene_);
+      CollisionWorld::Create(prepared->cell_.robot, prepared->scene_, nullptr, options.interrupt);
   if (!world.ok()) {
     return absl::Status(world.status().code(),
                         absl::StrCat(prepared->cell_.name, ": ", world.status().message()));
   }
   prepared->world_ = std::move(*world);
   prepared->files_ = FilesOf(prepared->cell_);
+  if (options.files_read != nullptr) {
+    for (const std::string& file : prepared->files_) {
+      std::vector<std::string>& read = *options.files_read;
+      if (std::find(read.begin(), read.end(), file) == read.end()) read.push_back(file);
+    }
+  }
   return std::unique_ptr<const PreparedCell>(std::move(prepared));
 }
 

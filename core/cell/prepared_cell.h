@@ -29,9 +29,15 @@ struct WorkpieceOverride {
 class PreparedCell {
  public:
   /// Loads `<directory>/cell.yaml` (LoadCell), derives the IK solver, reads the meshes
-  /// (BuildScene) and builds the collision world (CollisionWorld::Create).
-  /// @returns the errors of LoadCell, BuildScene and CollisionWorld::Create.
-  static absl::StatusOr<std::unique_ptr<const PreparedCell>> Load(const std::string& directory);
+  /// (BuildScene) and builds the collision world (CollisionWorld::Create), as `options` say:
+  /// under options.interrupt (checked between the stages and the meshes, passed into each
+  /// mesh parse and into CollisionWorld::Create), the meshes in options.sandbox (one worker
+  /// for the cell), and every file read or looked for reported in options.files_read (on
+  /// success the same list as files(), which also names the toolpaths).
+  /// @returns the errors of LoadCell, BuildScene and CollisionWorld::Create; the interrupt's
+  ///          DeadlineExceededError or CancelledError.
+  static absl::StatusOr<std::unique_ptr<const PreparedCell>> Load(
+      const std::string& directory, const CellLoadOptions& options = {});
 
   PreparedCell(const PreparedCell&) = delete;
   PreparedCell& operator=(const PreparedCell&) = delete;

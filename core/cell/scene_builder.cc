@@ -1,7 +1,9 @@
 // BuildScene: the collision scene of a loaded cell (declared in cell.h).
 
+#include <algorithm>
 #include <cstddef>
 #include <filesystem>
+#include <optional>
 #include <system_error>
 #include <utility>
 
@@ -11,7 +13,9 @@
 #include "absl/strings/str_join.h"
 #include "core/cell/cell.h"
 #include "core/cell/cell_internal.h"
+#include "core/common/interrupt.h"
 #include "core/scene/mesh.h"
+#include "core/scene/mesh_sandbox.h"
 
 namespace cellpath::core {
 namespace {
@@ -41,26 +45,49 @@ absl::Status BodyError(const Cell& cell, const std::string& body, const absl::St
                                                   ": ", status.message()));
 }
 
-// Loads a mesh file named `uri` in the cell (package://, relative or absolute).
-absl::StatusOr<TriangleMesh> LoadCellMesh(const Cell& cell, const std::string& body,
-                                          const std::string& uri, const MeshLoadOptions& options) {
-  absl::StatusOr<std::string> path = ResolveUri(cell, uri);
-  if (!path.ok()) {
-    return BodyError(cell, body,
-                     absl::Status(path.status().code(), absl::StrCat("mesh ", Quote(uri), ": ",
-                                                                     path.status().message())));
+// Reads a cell's mesh files as CellLoadOptions say: in one sandbox session (one worker for
+// all of them), under the interrupt, each reported in files_read before it is read.
+class MeshReader {
+ public:
+  explicit MeshReader(const CellLoadOptions& options) : options_(options) {
+    if (options.sandbox != nullptr) session_.emplace(*options.sandbox);
   }
-  std::error_code error;
-  if (!fs::is_regular_file(*path, error)) {
-    return BodyError(cell, body,
-                     absl::NotFoundError(absl::StrCat("mesh file not found: ", Quote(uri))));
-  }
-  absl::StatusOr<TriangleMesh> mesh = LoadMesh(*path, options);
-  if (!mesh.ok()) return BodyError(cell, body, mesh.status());
-  return mesh;
-}
 
-absl::StatusOr<TriangleMesh> LinkMesh(const Cell& cell, const std::string& body,
+  // Loads a mesh file named `uri` in the cell (package://, relative or absolute).
+  absl::StatusOr<TriangleMesh> Load(const Cell& cell, const std::string& body,
+                                    const std::string& uri, MeshLoadOptions mesh_options) {
+    if (options_.interrupt != nullptr) {
+      if (absl::Status s = options_.interrupt->Check("cell load"); !s.ok()) {
+        return absl::Status(s.code(), absl::StrCat("cell ", Quote(cell.name), ": ", s.message()));
+      }
+    }
+    absl::StatusOr<std::string> path = ResolveUri(cell, uri);
+    if (!path.ok()) {
+      return BodyError(cell, body,
+                       absl::Status(path.status().code(), absl::StrCat("mesh ", Quote(uri), ": ",
+                                                                       path.status().message())));
+    }
+    if (std::vector<std::string>* files = options_.files_read; files != nullptr) {
+      if (std::find(files->begin(), files->end(), *path) == files->end()) files->push_back(*path);
+    }
+    std::error_code error;
+    if (!fs::is_regular_file(*path, error)) {
+      return BodyError(cell, body,
+                       absl::NotFoundError(absl::StrCat("mesh file not found: ", Quote(uri))));
+    }
+    mesh_options.interrupt = options_.interrupt;
+    absl::StatusOr<TriangleMesh> mesh =
+        session_ ? session_->LoadMesh(*path, mesh_options) : LoadMesh(*path, mesh_options);
+    if (!mesh.ok()) return BodyError(cell, body, mesh.status());
+    return mesh;
+  }
+
+ private:
+  const CellLoadOptions& options_;
+  std::optional<MeshSandbox::Session> session_;
+};
+
+absl::StatusOr<TriangleMesh> LinkMesh(MeshReader& reader, const Cell& cell, const std::string& body,
                                       const CollisionGeometry& geometry) {
   switch (geometry.type) {
     case CollisionGeometry::Type::kMesh: {
@@ -68,7 +95,7 @@ absl::StatusOr<TriangleMesh> LinkMesh(const Cell& cell, const std::string& body,
       MeshLoadOptions options;
       options.unit = 1.0;
       options.scale = geometry.scale;
-      return LoadCellMesh(cell, body, geometry.filename, options);
+      return reader.Load(cell, body, geometry.filename, options);
     }
     case CollisionGeometry::Type::kBox:
       return MakeBox(geometry.size);
@@ -142,7 +169,10 @@ absl::Status CheckAllowedCollisions(const Cell& cell) {
 
 }  // namespace internal
 
-absl::StatusOr<SceneDescription> BuildScene(const Cell& cell) {
+absl::StatusOr<SceneDescription> BuildScene(const Cell& cell) { return BuildScene(cell, {}); }
+
+absl::StatusOr<SceneDescription> BuildScene(const Cell& cell, const CellLoadOptions& options) {
+  MeshReader reader(options);
   SceneDescription scene;
   scene.X_WB = cell.X_WB;
 
@@ -154,7 +184,7 @@ absl::StatusOr<SceneDescription> BuildScene(const Cell& cell) {
       body.kind = BodyKind::kRobotLink;
       body.frame = link.frame;  // −1 (the base) is kBaseFrame
       body.X_FB = link.X_FL * geometry.X_LG;
-      absl::StatusOr<TriangleMesh> mesh = LinkMesh(cell, body.name, geometry);
+      absl::StatusOr<TriangleMesh> mesh = LinkMesh(reader, cell, body.name, geometry);
       if (!mesh.ok()) return mesh.status();
       body.mesh = *std::move(mesh);
       scene.bodies.push_back(std::move(body));
@@ -167,7 +197,7 @@ absl::StatusOr<SceneDescription> BuildScene(const Cell& cell) {
     body.kind = part.role == ToolPartRole::kCutter ? BodyKind::kToolCutter : BodyKind::kToolHolder;
     body.frame = kDof - 1;  // the frame after joint 6, which carries the flange
     body.X_FB = cell.robot.X_6F() * part.X_FP;
-    absl::StatusOr<TriangleMesh> mesh = LoadCellMesh(
+    absl::StatusOr<TriangleMesh> mesh = reader.Load(
         cell, body.name, part.mesh, FileOptions(part.length_unit, part.length_unit_given));
     if (!mesh.ok()) return mesh.status();
     body.mesh = *std::move(mesh);
@@ -181,8 +211,8 @@ absl::StatusOr<SceneDescription> BuildScene(const Cell& cell) {
     body.frame = kWorldFrame;
     body.X_FB = workpiece.X_WP;
     absl::StatusOr<TriangleMesh> mesh =
-        LoadCellMesh(cell, body.name, workpiece.mesh,
-                     FileOptions(workpiece.length_unit, workpiece.length_unit_given));
+        reader.Load(cell, body.name, workpiece.mesh,
+                    FileOptions(workpiece.length_unit, workpiece.length_unit_given));
     if (!mesh.ok()) return mesh.status();
     body.mesh = *std::move(mesh);
     scene.bodies.push_back(std::move(body));
@@ -197,8 +227,8 @@ absl::StatusOr<SceneDescription> BuildScene(const Cell& cell) {
     switch (fixture.shape) {
       case FixtureShape::kMesh: {
         absl::StatusOr<TriangleMesh> mesh =
-            LoadCellMesh(cell, body.name, fixture.mesh,
-                         FileOptions(fixture.length_unit, fixture.length_unit_given));
+            reader.Load(cell, body.name, fixture.mesh,
+                        FileOptions(fixture.length_unit, fixture.length_unit_given));
         if (!mesh.ok()) return mesh.status();
         body.mesh = *std::move(mesh);
         break;

@@ -311,7 +311,8 @@ const std::vector<std::pair<int, int>>& CollisionWorld::checked_pairs() const {
 size_t CollisionWorld::memory_bytes() const { return impl_->memory_bytes; }
 
 absl::StatusOr<std::unique_ptr<CollisionWorld>> CollisionWorld::Create(
-    const RobotModel& robot, const SceneDescription& scene, const CollisionWorld* reuse) {
+    const RobotModel& robot, const SceneDescription& scene, const CollisionWorld* reuse,
+    const Interrupt* interrupt) {
   auto impl = std::make_unique<Impl>();
   impl->robot = &robot;
   impl->X_WRobotBase = scene.X_WB;
@@ -325,6 +326,9 @@ absl::StatusOr<std::unique_ptr<CollisionWorld>> CollisionWorld::Create(
   }
 
   for (size_t index = 0; index < scene.bodies.size(); ++index) {
+    if (interrupt != nullptr) {
+      if (absl::Status s = interrupt->Check("collision world"); !s.ok()) return s;
+    }
     const BodyDescription& description = scene.bodies[index];
     const int i = static_cast<int>(index);
     if (description.name.empty()) {
@@ -496,11 +500,15 @@ absl::StatusOr<std::unique_ptr<CollisionWorld>> CollisionWorld::Create(
     }
   }
   std::unique_ptr<CollisionWorld> world(new CollisionWorld(std::move(impl)));
-  if (scene.always_colliding_samples > 0) RemoveAlwaysColliding(scene, world.get());
+  if (scene.always_colliding_samples > 0) {
+    if (absl::Status s = RemoveAlwaysColliding(scene, interrupt, world.get()); !s.ok()) return s;
+  }
   return world;
 }
 
-void CollisionWorld::RemoveAlwaysColliding(const SceneDescription& scene, CollisionWorld* world) {
+absl::Status CollisionWorld::RemoveAlwaysColliding(const SceneDescription& scene,
+                                                   const Interrupt* interrupt,
+                                                   CollisionWorld* world) {
   Impl& impl = *world->impl_;
   const auto& joints = impl.robot->joints();
   std::vector<int> hits(impl.pairs.size(), 0);
@@ -509,6 +517,9 @@ void CollisionWorld::RemoveAlwaysColliding(const SceneDescription& scene, Collis
     CollisionChecker checker(*world);
     std::vector<Contact> contacts;
     for (int sample = 0; sample < scene.always_colliding_samples; ++sample) {
+      if (interrupt != nullptr) {
+        if (absl::Status s = interrupt->Check("collision world"); !s.ok()) return s;
+      }
       Joints q;
       for (int j = 0; j < kDof; ++j) {
         const double lower = std::max(joints[j].limits.lower, -2 * std::numbers::pi);
@@ -539,6 +550,7 @@ void CollisionWorld::RemoveAlwaysColliding(const SceneDescription& scene, Collis
   }
   impl.pairs = std::move(kept);
   impl.checked_pairs = std::move(checked);
+  return absl::OkStatus();
 }
 
 // ---------------------------------------------------------------------------------------

@@ -92,9 +92,13 @@ class CollisionWorld {
   /// (a request's own workpiece) costs that body's tree. Only a world of the same robot
   /// model object and robot base pose (X_WB) is reused. The trees are shared by ownership:
   /// `reuse` may be destroyed first.
+  ///
+  /// `interrupt` (may be null) is checked between the bodies' trees and between the sampled
+  /// configurations of always_colliding_samples; once it fires, Create returns its
+  /// DeadlineExceededError or CancelledError.
   static absl::StatusOr<std::unique_ptr<CollisionWorld>> Create(
-      const RobotModel& robot, const SceneDescription& scene,
-      const CollisionWorld* reuse = nullptr);
+      const RobotModel& robot, const SceneDescription& scene, const CollisionWorld* reuse = nullptr,
+      const Interrupt* interrupt = nullptr);
   ~CollisionWorld();
 
   const std::vector<BodyInfo>& bodies() const;
@@ -120,7 +124,8 @@ class CollisionWorld {
 
  private:
   explicit CollisionWorld(std::unique_ptr<Impl> impl);
-  static void RemoveAlwaysColliding(const SceneDescription& scene, CollisionWorld* world);
+  static absl::Status RemoveAlwaysColliding(const SceneDescription& scene,
+                                            const Interrupt* interrupt, CollisionWorld* world);
   std::unique_ptr<Impl> impl_;
 };
 
