@@ -12,14 +12,15 @@
 namespace cellpath::server {
 namespace fs = std::filesystem;
 
-absl::StatusOr<std::unique_ptr<CellCache>> CellCache::Create(const std::string& root) {
+absl::StatusOr<std::unique_ptr<CellCache>> CellCache::Create(const std::string& root,
+                                                             const core::MeshSandbox* sandbox) {
   std::error_code error;
   const fs::path canonical = fs::canonical(root, error);
   if (error) return absl::NotFoundError(absl::StrCat("cells root '", root, "' not found"));
   if (!fs::is_directory(canonical, error)) {
     return absl::InvalidArgumentError(absl::StrCat("cells root '", root, "' is not a folder"));
   }
-  return std::unique_ptr<CellCache>(new CellCache(canonical.string()));
+  return std::unique_ptr<CellCache>(new CellCache(canonical.string(), sandbox));
 }
 
 bool CellCache::InsideRoot(const std::string& canonical) const {
@@ -91,8 +92,10 @@ absl::StatusOr<std::shared_ptr<const core::PreparedCell>> CellCache::Get(
     if (Stamp(paths) == slot->stamps) return slot->cell;
   }
   // Stamp before loading: a file changed during the load makes the next request reload.
+  core::CellLoadOptions load;
+  load.sandbox = sandbox_;
   absl::StatusOr<std::unique_ptr<const core::PreparedCell>> loaded =
-      core::PreparedCell::Load(*directory);
+      core::PreparedCell::Load(*directory, load);
   {
     std::lock_guard<std::mutex> count(mutex_);
     ++loads_;

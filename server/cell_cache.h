@@ -20,8 +20,11 @@ namespace cellpath::server {
 
 class CellCache {
  public:
+  /// `sandbox` (may be null: in process; not owned, outlives the cache) parses the cells'
+  /// meshes in worker processes under limits.
   /// @returns NotFoundError / InvalidArgumentError when `root` is not a readable folder.
-  static absl::StatusOr<std::unique_ptr<CellCache>> Create(const std::string& root);
+  static absl::StatusOr<std::unique_ptr<CellCache>> Create(
+      const std::string& root, const core::MeshSandbox* sandbox = nullptr);
 
   /// The cell `cell_id` (a folder name under the root), loaded or from the cache.
   /// @returns InvalidArgumentError for an id that is empty, has a '/', is '.' or '..', or
@@ -45,6 +48,8 @@ class CellCache {
   const std::string& root() const { return root_; }
   /// How many times cells were loaded (first loads and reloads), for tests and logs.
   int load_count() const;
+  /// The sandbox that parses meshes (the cells' and the requests'); null: in process.
+  const core::MeshSandbox* mesh_sandbox() const { return sandbox_; }
 
  private:
   struct FileStamp {
@@ -59,13 +64,15 @@ class CellCache {
     std::vector<FileStamp> stamps;
   };
 
-  explicit CellCache(std::string root) : root_(std::move(root)) {}
+  CellCache(std::string root, const core::MeshSandbox* sandbox)
+      : root_(std::move(root)), sandbox_(sandbox) {}
   // The canonical folder of a cell id, confined to the root.
   absl::StatusOr<std::string> CellDirectory(const std::string& cell_id) const;
   static std::vector<FileStamp> Stamp(const std::vector<std::string>& files);
   bool InsideRoot(const std::string& canonical) const;
 
   std::string root_;
+  const core::MeshSandbox* sandbox_ = nullptr;
   mutable std::mutex mutex_;  // guards slots_ and loads_
   std::map<std::string, std::shared_ptr<Slot>> slots_;
   int loads_ = 0;

@@ -9,7 +9,9 @@
 
 #include <signal.h>
 
+#include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <map>
@@ -26,7 +28,8 @@ constexpr char kUsage[] =
     "usage: cellpathd [--listen HOST:PORT] [--cells DIR] [--max-message-mb N] [--max-moves N]\n"
     "                 [--max-planned-samples N] [--max-samples N] [--max-events N]\n"
     "                 [--max-request-s S] [--drain-s S]\n"
-    "                 [--threads N]\n"
+    "                 [--threads N] [--mesh-worker PATH] [--mesh-memory-mb N] [--mesh-cpu-s S]\n"
+    "                 [--mesh-workers N]\n"
     "  --listen HOST:PORT   address to serve on (default 127.0.0.1:50051; port 0: any free)\n"
     "  --cells DIR          cells root: folders with a cell.yaml (default cells)\n"
     "  --max-message-mb N   largest request message (default 64)\n"
@@ -38,7 +41,12 @@ constexpr char kUsage[] =
     "  --max-events N       most events in a ValidateTrajectory answer (default 10000)\n"
     "  --max-request-s S    longest a request may run, whatever its deadline (default 600)\n"
     "  --drain-s S          on SIGTERM/SIGINT, time in-flight calls get to finish (default 10)\n"
-    "  --threads N          most calls served at once (default 64)\n";
+    "  --threads N          most calls served at once (default 64)\n"
+    "  --mesh-worker PATH   the mesh parser's worker executable (default: cellpath-mesh-worker\n"
+    "                       beside cellpathd, else the build tree's)\n"
+    "  --mesh-memory-mb N   address space of a mesh parse (default 2048)\n"
+    "  --mesh-cpu-s S       CPU time of a mesh parse (default 30; wall clock: twice that)\n"
+    "  --mesh-workers N     most mesh parses at once (default 2)\n";
 
 bool ParseNumber(const std::string& flag, const std::string& text, double low, double high,
                  double* value) {
@@ -58,6 +66,7 @@ int main(int argc, char** argv) {
   double max_message_mb = 64, max_moves = 1e6, max_planned_samples = 5e7, max_samples = 1e6;
   double max_events = 1e4;
   double max_request_s = 600, threads = 64;
+  double mesh_memory_mb = 2048, mesh_cpu_s = 30, mesh_workers = 2;
   const std::map<std::string, std::tuple<double*, double, double>> numbers = {
       {"--max-message-mb", {&max_message_mb, 1, 2000}},
       {"--max-moves", {&max_moves, 1, 1e8}},
@@ -66,7 +75,10 @@ int main(int argc, char** argv) {
       {"--max-events", {&max_events, 1, 1e7}},
       {"--max-request-s", {&max_request_s, 0.001, 1e7}},
       {"--drain-s", {&drain_s, 0, 3600}},
-      {"--threads", {&threads, 2, 10000}}};
+      {"--threads", {&threads, 2, 10000}},
+      {"--mesh-memory-mb", {&mesh_memory_mb, 64, 1 << 20}},
+      {"--mesh-cpu-s", {&mesh_cpu_s, 1, 3600}},
+      {"--mesh-workers", {&mesh_workers, 1, 256}}};
   for (int i = 1; i < argc; ++i) {
     const std::string flag = argv[i];
     if (flag == "--help" || flag == "-h") {
@@ -82,6 +94,8 @@ int main(int argc, char** argv) {
       options.listen = value;
     } else if (flag == "--cells") {
       options.cells = value;
+    } else if (flag == "--mesh-worker") {
+      options.mesh_worker = value;
     } else if (auto it = numbers.find(flag); it != numbers.end()) {
       auto [out, low, high] = it->second;
       if (!ParseNumber(flag, value, low, high, out)) return 2;
@@ -97,6 +111,11 @@ int main(int argc, char** argv) {
   options.limits.max_events = static_cast<int>(max_events);
   options.limits.max_request_s = max_request_s;
   options.max_threads = static_cast<int>(threads);
+  options.mesh_limits.address_space_bytes = static_cast<std::uint64_t>(mesh_memory_mb) << 20;
+  options.mesh_limits.cpu_seconds = static_cast<int>(mesh_cpu_s);
+  options.mesh_limits.timeout =
+      std::chrono::milliseconds(static_cast<long long>(2000 * mesh_cpu_s));
+  options.mesh_limits.max_workers = static_cast<int>(mesh_workers);
 
   // Signals go to one thread that waits for them; every other thread (gRPC's included,
   // started later) inherits the blocked mask.

@@ -10,9 +10,21 @@ namespace cellpath::server {
 
 absl::StatusOr<std::unique_ptr<CellpathServer>> CellpathServer::Start(
     const ServerOptions& options) {
-  absl::StatusOr<std::unique_ptr<CellCache>> cells = CellCache::Create(options.cells);
+  const std::string worker =
+      options.mesh_worker.empty() ? core::DefaultMeshWorkerPath() : options.mesh_worker;
+  if (worker.empty()) {
+    return absl::NotFoundError(
+        "no mesh worker: cellpath-mesh-worker is neither beside this executable nor in the "
+        "build tree; give its path (--mesh-worker)");
+  }
+  absl::StatusOr<std::unique_ptr<core::MeshSandbox>> sandbox =
+      core::MeshSandbox::Create(worker, options.mesh_limits);
+  if (!sandbox.ok()) return sandbox.status();
+  absl::StatusOr<std::unique_ptr<CellCache>> cells =
+      CellCache::Create(options.cells, sandbox->get());
   if (!cells.ok()) return cells.status();
   std::unique_ptr<CellpathServer> server(new CellpathServer());
+  server->mesh_sandbox_ = std::move(*sandbox);
   server->cells_ = std::move(*cells);
   server->cell_service_ = std::make_unique<CellServiceImpl>(server->cells_.get());
   server->trajectory_service_ =

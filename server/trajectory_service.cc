@@ -110,7 +110,7 @@ grpc::Status TrajectoryServiceImpl::PlanToolpath(
     log.set_moves(std::max<int64_t>(0, static_cast<int64_t>(toolpath->waypoints.size()) - 1));
     absl::StatusOr<core::PlanJobOptions> options = convert::FromProto(
         request->options(), request->toolpath_case() == v1::PlanToolpathRequest::kInlineToolpath,
-        "options");
+        "options", {cells_->mesh_sandbox(), &interrupt});
     if (!options.ok()) return ToGrpcStatus(options.status());
     options->max_waypoints = limits_.max_moves + 1;
     options->max_samples = limits_.max_planned_samples;
@@ -145,8 +145,8 @@ grpc::Status TrajectoryServiceImpl::ValidateTrajectory(
     if (!cell.ok()) return ToGrpcStatus(cell.status());
     core::WorkpieceOverride workpiece;
     if (settings.has_workpiece()) {
-      absl::StatusOr<core::WorkpieceOverride> converted =
-          convert::FromProto(settings.workpiece(), "settings.workpiece");
+      absl::StatusOr<core::WorkpieceOverride> converted = convert::FromProto(
+          settings.workpiece(), "settings.workpiece", {cells_->mesh_sandbox(), &interrupt});
       if (!converted.ok()) return ToGrpcStatus(converted.status());
       workpiece = std::move(*converted);
     }

@@ -260,12 +260,25 @@ class WorkerProcess {
                                const_cast<char*>(parent.c_str()),
                                nullptr};
     // Only the sanitizers' settings pass (they matter in sanitizer builds of the tests).
-    std::vector<char*> environment;
+    std::vector<std::string> variables;
     for (char** e = environ; e != nullptr && *e != nullptr; ++e) {
       const std::string_view entry(*e);
       const std::string_view key = entry.substr(0, entry.find('='));
-      if (key.ends_with("SAN_OPTIONS")) environment.push_back(*e);
+      if (key.ends_with("SAN_OPTIONS")) variables.emplace_back(entry);
     }
+#ifdef CELLPATH_SHADOW_MEMORY
+    // A sanitizer would turn a crash into a report and exit code 1: let the signal kill the
+    // worker, so that the caller names it as in a normal build.
+    for (const char* key : {"ASAN_OPTIONS", "TSAN_OPTIONS"}) {
+      const std::string prefix = absl::StrCat(key, "=");
+      auto it = std::find_if(variables.begin(), variables.end(),
+                             [&](const std::string& v) { return v.starts_with(prefix); });
+      if (it == variables.end()) it = variables.insert(variables.end(), prefix);
+      *it += ":handle_segv=0:handle_sigbus=0:handle_abort=0:detect_leaks=0";
+    }
+#endif
+    std::vector<char*> environment;
+    for (std::string& v : variables) environment.push_back(v.data());
     environment.push_back(nullptr);
     pid_t pid = -1;
     const int spawned =
@@ -625,7 +638,13 @@ absl::Status SessionAccess::Start(MeshSandbox::Session& session, const Interrupt
 absl::StatusOr<TriangleMesh> SessionAccess::Parse(MeshSandbox::Session& session,
                                                   const MeshRequest& request) {
   if (absl::Status s = Start(session, request.options.interrupt, request.name); !s.ok()) return s;
-  return session.worker_->Parse(request);
+  try {
+    return session.worker_->Parse(request);
+  } catch (const std::bad_alloc&) {  // this process has no room for the mesh
+    session.worker_.reset();
+    return absl::ResourceExhaustedError(
+        absl::StrCat(request.name, ": not enough memory here for the parsed mesh"));
+  }
 }
 
 int RunMeshWorker(int fd) {

@@ -314,7 +314,8 @@ absl::StatusOr<core::ToolpathReadOptions> ReadOptionsFromProto(const v1::PlanOpt
   return read;
 }
 
-absl::StatusOr<core::TriangleMesh> FromProto(const v1::Mesh& mesh, const std::string& field) {
+absl::StatusOr<core::TriangleMesh> FromProto(const v1::Mesh& mesh, const std::string& field,
+                                             const MeshParsing& parsing) {
   static const std::pair<v1::MeshFormat, const char*> kExtensions[] = {
       {v1::MESH_FORMAT_STL, ".stl"},
       {v1::MESH_FORMAT_OBJ, ".obj"},
@@ -352,6 +353,8 @@ absl::StatusOr<core::TriangleMesh> FromProto(const v1::Mesh& mesh, const std::st
       return Invalid(absl::StrCat(Join(field, "length_unit"), " has an unknown value ",
                                   static_cast<int>(mesh.length_unit())));
   }
+  options.sandbox = parsing.sandbox;
+  options.interrupt = parsing.interrupt;
   absl::StatusOr<core::TriangleMesh> loaded =
       core::LoadMeshFromMemory(mesh.content(), name, options);
   if (!loaded.ok()) {
@@ -362,7 +365,8 @@ absl::StatusOr<core::TriangleMesh> FromProto(const v1::Mesh& mesh, const std::st
 }
 
 absl::StatusOr<core::WorkpieceOverride> FromProto(const v1::WorkpieceOverride& workpiece,
-                                                  const std::string& field) {
+                                                  const std::string& field,
+                                                  const MeshParsing& parsing) {
   core::WorkpieceOverride result;
   if (workpiece.has_pose()) {
     absl::StatusOr<core::Isometry3> X =
@@ -371,7 +375,8 @@ absl::StatusOr<core::WorkpieceOverride> FromProto(const v1::WorkpieceOverride& w
     result.X_WP = *X;
   }
   if (workpiece.has_mesh()) {
-    absl::StatusOr<core::TriangleMesh> mesh = FromProto(workpiece.mesh(), Join(field, "mesh"));
+    absl::StatusOr<core::TriangleMesh> mesh =
+        FromProto(workpiece.mesh(), Join(field, "mesh"), parsing);
     if (!mesh.ok()) return mesh.status();
     result.mesh = std::move(*mesh);
   }
@@ -379,7 +384,8 @@ absl::StatusOr<core::WorkpieceOverride> FromProto(const v1::WorkpieceOverride& w
 }
 
 absl::StatusOr<core::PlanJobOptions> FromProto(const v1::PlanOptions& options, bool inline_toolpath,
-                                               const std::string& field) {
+                                               const std::string& field,
+                                               const MeshParsing& parsing) {
   core::PlanJobOptions job;
   struct Positive {
     bool has;
@@ -424,7 +430,7 @@ absl::StatusOr<core::PlanJobOptions> FromProto(const v1::PlanOptions& options, b
   }
   if (options.has_workpiece()) {
     absl::StatusOr<core::WorkpieceOverride> workpiece =
-        FromProto(options.workpiece(), Join(field, "workpiece"));
+        FromProto(options.workpiece(), Join(field, "workpiece"), parsing);
     if (!workpiece.ok()) return workpiece.status();
     job.workpiece = std::move(*workpiece);
   }

@@ -56,17 +56,30 @@ absl::StatusOr<core::ToolpathFormat> FromProto(v1::ToolpathFormat format,
 absl::StatusOr<core::ToolpathReadOptions> ReadOptionsFromProto(const v1::PlanOptions& options,
                                                                const std::string& field);
 
-/// A mesh sent with a request → triangles in metres (core::LoadMeshFromMemory).
-absl::StatusOr<core::TriangleMesh> FromProto(const v1::Mesh& mesh, const std::string& field);
+/// How a request's meshes are parsed: in `sandbox`'s worker processes (null: in this
+/// process, which a hostile mesh can crash or hang), stopped by `interrupt` (may be null).
+struct MeshParsing {
+  const core::MeshSandbox* sandbox = nullptr;
+  const core::Interrupt* interrupt = nullptr;
+};
+
+/// A mesh sent with a request → triangles in metres (core::LoadMeshFromMemory, parsed as
+/// `parsing` says). Errors are prefixed with `field`: INVALID_ARGUMENT naming the mesh for
+/// a bad or hostile mesh (also one that crashed or exhausted the parser), the interrupt's
+/// DEADLINE_EXCEEDED / CANCELLED.
+absl::StatusOr<core::TriangleMesh> FromProto(const v1::Mesh& mesh, const std::string& field,
+                                             const MeshParsing& parsing);
 
 /// A workpiece override (pose in the world, mesh).
 absl::StatusOr<core::WorkpieceOverride> FromProto(const v1::WorkpieceOverride& workpiece,
-                                                  const std::string& field);
+                                                  const std::string& field,
+                                                  const MeshParsing& parsing);
 
 /// Plan options → job options. `inline_toolpath` makes an unset frame "workpiece" (an
 /// inline toolpath has no file to say otherwise); files keep what their reader says.
 absl::StatusOr<core::PlanJobOptions> FromProto(const v1::PlanOptions& options, bool inline_toolpath,
-                                               const std::string& field);
+                                               const std::string& field,
+                                               const MeshParsing& parsing);
 
 /// Which rules the joint samples of a ValidateTrajectory stream follow: the first chunk
 /// decides whether velocities and accelerations are given.
