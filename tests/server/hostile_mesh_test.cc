@@ -59,21 +59,25 @@ class MeshServer {
   v1::TrajectoryService::Stub& stub() { return *stub_; }
   std::shared_ptr<grpc::Channel> channel() { return channel_; }
 
-  // The server is healthy and plans a good request at once, and no mesh worker is alive.
+  // The server has stopped the work (no handler running, no mesh worker alive), is healthy
+  // and plans a good request at once. The client may see its deadline before the handler has
+  // killed and reaped its worker: that takes a few milliseconds more.
   void ExpectHealthy(const std::string& after) {
     SCOPED_TRACE("after " + after);
+    const Clock::time_point until = Clock::now() + kQuick;
+    while (
+        (server_->active_trajectory_calls() != 0 || server_->mesh_sandbox().live_workers() != 0) &&
+        Clock::now() < until) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    EXPECT_EQ(server_->active_trajectory_calls(), 0);
+    EXPECT_EQ(server_->mesh_sandbox().live_workers(), 0);
     const Clock::time_point start = Clock::now();
     const PlanResult good = Plan(*stub_, CellToolpathRequest("paper", "table1"));
     EXPECT_TRUE(good.status.ok()) << good.status.error_message();
     EXPECT_TRUE(good.summary.pass());
     EXPECT_LT(Clock::now() - start, std::chrono::seconds(1 * CELLPATH_SLOWDOWN));
     EXPECT_EQ(HealthStatus(channel_), 1);
-    // The handler reaps its worker before it answers; the client may see a deadline first.
-    const Clock::time_point until = Clock::now() + kQuick;
-    while (server_->mesh_sandbox().live_workers() != 0 && Clock::now() < until) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-    EXPECT_EQ(server_->mesh_sandbox().live_workers(), 0);
   }
 
  private:
@@ -141,12 +145,13 @@ TEST(HostileMeshTest, EachHostileRequestMeshIsAnInvalidArgumentNamingIt) {
 
 TEST(HostileMeshTest, ASlowMeshUnderADeadlineIsDeadlineExceededAndItsWorkerIsGone) {
   MeshServer server;
+  const std::int64_t started = server.server().mesh_sandbox().started_workers();
   const Clock::time_point start = Clock::now();
   const PlanResult r =
       Plan(server.stub(), WithMesh("slow.obj", hostile::SlowObj()), std::chrono::milliseconds(100));
   EXPECT_EQ(r.status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << r.status.error_message();
   EXPECT_LT(Clock::now() - start, kQuick);
-  EXPECT_GE(server.server().mesh_sandbox().started_workers(), 2);  // Create's check, this one
+  EXPECT_EQ(server.server().mesh_sandbox().started_workers(), started + 1);
   server.ExpectHealthy("the deadline");
 }
 
@@ -168,8 +173,10 @@ TEST(HostileMeshTest, AHundredConcurrentOffendersHoldNoWorker) {
   EXPECT_EQ(server.server().mesh_sandbox().started_workers(), started);
   server.ExpectHealthy("100 wedges");
 
-  // 100 slow meshes at once, each with a 300 ms deadline: they wait for one of the two
-  // workers, never more run, and every one ends at its deadline.
+  // 100 slow meshes at once, each with a 1 s deadline: they wait for one of the two
+  // workers, never more run, and every one ends at its deadline (ExpectHealthy: on the
+  // server too, its worker killed).
+  const std::int64_t before = server.server().mesh_sandbox().started_workers();
   std::atomic<bool> done{false};
   std::atomic<int> most{0};
   std::thread monitor([&] {
@@ -184,7 +191,7 @@ TEST(HostileMeshTest, AHundredConcurrentOffendersHoldNoWorker) {
   for (int i = 0; i < 100; ++i) {
     clients.emplace_back([&] {
       const PlanResult r =
-          Plan(server.stub(), WithMesh("slow.obj", slow), std::chrono::milliseconds(300));
+          Plan(server.stub(), WithMesh("slow.obj", slow), std::chrono::milliseconds(1000));
       if (r.status.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED) ++stopped;
     });
   }
@@ -192,6 +199,7 @@ TEST(HostileMeshTest, AHundredConcurrentOffendersHoldNoWorker) {
   done = true;
   monitor.join();
   EXPECT_EQ(stopped.load(), 100);
+  EXPECT_GT(server.server().mesh_sandbox().started_workers(), before);  // some did parse
   EXPECT_LE(most.load(), core::MeshSandboxLimits{}.max_workers);
   server.ExpectHealthy("100 slow meshes");
 }

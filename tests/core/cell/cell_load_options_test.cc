@@ -179,17 +179,39 @@ TEST(CellLoadOptionsTest, AFailedLoadCellReportsTheFilesItLookedFor) {
 TEST(CellLoadOptionsTest, TheInterruptStopsALoadInsideASlowMesh) {
   std::unique_ptr<MeshSandbox> sandbox = MakeSandbox();
   ASSERT_NE(sandbox, nullptr);
-  const CellCopy cell("slow", "slow.obj", testing::SlowObj());
+  // The slow mesh is link_6's (the URDF's), so that files_read names it only once BuildScene
+  // is about to read it (LoadCell names the files of cell.yaml).
+  const CellCopy cell("slow");
+  const std::string urdf = cell.file("robot/kr6_r900.urdf");
+  std::stringstream text;
+  text << std::ifstream(urdf).rdbuf();
+  std::ofstream(urdf) << absl::StrReplaceAll(
+      text.str(), {{"package://cellpath_meshes/kr6_r900/link_6.stl", "slow.obj"}});
+  std::ofstream(cell.file("slow.obj")) << testing::SlowObj();
   CellLoadOptions options;
   options.sandbox = sandbox.get();
-  const Interrupt deadline(Clock::now() + std::chrono::milliseconds(300));
-  options.interrupt = &deadline;
-  const Clock::time_point start = Clock::now();
+  std::vector<std::string> files;
+  options.files_read = &files;
+  // Cancelled 200 ms after the load has reached the slow mesh (files_read names a mesh just
+  // before it is read), so that it fires inside that mesh's parse.
+  const std::string slow = cell.file("slow.obj");
+  Clock::time_point reached = Clock::time_point::max();
+  const Interrupt cancel(Clock::time_point::max(), [&] {
+    if (reached == Clock::time_point::max() && Has(files, slow)) reached = Clock::now();
+    return reached != Clock::time_point::max() &&
+           Clock::now() > reached + std::chrono::milliseconds(200);
+  });
+  options.interrupt = &cancel;
   const absl::StatusOr<std::unique_ptr<const PreparedCell>> loaded =
       PreparedCell::Load(cell.dir(), options);
-  EXPECT_LT(Clock::now() - start, kStopBound);
+  ASSERT_NE(reached, Clock::time_point::max());
+  EXPECT_LT(Clock::now() - reached, kStopBound);
   ASSERT_FALSE(loaded.ok());
-  EXPECT_EQ(loaded.status().code(), absl::StatusCode::kDeadlineExceeded) << loaded.status();
+  EXPECT_EQ(loaded.status().code(), absl::StatusCode::kCancelled) << loaded.status();
+  EXPECT_NE(loaded.status().message().find("body 'link_6': slow.obj: the request was "
+                                           "cancelled during the mesh parse"),
+            std::string::npos)
+      << loaded.status();
   EXPECT_EQ(sandbox->live_workers(), 0);
   EXPECT_TRUE(NoChildren());
 }

@@ -109,6 +109,7 @@ TEST(MeshSandboxTest, ParsesWhatTheInProcessLoaderParses) {
   ASSERT_NE(sandbox, nullptr);
   const std::vector<std::string> files = RepositoryMeshes();
   ASSERT_GT(files.size(), 10u);
+  const std::int64_t started = sandbox->started_workers();
   MeshLoadOptions scaled = In(*sandbox);
   scaled.unit = 1e-3;
   scaled.scale = Vector3(1, -2, 0.5);  // a mirror: the winding is restored on both sides
@@ -118,6 +119,8 @@ TEST(MeshSandboxTest, ParsesWhatTheInProcessLoaderParses) {
     here.sandbox = nullptr;
     ExpectSame(LoadMesh(path, scaled), LoadMesh(path, here), path + " scaled");
   }
+  // One worker for each sandboxed load (options.sandbox: no session).
+  EXPECT_EQ(sandbox->started_workers(), started + 2 * static_cast<std::int64_t>(files.size()));
   // Buffers of every format, and errors, come back the same too.
   const std::string nan_obj = "v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n";
   const std::pair<std::string, std::string> buffers[] = {
