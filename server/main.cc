@@ -132,8 +132,9 @@ int main(int argc, char** argv) {
     return 1;
   }
   const std::string host = options.listen.substr(0, options.listen.rfind(':'));
-  std::printf("cellpathd: listening on %s:%d, cells root %s\n", host.c_str(), (*server)->port(),
-              (*server)->cells().root().c_str());
+  std::printf("cellpathd: listening on %s:%d, cells root %s, mesh worker %s\n", host.c_str(),
+              (*server)->port(), (*server)->cells().root().c_str(),
+              (*server)->mesh_sandbox().worker_path().c_str());
   std::fflush(stdout);
 
   std::thread waiter([&] {
