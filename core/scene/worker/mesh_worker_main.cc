@@ -6,6 +6,7 @@
 // Started by the sandbox only: it speaks the sandbox's protocol on the socket `--fd` and dies
 // with the thread of process PID that started it. Its limits are set by that process.
 
+#include <malloc.h>
 #include <signal.h>
 #include <sys/prctl.h>
 #include <unistd.h>
@@ -30,5 +31,11 @@ int main(int argc, char** argv) {
   }
   // Dies with its starter; if that is gone already, there is no one to answer.
   if (::prctl(PR_SET_PDEATHSIG, SIGKILL) != 0 || ::getppid() != parent) return 3;
+  // A fresh process pays a page fault for every page it touches: keep what the heap grows
+  // to (no mmap per large block, no trimming), so that the meshes after the first of a session
+  // reuse it (link_1.stl: 35 -> 14 ms for the second mesh). The limits bound it all the same.
+  ::mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  ::mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  ::mallopt(M_TOP_PAD, 64 << 20);
   return cellpath::core::internal::RunMeshWorker(fd);
 }
