@@ -74,7 +74,7 @@ std::vector<CellCache::FileStamp> CellCache::Stamp(const std::vector<std::string
 }
 
 absl::StatusOr<std::shared_ptr<const core::PreparedCell>> CellCache::Get(
-    const std::string& cell_id) {
+    const std::string& cell_id, const core::Interrupt* interrupt) {
   absl::StatusOr<std::string> directory = CellDirectory(cell_id);
   if (!directory.ok()) return directory.status();
   std::shared_ptr<Slot> slot;
@@ -94,6 +94,7 @@ absl::StatusOr<std::shared_ptr<const core::PreparedCell>> CellCache::Get(
   // Stamp before loading: a file changed during the load makes the next request reload.
   core::CellLoadOptions load;
   load.sandbox = sandbox_;
+  load.interrupt = interrupt;
   absl::StatusOr<std::unique_ptr<const core::PreparedCell>> loaded =
       core::PreparedCell::Load(*directory, load);
   {

@@ -26,12 +26,15 @@ class CellCache {
   static absl::StatusOr<std::unique_ptr<CellCache>> Create(
       const std::string& root, const core::MeshSandbox* sandbox = nullptr);
 
-  /// The cell `cell_id` (a folder name under the root), loaded or from the cache.
+  /// The cell `cell_id` (a folder name under the root), loaded or from the cache. A load
+  /// stops once `interrupt` (may be null) fires, with its DeadlineExceededError or
+  /// CancelledError (core::CellLoadOptions::interrupt); nothing is cached then.
   /// @returns InvalidArgumentError for an id that is empty, has a '/', is '.' or '..', or
   ///          resolves outside the root (a symbolic link out of it); NotFoundError for no
   ///          such folder or no cell.yaml in it; the loader's error for a broken cell (with
   ///          its file, line and key).
-  absl::StatusOr<std::shared_ptr<const core::PreparedCell>> Get(const std::string& cell_id);
+  absl::StatusOr<std::shared_ptr<const core::PreparedCell>> Get(
+      const std::string& cell_id, const core::Interrupt* interrupt = nullptr);
 
   /// The ids of the folders under the root that have a cell.yaml, sorted.
   std::vector<std::string> ListIds() const;

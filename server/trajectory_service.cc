@@ -103,7 +103,7 @@ grpc::Status TrajectoryServiceImpl::PlanToolpath(
   return log.Finish(GuardHandler("PlanToolpath", [&] {
     const core::Interrupt interrupt = MakeInterrupt(context, limits_);
     absl::StatusOr<std::shared_ptr<const core::PreparedCell>> cell =
-        cells_->Get(request->cell_id());
+        cells_->Get(request->cell_id(), &interrupt);
     if (!cell.ok()) return ToGrpcStatus(cell.status());
     absl::StatusOr<core::Toolpath> toolpath = LoadToolpath(**cell, *request, interrupt);
     if (!toolpath.ok()) return ToGrpcStatus(toolpath.status());
@@ -141,7 +141,7 @@ grpc::Status TrajectoryServiceImpl::ValidateTrajectory(
     const v1::ValidateTrajectorySettings settings = message.settings();
     log.set_cell(settings.cell_id());
     absl::StatusOr<std::shared_ptr<const core::PreparedCell>> cell =
-        cells_->Get(settings.cell_id());
+        cells_->Get(settings.cell_id(), &interrupt);
     if (!cell.ok()) return ToGrpcStatus(cell.status());
     core::WorkpieceOverride workpiece;
     if (settings.has_workpiece()) {

@@ -246,6 +246,15 @@ TEST(HostileMeshTest, AHostileCellMeshIsACleanErrorAndItsLoadStops) {
         << r.status.error_message();
     server.ExpectHealthy(c.cell);
   }
+  // Under the default CPU limit (30 s), the request's deadline stops the load inside the slow
+  // mesh, its worker killed.
+  MeshServer patient(root);
+  const Clock::time_point start = Clock::now();
+  const PlanResult r =
+      Plan(patient.stub(), CellToolpathRequest("slow", "table1"), std::chrono::milliseconds(300));
+  EXPECT_EQ(r.status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << r.status.error_message();
+  EXPECT_LT(Clock::now() - start, kQuick);
+  patient.ExpectHealthy("a deadline in the load");
 }
 
 }  // namespace
