@@ -222,11 +222,17 @@ void CellCache::Load(const std::string& directory) {
       Clock::now() + std::chrono::duration_cast<Clock::duration>(
                          std::chrono::duration<double>(options_.load_budget_s));
   const core::Interrupt interrupt(deadline, &stopping_);
-  // What the load reads: cell.yaml at least, whatever the load got to.
+  // What the load reads (cell.yaml at least, whatever it got to), stamped before the load:
+  // a file changed during a failed load makes the next request load again.
   const std::string cell_file = (fs::path(directory) / "cell.yaml").string();
   std::vector<FileStamp> before = Stamp({cell_file});
+  std::vector<std::string> files_read;
+  core::CellLoadOptions load;
+  load.interrupt = &interrupt;
+  load.sandbox = options_.sandbox;
+  load.files_read = &files_read;
   absl::StatusOr<std::unique_ptr<const core::PreparedCell>> loaded =
-      core::PreparedCell::Load(directory);
+      core::PreparedCell::Load(directory, load);
   if (loaded.ok()) {
     if (absl::Status s = interrupt.Check("cell's load"); !s.ok()) loaded = s;
   }
@@ -263,7 +269,11 @@ void CellCache::Load(const std::string& directory) {
       } else {
         slot.state = State::kFailed;
         slot.error = error;
+        // cell.yaml as it was before the load, the other files as they are now.
         slot.stamps = std::move(before);
+        files_read.erase(std::remove(files_read.begin(), files_read.end(), cell_file),
+                         files_read.end());
+        for (FileStamp& stamp : Stamp(files_read)) slot.stamps.push_back(std::move(stamp));
       }
       result = error;
     }

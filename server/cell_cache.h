@@ -36,6 +36,9 @@ struct CellCacheOptions {
   double load_budget_s = 120;
   /// Cells loading at once.
   int load_threads = 2;
+  /// Parses the cells' meshes in worker processes under limits (core/scene/mesh_sandbox.h;
+  /// not owned, outlives the cache); null: in process.
+  const core::MeshSandbox* sandbox = nullptr;
 };
 
 /// What a listing says of a cell without loading it.
@@ -95,6 +98,8 @@ class CellCache {
 
   /// The canonical cells root.
   const std::string& root() const { return root_; }
+  /// The sandbox that parses meshes (the cells' and the requests'); null: in process.
+  const core::MeshSandbox* mesh_sandbox() const { return options_.sandbox; }
   /// How many times cells were loaded (first loads and reloads, failed or not).
   int load_count() const;
   /// Cells loaded now, and the memory they hold as estimated [bytes].

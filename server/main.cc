@@ -13,7 +13,9 @@
 #include <signal.h>
 #include <sys/stat.h>
 
+#include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <map>
@@ -65,7 +67,13 @@ constexpr char kUsage[] =
     "  --max-connection-idle-s S  close a connection idle this long (default 300)\n"
     "  --max-connection-age-s S   ask a connection to close after this long (default 7200)\n"
     "  --keepalive-s S      ping quiet connections this often, drop unanswered (default 60)\n"
-    "  --drain-s S          on SIGTERM/SIGINT, time in-flight calls get to finish (default 10)\n";
+    "  --drain-s S          on SIGTERM/SIGINT, time in-flight calls get to finish (default 10)\n"
+    "meshes (every mesh, a cell's or a request's, is parsed in a worker process):\n"
+    "  --mesh-worker PATH   the mesh parser's worker executable (default: cellpath-mesh-worker\n"
+    "                       beside cellpathd, else the build tree's)\n"
+    "  --mesh-memory-mb N   address space of a mesh parse (default 2048)\n"
+    "  --mesh-cpu-s S       CPU time of a mesh parse (default 30; wall clock: twice that)\n"
+    "  --mesh-workers N     most mesh parses at once (default 2)\n";
 
 bool ParseNumber(const std::string& flag, const std::string& text, double low, double high,
                  double* value) {
@@ -87,6 +95,7 @@ int main(int argc, char** argv) {
   double workers = 0, max_calls = 256, max_calls_per_client = 128, max_call_memory_mb = 4096;
   double cell_cache_mb = 2048, cell_load_s = 120;
   double max_idle_s = 300, max_age_s = 7200, keepalive_s = 60;
+  double mesh_memory_mb = 2048, mesh_cpu_s = 30, mesh_workers = 2;
   const std::map<std::string, std::tuple<double*, double, double>> numbers = {
       {"--max-message-mb", {&max_message_mb, 1, 2000}},
       {"--max-moves", {&max_moves, 1, 1e8}},
@@ -104,7 +113,10 @@ int main(int argc, char** argv) {
       {"--max-connection-idle-s", {&max_idle_s, 1, 1e7}},
       {"--max-connection-age-s", {&max_age_s, 1, 1e7}},
       {"--keepalive-s", {&keepalive_s, 1, 1e6}},
-      {"--drain-s", {&drain_s, 0, 3600}}};
+      {"--drain-s", {&drain_s, 0, 3600}},
+      {"--mesh-memory-mb", {&mesh_memory_mb, 64, 1 << 20}},
+      {"--mesh-cpu-s", {&mesh_cpu_s, 1, 3600}},
+      {"--mesh-workers", {&mesh_workers, 1, 256}}};
   for (int i = 1; i < argc; ++i) {
     const std::string flag = argv[i];
     if (flag == "--help" || flag == "-h") {
@@ -124,6 +136,8 @@ int main(int argc, char** argv) {
       options.listen = value;
     } else if (flag == "--cells") {
       options.cells = value;
+    } else if (flag == "--mesh-worker") {
+      options.mesh_worker = value;
     } else if (flag == "--tls-cert") {
       options.security.tls_cert = value;
     } else if (flag == "--tls-key") {
@@ -157,6 +171,11 @@ int main(int argc, char** argv) {
   options.connections.max_idle_s = max_idle_s;
   options.connections.max_age_s = max_age_s;
   options.connections.keepalive_s = keepalive_s;
+  options.mesh_limits.address_space_bytes = static_cast<std::uint64_t>(mesh_memory_mb) << 20;
+  options.mesh_limits.cpu_seconds = static_cast<int>(mesh_cpu_s);
+  options.mesh_limits.timeout =
+      std::chrono::milliseconds(static_cast<long long>(2000 * mesh_cpu_s));
+  options.mesh_limits.max_workers = static_cast<int>(mesh_workers);
 
   // Signals go to one thread that waits for them; every other thread (gRPC's included,
   // started later) inherits the blocked mask.
@@ -173,8 +192,9 @@ int main(int argc, char** argv) {
     return 1;
   }
   const std::string host = options.listen.substr(0, options.listen.rfind(':'));
-  std::printf("cellpathd: listening on %s:%d, cells root %s\n", host.c_str(), (*server)->port(),
-              (*server)->cells().root().c_str());
+  std::printf("cellpathd: listening on %s:%d, cells root %s, mesh worker %s\n", host.c_str(),
+              (*server)->port(), (*server)->cells().root().c_str(),
+              (*server)->mesh_sandbox().worker_path().c_str());
   std::fflush(stdout);
   const cellpath::server::SecurityOptions& security = options.security;
   std::fprintf(stderr, "cellpathd: %s%s%s%s\n",

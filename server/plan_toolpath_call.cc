@@ -60,7 +60,14 @@ grpc::ServerWriteReactor<v1::PlanToolpathResponse>* PlanToolpathCall::Start(
         start = !call->finished_ && !call->cancelled();
         call->working_ = start;
       }
-      if (start) {
+      const v1::PlanOptions& options = call->request_->options();
+      if (start && options.has_workpiece() && options.workpiece().has_mesh()) {
+        // The request's mesh is parsed in the sandbox, waited for on a parser thread.
+        call->PostParse([call, cell = std::move(*cell)] {
+          call->ConvertOptions();
+          call->Post(/*urgent=*/false, [call, cell] { call->Prepare(cell); });
+        });
+      } else if (start) {
         call->Post(/*urgent=*/false, [call, cell = std::move(*cell)] { call->Prepare(cell); });
       } else {
         call->Advance();
@@ -132,6 +139,17 @@ absl::StatusOr<core::Toolpath> PlanToolpathCall::LoadToolpath() const {
       "toolpath_path");
 }
 
+void PlanToolpathCall::ConvertOptions() {
+  const absl::Status converted = Guarded("PlanToolpath", [&]() -> absl::Status {
+    options_ = convert::FromProto(
+        request_->options(),
+        request_->toolpath_case() == v1::PlanToolpathRequest::kInlineToolpath, "options",
+        {env_->mesh_sandbox, &interrupt_});
+    return absl::OkStatus();
+  });
+  if (!converted.ok()) options_ = converted;
+}
+
 void PlanToolpathCall::Prepare(std::shared_ptr<const core::PreparedCell> cell) {
   cell_ = std::move(cell);
   const absl::Status status = Guarded("PlanToolpath", [&]() -> absl::Status {
@@ -145,9 +163,8 @@ void PlanToolpathCall::Prepare(std::shared_ptr<const core::PreparedCell> cell) {
         !s.ok()) {
       return s;
     }
-    absl::StatusOr<core::PlanJobOptions> options = convert::FromProto(
-        request_->options(), request_->toolpath_case() == v1::PlanToolpathRequest::kInlineToolpath,
-        "options");
+    if (!options_) ConvertOptions();  // no mesh to parse
+    absl::StatusOr<core::PlanJobOptions>& options = *options_;
     if (!options.ok()) return options.status();
     options->max_waypoints = env_->limits.max_moves + 1;
     options->max_samples = env_->limits.max_planned_samples;
@@ -297,11 +314,7 @@ void PlanToolpathCall::OnCancel() {
   Advance();
 }
 
-void PlanToolpathCall::OnDone() {
-  Unwatch();
-  ticket_.Release();
-  Unref();
-}
+void PlanToolpathCall::OnDone() { Done(); }
 
 bool PlanToolpathCall::Stalled(Clock::time_point now) {
   const std::lock_guard lock(mutex_);

@@ -41,7 +41,8 @@ class PlanToolpathCall final : public grpc::ServerWriteReactor<v1::PlanToolpathR
   PlanToolpathCall(CallEnv* env, grpc::CallbackServerContext* context,
                    const v1::PlanToolpathRequest* request);
 
-  // Tasks on a worker.
+  // Tasks on a worker (ConvertOptions on a parser when the request has a mesh).
+  void ConvertOptions();
   void Prepare(std::shared_ptr<const core::PreparedCell> cell);
   void RunStep();
   absl::StatusOr<core::Toolpath> LoadToolpath() const;
@@ -73,6 +74,7 @@ class PlanToolpathCall final : public grpc::ServerWriteReactor<v1::PlanToolpathR
   const v1::PlanToolpathRequest* const request_;
   std::shared_ptr<const core::PreparedCell> cell_;
   std::optional<core::Toolpath> toolpath_;
+  std::optional<absl::StatusOr<core::PlanJobOptions>> options_;
   std::unique_ptr<core::PlanJob> job_;
   int events_ = 0;  // events queued
 

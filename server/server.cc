@@ -21,11 +21,24 @@ absl::StatusOr<std::unique_ptr<CellpathServer>> CellpathServer::Start(
     const ServerOptions& options) {
   absl::StatusOr<ServerSecurity> security = LoadServerSecurity(options.security, options.listen);
   if (!security.ok()) return security.status();
+  const std::string worker =
+      options.mesh_worker.empty() ? core::DefaultMeshWorkerPath() : options.mesh_worker;
+  if (worker.empty()) {
+    return absl::NotFoundError(
+        "no mesh worker: cellpath-mesh-worker is neither beside this executable nor in the "
+        "build tree; give its path (--mesh-worker)");
+  }
+  absl::StatusOr<std::unique_ptr<core::MeshSandbox>> sandbox =
+      core::MeshSandbox::Create(worker, options.mesh_limits);
+  if (!sandbox.ok()) return sandbox.status();
+  CellCacheOptions cache_options = options.cell_cache;
+  cache_options.sandbox = sandbox->get();
   absl::StatusOr<std::unique_ptr<CellCache>> cells =
-      CellCache::Create(options.cells, options.cell_cache);
+      CellCache::Create(options.cells, cache_options);
   if (!cells.ok()) return cells.status();
   std::unique_ptr<CellpathServer> server(new CellpathServer());
   CellpathServer* self = server.get();
+  server->mesh_sandbox_ = std::move(*sandbox);
   server->cells_ = std::move(*cells);
   server->message_root_ = std::make_unique<MessageRoot>(server->cells_->root());
   server->authenticator_ = security->authenticator;
@@ -33,12 +46,17 @@ absl::StatusOr<std::unique_ptr<CellpathServer>> CellpathServer::Start(
                           ? options.workers
                           : std::max(2, static_cast<int>(std::thread::hardware_concurrency()));
   server->scheduler_ = std::make_unique<Scheduler>(workers);
+  // Requests' meshes wait for a sandboxed parse on threads of their own, as many as the
+  // sandbox runs at once: a flood of slow meshes never takes the workers.
+  server->parsers_ = std::make_unique<Scheduler>(std::max(1, options.mesh_limits.max_workers));
   server->admission_ = std::make_unique<Admission>(
       options.admission, [self](bool saturated) { self->SetServing(!saturated); });
   server->monitor_ = std::make_unique<CallMonitor>();
   CallEnv& env = server->env_;
   env.cells = server->cells_.get();
   env.scheduler = server->scheduler_.get();
+  env.parsers = server->parsers_.get();
+  env.mesh_sandbox = server->mesh_sandbox_.get();
   env.admission = server->admission_.get();
   env.monitor = server->monitor_.get();
   env.limits = options.limits;
@@ -109,6 +127,7 @@ void CellpathServer::Shutdown(std::chrono::milliseconds grace) {
     env_.stopping = true;  // tasks still queued for finished calls stop at once
     cells_->Shutdown();    // loads in progress stop, their waiters fail
     scheduler_->Stop();
+    parsers_->Stop();
     monitor_.reset();
   });
 }

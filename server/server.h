@@ -13,6 +13,7 @@
 #include <grpcpp/grpcpp.h>
 
 #include "absl/status/statusor.h"
+#include "core/scene/mesh_sandbox.h"
 #include "server/admission.h"
 #include "server/cell_cache.h"
 #include "server/cell_service.h"
@@ -53,19 +54,27 @@ struct ServerOptions {
   int workers = 0;
   /// TLS, client certificates, tokens, --insecure and reflection (credentials.h).
   SecurityOptions security;
+  /// The mesh parser's worker executable (core/scene/mesh_sandbox.h), which parses every mesh,
+  /// the cells' and the requests'; empty: core::DefaultMeshWorkerPath() (beside this
+  /// executable, else the build tree's).
+  std::string mesh_worker;
+  /// Its limits per mesh (memory, CPU, wall clock) and the most workers at once.
+  core::MeshSandboxLimits mesh_limits;
 };
 
 class CellpathServer {
  public:
   /// Builds and starts the server. @returns NotFoundError / InvalidArgumentError for a bad
   /// cells root or bad security options (LoadServerSecurity: files, plaintext beyond
-  /// loopback), UnavailableError when the address cannot be bound.
+  /// loopback), MeshSandbox::Create's errors for a missing or broken mesh worker,
+  /// UnavailableError when the address cannot be bound.
   static absl::StatusOr<std::unique_ptr<CellpathServer>> Start(const ServerOptions& options);
   ~CellpathServer();
 
   /// The bound port (the one picked for port 0).
   int port() const { return port_; }
   CellCache& cells() { return *cells_; }
+  const core::MeshSandbox& mesh_sandbox() const { return *mesh_sandbox_; }
   /// Calls in flight (admitted or refused, until their last reference goes).
   int active_calls() const { return env_.calls.load(); }
   int active_trajectory_calls() const { return active_calls(); }
@@ -84,10 +93,12 @@ class CellpathServer {
   void SetServing(bool serving);
 
   CallEnv env_;
+  std::unique_ptr<core::MeshSandbox> mesh_sandbox_;  // outlives everything that parses meshes
   std::unique_ptr<CellCache> cells_;
   std::unique_ptr<MessageRoot> message_root_;  // error messages name paths relative to it
   std::shared_ptr<const Authenticator> authenticator_;
   std::unique_ptr<Scheduler> scheduler_;
+  std::unique_ptr<Scheduler> parsers_;
   std::unique_ptr<Admission> admission_;
   std::unique_ptr<CallMonitor> monitor_;
   std::unique_ptr<CellServiceImpl> cell_service_;

@@ -45,7 +45,14 @@ ServerCall::ServerCall(CallEnv* env, grpc::CallbackServerContext* context, const
   env_->calls.fetch_add(1);
 }
 
-ServerCall::~ServerCall() { env_->calls.fetch_sub(1); }
+ServerCall::~ServerCall() = default;
+
+void ServerCall::Done() {
+  Unwatch();
+  ticket_.Release();
+  env_->calls.fetch_sub(1);
+  Unref();  // gRPC's; the last reference (a wait for a cell, a task) may outlive it
+}
 
 void ServerCall::Cancel(const absl::Status& reason) {
   {
@@ -101,6 +108,13 @@ void ServerCall::Post(bool urgent, std::function<void()> task) {
   std::shared_ptr<ServerCall> hold(this, [](ServerCall* call) { call->Unref(); });
   env_->scheduler->Post(client_, ticket_.order(), urgent,
                         [hold = std::move(hold), task = std::move(task)] { task(); });
+}
+
+void ServerCall::PostParse(std::function<void()> task) {
+  Ref();
+  std::shared_ptr<ServerCall> hold(this, [](ServerCall* call) { call->Unref(); });
+  env_->parsers->Post(client_, ticket_.order(), false,
+                      [hold = std::move(hold), task = std::move(task)] { task(); });
 }
 
 void ServerCall::Watch() {

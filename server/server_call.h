@@ -26,6 +26,7 @@
 #include "server/limits.h"
 #include "server/request_log.h"
 #include "server/scheduler.h"
+#include "core/scene/mesh_sandbox.h"
 
 namespace cellpath::server {
 
@@ -37,6 +38,9 @@ struct CallEnv {
   /// The tokens calls must bring (null: none).
   const Authenticator* authenticator = nullptr;
   Scheduler* scheduler = nullptr;
+  /// Where a request's mesh waits for its sandboxed parse (mesh_sandbox).
+  Scheduler* parsers = nullptr;
+  const core::MeshSandbox* mesh_sandbox = nullptr;
   Admission* admission = nullptr;
   CallMonitor* monitor = nullptr;
   ServerLimits limits;
@@ -78,7 +82,13 @@ class ServerCall {
   /// Posts `task` on the scheduler under this call's client and admission order, holding a
   /// reference until it has run.
   void Post(bool urgent, std::function<void()> task);
-  /// Watches the call (monitor) until Unwatch; OnDone must call Unwatch.
+  /// Posts `task` (which parses a request's mesh) on the parsers, holding a reference.
+  void PostParse(std::function<void()> task);
+  /// What OnDone does: stops the watch, releases the admission ticket, counts the call done
+  /// and drops gRPC's reference. A cancelled call's last reference (its wait for a loading
+  /// cell) may keep the object a while; it holds no budget then.
+  void Done();
+  /// Watches the call (monitor) until Unwatch (Done).
   void Watch();
   void Unwatch();
   /// The status to finish with once the work stopped for a cancellation: the reason given

@@ -70,10 +70,6 @@ void UnaryCall::OnCancel() {
   if (idle) FinishOnce(ToGrpcStatus(CancelStatus()));
 }
 
-void UnaryCall::OnDone() {
-  Unwatch();
-  ticket_.Release();
-  Unref();
-}
+void UnaryCall::OnDone() { Done(); }
 
 }  // namespace cellpath::server

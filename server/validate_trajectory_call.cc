@@ -65,7 +65,7 @@ void ValidateTrajectoryCall::OnReadDone(bool ok) {
     });
     return;
   }
-  Post(/*urgent=*/false, [this] {
+  auto task = [this] {
     const bool settings = index_ == 0;
     const absl::Status status =
         Guarded([&] { return settings ? HandleSettings() : HandleChunk(); });
@@ -79,7 +79,16 @@ void ValidateTrajectoryCall::OnReadDone(bool ok) {
       CellReady(std::move(cell));
       Unref();
     });
-  });
+  };
+  // Settings with a mesh wait for its sandboxed parse on a parser thread.
+  const bool parse = index_ == 0 && message_.has_settings() &&
+                     message_.settings().has_workpiece() &&
+                     message_.settings().workpiece().has_mesh();
+  if (parse) {
+    PostParse(std::move(task));
+  } else {
+    Post(/*urgent=*/false, std::move(task));
+  }
 }
 
 absl::Status ValidateTrajectoryCall::HandleSettings() {
@@ -89,8 +98,8 @@ absl::Status ValidateTrajectoryCall::HandleSettings() {
   settings_ = message_.settings();
   log_.set_cell(settings_.cell_id());
   if (settings_.has_workpiece()) {
-    absl::StatusOr<core::WorkpieceOverride> converted =
-        convert::FromProto(settings_.workpiece(), "settings.workpiece");
+    absl::StatusOr<core::WorkpieceOverride> converted = convert::FromProto(
+        settings_.workpiece(), "settings.workpiece", {env_->mesh_sandbox, &interrupt_});
     if (!converted.ok()) return converted.status();
     workpiece_ = std::move(*converted);
   }
@@ -201,11 +210,7 @@ void ValidateTrajectoryCall::OnCancel() {
   if (idle) FinishOnce(ToGrpcStatus(CancelStatus()));
 }
 
-void ValidateTrajectoryCall::OnDone() {
-  Unwatch();
-  ticket_.Release();
-  Unref();
-}
+void ValidateTrajectoryCall::OnDone() { Done(); }
 
 bool ValidateTrajectoryCall::Stalled(Clock::time_point now) {
   const std::lock_guard lock(mutex_);
