@@ -15,6 +15,7 @@ option(CELLPATH_BUILD_SERVER "Build the gRPC API (cellpath_proto) and the server
 option(CELLPATH_BUILD_BENCHMARKS "Build the Google Benchmark programs" OFF)
 option(CELLPATH_ENABLE_SANITIZERS "Build with AddressSanitizer and UBSan" OFF)
 option(CELLPATH_ENABLE_TSAN "Build with ThreadSanitizer (not with the ASan/UBSan option)" OFF)
+option(CELLPATH_WARNINGS_AS_ERRORS "Treat warnings in the project's own code as errors" ON)
 
 include(cmake/warnings.cmake)
 include(cmake/dependencies.cmake)

@@ -58,16 +58,6 @@ inline double Wrap(double angle) {
   return angle;
 }
 
-// M ← M·Rz(angle) given cos and sin.
-inline void RotateColumnsZ(double c, double s, Matrix3* M) {
-  for (int r = 0; r < 3; ++r) {
-    const double m0 = (*M)(r, 0);
-    const double m1 = (*M)(r, 1);
-    (*M)(r, 0) = c * m0 + s * m1;
-    (*M)(r, 1) = c * m1 - s * m0;
-  }
-}
-
 inline int8_t Sign(double value) { return value >= 0 ? int8_t{1} : int8_t{-1}; }
 
 // The range of k for which value + 2πk lies in [lower, upper] (with kLimitTolerance).
@@ -491,7 +481,9 @@ void InverseKinematics::SolveBranches(const PoseTarget& target, const int (*bran
     q3[i] = WrapNear(opw_.sigma3 * (arm.elbow_sign * theta[arm.shoulder_index] - opw_.delta));
     const bool q1_ok = shoulders[arm.shoulder_index].q1_free || HasCopy(0, q1[arm.shoulder_index]);
     kept[m] = i;
-    m += q1_ok & HasCopy(1, q2[i]) & HasCopy(2, q3[i]) ? 1 : 0;
+    // Bitwise on purpose: no branch. As ints, so that clang's -Wbitwise-instead-of-logical agrees.
+    m += static_cast<int>(q1_ok) & static_cast<int>(HasCopy(1, q2[i])) &
+         static_cast<int>(HasCopy(2, q3[i]));
   }
   std::array<double, 4> a, b, c;
   for (int j = 0; j < m; ++j) {

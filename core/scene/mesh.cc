@@ -84,12 +84,12 @@ std::string OfMesh(const aiMesh& mesh) {
 }
 
 Eigen::Affine3d FromAssimp(const aiMatrix4x4& m) {
-  Eigen::Matrix4d M;
+  Eigen::Matrix<ai_real, 4, 4> M;  // widened once below (clang's -Wdouble-promotion)
   M << m.a1, m.a2, m.a3, m.a4,  //
       m.b1, m.b2, m.b3, m.b4,   //
       m.c1, m.c2, m.c3, m.c4,   //
       m.d1, m.d2, m.d3, m.d4;
-  return Eigen::Affine3d(M);
+  return Eigen::Affine3d(M.cast<double>());
 }
 
 // The double a float was most likely written as: the shortest decimal that rounds to it
