@@ -15,6 +15,8 @@ option(CELLPATH_BUILD_SERVER "Build the gRPC API (cellpath_proto) and the server
 option(CELLPATH_BUILD_BENCHMARKS "Build the Google Benchmark programs" OFF)
 option(CELLPATH_ENABLE_SANITIZERS "Build with AddressSanitizer and UBSan" OFF)
 option(CELLPATH_ENABLE_TSAN "Build with ThreadSanitizer (not with the ASan/UBSan option)" OFF)
+option(CELLPATH_BUILD_FUZZERS "Build the libFuzzer targets of fuzz/ (clang only; ASan and UBSan)"
+       OFF)
 option(CELLPATH_WARNINGS_AS_ERRORS "Treat warnings in the project's own code as errors" ON)
 
 include(cmake/warnings.cmake)
@@ -31,9 +33,24 @@ if(CELLPATH_ENABLE_TSAN)
   add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
   add_link_options(-fsanitize=thread)
 endif()
+if(CELLPATH_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "CELLPATH_BUILD_FUZZERS needs clang (libFuzzer): set CMAKE_CXX_COMPILER")
+  endif()
+  if(CELLPATH_ENABLE_SANITIZERS OR CELLPATH_ENABLE_TSAN)
+    message(FATAL_ERROR "CELLPATH_BUILD_FUZZERS brings its own sanitizers")
+  endif()
+  # Everything instrumented for coverage, ASan and UBSan; the fuzz targets add libFuzzer's main.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 add_subdirectory(core)
 add_subdirectory(tools)
+if(CELLPATH_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()
 if(CELLPATH_BUILD_SERVER OR CELLPATH_BUILD_CLI)
   add_subdirectory(proto)  # the generated API: the server's and the client's
 endif()
