@@ -9,6 +9,7 @@
 #include <memory>
 #include <mutex>
 #include <numbers>
+#include <set>
 #include <sstream>
 #include <utility>
 
@@ -183,6 +184,30 @@ absl::Status CollectCollisions(const urdf::Link& link, const std::string& where,
   return absl::OkStatus();
 }
 
+// Walks from `start` up through its parents to the root. urdfdom 3.0 accepts a URDF whose joints
+// close a cycle (link a the parent of b and b of a) as long as one other link is a root; a walk
+// from a link on or below such a cycle would never end. InvalidArgumentError naming the joint
+// that closes the cycle.
+absl::Status CheckNoCycleAbove(const urdf::LinkConstSharedPtr& start, const std::string& where) {
+  std::set<const urdf::Link*> seen;
+  for (urdf::LinkConstSharedPtr link = start; link != nullptr; link = link->getParent()) {
+    if (!seen.insert(link.get()).second) {
+      const std::string joint = link->parent_joint ? link->parent_joint->name : "?";
+      return absl::InvalidArgumentError(absl::StrCat(
+          where, ": joint '", joint, "' closes a cycle of links through '", link->name, "'"));
+    }
+  }
+  return absl::OkStatus();
+}
+
+// Drops the links' child pointers, which urdfdom holds as shared_ptr: in a URDF with a cycle
+// they hold each other, and the model would never be freed.
+void BreakLinkCycles(const urdf::ModelInterface& model) {
+  std::vector<urdf::LinkSharedPtr> links;
+  model.getLinks(links);
+  for (const urdf::LinkSharedPtr& link : links) link->child_links.clear();
+}
+
 }  // namespace
 
 // Turns a parsed urdfdom model into a RobotModel (a friend, so it can fill the members).
@@ -214,6 +239,9 @@ absl::StatusOr<RobotModel> RobotModelBuilder::Build(const urdf::ModelInterface& 
     return absl::NotFoundError(
         absl::StrCat(where, " has no link named '", base_name, "' (base_link)"));
   }
+  // A base on or below a cycle of links would make the walk down from it endless; one that
+  // reaches the root has none below it (a link on a cycle never reaches the root).
+  if (absl::Status status = CheckNoCycleAbove(base, where); !status.ok()) return status;
 
   // Non-fixed joints (revolute, continuous, prismatic, ...) from `base` down to `link`.
   const auto parent_joint = [](const urdf::Link& link) -> const urdf::Joint* {
@@ -265,6 +293,7 @@ absl::StatusOr<RobotModel> RobotModelBuilder::Build(const urdf::ModelInterface& 
     return absl::NotFoundError(
         absl::StrCat(where, " has no link named '", flange_name, "' (flange_link)"));
   }
+  if (absl::Status status = CheckNoCycleAbove(flange, where); !status.ok()) return status;
 
   // The joints from the base down to the flange.
   std::vector<const urdf::Joint*> chain;
@@ -428,7 +457,9 @@ absl::StatusOr<RobotModel> RobotModel::FromUrdfString(const std::string& xml,
       return absl::InvalidArgumentError(absl::StrCat(
           "URDF '", source, "' could not be parsed: ", errors.empty() ? "malformed XML" : errors));
     }
-    return RobotModelBuilder::Build(*model, source, options);
+    absl::StatusOr<RobotModel> robot = RobotModelBuilder::Build(*model, source, options);
+    BreakLinkCycles(*model);
+    return robot;
   } catch (const std::exception& e) {
     return absl::InvalidArgumentError(
         absl::StrCat("URDF '", source, "' could not be parsed: ", e.what()));
