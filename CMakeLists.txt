@@ -23,7 +23,9 @@ include(cmake/warnings.cmake)
 include(cmake/dependencies.cmake)
 
 if(CELLPATH_ENABLE_SANITIZERS)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  # -fno-sanitize-recover: undefined behaviour aborts the program, so it fails its test.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(CELLPATH_ENABLE_TSAN)
