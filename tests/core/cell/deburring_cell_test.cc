@@ -9,6 +9,7 @@
 #include <array>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <numbers>
 #include <random>
@@ -274,7 +275,7 @@ TEST(DeburringCellTest, ForwardThenInverseRecoversRandomJointStates) {
     const Isometry3 X_BF = robot.ForwardKinematics(q);
     IkSolutions solutions;
     l.ik->SolveAll(X_BF, &solutions);
-    double nearest = INFINITY;
+    double nearest = std::numeric_limits<double>::infinity();
     for (int i = 0; i < solutions.count; ++i) {
       const Joints& s = solutions.solutions[i].q;
       const Isometry3 X = robot.ForwardKinematics(s);
@@ -341,7 +342,8 @@ TEST(DeburringCellTest, ZeroPoseIsFreeOfCollisions) {
     ASSERT_NE(body, l.scene.bodies.end());
     const Isometry3 X_BL =
         (body->frame == kBaseFrame ? Isometry3::Identity() : X_B[body->frame]) * body->X_FB;
-    Vector3 lo = Vector3::Constant(INFINITY), hi = Vector3::Constant(-INFINITY);
+    Vector3 lo = Vector3::Constant(std::numeric_limits<double>::infinity()),
+            hi = Vector3::Constant(-std::numeric_limits<double>::infinity());
     for (const Vector3& v : body->mesh.vertices) {
       lo = lo.cwiseMin(X_BL * v);
       hi = hi.cwiseMax(X_BL * v);
@@ -444,7 +446,7 @@ TEST(DeburringCellTest, RimChamferValidatesCleanWithinTolerance) {
 
   // The wrist stays clear of its singularity, and it does not wind up: after the second loop
   // the joints are back where the first loop ended (the poses differ by 0.5 mm of depth).
-  double min_q5 = INFINITY;
+  double min_q5 = std::numeric_limits<double>::infinity();
   for (const JointSample& s : run.samples) min_q5 = std::min(min_q5, std::abs(s.joints.q[4]));
   EXPECT_GT(min_q5, 15 * kDeg);
   const Joints q_first = plan.waypoints[25].anchor.q, q_second = plan.waypoints[49].anchor.q;
@@ -457,7 +459,7 @@ TEST(DeburringCellTest, RimChamferValidatesCleanWithinTolerance) {
   // 21.2 − 7.8 + 0.35 ≈ 13.8 mm above it.
   CollisionChecker checker(*l.world);
   std::vector<Contact> contacts;
-  double holder_to_housing = INFINITY;
+  double holder_to_housing = std::numeric_limits<double>::infinity();
   for (size_t i = 0; i < run.samples.size(); i += 4) {  // the pivots dwell: many samples
     checker.CheckState(run.samples[i].joints.q, 0.05, &contacts);
     for (const Contact& c : contacts) {
@@ -504,7 +506,7 @@ TEST(DeburringCellTest, HolderHitsFloorAtMoveFour) {
   CollisionChecker checker(*l.world);
   std::vector<Contact> contacts;
   checker.CheckState(run.plan.waypoints[3].anchor.q, 0.03, &contacts);
-  double holder_to_floor = INFINITY;
+  double holder_to_floor = std::numeric_limits<double>::infinity();
   for (const Contact& c : contacts) {
     if (IsPair(BodyName(*l.world, c.body_a), BodyName(*l.world, c.body_b), "tool/holder",
                "workpiece")) {

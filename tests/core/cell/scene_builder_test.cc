@@ -23,8 +23,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr double kDeg = std::numbers::pi / 180.0;
-
 std::string SourceDir() { return CELLPATH_SOURCE_DIR; }
 std::string PaperDir() { return SourceDir() + "/cells/paper"; }
 

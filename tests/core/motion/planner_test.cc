@@ -4,6 +4,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <thread>
 
@@ -403,7 +404,8 @@ TEST(PlannerTest, DegenerateInputsAreClearErrors) {
   EXPECT_FALSE(PlanToolpath(PaperCell().context, same, options).ok());
 
   Toolpath nan = one;
-  nan.waypoints.push_back(PaperWaypoint(NAN, 0, 700, 0, 0, 0, 5));
+  nan.waypoints.push_back(
+      PaperWaypoint(std::numeric_limits<double>::quiet_NaN(), 0, 700, 0, 0, 0, 5));
   EXPECT_FALSE(PlanToolpath(PaperCell().context, nan, options).ok());
 
   MotionOptions bad = options;
@@ -590,7 +592,7 @@ TEST(IncrementalPlannerTest, KeepsABoundedStretchOfTheWholePlanBitForBit) {
 TEST(IncrementalPlannerTest, BadInputFailsBeforeAnythingIsPlannedAndTheInterruptStopsIt) {
   const MotionOptions options = PaperCell().cell->motion;
   Toolpath toolpath = LongZigZag(3000);
-  toolpath.waypoints[2800].p.y() = NAN;
+  toolpath.waypoints[2800].p.y() = std::numeric_limits<double>::quiet_NaN();
   const absl::Status whole = PlanToolpath(PaperCell().context, toolpath, options).status();
   const absl::Status incremental =
       IncrementalPlanner::Create(PaperCell().context, toolpath, options).status();

@@ -1,6 +1,7 @@
 #include "core/robot/fast_math_internal.h"
 
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -52,10 +53,10 @@ TEST(FastAtan2Test, PairedAgreesWithScalar) {
 }
 
 TEST(FastAtan2Test, PairedKeepsSignedZerosAxesAndNonFinite) {
-  const double cases[][2] = {{0.0, 1.0},      {0.0, -1.0},     {-0.0, -1.0},  {1.0, 0.0},
-                             {-1.0, 0.0},     {0.0, 0.0},      {-0.0, 0.0},   {-0.0, -0.0},
-                             {1.0, 1.0},      {-1.0, -1.0},    {1e-300, 1.0}, {1.0, 1e-300},
-                             {1.0, INFINITY}, {INFINITY, -1.0}};
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  const double cases[][2] = {{0.0, 1.0},    {0.0, -1.0},   {-0.0, -1.0}, {1.0, 0.0},  {-1.0, 0.0},
+                             {0.0, 0.0},    {-0.0, 0.0},   {-0.0, -0.0}, {1.0, 1.0},  {-1.0, -1.0},
+                             {1e-300, 1.0}, {1.0, 1e-300}, {1.0, kInf},  {kInf, -1.0}};
   for (const auto& c : cases) {
     for (const auto& other : cases) {
       double a0, a1;

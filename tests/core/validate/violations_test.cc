@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <memory>
 #include <sstream>
@@ -296,7 +297,7 @@ TEST_P(ViolationsTest, MatchesExpected) {
     // the margin; beyond it the engine may report a bound).
     CollisionChecker checker(*f.world);
     std::vector<Contact> contacts;
-    double exact = INFINITY;
+    double exact = std::numeric_limits<double>::infinity();
     for (const JointSample& s : run.samples) {
       checker.CheckState(s.joints.q, 0.05, &contacts);
       for (const Contact& c : contacts) exact = std::min(exact, c.distance);
