@@ -9,6 +9,7 @@
 #include <memory>
 #include <mutex>
 #include <numbers>
+#include <set>
 #include <sstream>
 #include <utility>
 
@@ -477,6 +478,14 @@ absl::Status CheckTree(const urdf::ModelInterface& model, const std::string& whe
   return absl::OkStatus();
 }
 
+// Drops the links' child pointers, which urdfdom holds as shared_ptr: in a URDF with a cycle
+// they hold each other, and the model would never be freed.
+void BreakLinkCycles(const urdf::ModelInterface& model) {
+  std::vector<urdf::LinkSharedPtr> links;
+  model.getLinks(links);
+  for (const urdf::LinkSharedPtr& link : links) link->child_links.clear();
+}
+
 }  // namespace
 
 // Turns a parsed urdfdom model into a RobotModel (a friend, so it can fill the members).
@@ -767,8 +776,11 @@ absl::StatusOr<RobotModel> RobotModel::FromUrdfString(const std::string& xml,
       return absl::InvalidArgumentError(absl::StrCat(
           "URDF '", source, "' could not be parsed: ", errors.empty() ? "malformed XML" : errors));
     }
-    if (absl::Status s = CheckCollisionsRead(scan, *model, where, errors); !s.ok()) return s;
-    return RobotModelBuilder::Build(*model, source, options);
+    const absl::Status read = CheckCollisionsRead(scan, *model, where, errors);
+    absl::StatusOr<RobotModel> robot =
+        read.ok() ? RobotModelBuilder::Build(*model, source, options) : read;
+    BreakLinkCycles(*model);
+    return robot;
   } catch (const std::exception& e) {
     return absl::InvalidArgumentError(
         absl::StrCat("URDF '", source, "' could not be parsed: ", e.what()));

@@ -516,7 +516,9 @@ TEST(RobotModelTest, UnknownOrEmptyCollisionGeometryIsAnErrorNamingTheLink) {
                                  <sphere radius="0.1"/></geometry></collision>)"),
       "good.urdf");
   ASSERT_TRUE(good.ok()) << good.status();
-  ASSERT_EQ(FindLink(*good, "link_1")->collisions.size(), 1u);
+  const LinkAttachment* link_1 = FindLink(*good, "link_1");
+  ASSERT_NE(link_1, nullptr);
+  EXPECT_EQ(link_1->collisions.size(), 1u);
 }
 
 // NaN box sizes, cylinder radii and mesh scales loaded and passed; infinite, zero and huge
