@@ -3,12 +3,12 @@
 // .ply, .dae; the digits '0'…'3' do so with the default options) and the load options; the rest
 // is the file.
 //
-// This runs assimp in process, so it finds assimp's own crashes, hangs and runaway allocations
-// too (deep COLLADA node trees, a PLY without end_header, huge element counts). Those are
-// assimp's to fix: the server parses request and cell meshes in a sandboxed child process with
-// limits (issue 10, item 1), so there they cost a refused mesh, not the server. What this target
-// holds our own code to is the mesh it returns: finite vertices, every triangle three distinct
-// indices in range, no unused vertex, no empty mesh.
+// This runs the format checks and then assimp in process, so it finds assimp's own crashes,
+// hangs and runaway allocations where the checks let them through (deep COLLADA instance
+// chains). Those are assimp's to fix: the server parses request and cell meshes in a sandboxed
+// child process with limits (issue 10, item 1), so there they cost a refused mesh, not the
+// server. What this target holds our own code to is the mesh it returns: finite vertices, every
+// triangle three distinct indices in range, no unused vertex, no empty mesh.
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -47,9 +47,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   constexpr const char* kNames[4] = {"fuzz.stl", "fuzz.obj", "fuzz.ply", "fuzz.dae"};
   const std::string name = kNames[data[0] % 4];
   const std::string_view bytes(reinterpret_cast<const char*>(data + 1), size - 1);
-  // Known assimp 5.2 defects, reported in issue 10 and contained by the sandbox, are skipped so
-  // that a run goes on to what is ours: a PLY without "end_header" spins for ever.
-  if (data[0] % 4 == 2 && bytes.find("end_header") == std::string_view::npos) return 0;
+  // LoadMeshFromMemory runs the format checks of core/scene/mesh_precheck.h first: they refuse
+  // the known assimp 5.2 defects (a PLY without end_header spins for ever, huge counts), so
+  // those inputs exercise our checks, not assimp.
   absl::StatusOr<TriangleMesh> mesh =
       cellpath::core::LoadMeshFromMemory(bytes, name, OptionsFromByte(data[0]));
   cellpath::fuzz::CheckOutcome(mesh.status());
