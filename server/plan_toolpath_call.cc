@@ -24,20 +24,6 @@ absl::Status InField(const absl::Status& status, const std::string& field) {
   return absl::Status(status.code(), absl::StrCat(field, ": ", status.message()));
 }
 
-// Runs `body`, turning an escaping exception into INTERNAL (STYLE.md §7's last-resort
-// catch), logged.
-absl::Status Guarded(const char* method, const std::function<absl::Status()>& body) {
-  try {
-    return body();
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "cellpathd: %s: internal error: %s\n", method, e.what());
-  } catch (...) {
-    std::fprintf(stderr, "cellpathd: %s: internal error: unknown exception\n", method);
-  }
-  return absl::InternalError(
-      absl::StrCat("internal error in ", method, "; the server keeps serving"));
-}
-
 }  // namespace
 
 grpc::ServerWriteReactor<v1::PlanToolpathResponse>* PlanToolpathCall::Start(
@@ -140,11 +126,10 @@ absl::StatusOr<core::Toolpath> PlanToolpathCall::LoadToolpath() const {
 }
 
 void PlanToolpathCall::ConvertOptions() {
-  const absl::Status converted = Guarded("PlanToolpath", [&]() -> absl::Status {
+  const absl::Status converted = GuardWork("PlanToolpath", [&]() -> absl::Status {
     options_ = convert::FromProto(
-        request_->options(),
-        request_->toolpath_case() == v1::PlanToolpathRequest::kInlineToolpath, "options",
-        {env_->mesh_sandbox, &interrupt_});
+        request_->options(), request_->toolpath_case() == v1::PlanToolpathRequest::kInlineToolpath,
+        "options", {env_->mesh_sandbox, &interrupt_});
     return absl::OkStatus();
   });
   if (!converted.ok()) options_ = converted;
@@ -152,7 +137,7 @@ void PlanToolpathCall::ConvertOptions() {
 
 void PlanToolpathCall::Prepare(std::shared_ptr<const core::PreparedCell> cell) {
   cell_ = std::move(cell);
-  const absl::Status status = Guarded("PlanToolpath", [&]() -> absl::Status {
+  const absl::Status status = GuardWork("PlanToolpath", [&]() -> absl::Status {
     if (absl::Status s = interrupt_.Check("request"); !s.ok()) return s;
     absl::StatusOr<core::Toolpath> toolpath = LoadToolpath();
     if (!toolpath.ok()) return toolpath.status();
@@ -182,7 +167,7 @@ void PlanToolpathCall::Prepare(std::shared_ptr<const core::PreparedCell> cell) {
 }
 
 void PlanToolpathCall::RunStep() {
-  WorkEnded(Guarded("PlanToolpath", [&] { return job_->Step(this); }));
+  WorkEnded(GuardWork("PlanToolpath", [&] { return job_->Step(this); }));
 }
 
 void PlanToolpathCall::WorkEnded(const absl::Status& status) {

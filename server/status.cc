@@ -7,6 +7,8 @@
 #include <string>
 #include <utility>
 
+#include "absl/strings/str_cat.h"
+
 namespace cellpath::server {
 namespace {
 
@@ -115,7 +117,7 @@ grpc::Status ToGrpcStatus(const absl::Status& status) {
           kMaxStatusMessageChars));
 }
 
-grpc::Status GuardHandler(const char* method, const std::function<grpc::Status()>& body) {
+absl::Status GuardWork(const char* method, const std::function<absl::Status()>& body) {
   try {
     return body();
   } catch (const std::exception& e) {
@@ -123,8 +125,18 @@ grpc::Status GuardHandler(const char* method, const std::function<grpc::Status()
   } catch (...) {
     std::fprintf(stderr, "cellpathd: %s: internal error: unknown exception\n", method);
   }
-  return grpc::Status(grpc::StatusCode::INTERNAL,
-                      std::string("internal error in ") + method + "; the server keeps serving");
+  return absl::InternalError(
+      absl::StrCat("internal error in ", method, "; the server keeps serving"));
+}
+
+grpc::Status GuardHandler(const char* method, const std::function<grpc::Status()>& body) {
+  grpc::Status result;
+  const absl::Status guarded = GuardWork(method, [&] {
+    result = body();
+    return absl::OkStatus();
+  });
+  return guarded.ok() ? result
+                      : grpc::Status(grpc::StatusCode::INTERNAL, std::string(guarded.message()));
 }
 
 }  // namespace cellpath::server

@@ -51,5 +51,7 @@ class MessageRoot {
 /// Runs a handler body with the last-resort catch of STYLE.md §7: an exception that escapes
 /// it is logged to stderr and becomes INTERNAL (never UNKNOWN, never a crash).
 grpc::Status GuardHandler(const char* method, const std::function<grpc::Status()>& body);
+/// GuardHandler for a call's work, which returns an absl::Status (INTERNAL on an exception).
+absl::Status GuardWork(const char* method, const std::function<absl::Status()>& body);
 
 }  // namespace cellpath::server

@@ -14,17 +14,6 @@ namespace {
 // converted, the events it lists (accounted when the call is admitted).
 constexpr std::size_t kValidationBytes = std::size_t{8} << 20;
 
-absl::Status Guarded(const std::function<absl::Status()>& body) {
-  try {
-    return body();
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "cellpathd: ValidateTrajectory: internal error: %s\n", e.what());
-  } catch (...) {
-    std::fprintf(stderr, "cellpathd: ValidateTrajectory: internal error: unknown exception\n");
-  }
-  return absl::InternalError("internal error in ValidateTrajectory; the server keeps serving");
-}
-
 }  // namespace
 
 grpc::ServerReadReactor<v1::ValidateTrajectoryRequest>* ValidateTrajectoryCall::Start(
@@ -61,14 +50,14 @@ void ValidateTrajectoryCall::OnReadDone(bool ok) {
     // is a complete trajectory.
     Post(/*urgent=*/false, [this] {
       if (cancelled()) return WorkEnded(CancelStatus());
-      WorkEnded(Guarded([this] { return Complete(); }));
+      WorkEnded(GuardWork("ValidateTrajectory", [this] { return Complete(); }));
     });
     return;
   }
   auto task = [this] {
     const bool settings = index_ == 0;
-    const absl::Status status =
-        Guarded([&] { return settings ? HandleSettings() : HandleChunk(); });
+    const absl::Status status = GuardWork(
+        "ValidateTrajectory", [&] { return settings ? HandleSettings() : HandleChunk(); });
     ++index_;
     WorkEnded(status);
     if (!status.ok()) return;

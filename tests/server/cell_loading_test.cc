@@ -1,7 +1,8 @@
 // How the server's cell cache loads cells, on a real server: a load never holds a caller's
 // thread nor a listing, a waiting caller stops at its deadline, a failed load is kept until a
 // file it read changes, a load beyond the load budget fails, and loaded cells stay within
-// the cache's memory budget, least recently used unloaded first.
+// the cache's memory budget, least recently used unloaded first; a broken cell of each kind
+// that once hung its load is a quick error naming what is wrong.
 
 #include <array>
 #include <chrono>
@@ -9,9 +10,11 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
@@ -143,6 +146,106 @@ TEST(CellLoadingTest, AListingNeverWaitsForALoadAndAWaitingCallerStopsAtItsDeadl
   EXPECT_EQ(server.server().cells().load_count(), 2);  // one load of the sheet for both
   v1::ListCellsResponse after = List(server, &listed);
   EXPECT_EQ(Find(after, "sheet")->load_state(), v1::CELL_LOAD_STATE_LOADED);
+}
+
+// A copy of cells/paper named `id` whose URDF has `edit` applied.
+void AddUrdfCell(const std::string& root, const std::string& id,
+                 const std::function<void(std::string*)>& edit) {
+  const fs::path folder = fs::path(root) / id;
+  fs::copy(fs::path(root) / "paper", folder, fs::copy_options::recursive);
+  const fs::path urdf = folder / "robot" / "kr6_r900.urdf";
+  std::string text = ReadFile(urdf);
+  edit(&text);
+  WriteFile(urdf, text);
+}
+
+// Puts `collision` in link_2, before its own.
+std::function<void(std::string*)> Link2Collision(const std::string& geometry) {
+  return [geometry](std::string* urdf) {
+    const std::string link = "<link name=\"link_2\">";
+    urdf->replace(urdf->find(link), link.size(),
+                  link + "<collision><geometry>" + geometry + "</geometry></collision>");
+  };
+}
+
+// The cells whose load once grew memory without end (a joint cycle), built collision
+// objects of 1e308 m or NaN, or dropped a link's collision body, on a real server: each is
+// an INVALID_ARGUMENT naming the joint or link, at once and on every later request; a
+// listing answers at once with each FAILED and its error; the good cell is served within a
+// second after each, and health stays SERVING.
+TEST(CellLoadingTest, EachBrokenCellIsAQuickErrorNamingItAndTheServerKeepsServing) {
+  TempFolder folder;
+  const std::string root = testing::CopyPaperCell(folder);
+  struct Case {
+    std::string id, fragment;
+  };
+  const std::vector<Case> cases = {
+      {"cycle", "joint 'loop_b' closes a cycle of links"},
+      {"two_parents", "link 'link_3' is the child of two joints"},
+      {"deep", "nested 65 elements deep"},
+      {"scale", "link 'link_2'"},
+      {"cylinder", "link 'link_2'"},
+      {"nan_box", "link 'link_2'"},
+      {"bogus", "link 'link_2' <collision> #1 has an unknown geometry <bogus>"},
+      {"empty", "link 'link_2' <collision> #1 has an empty <geometry>"},
+  };
+  AddUrdfCell(root, "cycle", [](std::string* urdf) {
+    // Two links off the chain, each the other's parent: urdfdom still finds one root.
+    urdf->insert(urdf->rfind("</robot>"),
+                 R"(<link name="loop_1"/><link name="loop_2"/>
+  <joint name="loop_a" type="fixed"><parent link="loop_1"/><child link="loop_2"/></joint>
+  <joint name="loop_b" type="fixed"><parent link="loop_2"/><child link="loop_1"/></joint>
+)");
+  });
+  AddUrdfCell(root, "two_parents", [](std::string* urdf) {
+    urdf->insert(
+        urdf->rfind("</robot>"),
+        R"(<joint name="again" type="fixed"><parent link="base_link"/><child link="link_3"/></joint>
+)");
+  });
+  AddUrdfCell(root, "deep", [](std::string* urdf) {
+    std::string deep;
+    for (int i = 0; i < 300; ++i) deep += "<a>";
+    for (int i = 0; i < 300; ++i) deep += "</a>";
+    urdf->insert(urdf->rfind("</robot>"), deep);
+  });
+  AddUrdfCell(root, "scale",
+              Link2Collision(R"(<mesh filename="package://cellpath_meshes/kr6_r900/link_2.stl" )"
+                             R"(scale="1e308 1e308 1e308"/>)"));
+  AddUrdfCell(root, "cylinder", Link2Collision(R"(<cylinder radius="0.05" length="1e308"/>)"));
+  AddUrdfCell(root, "nan_box", Link2Collision(R"(<box size="nan 0.1 0.1"/>)"));
+  AddUrdfCell(root, "bogus", Link2Collision("<bogus/>"));
+  AddUrdfCell(root, "empty", Link2Collision(""));
+  TestServer server(root);
+  ASSERT_TRUE(GetCell(server, "paper").ok());  // loaded before the clocks run
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.id);
+    for (int attempt = 0; attempt < 2; ++attempt) {  // the second from the kept failure
+      const Clock::time_point start = Clock::now();
+      const grpc::Status status = GetCell(server, c.id, 10);
+      EXPECT_LT(SecondsSince(start), 2.0 * CELLPATH_SLOWDOWN);
+      EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << status.error_message();
+      EXPECT_NE(status.error_message().find(c.fragment), std::string::npos)
+          << status.error_message();
+    }
+    const Clock::time_point start = Clock::now();
+    EXPECT_TRUE(GetCell(server, "paper").ok());
+    EXPECT_LT(SecondsSince(start), 1.0 * CELLPATH_SLOWDOWN);
+    EXPECT_EQ(HealthStatus(server.channel()), 1);
+  }
+  const Clock::time_point list_start = Clock::now();
+  grpc::Status listed;
+  const v1::ListCellsResponse list = List(server, &listed);
+  ASSERT_TRUE(listed.ok()) << listed.error_message();
+  EXPECT_LT(SecondsSince(list_start), 0.5 * CELLPATH_SLOWDOWN);
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.id);
+    const v1::CellSummary* summary = Find(list, c.id);
+    ASSERT_NE(summary, nullptr);
+    EXPECT_EQ(summary->load_state(), v1::CELL_LOAD_STATE_FAILED);
+    EXPECT_NE(summary->load_error().find(c.fragment), std::string::npos) << summary->load_error();
+  }
+  EXPECT_EQ(server.server().cells().load_count(), static_cast<int>(cases.size()) + 1);
 }
 
 TEST(CellLoadingTest, AFailedLoadIsKeptUntilAFileItReadChanges) {
