@@ -15,6 +15,15 @@ namespace cellpath::server {
 namespace fs = std::filesystem;
 namespace {
 
+// Whether a load's failure comes from the cell's files (kept until one of them changes)
+// rather than from the server's state at the time (the load budget, spent perhaps waiting
+// for a mesh worker; a worker that could not start; memory; an internal error).
+bool TheCellsOwnFailure(absl::StatusCode code) {
+  return code == absl::StatusCode::kInvalidArgument || code == absl::StatusCode::kNotFound ||
+         code == absl::StatusCode::kOutOfRange || code == absl::StatusCode::kPermissionDenied ||
+         code == absl::StatusCode::kUnimplemented;
+}
+
 // The memory a loaded cell holds [bytes], as estimated: its collision models (FCL's own
 // count), the scene's meshes and a fixed part for the rest (robot, IK, names).
 std::size_t EstimateBytes(const core::PreparedCell& cell) {
@@ -165,7 +174,8 @@ void CellCache::Acquire(const std::string& cell_id, Callback done) {
         slot.last_used = ++tick_;
         ready = slot.cell;
         EvictLocked();  // cells released since the last load
-      } else if (unchanged && slot.stamps == stamps && slot.state == State::kFailed) {
+      } else if (unchanged && slot.stamps == stamps && slot.state == State::kFailed &&
+                 Clock::now() < slot.retry_at) {
         ready = slot.error;
       } else {
         // Not loaded, changed, or unloaded since: (re)load it.
@@ -269,6 +279,11 @@ void CellCache::Load(const std::string& directory) {
       } else {
         slot.state = State::kFailed;
         slot.error = error;
+        slot.retry_at = TheCellsOwnFailure(error.code())
+                            ? Clock::time_point::max()
+                            : Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                                 std::chrono::duration<double>(std::max(
+                                                     options_.retry_s, options_.load_budget_s)));
         // cell.yaml as it was before the load, the other files as they are now.
         slot.stamps = std::move(before);
         files_read.erase(std::remove(files_read.begin(), files_read.end(), cell_file),
@@ -321,10 +336,20 @@ std::vector<CellListing> CellCache::List() {
     CellListing listing;
     listing.id = id;
     const FileStamp stamp = Stamp({(fs::path(*directory) / "cell.yaml").string()}).front();
+    // A loaded or failed cell whose files changed since is listed as not loaded: the next
+    // request loads it again. (Stat the files outside the lock.)
+    std::vector<FileStamp> files;
     {
       const std::lock_guard lock(mutex_);
       auto it = slots_.find(*directory);
-      if (it != slots_.end()) {
+      if (it != slots_.end()) files = it->second.stamps;
+    }
+    const bool changed = !files.empty() && !Unchanged(files);
+    {
+      const std::lock_guard lock(mutex_);
+      auto it = slots_.find(*directory);
+      if (it != slots_.end() &&
+          !(changed && it->second.stamps == files && it->second.state != State::kLoading)) {
         const Slot& slot = it->second;
         switch (slot.state) {
           case State::kNotLoaded:

@@ -4,9 +4,12 @@
 // of the cache, under a load budget, and is shared read-only between concurrent requests; it
 // reloads when cell.yaml or a file it names changes on disk (modification time or size).
 // A failed load is kept, with the files it read, until one of them changes: a broken cell
-// is not read again on every request. Loaded cells are kept least recently used first
-// within a memory budget. Callers wait for a load without holding a thread (Acquire), and a
-// listing never waits for one (List). Every path a request names is confined to the root.
+// is not read again on every request. A failure that is not the cell's own (the load
+// budget, a mesh worker that could not start, memory) is tried again after
+// max(30 s, load budget), so that a cell recovers once the cause is gone. Loaded cells are kept
+// least recently used first within a memory budget. Callers wait for a load without holding a
+// thread (Acquire), and a listing never waits for one (List). Every path a request names is
+// confined to the root.
 
 #include <chrono>
 #include <condition_variable>
@@ -32,8 +35,12 @@ struct CellCacheOptions {
   /// cell bigger than the budget still loads (and then stays alone).
   std::size_t memory_budget_bytes = std::size_t{2} << 30;
   /// Longest a cell's load may take [s]: then it stops and fails (FAILED_PRECONDITION),
-  /// and the failure is kept until a file of the cell changes.
+  /// and the failure is kept for max(30 s, this) or until a file of the cell changes.
   double load_budget_s = 120;
+  /// A failure that is not the cell's own is kept for max(this, load_budget_s) [s], then
+  /// the next request loads again: a cell that keeps failing costs a load now and then, and
+  /// recovers once the cause is gone.
+  double retry_s = 30;
   /// Cells loading at once.
   int load_threads = 2;
   /// Parses the cells' meshes in worker processes under limits (core/scene/mesh_sandbox.h;
@@ -119,10 +126,13 @@ class CellCache {
     State state = State::kNotLoaded;
     std::shared_ptr<const core::PreparedCell> cell;  // kLoaded
     absl::Status error;                              // kFailed
-    std::vector<FileStamp> stamps;                   // kLoaded, kFailed: the files read
-    std::size_t bytes = 0;                           // kLoaded
-    std::uint64_t last_used = 0;                     // kLoaded: LRU tick
-    std::vector<Callback> waiters;                   // kLoading
+    // kFailed: when a failure that is not the cell's own (the load budget, a mesh worker
+    // that could not start, the server's memory) is tried again; max() for the cell's own.
+    Clock::time_point retry_at = Clock::time_point::max();
+    std::vector<FileStamp> stamps;  // kLoaded, kFailed: the files read
+    std::size_t bytes = 0;          // kLoaded
+    std::uint64_t last_used = 0;    // kLoaded: LRU tick
+    std::vector<Callback> waiters;  // kLoading
   };
   // cell.yaml's name and description, kept with the stamp of the file they came from.
   struct Summary {

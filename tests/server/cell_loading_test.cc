@@ -269,23 +269,40 @@ TEST(CellLoadingTest, AFailedLoadIsKeptUntilAFileItReadChanges) {
   EXPECT_NE(Find(list, "paper")->load_error().find("unknown_key"), std::string::npos);
   EXPECT_EQ(server.server().cells().load_count(), 1);  // read once, not on every request
   WriteFile(yaml, good);
+  // Listed as not loaded once a file changed (the next request loads it again).
+  list = List(server, &listed);
+  EXPECT_EQ(Find(list, "paper")->load_state(), v1::CELL_LOAD_STATE_NOT_LOADED);
+  EXPECT_TRUE(Find(list, "paper")->load_error().empty()) << Find(list, "paper")->load_error();
   EXPECT_TRUE(GetCell(server, "paper").ok());
   EXPECT_EQ(server.server().cells().load_count(), 2);
+  list = List(server, &listed);
+  EXPECT_EQ(Find(list, "paper")->load_state(), v1::CELL_LOAD_STATE_LOADED);
+  // A loaded cell's file changes: not loaded any more.
+  WriteFile(fs::path(root) / "paper" / "cell.yaml", good + "\n# touched\n");
+  list = List(server, &listed);
+  EXPECT_EQ(Find(list, "paper")->load_state(), v1::CELL_LOAD_STATE_NOT_LOADED);
 }
 
-TEST(CellLoadingTest, ALoadBeyondTheLoadBudgetFailsAndStaysFailed) {
+TEST(CellLoadingTest, ALoadBeyondTheLoadBudgetFailsAndIsTriedAgainAfterTheRetryTime) {
   TempFolder folder;
   const std::string root = testing::CopyPaperCell(folder);
   AddSheetCell(root, "sheet", 700);
   ServerOptions options = TestServer::Options(root);
   options.cell_cache.load_budget_s = 0.2;
+  options.cell_cache.retry_s = 1;
   TestServer server(options);
   const grpc::Status status = GetCell(server, "sheet");
+  const Clock::time_point failed = Clock::now();
   EXPECT_EQ(status.error_code(), grpc::StatusCode::FAILED_PRECONDITION) << status.error_message();
   EXPECT_NE(status.error_message().find("--cell-load-s"), std::string::npos)
       << status.error_message();
   EXPECT_EQ(GetCell(server, "sheet").error_message(), status.error_message());
   EXPECT_EQ(server.server().cells().load_count(), 1);
+  // Not the cell's own failure (the budget may have gone waiting for a mesh worker): tried
+  // again after retry_s.
+  std::this_thread::sleep_until(failed + std::chrono::milliseconds(1100));
+  EXPECT_EQ(GetCell(server, "sheet").error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_EQ(server.server().cells().load_count(), 2);
 }
 
 TEST(CellLoadingTest, LoadedCellsStayWithinTheMemoryBudgetLeastRecentlyUsedFirst) {
