@@ -63,6 +63,7 @@ class PlanToolpathCall final : public grpc::ServerWriteReactor<v1::PlanToolpathR
   void OnWriteDone(bool ok) override;
   void OnCancel() override;
   void OnDone() override;
+  void OnLimit() override { OnCancel(); }
 
   // Moves the call on after any change: starts the next write, posts the next step,
   // finishes. Takes the lock; runs the gRPC operations after releasing it.

@@ -39,8 +39,10 @@ ServerCall::ServerCall(CallEnv* env, grpc::CallbackServerContext* context, const
       context_(context),
       client_(ClientAddress(context->peer())),
       log_(method),
-      interrupt_(CallInterrupt(CallDeadline(*context, After(env->limits.max_request_s)),
-                               &cancelled_, &env->stopping)),
+      // The client's deadline; the server's limit is the monitor's (Monitor), so that a
+      // call it stops says which limit it was.
+      interrupt_(CallInterrupt(CallDeadline(*context, Clock::time_point::max()), &cancelled_,
+                               &env->stopping)),
       limit_(After(env->limits.max_request_s)) {
   env_->calls.fetch_add(1);
 }
@@ -75,20 +77,21 @@ absl::Status ServerCall::CancelStatus() const {
 }
 
 void ServerCall::Monitor(Clock::time_point now) {
-  if (cancelled()) return;
-  if (now >= limit_) {
+  if (now >= limit_ && !cancelled()) {
     Cancel(absl::DeadlineExceededError(absl::StrFormat(
         "the request ran for the server's limit of %g s (cellpathd --max-request-s)",
         env_->limits.max_request_s)));
-    OnMonitorCancel();
+    OnLimit();
     return;
   }
-  if (Stalled(now)) {
+  // A stream waiting on its client, cancelled or not: only gRPC can end the operation.
+  if (!stall_cancelled_ && Stalled(now)) {
+    stall_cancelled_ = true;
     Cancel(absl::CancelledError(
         absl::StrFormat("the stream made no progress for %g s: the client neither read nor sent "
                         "(cellpathd --stall-s)",
                         env_->limits.stall_s)));
-    OnMonitorCancel();
+    context_->TryCancel();
   }
 }
 

@@ -4,8 +4,9 @@
 // first (Admission), then runs its work as tasks on the server's Scheduler and never blocks a
 // gRPC thread; it is kept alive by references (each posted task, each wait for a cell, the
 // monitor's watch, gRPC until OnDone) and deleted by the last one. Its work sees one
-// core::Interrupt: the client's deadline capped at the server's, the client's cancellation,
-// the monitor's stall verdict and the server's stop.
+// core::Interrupt: the client's deadline, the client's cancellation, the monitor's verdicts
+// (the server's time limit, a stall; each the status the call ends with) and the server's
+// stop.
 
 #include <atomic>
 #include <chrono>
@@ -20,13 +21,13 @@
 
 #include "absl/status/status.h"
 #include "core/common/interrupt.h"
+#include "core/scene/mesh_sandbox.h"
 #include "server/admission.h"
 #include "server/auth.h"
 #include "server/cell_cache.h"
 #include "server/limits.h"
 #include "server/request_log.h"
 #include "server/scheduler.h"
-#include "core/scene/mesh_sandbox.h"
 
 namespace cellpath::server {
 
@@ -97,9 +98,10 @@ class ServerCall {
   /// Whether the call waits on its client with no progress since `since` for longer than
   /// the stall limit; the derived class answers under its own lock.
   virtual bool Stalled(Clock::time_point now) = 0;
-  /// Called once a stall or the time limit cancelled the call: a derived class whose
-  /// client holds an operation open asks gRPC to cancel it (TryCancel).
-  virtual void OnMonitorCancel() { context_->TryCancel(); }
+  /// Called once the server's time limit cancelled the call: finishes it with that reason
+  /// as soon as its work has stopped (the call's OnCancel path). gRPC is not asked to cancel
+  /// (its CANCELLED would replace the reason); a client that then stalls is (Monitor).
+  virtual void OnLimit() = 0;
 
   CallEnv* const env_;
   grpc::CallbackServerContext* const context_;
@@ -115,6 +117,7 @@ class ServerCall {
   absl::Status reason_;            // guarded by reason_mutex_
   const Clock::time_point limit_;  // the server's time limit for this call
   bool watched_ = false;
+  bool stall_cancelled_ = false;  // the monitor's thread only
 };
 
 /// Calls Monitor on every watched call about every 100 ms, on a thread of its own.

@@ -37,6 +37,7 @@ class UnaryCall final : public grpc::ServerUnaryReactor, public ServerCall {
   void FinishOnce(const grpc::Status& status);
   void OnCancel() override;
   void OnDone() override;
+  void OnLimit() override { OnCancel(); }
   bool Stalled(Clock::time_point) override { return false; }
 
   Body body_;

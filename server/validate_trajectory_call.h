@@ -41,6 +41,7 @@ class ValidateTrajectoryCall final : public grpc::ServerReadReactor<v1::Validate
   void OnReadDone(bool ok) override;
   void OnCancel() override;
   void OnDone() override;
+  void OnLimit() override { OnCancel(); }
   // Starts the next read (unless the call stopped).
   void ReadNext();
   // A task ended with `status` (OK: go on); finishes on an error.

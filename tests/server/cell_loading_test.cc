@@ -26,63 +26,13 @@ namespace {
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
+using testing::ReadFile;
 using testing::TempFolder;
 using testing::TestServer;
+using testing::WriteFile;
 
 double SecondsSince(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
-// A binary STL of a rippled 0.1 m square sheet cut into cells² squares of two triangles.
-void WriteSheetStl(const fs::path& path, int cells) {
-  std::ofstream out(path, std::ios::binary);
-  char header[80] = "cellpath test sheet";
-  out.write(header, sizeof header);
-  const std::uint32_t count = static_cast<std::uint32_t>(2 * cells * cells);
-  out.write(reinterpret_cast<const char*>(&count), sizeof count);
-  const float step = 0.1f / static_cast<float>(cells);
-  const auto corner = [&](int i, int j) {
-    return std::array<float, 3>{
-        step * static_cast<float>(i) - 0.05f, step * static_cast<float>(j) - 0.05f,
-        static_cast<float>(0.002 * std::sin(0.37 * i) * std::cos(0.23 * j))};
-  };
-  const float normal[3] = {0, 0, 1};
-  const std::uint16_t attributes = 0;
-  for (int i = 0; i < cells; ++i) {
-    for (int j = 0; j < cells; ++j) {
-      const std::array<std::array<float, 3>, 4> p = {corner(i, j), corner(i + 1, j),
-                                                     corner(i + 1, j + 1), corner(i, j + 1)};
-      for (const std::array<int, 3>& t : {std::array{0, 1, 2}, std::array{0, 2, 3}}) {
-        out.write(reinterpret_cast<const char*>(normal), sizeof normal);
-        for (int k : t) {
-          out.write(reinterpret_cast<const char*>(p[static_cast<size_t>(k)].data()),
-                    3 * sizeof(float));
-        }
-        out.write(reinterpret_cast<const char*>(&attributes), sizeof attributes);
-      }
-    }
-  }
-}
-
-std::string ReadFile(const fs::path& path) {
-  std::ifstream in(path);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-void WriteFile(const fs::path& path, const std::string& text) { std::ofstream(path) << text; }
-
-// A copy of cells/paper named `id` whose workpiece is a sheet of 2·cells² triangles (a large
-// one takes seconds to load: its collision tree is built).
-void AddSheetCell(const std::string& root, const std::string& id, int cells) {
-  const fs::path folder = fs::path(root) / id;
-  fs::copy(fs::path(root) / "paper", folder, fs::copy_options::recursive);
-  WriteSheetStl(folder / "sheet.stl", cells);
-  std::string yaml = ReadFile(folder / "cell.yaml");
-  const std::string mesh = "package://cellpath_meshes/workpieces/paper_blank.stl";
-  yaml.replace(yaml.find(mesh), mesh.size(), "sheet.stl");
-  WriteFile(folder / "cell.yaml", yaml);
 }
 
 grpc::Status GetCell(TestServer& server, const std::string& id, double deadline_s = 600) {
@@ -114,7 +64,7 @@ v1::ListCellsResponse List(TestServer& server, grpc::Status* status, double dead
 TEST(CellLoadingTest, AListingNeverWaitsForALoadAndAWaitingCallerStopsAtItsDeadline) {
   TempFolder folder;
   const std::string root = testing::CopyPaperCell(folder);
-  AddSheetCell(root, "sheet", 700);  // ~1 M triangles
+  testing::AddSheetCell(root, "sheet", 700);  // ~1 M triangles
   TestServer server(root);
   grpc::Status listed;
   v1::ListCellsResponse before = List(server, &listed);
@@ -286,7 +236,7 @@ TEST(CellLoadingTest, AFailedLoadIsKeptUntilAFileItReadChanges) {
 TEST(CellLoadingTest, ALoadBeyondTheLoadBudgetFailsAndIsTriedAgainAfterTheRetryTime) {
   TempFolder folder;
   const std::string root = testing::CopyPaperCell(folder);
-  AddSheetCell(root, "sheet", 700);
+  testing::AddSheetCell(root, "sheet", 700);
   ServerOptions options = TestServer::Options(root);
   options.cell_cache.load_budget_s = 0.2;
   options.cell_cache.retry_s = 1;
@@ -308,7 +258,7 @@ TEST(CellLoadingTest, ALoadBeyondTheLoadBudgetFailsAndIsTriedAgainAfterTheRetryT
 TEST(CellLoadingTest, LoadedCellsStayWithinTheMemoryBudgetLeastRecentlyUsedFirst) {
   TempFolder folder;
   const std::string root = testing::CopyPaperCell(folder);
-  AddSheetCell(root, "small", 10);
+  testing::AddSheetCell(root, "small", 10);
   ServerOptions options = TestServer::Options(root);
   options.cell_cache.memory_budget_bytes = 1;  // room for the newest cell alone
   TestServer server(options);

@@ -1,8 +1,10 @@
 // Client deadlines and cancellation stop the server's work within 100 ms; the server stays
-// healthy afterwards.
+// healthy afterwards. The server's own time limit (--max-request-s) ends a call of each kind
+// with DEADLINE_EXCEEDED naming the flag.
 
 #include <thread>
 
+#include "proto/joint_sample_chunks.h"
 #include "tests/server/server_fixture.h"
 
 namespace cellpath::server {
@@ -86,6 +88,70 @@ TEST_F(DeadlineTest, CancellationStopsTheWork) {
     EXPECT_EQ(HealthStatus(server_->channel()), 1);
   }
   EXPECT_TRUE(Plan(server_->trajectories(), CellToolpathRequest("paper", "table3")).status.ok());
+}
+
+// --max-request-s of 0.5 s: a long plan, a ValidateTrajectory whose client keeps sending a
+// sample every 100 ms (slow, never stalled), and a GetCell waiting for a slow load each end
+// at the limit with its reason, not a bare CANCELLED.
+TEST(RequestLimitTest, TheServersTimeLimitEndsEachKindOfCallNamingTheFlag) {
+  testing::TempFolder folder;
+  const std::string root = testing::CopyPaperCell(folder);
+  ServerLimits limits;
+  limits.max_request_s = 0.5;
+  testing::TestServer server(root, limits);
+  ASSERT_TRUE(server.server().cells().Get("paper").ok());  // the load is not a call's
+  const testing::PlanResult table1 =
+      Plan(server.trajectories(), CellToolpathRequest("paper", "table1"));
+  ASSERT_TRUE(table1.status.ok()) << table1.status.error_message();
+  const auto expect_limit = [&](const grpc::Status& status, Clock::time_point start) {
+    EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << status.error_message();
+    EXPECT_NE(status.error_message().find("--max-request-s"), std::string::npos)
+        << status.error_message();
+    EXPECT_LT(Seconds(Clock::now() - start), 0.5 + kStopSlack);
+  };
+  {
+    SCOPED_TRACE("PlanToolpath");
+    const Clock::time_point start = Clock::now();
+    expect_limit(
+        Plan(server.trajectories(), FileRequest("paper", "long.csv", testing::LongPoseCsv(100'000)))
+            .status,
+        start);
+  }
+  {
+    SCOPED_TRACE("ValidateTrajectory");
+    v1::JointSampleChunk all;
+    all.set_sample_count(table1.samples.sample_count());
+    *all.mutable_times_s() = table1.samples.times_s();
+    *all.mutable_joint_positions_deg() = table1.samples.joint_positions_deg();
+    grpc::ClientContext context;
+    v1::ValidateTrajectoryResponse response;
+    const Clock::time_point start = Clock::now();
+    std::unique_ptr<grpc::ClientWriter<v1::ValidateTrajectoryRequest>> writer =
+        server.trajectories().ValidateTrajectory(&context, &response);
+    v1::ValidateTrajectoryRequest message;
+    message.mutable_settings()->set_cell_id("paper");
+    writer->Write(message);
+    for (int i = 0; i < all.sample_count(); ++i) {
+      message.Clear();
+      *message.mutable_sample_chunk() = api::SliceJointSamples(all, i, 1);
+      if (!writer->Write(message)) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    writer->WritesDone();
+    expect_limit(writer->Finish(), start);
+  }
+  {
+    SCOPED_TRACE("GetCell");
+    // A cell whose load outlasts the limit: 2 M triangles of workpiece.
+    testing::AddSheetCell(root, "big", 1000);
+    grpc::ClientContext context;
+    v1::GetCellRequest request;
+    request.set_cell_id("big");
+    v1::GetCellResponse response;
+    const Clock::time_point start = Clock::now();
+    expect_limit(server.cells().GetCell(&context, request, &response), start);
+  }
+  EXPECT_EQ(HealthStatus(server.channel()), 1);
 }
 
 }  // namespace

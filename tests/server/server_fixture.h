@@ -2,10 +2,15 @@
 // Test helpers: a real cellpathd server (CellpathServer) on 127.0.0.1 with a free port,
 // clients through the generated stubs, and the in-process core pipeline to compare with.
 
+#include <array>
 #include <chrono>
+#include <cmath>
+#include <cstdint>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <random>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -233,6 +238,62 @@ inline std::string CopyPaperCell(const TempFolder& folder) {
   fs::copy(kSourceCells + "/paper", root / "paper", fs::copy_options::recursive);
   fs::create_directory_symlink(fs::path(CELLPATH_SOURCE_DIR) / "meshes", folder.path() / "meshes");
   return root.string();
+}
+
+/// The text of the file at `path` (empty when it cannot be read).
+inline std::string ReadFile(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+inline void WriteFile(const std::filesystem::path& path, const std::string& text) {
+  std::ofstream(path) << text;
+}
+
+/// A binary STL of a rippled 0.1 m square sheet cut into cells² squares of two triangles.
+inline void WriteSheetStl(const std::filesystem::path& path, int cells) {
+  std::ofstream out(path, std::ios::binary);
+  char header[80] = "cellpath test sheet";
+  out.write(header, sizeof header);
+  const std::uint32_t count = static_cast<std::uint32_t>(2 * cells * cells);
+  out.write(reinterpret_cast<const char*>(&count), sizeof count);
+  const float step = 0.1f / static_cast<float>(cells);
+  const auto corner = [&](int i, int j) {
+    return std::array<float, 3>{
+        step * static_cast<float>(i) - 0.05f, step * static_cast<float>(j) - 0.05f,
+        static_cast<float>(0.002 * std::sin(0.37 * i) * std::cos(0.23 * j))};
+  };
+  const float normal[3] = {0, 0, 1};
+  const std::uint16_t attributes = 0;
+  for (int i = 0; i < cells; ++i) {
+    for (int j = 0; j < cells; ++j) {
+      const std::array<std::array<float, 3>, 4> p = {corner(i, j), corner(i + 1, j),
+                                                     corner(i + 1, j + 1), corner(i, j + 1)};
+      for (const std::array<int, 3>& t : {std::array{0, 1, 2}, std::array{0, 2, 3}}) {
+        out.write(reinterpret_cast<const char*>(normal), sizeof normal);
+        for (int k : t) {
+          out.write(reinterpret_cast<const char*>(p[static_cast<size_t>(k)].data()),
+                    3 * sizeof(float));
+        }
+        out.write(reinterpret_cast<const char*>(&attributes), sizeof attributes);
+      }
+    }
+  }
+}
+
+/// A copy of the cell `paper` under `root` named `id` whose workpiece is a sheet of
+/// 2·cells² triangles (a large one takes seconds to load: its collision tree is built).
+inline void AddSheetCell(const std::string& root, const std::string& id, int cells) {
+  namespace fs = std::filesystem;
+  const fs::path folder = fs::path(root) / id;
+  fs::copy(fs::path(root) / "paper", folder, fs::copy_options::recursive);
+  WriteSheetStl(folder / "sheet.stl", cells);
+  std::string yaml = ReadFile(folder / "cell.yaml");
+  const std::string mesh = "package://cellpath_meshes/workpieces/paper_blank.stl";
+  yaml.replace(yaml.find(mesh), mesh.size(), "sheet.stl");
+  WriteFile(folder / "cell.yaml", yaml);
 }
 
 }  // namespace cellpath::server::testing
