@@ -131,9 +131,10 @@ inline constexpr InputRange kAngularToleranceRange{1e-6, std::numbers::pi / 2};
 inline constexpr InputRange kArcToleranceRange{1e-7, 1.0};
 
 /// Angles [rad]: the paper's α β γ (pose CSV, G-code A B C, a request's paper angles), a
-/// machine's rotary axis positions, rpy_deg of placements, URDF origin rpy: a hundred turns
+/// machine's rotary axis positions, rpy_deg of placements: a hundred turns
 /// either way (a rotary table may wind many turns in a 4-axis program; γ keeps the spin a
-/// user wrote). At 200π a double still resolves 1e-13 rad.
+/// user wrote). At 200π a double still resolves 1e-13 rad. (A URDF's origin rpy reaches us
+/// as urdfdom's quaternion: it is checked to be a finite rotation.)
 inline constexpr InputRange kAngleRange{-200 * std::numbers::pi, 200 * std::numbers::pi};
 
 /// Singularity thresholds of validation [rad] (wrist_singularity_deg, elbow_singularity_deg):

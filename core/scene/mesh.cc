@@ -29,6 +29,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_replace.h"
+#include "core/common/input_ranges.h"
 #include "core/common/interrupt.h"
 #include "core/scene/mesh_precheck.h"
 #include "core/scene/mesh_sandbox.h"
@@ -77,9 +78,9 @@ std::string OfMesh(const aiMesh& mesh) {
 
 Eigen::Affine3d FromAssimp(const aiMatrix4x4& m) {
   Eigen::Matrix<ai_real, 4, 4> M;  // widened once below (clang's -Wdouble-promotion)
-  M << m.a1, m.a2, m.a3, m.a4,  //
-      m.b1, m.b2, m.b3, m.b4,   //
-      m.c1, m.c2, m.c3, m.c4,   //
+  M << m.a1, m.a2, m.a3, m.a4,     //
+      m.b1, m.b2, m.b3, m.b4,      //
+      m.c1, m.c2, m.c3, m.c4,      //
       m.d1, m.d2, m.d3, m.d4;
   return Eigen::Affine3d(M.cast<double>());
 }
@@ -369,9 +370,9 @@ absl::StatusOr<TriangleMesh> Import(const MeshInput& input, const std::string& n
     Eigen::Affine3d X_out_root = Eigen::Affine3d(Eigen::Scaling(options.scale));
     if (format == MeshFormat::kCollada && !options.override_collada_unit) {
       const double unit = std::cbrt(X_file_root.linear().determinant());
-      if (!(unit > 0) || !std::isfinite(unit)) {
+      if (std::string v = RangeViolation(unit, kMeshUnitRange, kUnitM); !v.empty()) {
         return absl::InvalidArgumentError(
-            absl::StrCat(name, ": COLLADA <unit meter> must be finite and > 0, got ", root.a1));
+            absl::StrCat(name, ": COLLADA <unit meter> (metres per file unit) ", v));
       }
       X_out_root = X_out_root * X_file_root;
     } else {
