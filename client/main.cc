@@ -10,7 +10,8 @@
 // Every command takes --server ADDR (default 127.0.0.1:50051) and the TLS and token flags of
 // rpc.h (kConnectionUsage). Exit codes: 0 pass, 1 violations, 2 bad input (one message naming
 // the file, line and field; also a failed TLS handshake and UNAUTHENTICATED, with what to
-// pass), 3 no server.
+// pass), 3 no server, 4 not finished (a busy server, a deadline or the server's time limit,
+// a cancellation, an internal error: a retry may succeed).
 
 #include <cstring>
 #include <iostream>
@@ -30,7 +31,8 @@ constexpr char kUsage[] =
     "  ik --cell ID --pose x,y,z,alpha,beta,gamma  every IK solution of a TCP pose\n"
     "  regress DIR [--bless]                       replay every cell fixture under DIR\n"
     "Run `cellpath <command> --help` for its options.\n"
-    "Exit codes: 0 pass, 1 violations, 2 bad input, 3 server unreachable.\n";
+    "Exit codes: 0 pass, 1 violations, 2 bad input, 3 server unreachable, 4 not finished\n"
+    "(server busy, deadline or time limit, cancelled, internal error: retry may succeed).\n";
 
 }  // namespace
 

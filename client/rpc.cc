@@ -296,7 +296,22 @@ const char* StatusCodeName(grpc::StatusCode code) {
 }
 
 int ExitCodeFor(const grpc::Status& status) {
-  if (status.error_code() != grpc::StatusCode::UNAVAILABLE) return kExitBadInput;
+  switch (status.error_code()) {
+    case grpc::StatusCode::RESOURCE_EXHAUSTED:
+      // A budget of the server's that is full now, or a request beyond a limit (too many
+      // moves, too large a message), which no retry cures.
+      return Contains(status.error_message(), "retry later") ? kExitNotFinished : kExitBadInput;
+    case grpc::StatusCode::DEADLINE_EXCEEDED:
+    case grpc::StatusCode::CANCELLED:
+    case grpc::StatusCode::ABORTED:
+    case grpc::StatusCode::INTERNAL:
+    case grpc::StatusCode::UNKNOWN:
+      return kExitNotFinished;
+    case grpc::StatusCode::UNAVAILABLE:
+      break;
+    default:
+      return kExitBadInput;
+  }
   // A handshake that failed after Connect (not a server that went away: "Socket closed").
   const std::string& detail = status.error_message();
   return Contains(detail, "andshake") || Contains(detail, "SSL_ERROR") ? kExitBadInput

@@ -18,6 +18,10 @@ inline constexpr int kExitPass = 0;         ///< the program passed (or the quer
 inline constexpr int kExitViolation = 1;    ///< the program has violations (error events)
 inline constexpr int kExitBadInput = 2;     ///< bad input: the message names what and where
 inline constexpr int kExitUnreachable = 3;  ///< no server at --server (or it went away)
+/// The server could not finish the request now: busy (a budget full, "retry later"), the
+/// deadline or the server's time limit passed, the call was cancelled, or an internal
+/// error. Trying again later may succeed, unlike after kExitBadInput.
+inline constexpr int kExitNotFinished = 4;
 
 /// Default address of cellpathd.
 inline constexpr char kDefaultServer[] = "127.0.0.1:50051";
@@ -75,7 +79,9 @@ std::shared_ptr<grpc::Channel> Connect(const std::string& address,
                                        std::chrono::milliseconds connect_timeout,
                                        std::string* error);
 
-/// The exit code for a failed call: kExitUnreachable for UNAVAILABLE (the server is gone)
+/// The exit code for a failed call: kExitNotFinished for a busy server (RESOURCE_EXHAUSTED
+/// saying "retry later"), DEADLINE_EXCEEDED, CANCELLED, ABORTED, INTERNAL and UNKNOWN;
+/// kExitUnreachable for UNAVAILABLE (the server is gone)
 /// unless the TLS handshake failed, kExitBadInput for every other code (the message says what
 /// and where; UNAUTHENTICATED: which token to pass).
 int ExitCodeFor(const grpc::Status& status);

@@ -313,6 +313,14 @@ TEST(CliTest, UnknownCommandAndNoServer) {
   EXPECT_NE(none.output.find("127.0.0.1:1"), std::string::npos) << none.output;
 }
 
+// A request the server could not finish now (here: its deadline passed) is exit code 4, apart
+// from bad input (2) and no server (3): a job script may retry it.
+TEST(CliTest, ADeadlineIsExitCode4NotBadInput) {
+  const Result late = RunCli("plan --cell paper --cell-toolpath table3 --timeout 0.000001");
+  EXPECT_EQ(late.exit_code, 4) << late.output;
+  EXPECT_NE(late.output.find("DEADLINE_EXCEEDED"), std::string::npos) << late.output;
+}
+
 TEST(CliTest, CellsListsTheCellsAndShowsOne) {
   const Result list = RunCli("cells");
   ASSERT_EQ(list.exit_code, 0) << list.output;
