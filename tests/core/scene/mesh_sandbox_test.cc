@@ -293,17 +293,26 @@ TEST(MeshSandboxTest, ASessionParsesManyMeshesInOneWorker) {
   const std::int64_t before = sandbox->started_workers();
   {
     MeshSandbox::Session session(*sandbox);
-    for (const std::string& path : RepositoryMeshes()) {
+    const std::vector<std::string> meshes = RepositoryMeshes();
+    for (const std::string& path : meshes) {
       ExpectSame(session.LoadMesh(path), LoadMesh(path), path);
     }
+    // One worker for all in a Release build; a sanitizer build's slower worker is replaced
+    // whenever it has used a second of CPU, still far fewer than one per mesh.
+    EXPECT_GE(sandbox->started_workers(), before + 1);
+    EXPECT_LT(sandbox->started_workers() - before, static_cast<std::int64_t>(meshes.size()) / 2);
     // A clean error keeps the worker; a crash costs it, and the next load starts another.
     EXPECT_FALSE(session.LoadMeshFromMemory(testing::ObjWithIndex(0), "zero.obj").ok());
-    EXPECT_EQ(sandbox->started_workers(), before + 1);
+    const std::int64_t kept = sandbox->started_workers();
+    EXPECT_EQ(sandbox->live_workers(), 1);
+    EXPECT_TRUE(session.LoadMeshFromMemory(testing::AsciiPly(), "kept.ply").ok());
+    EXPECT_EQ(sandbox->started_workers(), kept);
     EXPECT_TRUE(Fails(session.LoadMeshFromMemory(testing::InstanceChainCollada(50000), "chain.dae"),
                       absl::StatusCode::kInvalidArgument, "chain.dae: the mesh parser crashed"));
     EXPECT_EQ(sandbox->live_workers(), 0);
+    const std::int64_t crashed = sandbox->started_workers();
     EXPECT_TRUE(session.LoadMeshFromMemory(testing::AsciiPly(), "after.ply").ok());
-    EXPECT_EQ(sandbox->started_workers(), before + 2);
+    EXPECT_EQ(sandbox->started_workers(), crashed + 1);
     EXPECT_EQ(sandbox->live_workers(), 1);
   }
   EXPECT_EQ(sandbox->live_workers(), 0);
