@@ -196,7 +196,7 @@ void BM_ConcurrentClients(benchmark::State& state) {
   state.counters["server_rss_mb"] = daemon.PeakRssMb();
 }
 BENCHMARK(BM_ConcurrentClients)
-    ->ArgsProduct({{64}, {10'000}})
+    ->ArgsProduct({{64, 128}, {10'000}})
     ->ArgNames({"clients", "moves"})
     ->Unit(benchmark::kSecond)
     ->Iterations(1)

@@ -173,8 +173,8 @@ TEST(HostileMeshTest, AHundredConcurrentOffendersHoldNoWorker) {
   EXPECT_EQ(server.server().mesh_sandbox().started_workers(), started);
   server.ExpectHealthy("100 wedges");
 
-  // 100 slow meshes at once, each with a 3 s deadline: they wait for one of the two
-  // workers, never more run, and every one ends at its deadline (ExpectHealthy: on the
+  // 100 slow meshes at once, each with a 3 s deadline (× CELLPATH_SLOWDOWN): they wait for one of
+  // the two workers, never more run, and every one ends at its deadline (ExpectHealthy: on the
   // server too, its worker killed).
   const std::int64_t before = server.server().mesh_sandbox().started_workers();
   std::atomic<bool> done{false};
@@ -190,8 +190,8 @@ TEST(HostileMeshTest, AHundredConcurrentOffendersHoldNoWorker) {
   const std::string slow = hostile::SlowObj();
   for (int i = 0; i < 100; ++i) {
     clients.emplace_back([&] {
-      const PlanResult r =
-          Plan(server.stub(), WithMesh("slow.obj", slow), std::chrono::milliseconds(3000));
+      const PlanResult r = Plan(server.stub(), WithMesh("slow.obj", slow),
+                                std::chrono::milliseconds(3000 * CELLPATH_SLOWDOWN));
       if (r.status.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED) ++stopped;
     });
   }
@@ -261,7 +261,7 @@ TEST(HostileMeshTest, AHostileCellMeshIsACleanErrorAndItsLoadStops) {
   // Under the default CPU limit (30 s), the request's deadline ends the call at once; the
   // load goes on (other requests may wait for the same cell) until the load budget stops it
   // inside the slow mesh, its worker killed, and the failure is kept.
-  const double load_budget_s = 2;
+  const double load_budget_s = 3 * CELLPATH_SLOWDOWN;  // the paper cell loads within it
   MeshServer patient(root, {}, load_budget_s);
   const Clock::time_point start = Clock::now();
   const PlanResult r =
