@@ -500,7 +500,9 @@ absl::Status CheckXmlDepth(const Source& source, const std::string& name) {
   Scanner scanner(source, 0);
   std::uint64_t lines = 0;  // newlines before the current byte
   int depth = 0;
-  while (scanner.SkipPast('<', &lines)) {
+  bool at_tag = false;  // the '<' of the next tag was read with an element's text
+  while (at_tag || scanner.SkipPast('<', &lines)) {
+    at_tag = false;
     const int first = scanner.Next();
     if (first < 0) break;
     if (first == '\n') ++lines;
@@ -541,8 +543,12 @@ absl::Status CheckXmlDepth(const Source& source, const std::string& name) {
     int quote = 0;
     int last = first;
     int c = first;
+    std::string tag(1, static_cast<char>(first));  // its name, up to 8 characters
+    bool in_name = true;
     while (c >= 0 && !(quote == 0 && c == '>')) {
       c = scanner.Next();
+      in_name = in_name && c >= 0 && c != '>' && c != '/' && !std::isspace(c);
+      if (in_name && tag.size() <= 8) tag += static_cast<char>(c);
       if (c == '\n') ++lines;
       if (quote != 0) {
         if (c == quote) quote = 0;
@@ -558,6 +564,20 @@ absl::Status CheckXmlDepth(const Source& source, const std::string& name) {
       if (++depth > kMaxXmlDepth) {
         return Refuse(name, absl::StrCat("line ", lines + 1, ": XML elements nested more than ",
                                          kMaxXmlDepth, " deep"));
+      }
+      // The index lists of a COLLADA primitive hold whole numbers only: assimp 5.2 parses
+      // one with another character in it without end, allocating until it is killed.
+      if (c >= 0 && (tag == "p" || tag == "vcount" || tag == "v" || tag == "h")) {
+        for (c = scanner.Next(); c >= 0 && c != '<'; c = scanner.Next()) {
+          if (c == '\n') ++lines;
+          if (!std::isdigit(c) && !std::isspace(c)) {
+            return Refuse(name, absl::StrCat("line ", lines + 1, ": <", tag, "> holds '",
+                                             std::isprint(c) ? std::string(1, static_cast<char>(c))
+                                                             : absl::StrCat("\\x", absl::Hex(c)),
+                                             "'; it takes whole numbers only"));
+          }
+        }
+        at_tag = c == '<';
       }
     }
     if (c < 0) break;

@@ -9,6 +9,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -126,6 +127,38 @@ TEST(MeshPrecheckTest, PlyCountsMustAgreeWithTheSize) {
   MeshLoadOptions unlimited;
   unlimited.max_vertices = ~std::size_t{0};
   EXPECT_TRUE(Refused(Check(overflow, "o.ply", unlimited), "binary PLY element 'vertex' 2 of"));
+}
+
+// fuzz/mesh_fuzzer's finding (fuzz/regressions/mesh_fuzzer/third_party/): assimp 5.2 parses a
+// COLLADA index list with a stray character ("0 1 3!2") without end, allocating past 2 GB.
+// The index lists <p>, <vcount>, <v> and <h> take whole numbers only; other elements' text,
+// and the same characters in attributes or comments, are left alone.
+TEST(MeshPrecheckTest, ColladaIndexListsHoldWholeNumbersOnly) {
+  std::ifstream in(std::string(CELLPATH_SOURCE_DIR) +
+                   "/fuzz/corpus/mesh_fuzzer/dae_unit_nested_nodes");
+  std::ostringstream text;
+  text << in.rdbuf();
+  const std::string seed = text.str();
+  ASSERT_FALSE(seed.empty());
+  const std::string good = seed.substr(1);  // past the fuzzer's option byte
+  ASSERT_NE(good.find("<p>0 1 3 2</p>"), std::string::npos);
+  EXPECT_TRUE(Check(good, "good.dae").ok());
+  const auto with = [&](const std::string& list) {
+    std::string dae = good;
+    dae.replace(dae.find("<p>0 1 3 2</p>"), 14, list);
+    return dae;
+  };
+  EXPECT_TRUE(Refused(Check(with("<p>0 1 3!2</p>"), "bang.dae"),
+                      "bang.dae: line 11: <p> holds '!'; it takes whole numbers only"));
+  EXPECT_TRUE(
+      Refused(LoadMeshFromMemory(with("<p>0 1 3!2</p>"), "bang.dae").status(), "<p> holds '!'"));
+  EXPECT_TRUE(Refused(Check(with("<p>0 1 3 -2</p>"), "minus.dae"), "<p> holds '-'"));
+  EXPECT_TRUE(Refused(Check(with("<p>0 1 3 2.5</p>"), "dot.dae"), "<p> holds '.'"));
+  EXPECT_TRUE(
+      Refused(Check(with("<p>0 1 3 2</p><vcount>4 x</vcount>"), "v.dae"), "<vcount> holds 'x'"));
+  EXPECT_TRUE(Check(with("<p>\n 0  1\t3\r\n 2 </p>"), "space.dae").ok());
+  EXPECT_TRUE(Check(with("<p>0 1 3 2</p><!-- <p>!</p> --><param name=\"p!\"/>"), "c.dae").ok());
+  EXPECT_TRUE(Check(with("<p>0 1 3 2<!-- a comment --></p>"), "comment.dae").ok());
 }
 
 TEST(MeshPrecheckTest, ColladaDepthScanSkipsWhatIsNotAnElement) {
