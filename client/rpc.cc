@@ -298,8 +298,10 @@ const char* StatusCodeName(grpc::StatusCode code) {
 int ExitCodeFor(const grpc::Status& status) {
   switch (status.error_code()) {
     case grpc::StatusCode::RESOURCE_EXHAUSTED:
-      // A budget of the server's that is full now, or a request beyond a limit (too many
-      // moves, too large a message), which no retry cures.
+    case grpc::StatusCode::FAILED_PRECONDITION:  // e.g. a cell's load past the load budget
+      // A budget of the server's that is full now, or a load that the server tries again
+      // ("retry later"); else a request beyond a limit (too many moves, too large a
+      // message) or a real precondition, which no retry cures.
       return Contains(status.error_message(), "retry later") ? kExitNotFinished : kExitBadInput;
     case grpc::StatusCode::DEADLINE_EXCEEDED:
     case grpc::StatusCode::CANCELLED:

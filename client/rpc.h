@@ -79,11 +79,11 @@ std::shared_ptr<grpc::Channel> Connect(const std::string& address,
                                        std::chrono::milliseconds connect_timeout,
                                        std::string* error);
 
-/// The exit code for a failed call: kExitNotFinished for a busy server (RESOURCE_EXHAUSTED
-/// saying "retry later"), DEADLINE_EXCEEDED, CANCELLED, ABORTED, INTERNAL and UNKNOWN;
-/// kExitUnreachable for UNAVAILABLE (the server is gone)
-/// unless the TLS handshake failed, kExitBadInput for every other code (the message says what
-/// and where; UNAUTHENTICATED: which token to pass).
+/// The exit code for a failed call: kExitNotFinished for a busy server or a cell load the
+/// server will try again (RESOURCE_EXHAUSTED or FAILED_PRECONDITION saying "retry later"),
+/// DEADLINE_EXCEEDED, CANCELLED, ABORTED, INTERNAL and UNKNOWN; kExitUnreachable for UNAVAILABLE
+/// (the server is gone) unless the TLS handshake failed, kExitBadInput for every other code (the
+/// message says what and where; UNAUTHENTICATED: which token to pass).
 int ExitCodeFor(const grpc::Status& status);
 
 /// Prints `cellpath: <message> (<CODE>)` on stderr and returns ExitCodeFor(status).

@@ -66,6 +66,13 @@ absl::StatusOr<Admission::Ticket> Admission::Admit(const std::string& client, st
     }
     if (bytes_ + bytes > limits_.max_memory_bytes) {
       if (from_client == 0) per_client_.erase(client);
+      if (bytes > limits_.max_memory_bytes) {  // never fits: no "retry later"
+        return absl::ResourceExhaustedError(absl::StrFormat(
+            "this request needs %.1f MiB, more than the server's whole memory budget for calls "
+            "(%.0f MiB, cellpathd --max-call-memory-mb)",
+            static_cast<double>(bytes) / kMiB,
+            static_cast<double>(limits_.max_memory_bytes) / kMiB));
+      }
       return absl::ResourceExhaustedError(absl::StrFormat(
           "the server is busy: the calls in flight hold %.0f MiB and this request %.1f MiB, "
           "more than its memory budget (%.0f MiB, cellpathd --max-call-memory-mb); retry later",
@@ -90,6 +97,13 @@ absl::Status Admission::Grow(Ticket* ticket, std::int64_t bytes) {
   bool was, now;
   {
     const std::lock_guard lock(mutex_);
+    if (bytes > 0 && ticket->bytes_ + static_cast<std::size_t>(bytes) > limits_.max_memory_bytes) {
+      return absl::ResourceExhaustedError(absl::StrFormat(
+          "this request needs %.1f MiB, more than the server's whole memory budget for calls "
+          "(%.0f MiB, cellpathd --max-call-memory-mb)",
+          static_cast<double>(ticket->bytes_ + static_cast<std::size_t>(bytes)) / kMiB,
+          static_cast<double>(limits_.max_memory_bytes) / kMiB));
+    }
     if (bytes > 0 && bytes_ + static_cast<std::size_t>(bytes) > limits_.max_memory_bytes) {
       return absl::ResourceExhaustedError(absl::StrFormat(
           "the server is busy: the calls in flight hold %.0f MiB, and this one needs %.1f MiB "

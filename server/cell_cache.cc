@@ -269,8 +269,8 @@ void CellCache::Load(const std::string& directory) {
       if (error.code() == absl::StatusCode::kDeadlineExceeded && !stopping_) {
         error = absl::FailedPreconditionError(absl::StrFormat(
             "the cell's load took more than the server's load budget of %g s (cellpathd "
-            "--cell-load-s)",
-            options_.load_budget_s));
+            "--cell-load-s); it is tried again after %g s: retry later",
+            options_.load_budget_s, std::max(options_.retry_s, options_.load_budget_s)));
       }
       error = absl::Status(error.code(), absl::StrCat("cell '", slot.id, "': ", error.message()));
       if (stopping_) {

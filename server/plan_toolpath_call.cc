@@ -36,7 +36,11 @@ grpc::ServerWriteReactor<v1::PlanToolpathResponse>* PlanToolpathCall::Start(
   }
   call->Watch();
   call->Ref();
-  env->cells->Acquire(request->cell_id(), [call](CellCache::Result cell) {
+  // Read from the request now: gRPC frees it once the call is done, which a cancelled call
+  // may be before its cell has loaded.
+  const bool has_mesh =
+      request->options().has_workpiece() && request->options().workpiece().has_mesh();
+  env->cells->Acquire(request->cell_id(), [call, has_mesh](CellCache::Result cell) {
     if (!cell.ok()) {
       call->WorkEnded(cell.status());
     } else {
@@ -46,8 +50,7 @@ grpc::ServerWriteReactor<v1::PlanToolpathResponse>* PlanToolpathCall::Start(
         start = !call->finished_ && !call->cancelled();
         call->working_ = start;
       }
-      const v1::PlanOptions& options = call->request_->options();
-      if (start && options.has_workpiece() && options.workpiece().has_mesh()) {
+      if (start && has_mesh) {
         // The request's mesh is parsed in the sandbox, waited for on a parser thread.
         call->PostParse([call, cell = std::move(*cell)] {
           call->ConvertOptions();

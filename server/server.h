@@ -75,7 +75,7 @@ class CellpathServer {
   int port() const { return port_; }
   CellCache& cells() { return *cells_; }
   const core::MeshSandbox& mesh_sandbox() const { return *mesh_sandbox_; }
-  /// Calls in flight (admitted or refused, until their last reference goes).
+  /// Calls in flight (admitted or refused), until gRPC is done with them (OnDone).
   int active_calls() const { return env_.calls.load(); }
   int active_trajectory_calls() const { return active_calls(); }
   const Admission& admission() const { return *admission_; }

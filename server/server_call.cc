@@ -84,6 +84,13 @@ void ServerCall::Monitor(Clock::time_point now) {
     OnLimit();
     return;
   }
+  // Still watched a second past the limit: the call waits on its client (a read or a write
+  // outstanding), which only gRPC can end.
+  if (!limit_forced_ && now >= limit_ + std::chrono::seconds(1)) {
+    limit_forced_ = true;
+    context_->TryCancel();
+    return;
+  }
   // A stream waiting on its client, cancelled or not: only gRPC can end the operation.
   if (!stall_cancelled_ && Stalled(now)) {
     stall_cancelled_ = true;

@@ -100,7 +100,7 @@ class ServerCall {
   virtual bool Stalled(Clock::time_point now) = 0;
   /// Called once the server's time limit cancelled the call: finishes it with that reason
   /// as soon as its work has stopped (the call's OnCancel path). gRPC is not asked to cancel
-  /// (its CANCELLED would replace the reason); a client that then stalls is (Monitor).
+  /// (its CANCELLED would replace the reason) unless the call is still open a second later.
   virtual void OnLimit() = 0;
 
   CallEnv* const env_;
@@ -118,6 +118,7 @@ class ServerCall {
   const Clock::time_point limit_;  // the server's time limit for this call
   bool watched_ = false;
   bool stall_cancelled_ = false;  // the monitor's thread only
+  bool limit_forced_ = false;     // the monitor's thread only
 };
 
 /// Calls Monitor on every watched call about every 100 ms, on a thread of its own.

@@ -101,6 +101,12 @@ class Scanner {
     return window_start_ + static_cast<std::uint64_t>(cur_ - begin_);
   }
 
+  // The next byte without reading it, or -1 at the end.
+  int Peek() {
+    if (cur_ == end_ && !Refill()) return -1;
+    return static_cast<unsigned char>(*cur_);
+  }
+
   // The next byte, or -1 at the end.
   int Next() {
     if (cur_ == end_ && !Refill()) return -1;
@@ -496,6 +502,70 @@ bool SkipPastText(Scanner* scanner, std::string_view terminator, std::uint64_t* 
   }
 }
 
+// Reads the text of the index list <tag> from after its start tag to the '<' of the next
+// tag that is neither a comment nor a CDATA section (left in *c; -1 at the end): digits, white
+// space, '-' in <v>, character references (&#32;) and comments pass; the text of a CDATA
+// section is held to the same rule.
+absl::Status CheckIndexList(Scanner* scanner, const std::string& name, const std::string& tag,
+                            std::uint64_t* lines, int* c) {
+  const auto allowed = [&](int ch) {
+    return std::isdigit(ch) || std::isspace(ch) || (ch == '-' && tag == "v");
+  };
+  const auto refuse = [&](int ch) {
+    return Refuse(name, absl::StrCat("line ", *lines + 1, ": <", tag, "> holds '",
+                                     std::isprint(ch) ? std::string(1, static_cast<char>(ch))
+                                                      : absl::StrCat("\\x", absl::Hex(ch)),
+                                     "'; it takes whole numbers only"));
+  };
+  for (*c = scanner->Next(); *c >= 0; *c = scanner->Next()) {
+    if (*c == '\n') ++*lines;
+    if (*c == '&') {  // a character reference, e.g. &#32;
+      for (int k = 0; k < 12 && *c >= 0 && *c != ';'; ++k) *c = scanner->Next();
+      if (*c != ';') return refuse('&');
+      continue;
+    }
+    if (*c != '<') {
+      if (!allowed(*c)) return refuse(*c);
+      continue;
+    }
+    // "<!--" and "<![CDATA[" stay inside the list; any other tag ends it (its '<' read, the
+    // rest left for the caller).
+    if (scanner->Peek() != '!') return absl::OkStatus();
+    scanner->Next();
+    const int kind = scanner->Next();
+    if (kind == '-') {
+      if (scanner->Next() != '-' || !SkipPastText(scanner, "-->", lines)) {
+        *c = -1;
+        return absl::OkStatus();
+      }
+      continue;
+    }
+    if (kind != '[') return refuse('!');
+    for (const char expected : std::string_view("CDATA[")) {
+      if (scanner->Next() != expected) return refuse('!');
+    }
+    // The section's text to "]]>".
+    int brackets = 0;
+    for (int ch = scanner->Next();; ch = scanner->Next()) {
+      if (ch < 0) {
+        *c = -1;
+        return absl::OkStatus();
+      }
+      if (ch == '\n') ++*lines;
+      if (ch == ']') {
+        ++brackets;
+        continue;
+      }
+      if (ch == '>' && brackets >= 2) break;
+      for (; brackets > 0; --brackets) {
+        if (!allowed(']')) return refuse(']');
+      }
+      if (!allowed(ch)) return refuse(ch);
+    }
+  }
+  return absl::OkStatus();
+}
+
 absl::Status CheckXmlDepth(const Source& source, const std::string& name) {
   Scanner scanner(source, 0);
   std::uint64_t lines = 0;  // newlines before the current byte
@@ -565,18 +635,12 @@ absl::Status CheckXmlDepth(const Source& source, const std::string& name) {
         return Refuse(name, absl::StrCat("line ", lines + 1, ": XML elements nested more than ",
                                          kMaxXmlDepth, " deep"));
       }
-      // The index lists of a COLLADA primitive hold whole numbers only: assimp 5.2 parses
-      // one with another character in it without end, allocating until it is killed.
+      // The index lists of a COLLADA primitive hold whole numbers only (<v> of
+      // <vertex_weights> may hold -1): assimp 5.2 parses one with another character in it
+      // without end, allocating until it is killed. Checked through comments and CDATA
+      // sections (assimp reads their text too) to the next tag.
       if (c >= 0 && (tag == "p" || tag == "vcount" || tag == "v" || tag == "h")) {
-        for (c = scanner.Next(); c >= 0 && c != '<'; c = scanner.Next()) {
-          if (c == '\n') ++lines;
-          if (!std::isdigit(c) && !std::isspace(c)) {
-            return Refuse(name, absl::StrCat("line ", lines + 1, ": <", tag, "> holds '",
-                                             std::isprint(c) ? std::string(1, static_cast<char>(c))
-                                                             : absl::StrCat("\\x", absl::Hex(c)),
-                                             "'; it takes whole numbers only"));
-          }
-        }
+        if (absl::Status s = CheckIndexList(&scanner, name, tag, &lines, &c); !s.ok()) return s;
         at_tag = c == '<';
       }
     }

@@ -82,6 +82,13 @@ TEST(CellLoadingTest, AListingNeverWaitsForALoadAndAWaitingCallerStopsAtItsDeadl
   EXPECT_EQ(impatient.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED)
       << impatient.error_message();
   EXPECT_LT(SecondsSince(start), 0.2 + 0.5 * CELLPATH_SLOWDOWN);
+  // So does a PlanToolpath: gRPC frees its request long before the load ends, and nothing
+  // reads it then (the ASan build checks).
+  const testing::PlanResult gave_up =
+      testing::Plan(server.trajectories(), testing::CellToolpathRequest("sheet", "table1"),
+                    std::chrono::milliseconds(200));
+  EXPECT_EQ(gave_up.status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED)
+      << gave_up.status.error_message();
   grpc::Status patient;
   std::thread waiter([&] { patient = GetCell(server, "sheet"); });
   // Meanwhile listings answer at once, and other cells load and serve.

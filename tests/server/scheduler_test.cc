@@ -118,6 +118,12 @@ TEST(AdmissionTest, BudgetsRefuseNamingTheirFlagAndSaturationIsReportedBothWays)
   absl::StatusOr<Admission::Ticket> big = admission.Admit("b", 900);
   EXPECT_EQ(big.status().code(), absl::StatusCode::kResourceExhausted);
   EXPECT_NE(big.status().message().find("--max-call-memory-mb"), std::string::npos);
+  EXPECT_NE(big.status().message().find("retry later"), std::string::npos);  // busy now
+  // A request bigger than the whole budget never fits: no "retry later".
+  absl::StatusOr<Admission::Ticket> never = admission.Admit("b", 1001);
+  EXPECT_EQ(never.status().code(), absl::StatusCode::kResourceExhausted);
+  EXPECT_NE(never.status().message().find("whole memory budget"), std::string::npos);
+  EXPECT_EQ(never.status().message().find("retry later"), std::string::npos);
   EXPECT_TRUE(reports.empty());
   absl::StatusOr<Admission::Ticket> b1 = admission.Admit("b", 100);
   ASSERT_TRUE(b1.ok());

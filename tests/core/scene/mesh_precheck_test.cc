@@ -159,6 +159,14 @@ TEST(MeshPrecheckTest, ColladaIndexListsHoldWholeNumbersOnly) {
   EXPECT_TRUE(Check(with("<p>\n 0  1\t3\r\n 2 </p>"), "space.dae").ok());
   EXPECT_TRUE(Check(with("<p>0 1 3 2</p><!-- <p>!</p> --><param name=\"p!\"/>"), "c.dae").ok());
   EXPECT_TRUE(Check(with("<p>0 1 3 2<!-- a comment --></p>"), "comment.dae").ok());
+  // Text after a comment or inside CDATA is the list's too (assimp reads it).
+  EXPECT_TRUE(Refused(Check(with("<p><!--x-->0 1 3!2</p>"), "after.dae"), "<p> holds '!'"));
+  EXPECT_TRUE(Refused(Check(with("<p><![CDATA[0 1 3!2]]></p>"), "cdata.dae"), "<p> holds '!'"));
+  EXPECT_TRUE(Check(with("<p><![CDATA[0 1 3 2]]></p>"), "cdata_ok.dae").ok());
+  EXPECT_TRUE(Check(with("<p>0&#32;1 3 2</p>"), "reference.dae").ok());
+  // <v> of <vertex_weights> holds -1 for the bind shape.
+  EXPECT_TRUE(Check(with("<p>0 1 3 2</p><v>-1 0 3 1</v>"), "weights.dae").ok());
+  EXPECT_TRUE(Refused(Check(with("<p>0 1 3 2</p><v>-1 0.5</v>"), "w.dae"), "<v> holds '.'"));
 }
 
 TEST(MeshPrecheckTest, ColladaDepthScanSkipsWhatIsNotAnElement) {
