@@ -66,7 +66,7 @@ void CellCache::Shutdown() {
     load_queue_.clear();
     for (auto& [directory, slot] : slots_) {
       if (slot.state != State::kLoading) continue;
-      for (Callback& waiter : slot.waiters) failed.push_back(std::move(waiter));
+      for (auto& [id, waiter] : slot.waiters) failed.push_back(std::move(waiter));
       slot.waiters.clear();
     }
   }
@@ -136,24 +136,29 @@ bool CellCache::Unchanged(const std::vector<FileStamp>& stamps) {
   return Stamp(paths) == stamps;
 }
 
-void CellCache::Acquire(const std::string& cell_id, Callback done) {
+std::uint64_t CellCache::Acquire(const std::string& cell_id, Callback done) {
   absl::StatusOr<std::string> directory = CellDirectory(cell_id);
   if (!directory.ok()) {
     done(directory.status());
-    return;
+    return 0;
   }
   std::vector<FileStamp> stamps;
+  bool shut_down = false;
   {
     const std::lock_guard lock(mutex_);
-    if (shut_down_) {
-      done(absl::UnavailableError("the server is shutting down"));
-      return;
-    }
+    shut_down = shut_down_;
+  }
+  if (shut_down) {  // called back without the lock, as every callback is
+    done(absl::UnavailableError("the server is shutting down"));
+    return 0;
+  }
+  {
+    const std::lock_guard lock(mutex_);
     Slot& slot = slots_[*directory];
     slot.id = cell_id;
     if (slot.state == State::kLoading) {
-      slot.waiters.push_back(std::move(done));
-      return;
+      slot.waiters.emplace_back(++next_waiter_, std::move(done));
+      return next_waiter_;
     }
     stamps = slot.stamps;
   }
@@ -167,8 +172,8 @@ void CellCache::Acquire(const std::string& cell_id, Callback done) {
     } else {
       Slot& slot = slots_[*directory];
       if (slot.state == State::kLoading) {
-        slot.waiters.push_back(std::move(done));
-        return;
+        slot.waiters.emplace_back(++next_waiter_, std::move(done));
+        return next_waiter_;
       }
       if (unchanged && slot.stamps == stamps && slot.state == State::kLoaded) {
         slot.last_used = ++tick_;
@@ -183,14 +188,40 @@ void CellCache::Acquire(const std::string& cell_id, Callback done) {
         slot.state = State::kLoading;
         slot.cell.reset();
         slot.bytes = 0;
-        slot.waiters.push_back(std::move(done));
+        slot.waiters.emplace_back(++next_waiter_, std::move(done));
         load_queue_.push_back(*directory);
         load_ready_.notify_one();
-        return;
+        return next_waiter_;
       }
     }
   }
   done(std::move(ready));
+  return 0;
+}
+
+void CellCache::Abandon(std::uint64_t waiter) {
+  if (waiter == 0) return;
+  Callback done;
+  {
+    const std::lock_guard lock(mutex_);
+    for (auto& [directory, slot] : slots_) {
+      if (slot.state != State::kLoading) continue;
+      auto it = std::find_if(slot.waiters.begin(), slot.waiters.end(),
+                             [waiter](const auto& w) { return w.first == waiter; });
+      if (it == slot.waiters.end()) continue;
+      done = std::move(it->second);
+      slot.waiters.erase(it);
+      break;
+    }
+  }
+  if (done) done(absl::CancelledError("the call stopped waiting for the cell's load"));
+}
+
+int CellCache::waiting() const {
+  const std::lock_guard lock(mutex_);
+  int count = 0;
+  for (const auto& [directory, slot] : slots_) count += static_cast<int>(slot.waiters.size());
+  return count;
 }
 
 CellCache::Result CellCache::Get(const std::string& cell_id, const core::Interrupt& wait) {
@@ -200,14 +231,18 @@ CellCache::Result CellCache::Get(const std::string& cell_id, const core::Interru
     std::optional<Result> result;
   };
   auto waiter = std::make_shared<Waiter>();
-  Acquire(cell_id, [waiter](Result result) {
+  const std::uint64_t id = Acquire(cell_id, [waiter](Result result) {
     const std::lock_guard lock(waiter->mutex);
     waiter->result = std::move(result);
     waiter->done.notify_all();
   });
   std::unique_lock lock(waiter->mutex);
   while (!waiter->result) {
-    if (absl::Status s = wait.Check("wait for the cell's load"); !s.ok()) return s;
+    if (absl::Status s = wait.Check("wait for the cell's load"); !s.ok()) {
+      lock.unlock();
+      Abandon(id);  // its callback takes the lock
+      return s;
+    }
     waiter->done.wait_for(lock, std::chrono::milliseconds(10));
   }
   return std::move(*waiter->result);
@@ -246,7 +281,7 @@ void CellCache::Load(const std::string& directory) {
   if (loaded.ok()) {
     if (absl::Status s = interrupt.Check("cell's load"); !s.ok()) loaded = s;
   }
-  std::vector<Callback> waiters;
+  std::vector<std::pair<std::uint64_t, Callback>> waiters;
   Result result = absl::UnknownError("");
   {
     const std::lock_guard lock(mutex_);
@@ -293,7 +328,7 @@ void CellCache::Load(const std::string& directory) {
       result = error;
     }
   }
-  for (Callback& waiter : waiters) waiter(result);
+  for (auto& [id, waiter] : waiters) waiter(result);
 }
 
 void CellCache::EvictLocked() {

@@ -78,7 +78,16 @@ class CellCache {
   /// resolves outside the root; NotFoundError for no such folder or no cell.yaml in it; the
   /// loader's error for a broken cell (with its file, line and key); FailedPreconditionError
   /// when the load exceeded the load budget; UnavailableError once the cache shuts down.
-  void Acquire(const std::string& cell_id, Callback done);
+  /// @returns the wait's id for Abandon when `done` waits for a load, else 0.
+  std::uint64_t Acquire(const std::string& cell_id, Callback done);
+
+  /// Stops the wait `waiter` (an id from Acquire; 0 or a wait that has ended: nothing): its
+  /// callback runs now, on this thread, with CancelledError. The load goes on. A call calls
+  /// it when it is cancelled, so that calls that gave up hold nothing while a load lasts.
+  void Abandon(std::uint64_t waiter);
+
+  /// Callbacks waiting for loads, for tests.
+  int waiting() const;
 
   /// Acquire, waiting on the calling thread until the load ends or `wait` fires (then its
   /// DeadlineExceededError / CancelledError; the load goes on). For tests and tools.
@@ -129,10 +138,10 @@ class CellCache {
     // kFailed: when a failure that is not the cell's own (the load budget, a mesh worker
     // that could not start, the server's memory) is tried again; max() for the cell's own.
     Clock::time_point retry_at = Clock::time_point::max();
-    std::vector<FileStamp> stamps;  // kLoaded, kFailed: the files read
-    std::size_t bytes = 0;          // kLoaded
-    std::uint64_t last_used = 0;    // kLoaded: LRU tick
-    std::vector<Callback> waiters;  // kLoading
+    std::vector<FileStamp> stamps;                            // kLoaded, kFailed: the files read
+    std::size_t bytes = 0;                                    // kLoaded
+    std::uint64_t last_used = 0;                              // kLoaded: LRU tick
+    std::vector<std::pair<std::uint64_t, Callback>> waiters;  // kLoading: id, callback
   };
   // cell.yaml's name and description, kept with the stamp of the file they came from.
   struct Summary {
@@ -164,6 +173,7 @@ class CellCache {
   std::vector<std::thread> loaders_;
   std::size_t bytes_ = 0;
   std::uint64_t tick_ = 0;
+  std::uint64_t next_waiter_ = 0;  // the last wait's id
   int loads_ = 0;
   bool shut_down_ = false;
 };

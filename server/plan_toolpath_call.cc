@@ -40,7 +40,7 @@ grpc::ServerWriteReactor<v1::PlanToolpathResponse>* PlanToolpathCall::Start(
   // may be before its cell has loaded.
   const bool has_mesh =
       request->options().has_workpiece() && request->options().workpiece().has_mesh();
-  env->cells->Acquire(request->cell_id(), [call, has_mesh](CellCache::Result cell) {
+  call->WaitForCell(request->cell_id(), [call, has_mesh](CellCache::Result cell) {
     if (!cell.ok()) {
       call->WorkEnded(cell.status());
     } else {
@@ -299,6 +299,7 @@ void PlanToolpathCall::OnWriteDone(bool ok) {
 
 void PlanToolpathCall::OnCancel() {
   Cancel();
+  StopWaitingForCell();
   Advance();
 }
 

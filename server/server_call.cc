@@ -127,6 +127,12 @@ void ServerCall::PostParse(std::function<void()> task) {
                       [hold = std::move(hold), task = std::move(task)] { task(); });
 }
 
+void ServerCall::WaitForCell(const std::string& cell_id, CellCache::Callback done) {
+  cell_wait_.store(env_->cells->Acquire(cell_id, std::move(done)));
+}
+
+void ServerCall::StopWaitingForCell() { env_->cells->Abandon(cell_wait_.exchange(0)); }
+
 void ServerCall::Watch() {
   if (env_->monitor == nullptr || watched_) return;
   watched_ = true;

@@ -89,6 +89,12 @@ class ServerCall {
   /// and drops gRPC's reference. A cancelled call's last reference (its wait for a loading
   /// cell) may keep the object a while; it holds no budget then.
   void Done();
+  /// Waits for the cell `cell_id` (CellCache::Acquire), `done` called with it; a call that
+  /// is cancelled meanwhile stops waiting (StopWaitingForCell), so it holds nothing while
+  /// the load lasts.
+  void WaitForCell(const std::string& cell_id, CellCache::Callback done);
+  /// Ends the wait of WaitForCell, if any, its callback called now with CancelledError.
+  void StopWaitingForCell();
   /// Watches the call (monitor) until Unwatch (Done).
   void Watch();
   void Unwatch();
@@ -117,8 +123,9 @@ class ServerCall {
   absl::Status reason_;            // guarded by reason_mutex_
   const Clock::time_point limit_;  // the server's time limit for this call
   bool watched_ = false;
-  bool stall_cancelled_ = false;  // the monitor's thread only
-  bool limit_forced_ = false;     // the monitor's thread only
+  std::atomic<std::uint64_t> cell_wait_{0};  // CellCache::Acquire's id, 0 for none
+  bool stall_cancelled_ = false;             // the monitor's thread only
+  bool limit_forced_ = false;                // the monitor's thread only
 };
 
 /// Calls Monitor on every watched call about every 100 ms, on a thread of its own.

@@ -21,9 +21,9 @@ grpc::ServerUnaryReactor* UnaryCall::Start(CallEnv* env, grpc::CallbackServerCon
     return call;
   }
   call->Ref();
-  env->cells->Acquire(*cell_id, [call](CellCache::Result cell) {
+  call->WaitForCell(*cell_id, [call](CellCache::Result cell) {
     if (!cell.ok()) {
-      call->FinishOnce(ToGrpcStatus(cell.status()));
+      call->FinishOnce(ToGrpcStatus(call->cancelled() ? call->CancelStatus() : cell.status()));
     } else {
       call->Post(/*urgent=*/true,
                  [call, cell = std::move(*cell)]() mutable { call->Run(std::move(cell)); });
@@ -62,6 +62,7 @@ void UnaryCall::FinishOnce(const grpc::Status& status) {
 
 void UnaryCall::OnCancel() {
   Cancel();
+  StopWaitingForCell();
   bool idle;
   {
     const std::lock_guard lock(mutex_);

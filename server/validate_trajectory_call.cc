@@ -64,7 +64,7 @@ void ValidateTrajectoryCall::OnReadDone(bool ok) {
     if (!settings) return ReadNext();
     // The samples are read once the cell is there (the wait holds no thread).
     Ref();
-    env_->cells->Acquire(settings_.cell_id(), [this](CellCache::Result cell) {
+    WaitForCell(settings_.cell_id(), [this](CellCache::Result cell) {
       CellReady(std::move(cell));
       Unref();
     });
@@ -189,6 +189,7 @@ void ValidateTrajectoryCall::FinishOnce(const grpc::Status& status) {
 
 void ValidateTrajectoryCall::OnCancel() {
   Cancel();
+  StopWaitingForCell();
   bool idle;
   {
     const std::lock_guard lock(mutex_);

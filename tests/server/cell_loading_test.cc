@@ -89,6 +89,14 @@ TEST(CellLoadingTest, AListingNeverWaitsForALoadAndAWaitingCallerStopsAtItsDeadl
                     std::chrono::milliseconds(200));
   EXPECT_EQ(gave_up.status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED)
       << gave_up.status.error_message();
+  // Neither waits on the server any more: calls that gave up hold nothing while a load lasts.
+  const Clock::time_point given_up = Clock::now();
+  while ((server.server().cells().waiting() != 0 || server.server().active_calls() != 0) &&
+         SecondsSince(given_up) < 2) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  EXPECT_EQ(server.server().cells().waiting(), 0);
+  EXPECT_EQ(server.server().active_calls(), 0);
   grpc::Status patient;
   std::thread waiter([&] { patient = GetCell(server, "sheet"); });
   // Meanwhile listings answer at once, and other cells load and serve.
