@@ -120,26 +120,54 @@ TEST(JointTrajectoryTest, VelocityViolationsNameTheSameJointsMovesAndLines) {
   }
 }
 
+// cells/violations with its collision world and the thin_plate toolpath (the cutter clips a
+// 1 mm plate between two samples), as both tests below use it.
+struct ThinPlate {
+  ThinPlate() {
+    const std::string dir = std::string(CELLPATH_SOURCE_DIR) + "/cells/violations";
+    absl::StatusOr<Cell> loaded = LoadCell(dir);
+    EXPECT_TRUE(loaded.ok()) << loaded.status();
+    if (!loaded.ok()) return;
+    cell = std::make_unique<Cell>(std::move(*loaded));
+    ik = std::make_unique<InverseKinematics>(cell->robot);
+    context.robot = &cell->robot;
+    context.ik = ik.get();
+    context.X_FT = cell->tool.X_FT;
+    absl::StatusOr<SceneDescription> scene = BuildScene(*cell);
+    EXPECT_TRUE(scene.ok()) << scene.status();
+    if (!scene.ok()) return;
+    absl::StatusOr<std::unique_ptr<CollisionWorld>> created =
+        CollisionWorld::Create(cell->robot, *scene);
+    EXPECT_TRUE(created.ok()) << created.status();
+    if (!created.ok()) return;
+    world = std::move(*created);
+    absl::StatusOr<Toolpath> read = ReadPoseCsv(dir + "/toolpaths/thin_plate.csv");
+    EXPECT_TRUE(read.ok()) << read.status();
+    if (!read.ok()) return;
+    toolpath = std::move(*read);
+    options = cell->motion;
+    if (toolpath.feed) options.feed = *toolpath.feed;
+  }
+  bool ok() const { return world != nullptr && !toolpath.waypoints.empty(); }
+
+  std::unique_ptr<Cell> cell;
+  std::unique_ptr<InverseKinematics> ik;
+  PlanContext context;
+  std::unique_ptr<CollisionWorld> world;
+  Toolpath toolpath;
+  MotionOptions options;
+};
+
 TEST(JointTrajectoryTest, CollisionBetweenSamplesIsFoundWithLinearJointMotion) {
   // cells/violations thin_plate: the cutter clips a 1 mm plate between two samples that are
   // both clear; joints moving linearly between the samples still hit it.
-  const std::string dir = std::string(CELLPATH_SOURCE_DIR) + "/cells/violations";
-  absl::StatusOr<Cell> cell = LoadCell(dir);
-  ASSERT_TRUE(cell.ok()) << cell.status();
-  InverseKinematics ik(cell->robot);
-  PlanContext context;
-  context.robot = &cell->robot;
-  context.ik = &ik;
-  context.X_FT = cell->tool.X_FT;
-  absl::StatusOr<SceneDescription> scene = BuildScene(*cell);
-  ASSERT_TRUE(scene.ok()) << scene.status();
-  absl::StatusOr<std::unique_ptr<CollisionWorld>> world =
-      CollisionWorld::Create(cell->robot, *scene);
-  ASSERT_TRUE(world.ok()) << world.status();
-  absl::StatusOr<Toolpath> toolpath = ReadPoseCsv(dir + "/toolpaths/thin_plate.csv");
-  ASSERT_TRUE(toolpath.ok());
-  MotionOptions options = cell->motion;
-  if (toolpath->feed) options.feed = *toolpath->feed;
+  ThinPlate plate;
+  ASSERT_TRUE(plate.ok());
+  const Cell* cell = plate.cell.get();
+  const PlanContext& context = plate.context;
+  const std::unique_ptr<CollisionWorld>* world = &plate.world;
+  const Toolpath* toolpath = &plate.toolpath;
+  MotionOptions options = plate.options;
   ValidationOptions validation;
   validation.clearance = cell->validation.clearance;
   const Planned p = PlanSampleValidate(context, *toolpath, options, world->get(), validation);
@@ -183,23 +211,13 @@ std::vector<Joints> Derivative(const std::vector<JointSample>& s, bool of_veloci
 
 TEST(JointTrajectoryTest, StreamedInPiecesOfAnySizeItEqualsTheWholeVector) {
   // cells/violations thin_plate at 0.1 ms: several blocks, a collision between samples.
-  const std::string dir = std::string(CELLPATH_SOURCE_DIR) + "/cells/violations";
-  absl::StatusOr<Cell> cell = LoadCell(dir);
-  ASSERT_TRUE(cell.ok()) << cell.status();
-  InverseKinematics ik(cell->robot);
-  PlanContext context;
-  context.robot = &cell->robot;
-  context.ik = &ik;
-  context.X_FT = cell->tool.X_FT;
-  absl::StatusOr<SceneDescription> scene = BuildScene(*cell);
-  ASSERT_TRUE(scene.ok()) << scene.status();
-  absl::StatusOr<std::unique_ptr<CollisionWorld>> world =
-      CollisionWorld::Create(cell->robot, *scene);
-  ASSERT_TRUE(world.ok()) << world.status();
-  absl::StatusOr<Toolpath> toolpath = ReadPoseCsv(dir + "/toolpaths/thin_plate.csv");
-  ASSERT_TRUE(toolpath.ok());
-  MotionOptions options = cell->motion;
-  if (toolpath->feed) options.feed = *toolpath->feed;
+  ThinPlate plate;
+  ASSERT_TRUE(plate.ok());
+  const Cell* cell = plate.cell.get();
+  const PlanContext& context = plate.context;
+  const std::unique_ptr<CollisionWorld>* world = &plate.world;
+  const Toolpath* toolpath = &plate.toolpath;
+  MotionOptions options = plate.options;
   options.period = 0.0001;
   ValidationOptions validation;
   validation.clearance = cell->validation.clearance;
