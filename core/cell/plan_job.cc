@@ -71,6 +71,7 @@ struct PlanJob::Impl {
   int next_position = 0;
   double release = 0;  // time of the first sample of the block being filled
   size_t next_kept = 0;
+  size_t sampled = 0;  // samples taken from the sampler
   absl::Status planning;
   std::vector<JointSample> pending;  // samples not handed out yet; the block at the end
   std::vector<Event> events;         // validated, not handed out from next_event on
@@ -103,6 +104,14 @@ bool PlanJob::Impl::NextSample(JointSample* s) {
     notes_seen = plan->notes.size();
     builder->AddBlends(*plan);
     QueuePositions();
+  }
+  if (sampler->done()) return false;
+  if (++sampled > options.max_samples) {
+    planning = absl::ResourceExhaustedError(absl::StrFormat(
+        "the trajectory has more than the %zu samples allowed (period %g s; it lasts more than "
+        "%g s)",
+        options.max_samples, plan->options.period, sampler->next_time()));
+    return false;
   }
   return sampler->Next(s);
 }
@@ -181,12 +190,15 @@ absl::Status PlanJob::Impl::Start() {
     if (!created.ok()) return created.status();
     planner = std::move(*created);
     plan = &planner->plan();
+    // With the feed schedule the duration is known at the end; pass 1 knows a lower bound,
+    // which is checked against the limit now (the samples are counted as they come too).
     if (absl::Status s = CheckSampling(*plan, motion.period, options.max_samples, &outline.samples);
         !s.ok()) {
       return s;
     }
     outline.moves = plan->move_count();
-    outline.duration = plan->duration();
+    outline.duration = plan->duration_lower_bound();
+    outline.exact = !plan->scheduled;
     // The first step: the start configuration the sampler begins from.
     if (absl::Status s = planner->PlanUntil(0.0); !s.ok()) return s;
     sampler.emplace(*plan, motion.period);
@@ -249,7 +261,7 @@ absl::Status PlanJob::Impl::Step(PlanJobSink* sink) {
       positions.erase(positions.begin(),
                       positions.begin() + static_cast<std::ptrdiff_t>(point_count));
       chunk_corners.clear();
-      builder->TakeCorners(last ? std::numeric_limits<double>::infinity() : chunk.back().t,
+      builder->TakeCorners(last ? std::numeric_limits<double>::infinity() : chunk.back().nominal_time,
                            &chunk_corners);
       if (absl::Status s = sink->OnSamples(first, chunk, chunk_positions, chunk_corners); !s.ok()) {
         return s;

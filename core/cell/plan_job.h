@@ -50,8 +50,12 @@ struct PlanJobOptions {
 struct PlanOutline {
   int input_waypoints = 0;  ///< poses of the input toolpath
   int moves = 0;            ///< linear moves (repeated poses dropped)
-  size_t samples = 0;       ///< samples the job delivers
-  double duration = 0;      ///< [s]
+  /// Samples the job delivers and the duration [s]: exact when `exact`, else lower bounds
+  /// (the feed schedule, planned as the job streams, may slow the path down; the summary
+  /// has the final figures).
+  size_t samples = 0;
+  double duration = 0;
+  bool exact = true;
 };
 
 /// What the job achieved, after the last chunk (trajectory.corners is empty: the corners

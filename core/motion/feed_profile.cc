@@ -75,8 +75,22 @@ FeedProfile::FeedProfile(double nominal_duration, double max_acceleration, doubl
       2.0 * ramp_.duration() + (cruise_speed_ > 0 ? std::max(0.0, cruise) / cruise_speed_ : 0);
 }
 
+FeedProfile FeedProfile::Identity(double nominal_duration) {
+  FeedProfile p;
+  p.nominal_duration_ = p.duration_ = nominal_duration;
+  p.cruise_speed_ = 1.0;
+  p.identity_ = true;
+  return p;
+}
+
 void FeedProfile::Evaluate(double t, double* tau, double* tau_dot, double* tau_ddot) const {
   t = std::clamp(t, 0.0, duration_);
+  if (identity_) {
+    *tau = t;
+    *tau_dot = 1.0;
+    *tau_ddot = 0.0;
+    return;
+  }
   const double T_r = ramp_.duration();
   if (t <= T_r) {
     ramp_.Evaluate(t, tau, tau_dot, tau_ddot);
@@ -97,6 +111,7 @@ void FeedProfile::Evaluate(double t, double* tau, double* tau_dot, double* tau_d
 
 double FeedProfile::TimeAt(double tau) const {
   tau = std::clamp(tau, 0.0, nominal_duration_);
+  if (identity_) return tau;
   const double T_r = ramp_.duration();
   const double ramp_distance = ramp_.distance();
   auto invert_ramp = [&](double x) {

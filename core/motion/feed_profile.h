@@ -35,6 +35,9 @@ class FeedProfile {
   /// @param nominal_duration τ at the end of the path [s], > 0.
   /// @param max_acceleration, max_jerk limits of τ̈ [1/s] and τ⃛ [1/s²], > 0.
   FeedProfile(double nominal_duration, double max_acceleration, double max_jerk);
+  /// τ = t throughout (no ramps): the nominal timeline a FeedSchedule then warps.
+  static FeedProfile Identity(double nominal_duration);
+  bool identity() const { return identity_; }
 
   /// Real duration of the path [s].
   double duration() const { return duration_; }
@@ -51,6 +54,7 @@ class FeedProfile {
 
  private:
   double nominal_duration_ = 0, duration_ = 0, cruise_speed_ = 0;
+  bool identity_ = false;
   SCurveRamp ramp_;
 };
 

@@ -31,6 +31,10 @@ struct LinearMove {
   int waypoint = 0;                     ///< index of the target waypoint in the toolpath
   /// Set by the planner: the IK walk found solutions within limits along the whole move.
   bool reachable = true;
+  /// Set by the planner where the move joins a dense stretch (core/motion/dense_stretch.h):
+  /// the largest distance of the replaced waypoints' tips from it [m] and of their tool axes
+  /// from its tool-axis arc [rad]. The move is within these of the polyline it replaces.
+  double joined_deviation = 0, joined_angular_deviation = 0;
 
   /// Tip position and orientation at progress u.
   void Pose(double u, Vector3* p, Matrix3* R) const;

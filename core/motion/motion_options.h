@@ -30,6 +30,12 @@ struct MotionOptions {
   /// would be exceeded, lower the feed of those moves until they hold (see
   /// core/validate/feed_adaptation.h); each slow-down is reported.
   bool adapt_feed = false;
+  /// The paper's plan as programmed (off by default): one S-curve ramp at the start and stop
+  /// and every move at its programmed feed, with nothing that makes the joints keep their
+  /// limits (validation reports where they do not). Off: the feed schedule
+  /// (core/motion/feed_schedule.h) holds every joint's velocity, acceleration and jerk
+  /// limit along the whole path, slowing down only where and as much as a limit needs.
+  bool as_programmed = false;
   /// Controller period [s] of the sampled trajectory.
   double period = 0.004;
   /// Threads that blend the corners, 1 to 16; a toolpath with fewer than 64 corners uses

@@ -14,6 +14,8 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "core/common/input_ranges.h"
+#include "core/motion/dense_stretch.h"
+#include "core/motion/feed_limits.h"
 
 namespace cellpath::core {
 namespace {
@@ -121,6 +123,8 @@ struct CleanCursor {
   bool has_last = false;
   Vector3 p = Vector3::Zero();
   Matrix3 R = Matrix3::Identity();
+  // Dense-stretch joining of the cleaned waypoints (with the feed schedule only).
+  std::optional<DenseStretchJoiner> joiner;
 };
 
 // Waypoints the incremental planner appends per step: enough corners for the threads (a
@@ -133,6 +137,7 @@ class Planner {
       : interrupt_(interrupt) {
     plan_.context = context;
     plan_.options = options;
+    plan_.scheduled = !options.as_programmed;
     reference_ = context.q_home;
   }
 
@@ -193,7 +198,15 @@ class Planner {
       acceleration = std::min(acceleration, o.angular_acceleration / angular_speed);
       jerk = std::min(jerk, o.angular_jerk / angular_speed);
     }
-    plan_.feed = FeedProfile(tau, acceleration, jerk);
+    if (plan_.scheduled) {
+      // The geometry is planned at the programmed feeds (x = τ); the schedule makes the
+      // ramps and the slow-downs.
+      plan_.feed = FeedProfile::Identity(tau);
+      plan_.schedule = FeedSchedule(ScheduleWindow(*plan_.context.robot, o));
+      limits_ = FeedLimitBuilder(plan_.context, o);
+    } else {
+      plan_.feed = FeedProfile(tau, acceleration, jerk);
+    }
     plan_.waypoint_count = count;
     // A plan exists only with a finite, positive duration (the input ranges keep it so; this
     // guards the arithmetic that derives it).
@@ -222,13 +235,28 @@ class Planner {
   // (covered() > t) or the path is planned to its end.
   absl::Status PlanUntil(double t) {
     const int n = plan_.waypoint_count;
-    while (!(covered() > t) && !(walked_ == n && blended_ >= n - 1)) {
-      // A whole plan is made in one step (the same plan: no step depends on the next).
-      const int step = std::isinf(t) ? n : kStepWaypoints;
-      if (absl::Status s = Append(step); !s.ok()) return s;
-      const int walk_to = end_ == n ? n : std::max(walked_, end_ - kLookaheadMoves - 1);
-      if (absl::Status s = WalkAnchors(walk_to); !s.ok()) return s;
-      if (absl::Status s = BlendCorners(std::min(walked_ - 1, n - 1)); !s.ok()) return s;
+    const auto geometry_done = [&] { return walked_ == n && blended_ >= n - 1; };
+    while (!(covered() > t)) {
+      if (!geometry_done()) {
+        // A whole plan is made in one step (the same plan: no step depends on the next).
+        const int step = std::isinf(t) ? n : kStepWaypoints;
+        if (absl::Status s = Append(step); !s.ok()) return s;
+        const int walk_to = end_ == n ? n : std::max(walked_, end_ - kLookaheadMoves - 1);
+        if (absl::Status s = WalkAnchors(walk_to); !s.ok()) return s;
+        if (absl::Status s = BlendCorners(std::min(walked_ - 1, n - 1)); !s.ok()) return s;
+      }
+      if (!plan_.scheduled) {
+        if (geometry_done()) break;
+        continue;
+      }
+      // The schedule's limits up to the last corner blended (its blend included), or to the
+      // end; then its passes, committing what the path ahead can no longer change.
+      const bool done = geometry_done();
+      if (absl::Status s = Check(); !s.ok()) return s;
+      limits_.AppendUntil(plan_, done ? n - 1 : blended_ - 1, &plan_.schedule);
+      plan_.schedule.Plan(done);
+      NoteSlowdowns();
+      if (done) break;
     }
     return absl::OkStatus();
   }
@@ -236,6 +264,7 @@ class Planner {
   // Samples at times before this are final (+∞ once the whole path is planned).
   double covered() const {
     const int n = plan_.waypoint_count;
+    if (plan_.scheduled) return plan_.schedule.covered();
     if (walked_ == n && blended_ >= n - 1) return std::numeric_limits<double>::infinity();
     if (end_ == 0) return -std::numeric_limits<double>::infinity();  // nothing planned yet
     return plan_.waypoint(blended_ - 1).time;
@@ -244,6 +273,13 @@ class Planner {
   // Drops the waypoints, moves and blends that no sample (or sweep between samples) at `t`
   // or later needs, nor the planning still to come.
   void Release(double t) {
+    if (plan_.scheduled) {
+      // The geometry is in nominal time: release what comes before the nominal time of t.
+      double real = t, x_dot, x_ddot;
+      if (!plan_.schedule.finished()) real = std::min(real, plan_.schedule.covered());
+      plan_.schedule.Evaluate(real, &t, &x_dot, &x_ddot);
+      plan_.schedule.Release(real);
+    }
     auto after = std::lower_bound(plan_.waypoints.begin(), plan_.waypoints.end(), t,
                                   [](const PlanWaypoint& w, double time) { return w.time < time; });
     // The move containing t starts at the waypoint before `after`; a blend there may reach
@@ -270,11 +306,46 @@ class Planner {
   int blends_made() const { return plan_.first_blend + static_cast<int>(plan_.blends.size()); }
 
  private:
+  // The programmed feeds of the move to waypoint `w` [m/s, rad/s].
+  double FeedOf(const Waypoint& w) const {
+    const MotionOptions& o = plan_.options;
+    return o.feed_override ? *o.feed_override : w.feed.value_or(toolpath_->feed.value_or(o.feed));
+  }
+  double AngularFeedOf(const Waypoint& w) const {
+    return w.angular_feed.value_or(plan_.options.angular_feed);
+  }
+
+  // The next waypoint of the plan: cleaned (NextCleaned), then, with the feed schedule,
+  // dense stretches joined into chords (core/motion/dense_stretch.h). Same arguments.
+  absl::StatusOr<bool> NextWaypoint(CleanCursor* cursor, PlanWaypoint* out, const Waypoint** source,
+                                    std::vector<PlanNote>* notes) const {
+    if (!plan_.scheduled) return NextCleaned(cursor, out, source, notes);
+    if (!cursor->joiner) {
+      cursor->joiner.emplace(plan_.options.tolerance, plan_.options.angular_tolerance, true);
+    }
+    const DenseStretchJoiner::Source pull = [&](JoinPoint* p) -> absl::StatusOr<bool> {
+      absl::StatusOr<bool> more = NextCleaned(cursor, &p->waypoint, &p->source, notes);
+      if (!more.ok() || !*more) return more;
+      p->feed = FeedOf(*p->source);
+      p->angular_feed = AngularFeedOf(*p->source);
+      return true;
+    };
+    JoinedPoint joined;
+    absl::StatusOr<bool> more = cursor->joiner->Next(pull, &joined);
+    if (!more.ok() || !*more) return more;
+    *out = joined.point.waypoint;
+    *source = joined.point.source;
+    out->joined = joined.joined;
+    out->joined_deviation = joined.deviation;
+    out->joined_angular_deviation = joined.angular_deviation;
+    return true;
+  }
+
   // The next cleaned waypoint from the cursor (base frame), its input waypoint in *source;
   // false after the last. A pose repeating the last one kept is dropped (a note in *notes,
   // when given). InvalidArgumentError for a non-finite pose.
-  absl::StatusOr<bool> NextWaypoint(CleanCursor* cursor, PlanWaypoint* out, const Waypoint** source,
-                                    std::vector<PlanNote>* notes) const {
+  absl::StatusOr<bool> NextCleaned(CleanCursor* cursor, PlanWaypoint* out, const Waypoint** source,
+                                   std::vector<PlanNote>* notes) const {
     const Toolpath& toolpath = *toolpath_;
     const Isometry3& X_BP = plan_.context.X_BP;
     for (; cursor->next < static_cast<int>(toolpath.waypoints.size()); ++cursor->next) {
@@ -326,14 +397,11 @@ class Planner {
   absl::StatusOr<LinearMove> MakeMove(const PlanWaypoint& from, const Waypoint& from_source,
                                       const PlanWaypoint& to, const Waypoint& to_source,
                                       int to_index) const {
-    const MotionOptions& o = plan_.options;
-    const double feed = o.feed_override ? *o.feed_override
-                                        : to_source.feed.value_or(toolpath_->feed.value_or(o.feed));
+    const double feed = FeedOf(to_source);
     Waypoint a = from_source, b = to_source;
     a.p = from.p, a.R = from.R;
     b.p = to.p, b.R = to.R;
-    absl::StatusOr<LinearMove> move =
-        MakeLinearMove(a, b, to_index, feed, to_source.angular_feed.value_or(o.angular_feed));
+    absl::StatusOr<LinearMove> move = MakeLinearMove(a, b, to_index, feed, AngularFeedOf(to_source));
     if (!move.ok()) {
       return absl::Status(move.status().code(),
                           absl::StrCat(toolpath_->source, ": ", move.status().message()));
@@ -361,6 +429,8 @@ class Planner {
             MakeMove(plan_.waypoints.back(), *sources_.back(), w, *source, end_);
         if (!m.ok()) return m.status();
         tau_ += m->duration;
+        m->joined_deviation = w.joined_deviation;
+        m->joined_angular_deviation = w.joined_angular_deviation;
         plan_.moves.push_back(*m);
       }
       w.tau = tau_;
@@ -762,8 +832,14 @@ class Planner {
     blend.t_center = w.time;
     blend.tolerance = plan_.options.tolerance;
     blend.angular_tolerance = plan_.options.angular_tolerance;
-    blend.duration_eq17 = std::min(CornerDurationForTolerance(dv, blend.tolerance),
-                                   CornerDurationForTolerance(dw, blend.angular_tolerance));
+    // A joined chord (dense_stretch.h) used part of the tolerance already: the blend
+    // measures against the chords and gets the rest.
+    const double joined = std::max(before.joined_deviation, after.joined_deviation);
+    const double joined_angle =
+        std::max(before.joined_angular_deviation, after.joined_angular_deviation);
+    blend.duration_eq17 =
+        std::min(CornerDurationForTolerance(dv, blend.tolerance - joined),
+                 CornerDurationForTolerance(dw, blend.angular_tolerance - joined_angle));
     // Room: a move between two corners gives each half of its time; the first and last
     // moves give all of theirs (the path's ends are inside the ramps, where speed is low).
     const int n_moves = plan_.move_count();
@@ -800,6 +876,9 @@ class Planner {
       AxisState<kDof> end{blend.end.q, blend.end.v, blend.end.a};
       blend.profile = ThreeSegmentProfile<kDof>(start, end, T_C);
       Measure(k, blend, &blend.deviation, &blend.angular_deviation);
+      // Against the original polyline: at most the chords' deviation more.
+      blend.deviation += joined;
+      blend.angular_deviation += joined_angle;
       const double ratio = std::max(blend.deviation / blend.tolerance,
                                     blend.angular_deviation / blend.angular_tolerance);
       if (ratio <= 1.0) break;
@@ -822,7 +901,60 @@ class Planner {
     return absl::OkStatus();
   }
 
+  // The kept waypoint whose move contains nominal time x (the first kept one before them).
+  int MoveAtNominal(double x) const {
+    auto it = std::upper_bound(plan_.waypoints.begin(), plan_.waypoints.end(), x,
+                               [](double time, const PlanWaypoint& w) { return time < w.time; });
+    const int local = std::max(0, static_cast<int>(it - plan_.waypoints.begin()) - 1);
+    return std::min(plan_.first_waypoint + local, plan_.move_count() - 1);
+  }
+
+  // The schedule's slow-down stretches committed since the last call, as kFeedReduced notes:
+  // moves and lines, programmed and achieved feed, the binding joint and quantity, time lost.
+  void NoteSlowdowns() {
+    slowdowns_.clear();
+    plan_.schedule.TakeSlowdowns(&slowdowns_);
+    const RobotModel& robot = *plan_.context.robot;
+    for (const FeedSlowdown& d : slowdowns_) {
+      const int first = MoveAtNominal(d.x_begin), last = MoveAtNominal(d.x_end);
+      const LinearMove& m = plan_.move(first);
+      const PlanWaypoint& w1 = plan_.waypoint(first + 1);
+      const PlanWaypoint& w2 = plan_.waypoint(last + 1);
+      std::string feed;
+      if (m.length > 0 && m.length / m.duration > 1e-9) {
+        feed = absl::StrFormat("%.1f of %.1f mm/s", d.min_speed * m.feed * 1e3, m.feed * 1e3);
+      } else {
+        const double w = m.rotation_angle / m.duration / kDeg;
+        feed = absl::StrFormat("%.1f of %.1f deg/s", d.min_speed * w, w);
+      }
+      std::string by = d.binding == FeedBinding::kFeed
+                           ? std::string("the programmed feed in a blend")
+                           : absl::StrCat(robot.joints()[std::max(0, d.joint)].name, " ",
+                                          FeedBindingName(d.binding), " limit");
+      std::string lines = w1.source_line > 0
+                              ? (w2.source_line != w1.source_line
+                                     ? absl::StrCat(" (lines ", w1.source_line, "-",
+                                                    w2.source_line, ")")
+                                     : absl::StrCat(" (line ", w1.source_line, ")"))
+                              : "";
+      PlanNote note;
+      note.kind = PlanNoteKind::kFeedReduced;
+      note.waypoint = w1.source_index;
+      note.source_line = w1.source_line;
+      note.move = first;
+      note.value = d.min_speed;
+      note.message = absl::StrFormat(
+          "feed reduced to %.0f%% (%s) over moves %d-%d%s by the %s; %.3f s lost",
+          100.0 * d.min_speed, feed, first + 1, last + 1, lines, by, d.time_lost);
+      note.slowdown = d;
+      note.last_move = last;
+      plan_.notes.push_back(std::move(note));
+    }
+  }
+
   MotionPlan plan_;
+  FeedLimitBuilder limits_;
+  std::vector<FeedSlowdown> slowdowns_;
   const Interrupt* interrupt_;  // checked per waypoint and corner (every 256 in cheap loops)
   const Toolpath* toolpath_ = nullptr;
   CleanCursor cursor_;                    // pass 2's cleaning
@@ -837,8 +969,24 @@ class Planner {
 }  // namespace
 
 void MotionPlan::EvaluatePath(double t, int* move_hint, PathState* state) const {
+  if (!scheduled) {
+    EvaluatePathAt(t, 1.0, 0.0, move_hint, state);
+    return;
+  }
+  double x, x_dot, x_ddot;
+  schedule.Evaluate(t, &x, &x_dot, &x_ddot);
+  EvaluatePathAt(x, x_dot, x_ddot, move_hint, state);
+}
+
+void MotionPlan::EvaluatePathAt(double x, double x_dot, double x_ddot, int* move_hint,
+                                PathState* state) const {
   double tau, tau_dot, tau_ddot;
-  feed.Evaluate(t, &tau, &tau_dot, &tau_ddot);
+  feed.Evaluate(x, &tau, &tau_dot, &tau_ddot);
+  if (scheduled) {
+    // The feed is the identity here (τ = x): chain the warp's derivatives in.
+    tau_ddot = tau_ddot * x_dot * x_dot + tau_dot * x_ddot;
+    tau_dot *= x_dot;
+  }
   const int last = static_cast<int>(moves.size()) - 1;
   int k = std::clamp(*move_hint - first_waypoint, 0, last);
   while (k < last && tau > waypoints[k + 1].tau) ++k;
@@ -850,6 +998,21 @@ void MotionPlan::EvaluatePath(double t, int* move_hint, PathState* state) const 
   state->u = u;
   m.Motion(u, tau_dot / m.duration, tau_ddot / m.duration, &state->p, &state->R, &state->V,
            &state->A);
+}
+
+void MotionPlan::BlendStateAt(const CornerBlend& blend, double x, double x_dot, double x_ddot,
+                              double x_dddot, JointState* state, Joints* jerk) const {
+  Joints j;
+  blend.profile.Evaluate(x - blend.t_start(), &state->q, &state->v, &state->a, &j);
+  if (!scheduled) {
+    if (jerk != nullptr) *jerk = j;
+    return;
+  }
+  if (jerk != nullptr) {
+    *jerk = j * (x_dot * x_dot * x_dot) + state->a * (3.0 * x_dot * x_ddot) + state->v * x_dddot;
+  }
+  state->a = state->a * (x_dot * x_dot) + state->v * x_ddot;
+  state->v *= x_dot;
 }
 
 bool JointDerivatives(const PlanContext& context, const Twist& V, const Twist& A, JointState* state,

@@ -38,11 +38,13 @@
 
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "absl/status/statusor.h"
 #include "core/common/interrupt.h"
 #include "core/motion/feed_profile.h"
+#include "core/motion/feed_schedule.h"
 #include "core/motion/jerk_profile.h"
 #include "core/motion/linear_move.h"
 #include "core/motion/motion_options.h"
@@ -97,18 +99,33 @@ enum class PlanNoteKind {
   kConfigurationChange,  ///< the IK branch changes along a move (continuously)
   kJointJump,            ///< a joint jumps along a move (a discontinuous branch change)
   kToleranceNotMet,      ///< a corner could not be blended within tolerance
-  kFeedReduced,          ///< feed adaptation lowered a move's feed (value: the feed reached)
+  /// The feed schedule slowed a stretch down to hold a limit (value: the lowest fraction of
+  /// the programmed feed; slowdown and last_move say where, why and what it cost), or feed
+  /// adaptation lowered a move's feed (value: the feed reached).
+  kFeedReduced,
 };
 
 /// Something the planner found that the user must know. Violations are results, not
 /// errors: the rest of the program is still planned where it can be.
 struct PlanNote {
+  PlanNote() = default;
+  PlanNote(PlanNoteKind kind_, int waypoint_, int source_line_, int move_, double value_,
+           std::string message_)
+      : kind(kind_),
+        waypoint(waypoint_),
+        source_line(source_line_),
+        move(move_),
+        value(value_),
+        message(std::move(message_)) {}
   PlanNoteKind kind = PlanNoteKind::kDroppedPose;
   int waypoint = 0;  ///< index in the input toolpath (the move's target)
   int source_line = 0;
   int move = -1;     ///< index into MotionPlan::moves, −1 when about a waypoint only
   double value = 0;  ///< jump [rad], deviation [m], or the unreachable move fraction
   std::string message;
+  /// kFeedReduced by the schedule: the stretch (moves `move` … `last_move`).
+  FeedSlowdown slowdown;
+  int last_move = -1;
 };
 
 /// Notes in toolpath order: by PlanNote::waypoint, stably. At one waypoint the walk's notes
@@ -128,6 +145,10 @@ struct PlanWaypoint {
   /// tracking restarts, the start configuration chosen by lookahead (see the file comment).
   IkSolution anchor;
   bool reachable = true;  ///< false: no IK solution within limits here (anchor unset)
+  /// Dense-stretch smoothing: waypoints the move to this one replaces, and how far their
+  /// tips [m] and tool axes [rad] are from it at most (core/motion/dense_stretch.h).
+  int joined = 0;
+  double joined_deviation = 0, joined_angular_deviation = 0;
 };
 
 /// Cartesian state of the unblended path at one instant (base frame).
@@ -148,7 +169,14 @@ struct MotionPlan {
   MotionOptions options;
   std::vector<PlanWaypoint> waypoints;  ///< cleaned; moves[j] goes waypoints[j] → [j + 1]
   std::vector<LinearMove> moves;
-  FeedProfile feed;                 ///< of the whole path
+  /// The nominal timeline of the path (waypoint and blend times are in it). As programmed
+  /// (MotionOptions::as_programmed): the paper's S-curve ramps, real time itself. Else the
+  /// identity (τ = x, the programmed feed everywhere), which `schedule` warps into real time.
+  FeedProfile feed;
+  /// The feed schedule from real time t to the nominal time x (unused as programmed). An
+  /// IncrementalPlanner's holds the stretch its samples still need.
+  FeedSchedule schedule;
+  bool scheduled = false;  ///< !options.as_programmed
   std::vector<CornerBlend> blends;  ///< sorted by time, disjoint
   /// PlanToolpath: dropped poses, then the walk's notes, then the corners'; an
   /// IncrementalPlanner appends each step's in that order.
@@ -157,7 +185,30 @@ struct MotionPlan {
   int first_blend = 0;     ///< index of blends[0] among the whole path's blends
   int waypoint_count = 0;  ///< cleaned waypoints of the whole path
   int move_count() const { return waypoint_count - 1; }
-  double duration() const { return feed.duration(); }
+  /// Real duration [s]: +∞ while an IncrementalPlanner's schedule is not finished.
+  double duration() const { return scheduled ? schedule.duration() : feed.duration(); }
+  /// The duration at the programmed feeds, without ramps or slow-downs (the nominal time of
+  /// the whole path) [s]: a lower bound of duration() that pass 1 already knows.
+  double nominal_duration() const { return feed.nominal_duration(); }
+  /// The real duration as far as pass 1 knows it: duration() as programmed, else a lower
+  /// bound (nominal_duration() plus the schedule's window).
+  double duration_lower_bound() const {
+    return scheduled ? feed.nominal_duration() + schedule.window() : feed.duration();
+  }
+
+  /// The nominal time x at real time t and its derivatives ẋ, ẍ, x⃛ (x = t, 1, 0, 0 as
+  /// programmed). t must be covered by the plan.
+  void DomainTime(double t, double* x, double* x_dot, double* x_ddot,
+                  double* x_dddot = nullptr) const {
+    if (!scheduled) {
+      *x = t;
+      *x_dot = 1.0;
+      *x_ddot = 0.0;
+      if (x_dddot != nullptr) *x_dddot = 0.0;
+      return;
+    }
+    schedule.Evaluate(t, x, x_dot, x_ddot, x_dddot);
+  }
 
   const PlanWaypoint& waypoint(int i) const {
     return waypoints[static_cast<size_t>(i - first_waypoint)];
@@ -165,9 +216,16 @@ struct MotionPlan {
   const LinearMove& move(int k) const { return moves[static_cast<size_t>(k - first_waypoint)]; }
   const CornerBlend& blend(int b) const { return blends[static_cast<size_t>(b - first_blend)]; }
 
-  /// The unblended Cartesian path at time t (within the moves kept). `move_hint` (a move
-  /// index) speeds up monotone calls; PathState::move is the whole path's index.
+  /// The unblended Cartesian path at real time t (within the moves kept). `move_hint` (a
+  /// move index) speeds up monotone calls; PathState::move is the whole path's index.
   void EvaluatePath(double t, int* move_hint, PathState* state) const;
+  /// The same at nominal time x with ẋ, ẍ given (DomainTime).
+  void EvaluatePathAt(double x, double x_dot, double x_ddot, int* move_hint,
+                      PathState* state) const;
+  /// A blend's joint state at real time t (its nominal time x, ẋ, ẍ, x⃛ from DomainTime):
+  /// q, q̇ = q'ẋ, q̈ = q''ẋ² + q'ẍ and, when `jerk` is given, q⃛ = q'''ẋ³ + 3q''ẋẍ + q'x⃛.
+  void BlendStateAt(const CornerBlend& blend, double x, double x_dot, double x_ddot,
+                    double x_dddot, JointState* state, Joints* jerk = nullptr) const;
 };
 
 /// Plans a toolpath. Errors: InvalidArgumentError for bad options, non-finite poses or fewer

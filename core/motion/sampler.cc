@@ -32,29 +32,40 @@ size_t SampleCount(double duration, double period) {
 
 TrajectorySampler::TrajectorySampler(const MotionPlan& plan, double period)
     : plan_(plan), period_(period) {
-  count_ = SampleCount(plan.duration(), period);
   previous_.q =
       plan.waypoints.front().reachable ? plan.waypoints.front().anchor.q : plan.context.q_home;
   previous_configuration_ = plan.waypoints.front().anchor.configuration;
 }
 
+size_t TrajectorySampler::size() const {
+  const double duration = plan_.duration();
+  if (std::isinf(duration) && duration > 0) return std::numeric_limits<size_t>::max();
+  return SampleCount(duration, period_);
+}
+
 double TrajectorySampler::next_time() const {
-  return index_ + 1 >= count_ ? plan_.duration() : static_cast<double>(index_) * period_;
+  const size_t count = size();
+  return index_ + 1 >= count ? plan_.duration() : static_cast<double>(index_) * period_;
 }
 
 bool TrajectorySampler::Next(JointSample* s) {
-  if (index_ >= count_) return false;
+  if (index_ >= size()) return false;
   const double t = next_time();
   ++index_;
+  // Blends and moves are in the plan's nominal time x (t itself as programmed).
+  double x, x_dot, x_ddot;
+  plan_.DomainTime(t, &x, &x_dot, &x_ddot);
   // Blends are kept from plan_.first_blend on (an incremental plan releases older ones).
   const int end = plan_.first_blend + static_cast<int>(plan_.blends.size());
   blend_ = std::max(blend_, plan_.first_blend);
-  while (blend_ < end && t > plan_.blend(blend_).t_end()) ++blend_;
-  if (blend_ < end && t >= plan_.blend(blend_).t_start()) {
-    SampleBlend(t, blend_, s);
+  while (blend_ < end && x > plan_.blend(blend_).t_end()) ++blend_;
+  if (blend_ < end && x >= plan_.blend(blend_).t_start()) {
+    SampleBlend(t, blend_, x, x_dot, x_ddot, s);
   } else {
-    SampleLinear(t, s);
+    SampleLinear(t, x, x_dot, x_ddot, s);
   }
+  s->nominal_time = x;
+  s->feed_ratio = x_dot;
   const PlanWaypoint& target = plan_.waypoint(s->move + 1);
   s->source_index = target.source_index;
   s->source_line = target.source_line;
@@ -65,9 +76,10 @@ bool TrajectorySampler::Next(JointSample* s) {
   return true;
 }
 
-void TrajectorySampler::SampleLinear(double t, JointSample* s) {
+void TrajectorySampler::SampleLinear(double t, double x, double x_dot, double x_ddot,
+                                     JointSample* s) {
   PathState path;
-  plan_.EvaluatePath(t, &move_hint_, &path);
+  plan_.EvaluatePathAt(x, x_dot, x_ddot, &move_hint_, &path);
   Isometry3 X_BT = Isometry3::Identity();
   X_BT.linear() = path.R;
   X_BT.translation() = path.p;
@@ -99,17 +111,19 @@ void TrajectorySampler::SampleLinear(double t, JointSample* s) {
   s->p = X.translation();
   s->orientation = Quaternion(X.linear());
   const LinearMove& m = plan_.move(path.move);
-  s->deviation = DistanceToSegment(s->p, m.p1, m.p2);
+  // From the programmed polyline: a joined chord's own deviation is added (an upper bound).
+  s->deviation = DistanceToSegment(s->p, m.p1, m.p2) + m.joined_deviation;
   s->feed = path.V.head<3>().norm();
 }
 
-void TrajectorySampler::SampleBlend(double t, int b, JointSample* s) {
+void TrajectorySampler::SampleBlend(double t, int b, double x, double x_dot, double x_ddot,
+                                    JointSample* s) {
   const CornerBlend& blend = plan_.blend(b);
   s->t = t;
   s->flags = kSampleInBlend;
   s->blend = b;
-  s->move = t < blend.t_center ? blend.waypoint - 1 : blend.waypoint;
-  blend.profile.Evaluate(t - blend.t_start(), &s->joints.q, &s->joints.v, &s->joints.a);
+  s->move = x < blend.t_center ? blend.waypoint - 1 : blend.waypoint;
+  plan_.BlendStateAt(blend, x, x_dot, x_ddot, 0.0, &s->joints);
   // One kinematics pass gives the TCP pose and the Jacobian (the bias is not needed).
   Isometry3 X;
   Jacobian J;
@@ -122,13 +136,16 @@ void TrajectorySampler::SampleBlend(double t, int b, JointSample* s) {
   const LinearMove& before = plan_.move(blend.waypoint - 1);
   const LinearMove& after = plan_.move(blend.waypoint);
   s->deviation = std::min(DistanceToSegment(s->p, before.p1, before.p2),
-                          DistanceToSegment(s->p, after.p1, after.p2));
+                          DistanceToSegment(s->p, after.p1, after.p2)) +
+                 std::max(before.joined_deviation, after.joined_deviation);
 }
 
 absl::Status CheckSampling(const MotionPlan& plan, double period, size_t max_samples,
                            size_t* count) {
   if (absl::Status s = CheckInputRange(period, kPeriodRange, kUnitS, "period"); !s.ok()) return s;
-  const double duration = plan.duration();
+  // A feed schedule still being planned knows a lower bound of its duration only.
+  const double duration =
+      plan.scheduled && !plan.schedule.finished() ? plan.duration_lower_bound() : plan.duration();
   if (!(std::isfinite(duration) && duration > 0)) {
     return absl::InvalidArgumentError(
         absl::StrFormat("the plan's duration must be finite and > 0, got %g s", duration));

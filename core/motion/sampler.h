@@ -33,6 +33,10 @@ struct JointSample {
   Vector3 p = Vector3::Zero();                      ///< TCP position by FK of q, base frame [m]
   Quaternion orientation = Quaternion::Identity();  ///< TCP orientation by FK of q
   double feed = 0;                                  ///< TCP speed ‖J_v q̇‖ [m/s]
+  /// The plan's nominal time x at t [s] (t itself as programmed) and ẋ, the fraction of the
+  /// programmed feed the feed schedule runs at (1 as programmed).
+  double nominal_time = 0;
+  double feed_ratio = 1;
   /// Deviation of the FK tip from the commanded polyline [m]: from the current move's
   /// segment on linear sections, from the nearer of the corner's two segments in a blend.
   double deviation = 0;
@@ -56,23 +60,25 @@ class TrajectorySampler {
   /// covered (IncrementalPlanner::PlanUntil(next_time())) before Next.
   TrajectorySampler(const MotionPlan& plan, double period);
 
-  /// Number of samples: t = 0, period, …, and the end time exactly.
-  size_t size() const { return count_; }
+  /// Number of samples: t = 0, period, …, and the end time exactly. With a feed schedule
+  /// still being planned (an IncrementalPlanner's) the duration is not known yet: SIZE_MAX
+  /// until it is.
+  size_t size() const;
 
   /// The next sample; false after the last.
   bool Next(JointSample* sample);
   /// The time of the sample Next makes [s] (the end time after the last).
   double next_time() const;
   /// True once every sample was taken.
-  bool done() const { return index_ >= count_; }
+  bool done() const { return index_ >= size(); }
 
  private:
-  void SampleLinear(double t, JointSample* s);
-  void SampleBlend(double t, int b, JointSample* s);
+  void SampleLinear(double t, double x, double x_dot, double x_ddot, JointSample* s);
+  void SampleBlend(double t, int b, double x, double x_dot, double x_ddot, JointSample* s);
 
   const MotionPlan& plan_;
   double period_;
-  size_t count_ = 0, index_ = 0;
+  size_t index_ = 0;
   int move_hint_ = 0, blend_ = 0;
   JointState previous_;
   bool previous_unreachable_ = false;

@@ -8,7 +8,9 @@ namespace cellpath::core {
 
 SummaryBuilder::SummaryBuilder(const MotionPlan& plan) {
   TrajectorySummary& summary = summary_;
-  summary.cycle_time = plan.duration();
+  // The last sample's time (the plan's duration, which an incremental plan with a feed
+  // schedule knows only at its end).
+  summary.cycle_time = 0;
   const auto& joints = plan.context.robot->joints();
   for (int j = 0; j < kDof; ++j) {
     summary.velocity_limit[j] = joints[j].limits.velocity;
@@ -48,6 +50,7 @@ void SummaryBuilder::TakeCorners(double t, std::vector<CornerSummary>* out) {
 void SummaryBuilder::Add(const JointSample& s) {
   TrajectorySummary& summary = summary_;
   ++summary.samples;
+  summary.cycle_time = std::max(summary.cycle_time, s.t);
   if (s.flags & kSampleUnreachable) {
     // No IK solution: the sample holds no pose of the path, so it has no deviation to report;
     // it is counted as unreachable below.

@@ -59,9 +59,10 @@ class SummaryBuilder {
   /// PlanUntil; before the samples of those blends are added).
   void AddBlends(const MotionPlan& plan);
   void Add(const JointSample& sample);
-  /// Moves the corners whose blends end before t (every sample of them added) to *out, in
-  /// path order; t = +∞: all of them.
-  void TakeCorners(double t, std::vector<CornerSummary>* out);
+  /// Moves the corners whose blends end before nominal time x (every sample of them added:
+  /// x is the last sample's JointSample::nominal_time) to *out, in path order; x = +∞: all
+  /// of them.
+  void TakeCorners(double x, std::vector<CornerSummary>* out);
   const TrajectorySummary& summary() const { return summary_; }
 
  private:

@@ -51,9 +51,11 @@ absl::StatusOr<AdaptedTrajectory> PlanWithFeedAdaptation(const PlanContext& cont
       if (s.flags & kSampleUnreachable) continue;
       Joints jerk = Joints::Zero();
       if (s.blend >= 0) {
-        const CornerBlend& b = result.plan.blends[s.blend];
-        Joints q, v, a;
-        b.profile.Evaluate(s.t - b.t_start(), &q, &v, &a, &jerk);
+        double x, x_dot, x_ddot, x_dddot;
+        result.plan.DomainTime(s.t, &x, &x_dot, &x_ddot, &x_dddot);
+        JointState state;
+        result.plan.BlendStateAt(result.plan.blends[s.blend], x, x_dot, x_ddot, x_dddot, &state,
+                                 &jerk);
       } else if (i + 1 < all.size() && all[i + 1].blend < 0 && all[i + 1].move == s.move) {
         jerk = (all[i + 1].joints.a - s.joints.a) / (all[i + 1].t - s.t);
       }

@@ -302,19 +302,21 @@ const char* EventKindName(EventKind kind) { return kEventKindNames[static_cast<i
 
 bool PlannedJointsAt(const MotionPlan& plan, double t, const Joints& q_near, Joints* q,
                      int move_hint) {
-  // Blends are sorted and disjoint: the last one starting at or before t is the only
-  // candidate.
+  // Blends are sorted and disjoint in the plan's nominal time: the last one starting at or
+  // before x is the only candidate.
+  double x, x_dot, x_ddot;
+  plan.DomainTime(t, &x, &x_dot, &x_ddot);
   auto after =
-      std::upper_bound(plan.blends.begin(), plan.blends.end(), t,
+      std::upper_bound(plan.blends.begin(), plan.blends.end(), x,
                        [](double time, const CornerBlend& b) { return time < b.t_start(); });
-  if (after != plan.blends.begin() && t <= (after - 1)->t_end()) {
+  if (after != plan.blends.begin() && x <= (after - 1)->t_end()) {
     const CornerBlend& b = *(after - 1);
     Joints v, a;
-    b.profile.Evaluate(t - b.t_start(), q, &v, &a);
+    b.profile.Evaluate(x - b.t_start(), q, &v, &a);
     return true;
   }
   PathState path;
-  plan.EvaluatePath(t, &move_hint, &path);
+  plan.EvaluatePathAt(x, x_dot, x_ddot, &move_hint, &path);
   Isometry3 X_BT = Isometry3::Identity();
   X_BT.linear() = path.R;
   X_BT.translation() = path.p;
@@ -509,9 +511,11 @@ void TrajectoryValidator::Impl::Sample(size_t i, JointSample& s, const JointSamp
     if (plan == nullptr) {
       if (after != nullptr) jerk = std::abs(after->joints.a[j] - s.joints.a[j]) / (after->t - s.t);
     } else if (s.blend >= 0) {
-      const CornerBlend& b = plan->blend(s.blend);
-      Joints qq, vv, aa, jj;
-      b.profile.Evaluate(s.t - b.t_start(), &qq, &vv, &aa, &jj);
+      double x, x_dot, x_ddot, x_dddot;
+      plan->DomainTime(s.t, &x, &x_dot, &x_ddot, &x_dddot);
+      JointState state;
+      Joints jj;
+      plan->BlendStateAt(plan->blend(s.blend), x, x_dot, x_ddot, x_dddot, &state, &jj);
       jerk = std::abs(jj[j]);
     } else if (after != nullptr && after->blend < 0 && after->move == s.move &&
                !(after->flags & kSampleUnreachable)) {
