@@ -10,6 +10,9 @@
 namespace cellpath::core {
 namespace {
 
+// Neighbouring chords of a dense stretch differ in duration by at most this factor.
+constexpr double kMaxChordRatio = 4.0;
+
 double Angle(const Vector3& a, const Vector3& b) {
   return std::atan2(a.cross(b).norm(), a.dot(b));
 }
@@ -43,6 +46,9 @@ bool DenseStretchJoiner::DenseCorner(const JoinPoint& before, const JoinPoint& a
                                      const JoinPoint& after) const {
   const double D1 = MoveDuration(before, at), D2 = MoveDuration(at, after);
   if (!(D1 > 0 && D2 > 0)) return false;
+  // Dense CAM output has chords of similar length; a short move next to a long one is a
+  // feature's edge, kept as a corner.
+  if (std::max(D1, D2) > kMaxChordRatio * std::min(D1, D2)) return false;
   const Vector3 v1 = (at.waypoint.p - before.waypoint.p) / D1;
   const Vector3 v2 = (after.waypoint.p - at.waypoint.p) / D2;
   const Vector3 o0 = before.waypoint.R.col(2), o1 = at.waypoint.R.col(2),
@@ -52,6 +58,9 @@ bool DenseStretchJoiner::DenseCorner(const JoinPoint& before, const JoinPoint& a
   const double dv = (v2 - v1).norm();
   double dw = 0;
   if (w1.allFinite() && w2.allFinite()) dw = (w2 - w1).norm();
+  // A point on a straight line with the tool unchanged is no corner (the planner blends
+  // nothing there): joining it would gain nothing and lose the move it ends.
+  if (dv < 1e-12 && dw < 1e-12) return false;
   // Eq. 17's blend duration at the programmed feed, against the room its moves give.
   double T = std::numeric_limits<double>::infinity();
   if (dv > 0) T = std::min(T, 144.0 * tolerance_ / (13.0 * dv));

@@ -11,7 +11,9 @@
 ///
 /// Only dense corners are joined: those whose Eq. 17 blend at the programmed feed would
 /// need more time than the shorter of its two moves lasts (the blends there would be
-/// squeezed between their neighbours and turn into jerk spikes). Isolated corners, and
+/// squeezed between their neighbours and turn into jerk spikes) and whose two chords differ
+/// in duration by at most 4× (dense CAM output; a short move beside a long one is the edge of
+/// a feature). Straight-through points (no corner) are kept as they are. Isolated corners, and
 /// every corner of the paper's tables, keep the paper's blend exactly. A feed change is
 /// never joined across. Chains are bounded (kMaxJoined waypoints), so the look-ahead is.
 ///

@@ -106,6 +106,10 @@ class FeedSchedule {
   /// open at the committed end is held back until it closes (or the path is finished).
   void TakeSlowdowns(std::vector<FeedSlowdown>* out);
 
+  /// A slow-down stretch has begun in what is committed and not closed yet; where it begins.
+  bool slowdown_open() const { return in_slowdown_; }
+  double slowdown_begin() const { return slowdown_.x_begin; }
+
   /// Plan time lost against σ = 1 over everything committed [s] (the ramps included).
   double time_lost() const { return time_lost_; }
 

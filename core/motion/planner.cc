@@ -909,6 +909,25 @@ class Planner {
     return std::min(plan_.first_waypoint + local, plan_.move_count() - 1);
   }
 
+  // Where a nominal time is on the path, for a slow-down note (read while the move is kept).
+  struct PathPlace {
+    int move = 0;
+    int source_index = 0, source_line = 0;  // of the move's target waypoint
+    double feed = 0;                        // [m/s]; 0 for a pure re-orientation
+    double angular_rate = 0;                // [rad/s] at the programmed feed
+  };
+  PathPlace Locate(double x) const {
+    PathPlace place;
+    place.move = MoveAtNominal(x);
+    const LinearMove& m = plan_.move(place.move);
+    const PlanWaypoint& w = plan_.waypoint(place.move + 1);
+    place.source_index = w.source_index;
+    place.source_line = w.source_line;
+    place.feed = m.length / m.duration > 1e-9 ? m.feed : 0.0;
+    place.angular_rate = m.rotation_angle / m.duration;
+    return place;
+  }
+
   // The schedule's slow-down stretches committed since the last call, as kFeedReduced notes:
   // moves and lines, programmed and achieved feed, the binding joint and quantity, time lost.
   void NoteSlowdowns() {
@@ -916,43 +935,46 @@ class Planner {
     plan_.schedule.TakeSlowdowns(&slowdowns_);
     const RobotModel& robot = *plan_.context.robot;
     for (const FeedSlowdown& d : slowdowns_) {
-      const int first = MoveAtNominal(d.x_begin), last = MoveAtNominal(d.x_end);
-      const LinearMove& m = plan_.move(first);
-      const PlanWaypoint& w1 = plan_.waypoint(first + 1);
-      const PlanWaypoint& w2 = plan_.waypoint(last + 1);
+      // A stretch that began in an earlier step was located then (its start may be released).
+      const PathPlace first = d.x_begin == open_slowdown_x_ ? open_slowdown_ : Locate(d.x_begin);
+      const PathPlace last = Locate(d.x_end);
       std::string feed;
-      if (m.length > 0 && m.length / m.duration > 1e-9) {
-        feed = absl::StrFormat("%.1f of %.1f mm/s", d.min_speed * m.feed * 1e3, m.feed * 1e3);
+      if (first.feed > 0) {
+        feed = absl::StrFormat("%.1f of %.1f mm/s", d.min_speed * first.feed * 1e3,
+                               first.feed * 1e3);
       } else {
-        const double w = m.rotation_angle / m.duration / kDeg;
-        feed = absl::StrFormat("%.1f of %.1f deg/s", d.min_speed * w, w);
+        feed = absl::StrFormat("%.1f of %.1f deg/s", d.min_speed * first.angular_rate / kDeg,
+                               first.angular_rate / kDeg);
       }
-      std::string by = d.binding == FeedBinding::kFeed
-                           ? std::string("the programmed feed in a blend")
-                           : absl::StrCat(robot.joints()[std::max(0, d.joint)].name, " ",
-                                          FeedBindingName(d.binding), " limit");
-      std::string lines = w1.source_line > 0
-                              ? (w2.source_line != w1.source_line
-                                     ? absl::StrCat(" (lines ", w1.source_line, "-",
-                                                    w2.source_line, ")")
-                                     : absl::StrCat(" (line ", w1.source_line, ")"))
-                              : "";
-      PlanNote note;
-      note.kind = PlanNoteKind::kFeedReduced;
-      note.waypoint = w1.source_index;
-      note.source_line = w1.source_line;
-      note.move = first;
-      note.value = d.min_speed;
-      note.message = absl::StrFormat(
-          "feed reduced to %.0f%% (%s) over moves %d-%d%s by the %s; %.3f s lost",
-          100.0 * d.min_speed, feed, first + 1, last + 1, lines, by, d.time_lost);
+      const std::string by = d.binding == FeedBinding::kFeed
+                                 ? std::string("the programmed feed in a blend")
+                                 : absl::StrCat(robot.joints()[std::max(0, d.joint)].name, " ",
+                                                FeedBindingName(d.binding), " limit");
+      std::string lines;
+      if (first.source_line > 0) {
+        lines = last.source_line != first.source_line
+                    ? absl::StrCat(" (lines ", first.source_line, "-", last.source_line, ")")
+                    : absl::StrCat(" (line ", first.source_line, ")");
+      }
+      PlanNote note(PlanNoteKind::kFeedReduced, first.source_index, first.source_line, first.move,
+                    d.min_speed,
+                    absl::StrFormat("feed reduced to %.0f%% (%s) over moves %d-%d%s by the %s; "
+                                    "%.3f s lost",
+                                    100.0 * d.min_speed, feed, first.source_index, last.source_index, lines,
+                                    by, d.time_lost));
       note.slowdown = d;
-      note.last_move = last;
+      note.last_move = last.move;
       plan_.notes.push_back(std::move(note));
+    }
+    if (plan_.schedule.slowdown_open() && plan_.schedule.slowdown_begin() != open_slowdown_x_) {
+      open_slowdown_x_ = plan_.schedule.slowdown_begin();
+      open_slowdown_ = Locate(open_slowdown_x_);
     }
   }
 
   MotionPlan plan_;
+  double open_slowdown_x_ = -1;  // the open slow-down stretch's start and its place
+  PathPlace open_slowdown_;
   FeedLimitBuilder limits_;
   std::vector<FeedSlowdown> slowdowns_;
   const Interrupt* interrupt_;  // checked per waypoint and corner (every 256 in cheap loops)

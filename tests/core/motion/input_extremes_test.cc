@@ -373,6 +373,9 @@ MotionOptions Fastest() {
   options.path_acceleration = kPathAccelerationRange.max;
   options.path_jerk = kPathJerkRange.max;
   options.period = kPeriodRange.max;
+  // The paper's plan: the feed schedule's ramps would put samples into the unreachable
+  // stretch that this scenario needs between samples.
+  options.as_programmed = true;
   return options;
 }
 

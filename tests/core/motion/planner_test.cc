@@ -141,9 +141,10 @@ TEST(PlannerTest, BlendBoundariesMatchTheUnblendedTrajectory) {
     for (const auto& [t, expected] :
          {std::pair{b.t_start(), b.start}, std::pair{b.t_end(), b.end}}) {
       // The unblended state at the boundary, computed independently here.
+      // Blend times are the plan's nominal time (its real time as programmed).
       PathState path;
       int hint = 0;
-      plan->EvaluatePath(t, &hint, &path);
+      plan->EvaluatePathAt(t, 1.0, 0.0, &hint, &path);
       Isometry3 X = Isometry3::Identity();
       X.linear() = path.R;
       X.translation() = path.p;
@@ -231,6 +232,8 @@ TEST(PlannerTest, NeighbouringBlendsNeverOverlap) {
   MotionOptions options = PaperCell().cell->motion;
   options.feed = 0.08;
   options.tolerance = 0.01e-3;
+  // The paper's blend of every corner (the feed schedule joins the dense stretch first).
+  options.as_programmed = true;
   const Planned r = PlanAndSample(toolpath, options, 0.004);
   ExpectAllFinite(r.samples);
   ASSERT_GT(r.plan.blends.size(), 390u);
@@ -496,7 +499,9 @@ TEST(IncrementalPlannerTest, KeepsABoundedStretchOfTheWholePlanBitForBit) {
   IncrementalPlanner& planner = **made;
   const MotionPlan& kept = planner.plan();
   EXPECT_EQ(kept.waypoint_count, whole->waypoint_count);
-  EXPECT_EQ(kept.duration(), whole->duration());
+  // The feed schedule knows its duration at the end (pass 1 a lower bound).
+  EXPECT_EQ(kept.duration(), std::numeric_limits<double>::infinity());
+  EXPECT_LE(kept.duration_lower_bound(), whole->duration());
   EXPECT_TRUE(kept.waypoints.empty());  // pass 1 keeps nothing per waypoint
 
   size_t most_kept = 0;
@@ -513,8 +518,12 @@ TEST(IncrementalPlannerTest, KeepsABoundedStretchOfTheWholePlanBitForBit) {
     most_kept = std::max(most_kept, kept.waypoints.size());
     ASSERT_EQ(kept.moves.size() + 1, kept.waypoints.size());
     // What samples before covered() use is final (waypoints beyond may not be walked yet).
-    for (size_t j = 0; j < kept.waypoints.size() && kept.waypoints[j].time <= planner.covered();
-         ++j) {
+    // Waypoint times are the plan's nominal time, which the schedule has committed up to
+    // committed_x() (≤ the real time covered).
+    const double final_time = planner.covered() == std::numeric_limits<double>::infinity()
+                                  ? planner.covered()
+                                  : kept.schedule.committed_x();
+    for (size_t j = 0; j < kept.waypoints.size() && kept.waypoints[j].time <= final_time; ++j) {
       const int i = kept.first_waypoint + static_cast<int>(j);
       SCOPED_TRACE(i);
       ExpectSameWaypoint(kept.waypoints[j], whole->waypoints[static_cast<size_t>(i)]);
@@ -535,6 +544,7 @@ TEST(IncrementalPlannerTest, KeepsABoundedStretchOfTheWholePlanBitForBit) {
     }
   }
   EXPECT_EQ(planner.covered(), std::numeric_limits<double>::infinity());
+  EXPECT_EQ(kept.duration(), whole->duration());
   EXPECT_EQ(planner.blends_made(), static_cast<int>(whole->blends.size()));
   EXPECT_GT(checked_waypoints, whole->waypoint_count);
   EXPECT_GT(checked_blends, static_cast<int>(whole->blends.size()) / 2);
