@@ -66,6 +66,6 @@ if(CELLPATH_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
-if(CELLPATH_BUILD_BENCHMARKS)
-  add_subdirectory(bench)
+if(CELLPATH_BUILD_BENCHMARKS OR CELLPATH_BUILD_TESTS)
+  add_subdirectory(bench)  # the benchmarks, and the time-optimal reference the tests use too
 endif()

@@ -1,3 +1,14 @@
+# The time-optimal reference (time_optimal_reference.h): a library of its own, built with the
+# tests too (tests/bench) and not only with the benchmarks.
+add_library(cellpath_time_optimal_reference STATIC time_optimal_reference.cc)
+target_include_directories(cellpath_time_optimal_reference PUBLIC ${PROJECT_SOURCE_DIR})
+# core/motion for the JointSample type only: the reference shares no code with its schedule.
+target_link_libraries(cellpath_time_optimal_reference PUBLIC cellpath_motion
+                      PRIVATE cellpath_warnings)
+if(NOT CELLPATH_BUILD_BENCHMARKS)
+  return()
+endif()
+
 # Google Benchmark programs; build with -DCELLPATH_BUILD_BENCHMARKS=ON in Release.
 function(cellpath_bench name)
   add_executable(${name} ${name}.cc)
@@ -16,6 +27,9 @@ foreach(source ${bench_sources})
       target_compile_definitions(${name} PRIVATE CELLPATHD="$<TARGET_FILE:cellpathd>")
       add_dependencies(${name} cellpathd)
     endif()
+  elseif(name STREQUAL "time_optimal_reference_bench")
+    cellpath_bench(${name})
+    target_link_libraries(${name} PRIVATE cellpath_time_optimal_reference)
   elseif(name STREQUAL "server_bench")
     if(CELLPATH_BUILD_SERVER)  # a real cellpathd in process, and the generated stubs
       cellpath_bench(${name})
