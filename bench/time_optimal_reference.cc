@@ -152,14 +152,19 @@ absl::Status CheckLimits(const std::array<double, kDof>& limits, const char* nam
   return absl::OkStatus();
 }
 
-absl::Status CheckJoints(const core::Joints& q, const std::string& field) {
+// The first joint whose value is not finite, or -1. (Checks build no message until one
+// fails: nothing is allocated per point.)
+int NonFiniteJoint(const core::Joints& q) {
   for (int j = 0; j < kDof; ++j) {
-    if (!std::isfinite(q[j])) {
-      return absl::InvalidArgumentError(
-          absl::StrCat(field, "[", j, "] must be finite, got ", q[j]));
-    }
+    if (!std::isfinite(q[j])) return j;
   }
-  return absl::OkStatus();
+  return -1;
+}
+
+absl::Status NonFiniteError(const char* field, size_t i, const char* member, const core::Joints& q,
+                            int j) {
+  return absl::InvalidArgumentError(
+      absl::StrCat(field, "[", i, "].", member, "[", j, "] must be finite, got ", q[j]));
 }
 
 absl::Status CheckPath(std::span<const PathPoint> path) {
@@ -177,8 +182,8 @@ absl::Status CheckPath(std::span<const PathPoint> path) {
                                                      i - 1, "].s = ", path[i - 1].s, ", got ",
                                                      p.s));
     }
-    if (absl::Status s = CheckJoints(p.dq, absl::StrCat("path[", i, "].dq")); !s.ok()) return s;
-    if (absl::Status s = CheckJoints(p.ddq, absl::StrCat("path[", i, "].ddq")); !s.ok()) return s;
+    if (int j = NonFiniteJoint(p.dq); j >= 0) return NonFiniteError("path", i, "dq", p.dq, j);
+    if (int j = NonFiniteJoint(p.ddq); j >= 0) return NonFiniteError("path", i, "ddq", p.ddq, j);
     if (!(p.max_sdot >= 0)) {
       return absl::InvalidArgumentError(
           absl::StrCat("path[", i, "].max_sdot must be >= 0 (+inf for none), got ", p.max_sdot));
@@ -340,13 +345,11 @@ absl::StatusOr<std::vector<PathPoint>> PathFromSamples(std::span<const core::Joi
           absl::StrCat("samples[", i, "].t must be greater than samples[", i - 1,
                        "].t = ", samples[i - 1].t, ", got ", sample.t));
     }
-    if (absl::Status s = CheckJoints(sample.joints.v, absl::StrCat("samples[", i, "].joints.v"));
-        !s.ok()) {
-      return s;
+    if (int j = NonFiniteJoint(sample.joints.v); j >= 0) {
+      return NonFiniteError("samples", i, "joints.v", sample.joints.v, j);
     }
-    if (absl::Status s = CheckJoints(sample.joints.a, absl::StrCat("samples[", i, "].joints.a"));
-        !s.ok()) {
-      return s;
+    if (int j = NonFiniteJoint(sample.joints.a); j >= 0) {
+      return NonFiniteError("samples", i, "joints.a", sample.joints.a, j);
     }
     PathPoint& p = path[i];
     p.s = sample.t;

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include "tests/common/allocation_counter.h"
 
 namespace cellpath::bench {
 namespace {
@@ -499,6 +500,28 @@ TEST(TimeOptimalReferenceTest, StandingStillCostsNoTime) {
   const double expected = BangBangTime(2.0, kLineSpeed, kLineAcceleration);
   EXPECT_NEAR(r->duration, expected, 0.005 * expected);
   EXPECT_EQ(r->sdot[1500], kInf);  // passing at speed where dq = 0: ds/dt = ∞
+}
+
+TEST(TimeOptimalReferenceTest, AllocatesNothingPerGridPoint) {
+  // The same number of allocations (the result's and the scratch arrays) for 1,000 and for
+  // 100,000 grid points, and for their samples.
+  long counts[2], sample_counts[2];
+  for (int size : {0, 1}) {
+    const int points = size == 0 ? 1000 : 100000;
+    const std::vector<PathPoint> path = SamplePath(UniformGrid(0, 1, points), Circle);
+    const long before = cellpath_allocation::allocations.load();
+    absl::StatusOr<ReferenceResult> r = TimeOptimalDuration(path, kVelocity, kAcceleration);
+    counts[size] = cellpath_allocation::allocations.load() - before;
+    ASSERT_TRUE(r.ok());
+    const std::vector<core::JointSample> samples = SmoothstepSamples(1, points * 0.004, 0.004, 0);
+    const long sample_before = cellpath_allocation::allocations.load();
+    absl::StatusOr<std::vector<PathPoint>> p = PathFromSamples(samples, {});
+    sample_counts[size] = cellpath_allocation::allocations.load() - sample_before;
+    ASSERT_TRUE(p.ok());
+  }
+  EXPECT_EQ(counts[0], counts[1]);
+  EXPECT_LE(counts[1], 10);
+  EXPECT_EQ(sample_counts[0], sample_counts[1]);
 }
 
 TEST(TimeOptimalReferenceTest, RefusesBadInputNamingTheField) {
