@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <functional>
@@ -21,6 +22,7 @@
 #include "absl/strings/str_format.h"
 #include "bench/dense_path.h"
 #include "bench/motion_cases.h"
+#include "bench/time_optimal_reference.h"
 #include "core/cell/cell.h"
 #include "core/motion/planner.h"
 #include "core/motion/sampler.h"
@@ -40,6 +42,7 @@ struct Outcome {
   double max_ratio_j = 0, max_ratio_a = 0, max_ratio_v = 0;
   double deviation = 0, feed_ratio = 0;
   double nominal = 0, length = 0, feed = 0;
+  double reference = 0;  // time-optimal (velocity and acceleration) over the same joint path
   int moves = 0;
   std::string error;
 };
@@ -85,16 +88,47 @@ Outcome Measure(const core::PlanContext& context, const Toolpath& toolpath,
   }
   o.deviation = scan->max_deviation;
   o.feed_ratio = scan->feed_ratio;
+  if (!adapt && !options.as_programmed) {
+    // The reference over this plan's joint path, sampled at 1 ms, capped at the programmed
+    // feed (bench/time_optimal_reference.h).
+    absl::StatusOr<std::vector<core::JointSample>> samples = core::SampleTrajectory(*plan, 1e-3);
+    if (samples.ok()) {
+      std::vector<double> cap(samples->size());
+      for (size_t i = 0; i < samples->size(); ++i) {
+        const core::JointSample& s = (*samples)[i];
+        cap[i] = plan->move(s.move).feed;
+        if (s.blend >= 0) {
+          const core::CornerBlend& b = plan->blend(s.blend);
+          cap[i] = std::max(plan->move(b.waypoint - 1).feed, plan->move(b.waypoint).feed);
+        }
+      }
+      std::array<double, core::kDof> v{}, a{};
+      for (int k = 0; k < core::kDof; ++k) {
+        v[k] = context.robot->joints()[k].limits.velocity;
+        a[k] = context.robot->joints()[k].limits.acceleration;
+      }
+      absl::StatusOr<std::vector<PathPoint>> path = PathFromSamples(*samples, cap);
+      if (path.ok()) {
+        absl::StatusOr<ReferenceResult> r = TimeOptimalDuration(*path, v, a);
+        if (r.ok()) o.reference = r->duration;
+      }
+    }
+  }
   return o;
 }
 
 int Main(int argc, char** argv) {
   bool half = false, adapt = true;
   std::string only;
+  double path_acceleration = 0, path_jerk = 0;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--half-limits") == 0) half = true;
     if (std::strcmp(argv[i], "--no-adapt") == 0) adapt = false;
     if (std::strcmp(argv[i], "--only") == 0 && i + 1 < argc) only = argv[++i];
+    if (std::strcmp(argv[i], "--path-limits") == 0 && i + 2 < argc) {
+      path_acceleration = std::atof(argv[++i]);
+      path_jerk = std::atof(argv[++i]);
+    }
   }
   const std::string source = CELLPATH_SOURCE_DIR;
   std::unique_ptr<CaseCell> paper = LoadCaseCell(source + "/cells/paper", half);
@@ -103,12 +137,16 @@ int Main(int argc, char** argv) {
   const std::vector<MotionCase> cases =
       AcceptanceCases(source, CELLPATH_SHARED_DIR, *paper, deburring.get());
   std::printf(
-      "%-26s %6s %8s %6s | %9s %7s %7s %8s %8s %6s | %8s %9s | %8s %9s\n", "case", "moves",
-      "len mm", "feed", "events", "dev mm", "tol mm", "cycle s", "L/F s", "ratio", "as-prog",
-      "events", "adapt", "events");
+      "%-26s %6s %8s %6s | %9s %7s %7s %8s %8s %6s %8s %6s | %8s %9s | %8s %9s\n", "case",
+      "moves", "len mm", "feed", "events", "dev mm", "tol mm", "cycle s", "L/F s", "/L/F", "ref s",
+      "/ref", "as-prog", "events", "adapt", "events");
   for (const MotionCase& c : cases) {
     if (!only.empty() && c.name.find(only) == std::string::npos) continue;
     MotionOptions options = c.options;
+    if (path_acceleration > 0) {
+      options.path_acceleration = path_acceleration;
+      options.path_jerk = path_jerk;
+    }
     core::PlanContext ctx = c.cell->context;
     ctx.X_BP = c.X_BP;
     options.as_programmed = false;
@@ -126,10 +164,12 @@ int Main(int argc, char** argv) {
       if (!o.error.empty()) return std::string("error");
       return absl::StrFormat("%d/%d/%d", o.v, o.a, o.j);
     };
-    std::printf("%-26s %6d %8.1f %6.0f | %9s %7.4f %7.3f %8.3f %8.3f %6.2f | %8.3f %9s | %8.3f %9s\n",
-                c.name.c_str(), d.moves, d.length * 1e3, d.feed * 1e3, events(d).c_str(),
-                d.deviation * 1e3, options.tolerance * 1e3, d.cycle, lf, d.cycle / lf, p.cycle,
-                events(p).c_str(), f.cycle, adapt ? events(f).c_str() : "-");
+    std::printf(
+        "%-26s %6d %8.1f %6.0f | %9s %7.4f %7.3f %8.3f %8.3f %6.2f %8.3f %6.2f | %8.3f %9s | %8.3f "
+        "%9s\n",
+        c.name.c_str(), d.moves, d.length * 1e3, d.feed * 1e3, events(d).c_str(), d.deviation * 1e3,
+        options.tolerance * 1e3, d.cycle, lf, d.cycle / lf, d.reference, d.cycle / d.reference,
+        p.cycle, events(p).c_str(), f.cycle, adapt ? events(f).c_str() : "-");
     if (!d.error.empty()) std::printf("  default: %s\n", d.error.c_str());
     std::fflush(stdout);
   }

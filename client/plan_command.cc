@@ -28,7 +28,7 @@ constexpr char kPlanUsage[] =
     "usage: cellpath plan|validate --cell ID --toolpath FILE [--format pose_csv|gcode|apt_cl]\n"
     "           [--out traj.csv] [--json [report.json]] [--plot plot.svg|plot.html]\n"
     "           [--feed MM_PER_S] [--tolerance MM] [--angular-tolerance DEG] [--period S]\n"
-    "           [--adapt-feed] [--frame base|workpiece] [--rapid-feed MM_PER_S]\n"
+    "           [--as-programmed] [--adapt-feed] [--frame base|workpiece] [--rapid-feed MM_PER_S]\n"
     "           [--arc-tolerance MM] [--unit mm|in] [--timeout S] [--server ADDR]\n"
     "           [--rotary-axes B:table:0,1,0/C:table:0,0,1]  (posted G-code's machine axes)\n"
     "       cellpath plan|validate --cell ID --cell-toolpath NAME [same options]\n"
@@ -89,6 +89,9 @@ void PrintSummary(const PlanResult& result) {
   const v1::TrajectorySummary& s = result.summary.trajectory();
   std::printf("cycle time        %.3f s (%lld samples at %.1f ms)\n", s.cycle_time_s(),
               static_cast<long long>(s.sample_count()), h.period_s() * 1e3);
+  std::printf("  at the feeds    %.3f s programmed (length over feed, no ramps)%s\n",
+              s.programmed_cycle_time_s(),
+              h.as_programmed() ? "; the paper's plan as programmed: limits not held" : "");
   std::printf("corners           %d (tolerance %.3f mm, %.3f deg)\n", s.corners_size(),
               h.tolerance_mm(), h.angular_tolerance_deg());
   if (s.corners_size() > 0) {
@@ -325,7 +328,7 @@ int RunPlan(int argc, char** argv, bool validate) {
       "--out",         "--plot",   "--feed",       "--tolerance",     "--angular-tolerance",
       "--period",      "--frame",  "--rapid-feed", "--arc-tolerance", "--unit",
       "--timeout",     "--server", "--trajectory"};
-  spec.switches = {"--adapt-feed"};
+  spec.switches = {"--adapt-feed", "--as-programmed"};
   spec.optional_values = {"--json"};
   Flags flags;
   if (std::string error = ParseFlags(argc, argv, 2, spec, &flags); !error.empty()) {
@@ -394,6 +397,7 @@ int RunPlan(int argc, char** argv, bool validate) {
     if (value) (options->*f.set)(*value);
   }
   if (flags.Has("--adapt-feed")) options->set_adapt_feed(true);
+  if (flags.Has("--as-programmed")) options->set_as_programmed(true);
   if (flags.Has("--frame")) {
     const std::string frame = flags.Get("--frame");
     if (frame == "base") {

@@ -1,5 +1,6 @@
 #include "client/plan_stream.h"
 
+#include <algorithm>
 #include <unistd.h>
 
 #include <cstdio>
@@ -14,8 +15,10 @@ class ProgressBar {
   explicit ProgressBar(bool enabled) : enabled_(enabled && isatty(STDERR_FILENO) == 1) {}
   ~ProgressBar() { Clear(); }
 
-  void Update(const std::string& label, int64_t done, int64_t total) {
+  // `total` a lower bound (at_least): the bar stops short of full until the end.
+  void Update(const std::string& label, int64_t done, int64_t total, bool at_least = false) {
     if (!enabled_ || total <= 0) return;
+    if (at_least) total = std::max(total, done + 1);
     const auto now = std::chrono::steady_clock::now();
     if (drawn_ && done < total && now - last_ < std::chrono::milliseconds(100)) return;
     last_ = now;
@@ -25,8 +28,9 @@ class ProgressBar {
     const int filled = static_cast<int>(fraction * kWidth);
     std::string bar(static_cast<size_t>(filled), '=');
     bar.resize(kWidth, ' ');
-    std::fprintf(stderr, "\r%s [%s] %3.0f%% %lld/%lld samples", label.c_str(), bar.c_str(),
-                 fraction * 100, static_cast<long long>(done), static_cast<long long>(total));
+    std::fprintf(stderr, "\r%s [%s] %3.0f%% %lld/%s%lld samples", label.c_str(), bar.c_str(),
+                 fraction * 100, static_cast<long long>(done), at_least ? ">" : "",
+                 static_cast<long long>(total));
     std::fflush(stderr);
   }
 
@@ -109,7 +113,8 @@ grpc::Status RunPlanCall(const std::shared_ptr<grpc::Channel>& channel, const Pl
         }
         corners.MergeFrom(response.sample_chunk().corners());
         if (call.on_samples) call.on_samples(result->header, response.sample_chunk());
-        progress.Update(result->header.toolpath_name(), received, result->header.sample_count());
+        progress.Update(result->header.toolpath_name(), received, result->header.sample_count(),
+                        result->header.duration_is_lower_bound());
         break;
       case v1::PlanToolpathResponse::kEvent:
         result->events.push_back(response.event());

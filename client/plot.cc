@@ -746,7 +746,8 @@ bool IsError(const PlotEvent& e) { return absl::AsciiStrToLower(e.severity) == "
 
 // Indices of the decimated time curves.
 constexpr int kFeedCurve = 0;
-constexpr int kPositionCurves = 1;
+constexpr int kProgrammedFeedCurve = 1;
+constexpr int kPositionCurves = 2;
 constexpr int kVelocityCurves = kPositionCurves + kPlotJoints;
 constexpr int kAccelerationCurves = kVelocityCurves + kPlotJoints;
 constexpr int kDeviationCurve = kAccelerationCurves + kPlotJoints;
@@ -808,6 +809,9 @@ class Plotter {
       const int c = static_cast<int>(
           std::clamp(std::floor((s.t_s - t.lo) * per_second), 0.0, kTimeWidth - 1));
       decimators[kFeedCurve].Add(c, s.t_s, s.feed_mm_per_s);
+      if (s.programmed_feed_mm_per_s > 0) {
+        decimators[kProgrammedFeedCurve].Add(c, s.t_s, s.programmed_feed_mm_per_s);
+      }
       decimators[kDeviationCurve].Add(c, s.t_s, s.deviation_mm);
       for (int j = 0; j < kPlotJoints; ++j) {
         decimators[kPositionCurves + j].Add(c, s.t_s, s.joint_positions_deg[j]);
@@ -980,13 +984,16 @@ class Plotter {
   void DrawFeed(double top) {
     Range r;
     r.Add(0);
-    DrawTimePanel(top, "Feed (tip speed)", "feed [mm/s]", {Curve{"feed", kPathColor, kFeedCurve}},
+    DrawTimePanel(top, "Feed (tip speed): programmed and achieved", "feed [mm/s]",
+                  {Curve{"programmed feed", kCommandColor, kProgrammedFeedCurve},
+                   Curve{"feed", kPathColor, kFeedCurve}},
                   r, {}, true);
     double y = top + 10;
-    LegendEntry(svg_, kLegendX, y, kPathColor, "feed");
-    LegendEntry(svg_, kLegendX, y + 16, kBlendBand, "corner blend", "box");
-    LegendEntry(svg_, kLegendX, y + 32, kErrorColor, "error event", "box 0.25");
-    LegendEntry(svg_, kLegendX, y + 48, kWarningColor, "warning event", "box 0.25");
+    LegendEntry(svg_, kLegendX, y, kPathColor, "achieved feed");
+    LegendEntry(svg_, kLegendX, y + 16, kCommandColor, "programmed feed");
+    LegendEntry(svg_, kLegendX, y + 32, kBlendBand, "corner blend", "box");
+    LegendEntry(svg_, kLegendX, y + 48, kErrorColor, "error event", "box 0.25");
+    LegendEntry(svg_, kLegendX, y + 64, kWarningColor, "warning event", "box 0.25");
   }
 
   void DrawJointPositions(double top) {

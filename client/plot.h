@@ -30,6 +30,7 @@ struct PlotSample {
   std::array<double, kPlotJoints> joint_accelerations_deg_per_s2{};
   double x_mm = 0, y_mm = 0, z_mm = 0;  ///< tip position, same frame as commanded_points_mm
   double feed_mm_per_s = 0;             ///< tip speed
+  double programmed_feed_mm_per_s = 0;  ///< the move's programmed feed (0: unknown)
   double deviation_mm = 0;              ///< tip distance from the commanded polyline
   int move = 0;                         ///< toolpath move (row) the sample belongs to
   bool in_blend = false;                ///< inside a corner blend

@@ -193,6 +193,9 @@ void AppendPlotSamples(const v1::SampleChunk& chunk, std::vector<PlotSample>* sa
     p.y_mm = chunk.tcp_positions_mm(3 * i + 1);
     p.z_mm = chunk.tcp_positions_mm(3 * i + 2);
     p.feed_mm_per_s = chunk.feeds_mm_per_s(i);
+    if (chunk.programmed_feeds_mm_per_s_size() == chunk.sample_count()) {
+      p.programmed_feed_mm_per_s = chunk.programmed_feeds_mm_per_s(i);
+    }
     p.deviation_mm = chunk.deviations_mm(i);
     p.move = chunk.moves(i);
     p.in_blend = chunk.corner_indices(i) >= 0;

@@ -146,6 +146,7 @@ absl::Status PlanJob::Impl::Start() {
   if (options.angular_tolerance) motion.angular_tolerance = *options.angular_tolerance;
   if (options.period) motion.period = *options.period;
   if (options.adapt_feed) motion.adapt_feed = *options.adapt_feed;
+  if (options.as_programmed) motion.as_programmed = *options.as_programmed;
 
   PlanContext context = cell.context();
   summary.frame = options.frame.value_or(toolpath.frame);

@@ -34,6 +34,8 @@ struct PlanJobOptions {
   std::optional<double> angular_tolerance;  ///< of the tool axis [rad]
   std::optional<double> period;             ///< controller period [s], kPeriodRange
   std::optional<bool> adapt_feed;           ///< unset: the cell's (off)
+  /// The paper's plan as programmed (MotionOptions::as_programmed); unset: off.
+  std::optional<bool> as_programmed;
   /// Frame of the toolpath's poses, "base" or "workpiece"; unset: Toolpath::frame.
   std::optional<std::string> frame;
   /// The workpiece for this job (placement of the workpiece frame, collision mesh).

@@ -114,6 +114,7 @@ void TrajectorySampler::SampleLinear(double t, double x, double x_dot, double x_
   // From the programmed polyline: a joined chord's own deviation is added (an upper bound).
   s->deviation = DistanceToSegment(s->p, m.p1, m.p2) + m.joined_deviation;
   s->feed = path.V.head<3>().norm();
+  s->programmed_feed = m.feed;
 }
 
 void TrajectorySampler::SampleBlend(double t, int b, double x, double x_dot, double x_ddot,
@@ -138,6 +139,7 @@ void TrajectorySampler::SampleBlend(double t, int b, double x, double x_dot, dou
   s->deviation = std::min(DistanceToSegment(s->p, before.p1, before.p2),
                           DistanceToSegment(s->p, after.p1, after.p2)) +
                  std::max(before.joined_deviation, after.joined_deviation);
+  s->programmed_feed = std::max(before.feed, after.feed);
 }
 
 absl::Status CheckSampling(const MotionPlan& plan, double period, size_t max_samples,

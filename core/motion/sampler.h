@@ -37,6 +37,8 @@ struct JointSample {
   /// programmed feed the feed schedule runs at (1 as programmed).
   double nominal_time = 0;
   double feed_ratio = 1;
+  /// The programmed feed of the move (in a blend, the faster of its two moves) [m/s].
+  double programmed_feed = 0;
   /// Deviation of the FK tip from the commanded polyline [m]: from the current move's
   /// segment on linear sections, from the nearer of the corner's two segments in a blend.
   double deviation = 0;

@@ -26,6 +26,8 @@ struct CornerSummary {
 
 struct TrajectorySummary {
   double cycle_time = 0;  ///< [s]
+  /// At the programmed feeds, without ramps or slow-downs (MotionPlan::nominal_duration) [s].
+  double programmed_cycle_time = 0;
   size_t samples = 0;
   /// The corners (Summarize: all of them; SummaryBuilder: those not taken yet).
   std::vector<CornerSummary> corners;

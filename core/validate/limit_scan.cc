@@ -85,7 +85,9 @@ absl::StatusOr<LimitScan> ScanPlanLimits(const MotionPlan& plan, const LimitScan
         violate(EventKind::kAccelerationLimit, j, s.t, a, l.acceleration, s.move);
       }
       double jerk = in_blend ? std::abs(blend_jerk[j]) : 0.0;
-      if (has_previous && !(previous.flags & kSampleUnreachable)) {
+      // Not across a branch change: a joint jump is its own event (kConfigurationChange).
+      if (has_previous && !(previous.flags & kSampleUnreachable) &&
+          !(s.flags & kSampleConfigurationChange)) {
         jerk = std::max(jerk,
                         std::abs(s.joints.a[j] - previous.joints.a[j]) / (s.t - previous.t));
       }

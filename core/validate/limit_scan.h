@@ -5,7 +5,7 @@
 /// each point (q̇ = J⁻¹V, q̈ from the profile or J⁻¹(A − J̇q̇)); the jerk is exact in blends
 /// and, on linear sections, the change of q̈ over one step, which is the mean of the jerk
 /// over the step (q̈ is continuous): a step of 0.25 ms resolves every jerk phase the planner
-/// makes. Excesses are intervals of the plan's time, merged per joint and quantity across
+/// makes. Not across a change of IK branch (a joint jump, reported as its own event). Excesses are intervals of the plan's time, merged per joint and quantity across
 /// gaps shorter than `merge_gap`, so their number depends on neither the controller period
 /// nor the scan step once the step resolves them. Also the tip's speed against the
 /// programmed feed and the largest tip deviation from the polyline.

@@ -444,6 +444,7 @@ absl::StatusOr<core::PlanJobOptions> FromProto(const v1::PlanOptions& options, b
     *n.out = n.value / n.scale;
   }
   if (options.has_adapt_feed()) job.adapt_feed = options.adapt_feed();
+  if (options.has_as_programmed()) job.as_programmed = options.as_programmed();
   switch (options.toolpath_frame()) {
     case v1::TOOLPATH_FRAME_UNSPECIFIED:
       if (inline_toolpath) job.frame = "workpiece";
@@ -667,6 +668,7 @@ void ToProto(const core::CornerSummary& c, v1::CornerSummary* out) {
 void ToProto(const core::TrajectorySummary& summary, const core::RobotModel& robot,
              v1::TrajectorySummary* out) {
   out->set_cycle_time_s(summary.cycle_time);
+  out->set_programmed_cycle_time_s(summary.programmed_cycle_time);
   out->set_sample_count(static_cast<int64_t>(summary.samples));
   for (const core::CornerSummary& c : summary.corners) ToProto(c, out->add_corners());
   out->set_straight_deviation_mm(summary.straight_deviation * kMmPerM);
@@ -731,6 +733,7 @@ void ToProto(size_t first, std::span<const core::JointSample> samples,
   double* axis = Column(out->mutable_tool_axes(), n, 3);
   double* o = Column(out->mutable_tcp_orientations(), n, 4);
   double* feed = Column(out->mutable_feeds_mm_per_s(), n, 1);
+  double* programmed_feed = Column(out->mutable_programmed_feeds_mm_per_s(), n, 1);
   double* deviation = Column(out->mutable_deviations_mm(), n, 1);
   int32_t* move = Column(out->mutable_moves(), n, 1);
   int32_t* line = Column(out->mutable_source_lines(), n, 1);
@@ -755,6 +758,7 @@ void ToProto(size_t first, std::span<const core::JointSample> samples,
     o[4 * i + 2] = s.orientation.y();
     o[4 * i + 3] = s.orientation.z();
     feed[i] = s.feed * kMmPerM;
+    programmed_feed[i] = s.programmed_feed * kMmPerM;
     deviation[i] = s.deviation * kMmPerM;
     move[i] = s.source_index;
     line[i] = s.source_line;
@@ -914,6 +918,8 @@ void ToProto(const core::PreparedCell& cell, const std::string& cell_id,
   out->set_angular_tolerance_deg(summary.options.angular_tolerance * kDegPerRad);
   out->set_adapt_feed(summary.options.adapt_feed);
   out->set_validate(summary.validated);
+  out->set_as_programmed(summary.options.as_programmed);
+  out->set_duration_is_lower_bound(!outline.exact);
 }
 
 void ToProto(const core::PreparedCell& cell, const core::PlanJobSummary& summary, int event_count,

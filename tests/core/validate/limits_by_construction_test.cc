@@ -10,6 +10,7 @@
 #include <string>
 
 #include <gtest/gtest.h>
+#include "absl/strings/str_format.h"
 #include "bench/motion_cases.h"
 #include "core/validate/limit_scan.h"
 
@@ -76,7 +77,7 @@ void ExpectLimitsHeld(bool half) {
     absl::StatusOr<LimitScan> paper_scan = ScanPlanLimits(*paper);
     ASSERT_TRUE(paper_scan.ok());
     paper_breaks += paper_scan->excesses.empty() ? 0 : 1;
-    if (HasFailure()) return;
+    if (::testing::Test::HasFailure()) return;
   }
   EXPECT_GE(paper_breaks, 8) << "the scan must see what the paper's plan breaks";
 }
