@@ -89,7 +89,8 @@ toolpaths:
   - {name: link_hits_octomap, file: toolpaths/link_hits_octomap.csv, description: forearm sweeps into the scanned pillar}
   - {name: thin_plate, file: toolpaths/thin_plate.csv, description: fast move cuts a 1 mm plate between two samples}
   - {name: position_limit, file: toolpaths/position_limit.csv, description: A1 inside its 10 deg margin}
-  - {name: velocity_limit, file: toolpaths/velocity_limit.csv, description: A1 faster than 360 deg/s}
+  - {name: velocity_limit, file: toolpaths/velocity_limit.csv, description: A1 faster than 360 deg/s (the paper's plan as programmed)}
+  - {name: feed_held, file: toolpaths/feed_held.csv, description: the same move planned by default - the feed schedule holds A1 at its limit}
   - {name: wrist_singularity, file: toolpaths/wrist_singularity.csv, description: A5 within 5 deg of zero}
   - {name: unreachable, file: toolpaths/unreachable.csv, description: a pose needing A5 beyond 120 deg}
   - {name: configuration_change, file: toolpaths/configuration_change.csv, description: tool spin forces a wrist flip (joint jump)}

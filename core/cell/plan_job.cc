@@ -140,6 +140,7 @@ absl::Status PlanJob::Impl::Start() {
   motion = c.motion;
   if (toolpath.feed) motion.feed = *toolpath.feed;
   if (toolpath.tolerance) motion.tolerance = *toolpath.tolerance;
+  if (toolpath.as_programmed) motion.as_programmed = *toolpath.as_programmed;
   if (toolpath.angular_tolerance) motion.angular_tolerance = *toolpath.angular_tolerance;
   if (options.feed_override) motion.feed_override = *options.feed_override;
   if (options.tolerance) motion.tolerance = *options.tolerance;

@@ -18,6 +18,8 @@ constexpr double kRefineFraction = 0.25;
 constexpr int kMaxDepth = 6;
 // q''' of a linear step is the difference of q'' at its ends: widened by this factor.
 constexpr double kJerkMargin = 1.5;
+// A blend's tip speed between the three points of a third where it is evaluated.
+constexpr double kTipSpeedMargin = 1.002;
 
 }  // namespace
 
@@ -238,13 +240,19 @@ void FeedLimitBuilder::AppendBlend(const MotionPlan& plan, const CornerBlend& bl
       b2[j] = std::max(std::abs(a0[j]), std::abs(a1[j]));
       b3[j] = std::abs(jerk[j]);
     }
-    // The tip's speed at the third's ends against the faster programmed feed.
+    // The tip's speed at the third's ends and middle against the faster programmed feed,
+    // with a margin for what lies between (the speed is smooth over a third).
     double feed_cap = 1.0;
     if (feed > 0 && tip > 0) {
-      const Jacobian J0 = robot.TcpJacobian(q, context_.X_FT);
-      const Jacobian J1 = robot.TcpJacobian(q_end, context_.X_FT);
-      const double speed = std::max((J0.topRows<3>() * v0).norm(), (J1.topRows<3>() * v1).norm());
-      if (speed > feed * (1 + 1e-9)) feed_cap = feed / speed;
+      Joints q_mid, v_mid, a_mid;
+      blend.profile.Evaluate(third * (i + 0.5), &q_mid, &v_mid, &a_mid);
+      double speed = 0;
+      for (const auto& [qq, vv] : {std::pair{q, v0}, std::pair{q_mid, v_mid}, std::pair{q_end, v1}}) {
+        const Jacobian J = robot.TcpJacobian(qq, context_.X_FT);
+        speed = std::max(speed, (J.topRows<3>() * vv).norm());
+      }
+      speed *= kTipSpeedMargin;
+      if (speed > feed) feed_cap = feed / speed;
     }
     const double x = i == 2 ? blend.t_end() : blend.t_start() + third * (i + 1);
     AppendBounds(x, b1, b2, b3, tip, angular, feed_cap, schedule);

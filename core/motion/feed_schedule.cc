@@ -10,6 +10,8 @@ namespace {
 constexpr double kSlow = 1.0 - 1e-6;
 // The smallest cap kept: a path may need to crawl (near a singularity), never to stop.
 constexpr double kMinCap = 1e-6;
+// The longest slow-down stretch reported as one, in plan time or nominal time [s].
+constexpr double kMaxSlowdown = 5.0;
 
 }  // namespace
 
@@ -169,9 +171,10 @@ void FeedSchedule::Plan(bool finished) {
     count = n;
   } else {
     // Point p is final when the assumed stop cannot reach it (stopping from full feed needs
-    // less than the distance to it) and the erosion of its two cells is complete.
+    // less than the distance to it) and the erosion of its two cells is complete: their caps
+    // read W ahead, their A the eroded caps W further.
     for (size_t p = n; p-- > 1;) {
-      if (stop_[p] >= 1.0 && cell(p).x1 + window_ <= x_known_) {
+      if (stop_[p] >= 1.0 && cell(p).x1 + 2.0 * window_ <= x_known_) {
         count = p;
         break;
       }
@@ -217,15 +220,24 @@ void FeedSchedule::CommitCell(const Cell& c, double v0, double v1) {
   time_lost_ += dt - dx;
   // Slow-down stretches: runs below the programmed feed that a cap causes.
   const bool slow = std::max(v0, v1) < kSlow;
+  // A long stretch is reported in pieces, so that a job streaming it waits for a bounded
+  // stretch only (IncrementalPlanner holds its samples until the stretch's note exists).
+  if (slow && in_slowdown_ && (t_committed_ - slowdown_.t_begin > kMaxSlowdown ||
+                               c.x1 - slowdown_.x_begin > kMaxSlowdown)) {
+    if (slowdown_.binding != FeedBinding::kNone) slowdowns_.push_back(slowdown_);
+    in_slowdown_ = false;
+  }
   if (slow) {
     if (!in_slowdown_) {
       in_slowdown_ = true;
       slowdown_ = FeedSlowdown();
       slowdown_.x_begin = c.x0;
-      slowdown_.t_begin = piece.t0 + 0.5 * window_;
+      // The warp is the window's mean of the plan: it leaves σ = 1 when the plan does and
+      // is back W after the plan is.
+      slowdown_.t_begin = piece.t0;
     }
     slowdown_.x_end = c.x1;
-    slowdown_.t_end = t_committed_ + 0.5 * window_;
+    slowdown_.t_end = t_committed_ + window_;
     slowdown_.min_speed = std::min({slowdown_.min_speed, v0, v1});
     slowdown_.time_lost += dt - dx;
     if (c.cap_eroded < kSlow && c.cap_eroded < slowdown_.cap) {

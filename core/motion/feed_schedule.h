@@ -63,7 +63,7 @@ struct FeedLimit {
 /// (not the start and stop ramps).
 struct FeedSlowdown {
   double x_begin = 0, x_end = 0;  ///< nominal time [s]
-  double t_begin = 0, t_end = 0;  ///< real time, approximately (plan time + W/2) [s]
+  double t_begin = 0, t_end = 0;  ///< real time where the feed leaves and regains σ = 1 [s]
   double min_speed = 1;           ///< smallest σ of the plan in the stretch
   double cap = 1;                 ///< smallest cap
   FeedBinding binding = FeedBinding::kNone;
@@ -107,8 +107,10 @@ class FeedSchedule {
   void TakeSlowdowns(std::vector<FeedSlowdown>* out);
 
   /// A slow-down stretch has begun in what is committed and not closed yet; where it begins.
+  /// (A stretch longer than 5 s is reported in 5 s pieces.)
   bool slowdown_open() const { return in_slowdown_; }
   double slowdown_begin() const { return slowdown_.x_begin; }
+  double slowdown_begin_time() const { return slowdown_.t_begin; }
 
   /// Plan time lost against σ = 1 over everything committed [s] (the ramps included).
   double time_lost() const { return time_lost_; }

@@ -45,6 +45,9 @@ constexpr int kMaxShrinkSteps = 60;
 // of a double, so that the waypoints' times, the blends' ends and the samples between them
 // stay distinct.
 constexpr double kTimeResolution = 1e-14;
+// Slow-downs smaller than both are not noted (feed_reduced warnings).
+constexpr double kNotedSlowdown = 0.99;  // fraction of the programmed feed
+constexpr double kNotedTimeLost = 0.02;  // [s]
 
 std::string Line(int line) { return line > 0 ? absl::StrCat(" (line ", line, ")") : ""; }
 
@@ -264,7 +267,14 @@ class Planner {
   // Samples at times before this are final (+∞ once the whole path is planned).
   double covered() const {
     const int n = plan_.waypoint_count;
-    if (plan_.scheduled) return plan_.schedule.covered();
+    if (plan_.scheduled) {
+      // Samples wait for the note of a slow-down stretch they are in (a stretch is at most
+      // 5 s long), so that a streaming job's validation has it before their samples.
+      const double covered = plan_.schedule.covered();
+      return plan_.schedule.slowdown_open()
+                 ? std::min(covered, plan_.schedule.slowdown_begin_time())
+                 : covered;
+    }
     if (walked_ == n && blended_ >= n - 1) return std::numeric_limits<double>::infinity();
     if (end_ == 0) return -std::numeric_limits<double>::infinity();  // nothing planned yet
     return plan_.waypoint(blended_ - 1).time;
@@ -935,6 +945,9 @@ class Planner {
     plan_.schedule.TakeSlowdowns(&slowdowns_);
     const RobotModel& robot = *plan_.context.robot;
     for (const FeedSlowdown& d : slowdowns_) {
+      // What costs under 1% of the feed and 20 ms is not worth a warning (it is in the
+      // cycle time all the same).
+      if (d.min_speed > kNotedSlowdown && d.time_lost < kNotedTimeLost) continue;
       // A stretch that began in an earlier step was located then (its start may be released).
       const PathPlace first = d.x_begin == open_slowdown_x_ ? open_slowdown_ : Locate(d.x_begin);
       const PathPlace last = Locate(d.x_end);
@@ -947,7 +960,7 @@ class Planner {
                                first.angular_rate / kDeg);
       }
       const std::string by = d.binding == FeedBinding::kFeed
-                                 ? std::string("the programmed feed in a blend")
+                                 ? std::string("programmed feed in a blend")
                                  : absl::StrCat(robot.joints()[std::max(0, d.joint)].name, " ",
                                                 FeedBindingName(d.binding), " limit");
       std::string lines;

@@ -48,8 +48,8 @@ constexpr std::array<ColumnRange, kColumnCount> kColumnRanges = {{
     {kFeedRange, kUnitMmPerS},
 }};
 
-constexpr std::array<absl::string_view, 4> kDirectiveKeys = {"feed_mm_per_s", "tolerance_mm",
-                                                             "angular_tolerance_deg", "frame"};
+constexpr std::array<absl::string_view, 5> kDirectiveKeys = {
+    "feed_mm_per_s", "tolerance_mm", "angular_tolerance_deg", "frame", "as_programmed"};
 
 using internal::Quote;
 using internal::Trim;
@@ -160,6 +160,13 @@ class Parser {
         return Error(absl::StrCat("frame must be 'base' or 'workpiece', got ", Quote(value)));
       }
       toolpath_.frame = std::string(value);
+      return absl::OkStatus();
+    }
+    if (key == "as_programmed") {
+      if (value != "true" && value != "false") {
+        return Error(absl::StrCat("as_programmed must be 'true' or 'false', got ", Quote(value)));
+      }
+      toolpath_.as_programmed = value == "true";
       return absl::OkStatus();
     }
     const ColumnRange range = key == "feed_mm_per_s" ? ColumnRange{kFeedRange, kUnitMmPerS}

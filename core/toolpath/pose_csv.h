@@ -35,6 +35,8 @@
 ///     - `angular_tolerance_deg: A`  cornering tolerance of the tool axis [deg]
 ///                                   (kAngularToleranceRange)
 ///     - `frame: base|workpiece`     frame of the poses (default: base)
+///     - `as_programmed: true|false` the paper's plan without the feed schedule
+///                                   (MotionOptions::as_programmed; a request overrides it)
 ///   An unknown directive key is an error.
 /// - Blank lines are skipped; LF and CRLF line ends are accepted; a UTF-8 byte order mark
 ///   at the start is skipped.

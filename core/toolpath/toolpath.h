@@ -41,6 +41,9 @@ struct Toolpath {
   std::optional<double> feed;               ///< [m/s]
   std::optional<double> tolerance;          ///< cornering tolerance [m]
   std::optional<double> angular_tolerance;  ///< cornering tolerance of the tool axis [rad]
+  /// The paper's plan as programmed, without the feed schedule (MotionOptions::as_programmed;
+  /// a request's option overrides it).
+  std::optional<bool> as_programmed;
 };
 
 }  // namespace cellpath::core

@@ -416,6 +416,13 @@ struct TrajectoryValidator::Impl {
           event.kind = EventKind::kFeedReduced;
           event.severity = Severity::kWarning;
           event.value = note.value;
+          // The schedule's stretch: its times are known (real time), not its samples'.
+          if (note.last_move >= 0) {
+            event.t_start = note.slowdown.t_begin;
+            event.t_end = note.slowdown.t_end;
+            found = fixed = true;
+            return;
+          }
           break;
         case PlanNoteKind::kDroppedPose:
           break;
@@ -426,6 +433,7 @@ struct TrajectoryValidator::Impl {
     int move = -1;
     bool unreachable = false;
     bool found = false;  // a sample of its span was seen (t_start is that sample's)
+    bool fixed = false;  // its span is its own (a feed schedule's slow-down)
   };
 
   void Sample(size_t index, JointSample& s, const JointSample* after);
@@ -592,7 +600,7 @@ bool TrajectoryValidator::Impl::UpdateNotes(const JointSample& s) {
                                      [](int move, const NoteEvent& n) { return move < n.move; });
   bool unreachable = false;
   for (auto it = first; it != last; ++it) {
-    if (it->unreachable && !(s.flags & kSampleUnreachable)) continue;
+    if (it->fixed || (it->unreachable && !(s.flags & kSampleUnreachable))) continue;
     if (!it->found) it->event.t_start = s.t;
     it->event.t_end = s.t;
     it->found = true;

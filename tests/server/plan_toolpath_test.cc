@@ -48,6 +48,7 @@ std::unique_ptr<InProcess> RunInProcess(const std::string& cell_dir, const std::
   if (toolpath->feed) options.feed = *toolpath->feed;
   if (toolpath->tolerance) options.tolerance = *toolpath->tolerance;
   if (toolpath->angular_tolerance) options.angular_tolerance = *toolpath->angular_tolerance;
+  if (toolpath->as_programmed) options.as_programmed = *toolpath->as_programmed;
   if (feed_mm_per_s) options.feed_override = *feed_mm_per_s * 1e-3;
   run->ik = std::make_unique<core::InverseKinematics>(run->cell->robot);
   core::PlanContext context;

@@ -405,8 +405,20 @@ TEST(DeburringCellTest, RimChamferValidatesCleanWithinTolerance) {
   const MotionPlan& plan = run.plan;
   ASSERT_EQ(run.toolpath.waypoints.size(), 51u);
   ASSERT_EQ(plan.waypoints.size(), 51u);  // nothing dropped
-  for (const PlanNote& note : plan.notes) ADD_FAILURE() << note.message;
-  for (const Event& e : run.report.events) ADD_FAILURE() << Describe(e);
+  // The feed schedule slows a few corners where a wrist joint's jerk would bind (warnings that
+  // say so, costing well under 1% of the cycle); nothing else is noted.
+  double lost = 0;
+  for (const PlanNote& note : plan.notes) {
+    if (note.kind == PlanNoteKind::kFeedReduced) {
+      lost += note.slowdown.time_lost;
+      continue;
+    }
+    ADD_FAILURE() << note.message;
+  }
+  EXPECT_LT(lost, 0.01 * plan.duration());
+  for (const Event& e : run.report.events) {
+    if (e.kind != EventKind::kFeedReduced) ADD_FAILURE() << Describe(e);
+  }
   EXPECT_TRUE(run.report.summary.pass);
 
   // Every interior waypoint is a corner (of the path or of the tool axis), each blended
@@ -570,7 +582,9 @@ TEST(DeburringCellTest, RimChamferGcodeValidatesClean) {
   PlannedRun run;
   ASSERT_NO_FATAL_FAILURE(PlanAndValidate(l, std::move(*gcode), &run));
   EXPECT_EQ(run.plan.waypoints.size(), 52u);
-  for (const Event& e : run.report.events) ADD_FAILURE() << Describe(e);
+  for (const Event& e : run.report.events) {
+    if (e.kind != EventKind::kFeedReduced) ADD_FAILURE() << Describe(e);
+  }
   EXPECT_TRUE(run.report.summary.pass);
   for (const CornerBlend& b : run.plan.blends) {
     EXPECT_LE(b.deviation, run.options.tolerance) << b.waypoint;

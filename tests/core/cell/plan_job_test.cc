@@ -86,6 +86,7 @@ class RecordingSink : public PlanJobSink {
  public:
   absl::Status OnPlanned(const PlanOutline& outline, const PlanJobSummary&) override {
     planned_count = outline.samples;
+    planned_exact = outline.exact;
     moves = static_cast<size_t>(outline.moves);
     return absl::OkStatus();
   }
@@ -121,6 +122,7 @@ class RecordingSink : public PlanJobSink {
     return absl::OkStatus();
   }
 
+  bool planned_exact = true;
   size_t planned_count = 0, moves = 0, max_chunk = 0;
   std::vector<Vector3> positions;
   std::vector<CornerSummary> corners;
@@ -150,7 +152,9 @@ TEST(PlanJobTest, Table3EqualsPlanSampleValidate) {
       ValidateTrajectory(*plan, &samples, &Paper().world(), Paper().validation_options());
   ASSERT_TRUE(report.ok());
 
-  EXPECT_EQ(sink.planned_count, samples.size());
+  // The feed schedule's count is known at the end: the outline's is a lower bound.
+  EXPECT_FALSE(sink.planned_exact);
+  EXPECT_LE(sink.planned_count, samples.size());
   ASSERT_EQ(sink.samples.size(), samples.size());
   EXPECT_EQ(sink.max_chunk, 100u);
   for (size_t i = 0; i < samples.size(); ++i) {
@@ -375,7 +379,10 @@ TEST(PlanJobTest, ValidationJobOfPlannedSamplesPasses) {
       RunValidationJob(Paper(), &trajectory, WorkpieceOverride(), 1'000'000, Interrupt());
   ASSERT_TRUE(r.ok()) << r.status();
   EXPECT_TRUE(r->summary.pass);
-  EXPECT_EQ(r->events.size(), sink.events.size());
+  // The planner's slow-down notes (feed_reduced) are not in the samples.
+  size_t planned = 0;
+  for (const Event& e : sink.events) planned += e.kind != EventKind::kFeedReduced;
+  EXPECT_EQ(r->events.size(), planned);
   EXPECT_EQ(
       RunValidationJob(Paper(), &trajectory, WorkpieceOverride(), 10, Interrupt()).status().code(),
       absl::StatusCode::kResourceExhausted);
@@ -555,7 +562,9 @@ TEST(PlanJobTest, UnreachableSamplesReportNoStraightDeviation) {
   ASSERT_TRUE(RunPlanJob(Paper(), *toolpath, options, Interrupt(), &sink).ok());
   const TrajectorySummary& summary = sink.summary.trajectory;
   EXPECT_GT(summary.unreachable_samples, 0);
-  EXPECT_LT(summary.straight_deviation, 1e-6);
+  // Exact on straight sections but for the chords joining dense stretches, which stay within
+  // half the tolerance (the sample's deviation adds the chord's own, a bound).
+  EXPECT_LT(summary.straight_deviation, 0.5 * sink.summary.options.tolerance + 1e-6);
   double held = 0;  // what the unreachable samples would have reported
   for (const JointSample& s : sink.samples) {
     if (s.flags & kSampleUnreachable) held = std::max(held, s.deviation);

@@ -142,8 +142,9 @@ TEST(FeedScheduleTest, ADipSlowsOnlyItsNeighbourhoodAndIsReportedOnce) {
   // The feed is back to programmed within a second of nominal time of the dip.
   EXPECT_GT(d.x_begin, 1.0);
   EXPECT_LT(d.x_end, 3.0);
-  // Besides the dip, only the start and stop ramps lose time: 1/(2A) each at A = 20.
-  EXPECT_LE(s.time_lost() - d.time_lost, 2 * 1.0 / (2 * 20.0) + 1e-9);
+  // Besides the dip, only the start and stop ramps lose time: 1/(2A) each at A = 20, and
+  // at most a stretch each where the ramp meets the cap.
+  EXPECT_LE(s.time_lost() - d.time_lost, 2 * 1.0 / (2 * 20.0) + 2 * 0.01);
   EXPECT_NEAR(s.duration(), 4.0 + s.time_lost() + s.window(), 1e-9);
 }
 

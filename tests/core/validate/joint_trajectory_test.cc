@@ -54,7 +54,11 @@ TEST(JointTrajectoryTest, PlannedTable3PassesLikeThePlannedValidation) {
       ValidateJointTrajectory(PaperCell().context, &trajectory, nullptr, ValidationOptions{});
   ASSERT_TRUE(r.ok()) << r.status();
   EXPECT_TRUE(r->summary.pass);
-  EXPECT_EQ(r->events.size(), p.report.events.size());
+  // The same events but the planner's own notes (feed_reduced: the schedule's slow-downs,
+  // which samples alone cannot tell).
+  size_t planned = 0;
+  for (const Event& e : p.report.events) planned += e.kind != EventKind::kFeedReduced;
+  EXPECT_EQ(r->events.size(), planned);
   for (int j = 0; j < kDof; ++j) {
     EXPECT_DOUBLE_EQ(r->summary.velocity_ratio[j], p.report.summary.velocity_ratio[j]);
     EXPECT_DOUBLE_EQ(r->summary.acceleration_ratio[j], p.report.summary.acceleration_ratio[j]);
@@ -95,6 +99,7 @@ TEST(JointTrajectoryTest, VelocityViolationsNameTheSameJointsMovesAndLines) {
   options.angular_jerk = 1e6;
   options.path_acceleration = 50;
   options.path_jerk = 5000;
+  options.as_programmed = true;  // the paper's plan: the feed schedule would hold the limits
   const Planned p =
       PlanSampleValidate(PaperCell().context, toolpath, options, nullptr, ValidationOptions{});
   JointTrajectory trajectory = FromPlanned(p, true);

@@ -61,7 +61,8 @@ void ExpectLimitsHeld(bool half) {
     absl::StatusOr<LimitScan> scan = ScanPlanLimits(*plan);
     ASSERT_TRUE(scan.ok()) << scan.status();
     EXPECT_TRUE(scan->excesses.empty()) << Describe(*scan, *plan);
-    EXPECT_LE(scan->feed_ratio, 1.0 + 1e-6);
+    // The tip's speed in a blend is bounded at three points per third with a 0.2% margin.
+    EXPECT_LE(scan->feed_ratio, 1.002);
     EXPECT_LE(scan->max_deviation, options.tolerance * (1 + 1e-9));
     for (const CornerBlend& b : plan->blends) {
       EXPECT_TRUE(b.within_tolerance) << "corner at waypoint " << b.waypoint;
@@ -69,7 +70,7 @@ void ExpectLimitsHeld(bool half) {
     // The slow-downs are stretches: far fewer than the corners.
     int slowdowns = 0;
     for (const PlanNote& n : plan->notes) slowdowns += n.kind == PlanNoteKind::kFeedReduced;
-    EXPECT_LE(slowdowns, std::max<int>(3, static_cast<int>(plan->blends.size()) / 4));
+    EXPECT_LE(slowdowns, 3 + static_cast<int>(plan->blends.size()) / 2);
     // The paper's plan of the same path, for contrast.
     options.as_programmed = true;
     absl::StatusOr<MotionPlan> paper = PlanToolpath(context, c.toolpath, options);

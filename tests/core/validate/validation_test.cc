@@ -29,8 +29,10 @@ int Count(const ValidationReport& r, EventKind kind) {
 TEST(ValidationTest, PaperTable3PassesJointAndSingularityChecks) {
   const Toolpath toolpath = PaperToolpath("table3.csv");
   const Planned v = PlanAndValidate(toolpath, OptionsFor(toolpath));
-  for (const Event& e : v.report.events)
-    ADD_FAILURE() << EventKindName(e.kind) << ": " << e.message;
+  // The feed schedule slows two corners a little (feed_reduced warnings); nothing else.
+  for (const Event& e : v.report.events) {
+    if (e.kind != EventKind::kFeedReduced) ADD_FAILURE() << EventKindName(e.kind) << ": " << e.message;
+  }
   EXPECT_TRUE(v.report.summary.pass);
   EXPECT_LE(v.report.summary.max_deviation, 0.5e-3);
   for (int j = 0; j < kDof; ++j) {
@@ -48,6 +50,21 @@ TEST(ValidationTest, HighFeedExceedsVelocityLimitAtTheMoveAndLine) {
   options.angular_jerk = 1e6;
   options.path_acceleration = 50;
   options.path_jerk = 5000;
+  // By default the feed schedule holds the limits and says where it slowed down, naming the
+  // joint and the limit; the paper's plan as programmed breaks them, reported at the move.
+  const Planned held = PlanAndValidate(toolpath, options);
+  EXPECT_EQ(Count(held.report, EventKind::kVelocityLimit), 0);
+  EXPECT_EQ(Count(held.report, EventKind::kAccelerationLimit), 0);
+  EXPECT_EQ(Count(held.report, EventKind::kJerkLimit), 0);
+  EXPECT_TRUE(held.report.summary.pass);
+  ASSERT_GT(Count(held.report, EventKind::kFeedReduced), 0);
+  for (const Event& e : held.report.events) {
+    if (e.kind != EventKind::kFeedReduced) continue;
+    EXPECT_EQ(e.severity, Severity::kWarning);
+    EXPECT_NE(e.message.find(" limit"), std::string::npos) << e.message;
+    EXPECT_NE(e.message.find("joint_a"), std::string::npos) << e.message;
+  }
+  options.as_programmed = true;
   const Planned v = PlanAndValidate(toolpath, options);
   ASSERT_GT(Count(v.report, EventKind::kVelocityLimit), 0);
   EXPECT_FALSE(v.report.summary.pass);
@@ -147,6 +164,8 @@ TEST(FeedAdaptationTest, SlowsDownWhereLimitsWouldBreakAndReportsIt) {
   Toolpath toolpath = PaperToolpath("table3.csv");
   MotionOptions options = OptionsFor(toolpath);
   options.feed_override = 3.0;  // far beyond what the joints can follow in the corners
+  // Feed adaptation is the remedy of the paper's plan (the feed schedule needs none).
+  options.as_programmed = true;
   const Planned fast = PlanAndValidate(toolpath, options);
   ASSERT_FALSE(fast.report.summary.pass);
 
@@ -178,8 +197,10 @@ TEST(FeedAdaptationTest, SlowsDownWhereLimitsWouldBreakAndReportsIt) {
 
 TEST(FeedAdaptationTest, LeavesAFeasibleProgramAlone) {
   const Toolpath toolpath = PaperToolpath("table3.csv");
+  MotionOptions options = OptionsFor(toolpath);
+  options.as_programmed = true;
   absl::StatusOr<AdaptedTrajectory> adapted =
-      PlanWithFeedAdaptation(PaperCell().context, toolpath, OptionsFor(toolpath));
+      PlanWithFeedAdaptation(PaperCell().context, toolpath, options);
   ASSERT_TRUE(adapted.ok());
   EXPECT_EQ(adapted->iterations, 1);
   for (const PlanNote& n : adapted->plan.notes) EXPECT_NE(n.kind, PlanNoteKind::kFeedReduced);
@@ -195,7 +216,7 @@ TEST(ValidationTest, AnUnreachableSampleWithoutANoteFailsTheVerdict) {
   ASSERT_TRUE(plan.ok()) << plan.status();
   absl::StatusOr<std::vector<JointSample>> samples = SampleTrajectory(*plan, 0.004);
   ASSERT_TRUE(samples.ok()) << samples.status();
-  ASSERT_TRUE(plan->notes.empty());
+  for (const PlanNote& n : plan->notes) ASSERT_EQ(n.kind, PlanNoteKind::kFeedReduced);
   // What the sampler does where IK fails: q held, the sample flagged.
   const size_t middle = samples->size() / 2;
   for (size_t i = middle; i < middle + 3; ++i) {

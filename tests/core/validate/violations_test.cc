@@ -199,6 +199,7 @@ void PlanAndValidate(const Fixture& f, const std::string& name, CaseRun* run) {
   if (run->toolpath.feed) options.feed = *run->toolpath.feed;
   if (run->toolpath.tolerance) options.tolerance = *run->toolpath.tolerance;
   if (run->toolpath.angular_tolerance) options.angular_tolerance = *run->toolpath.angular_tolerance;
+  if (run->toolpath.as_programmed) options.as_programmed = *run->toolpath.as_programmed;
   PlanContext context;
   context.robot = &f.cell.robot;
   context.ik = f.ik.get();
@@ -355,7 +356,8 @@ TEST_P(ViolationsTest, MatchesExpected) {
 INSTANTIATE_TEST_SUITE_P(Cells, ViolationsTest,
                          ::testing::Values("self_collision", "holder_hits_workpiece",
                                            "link_hits_fixture", "link_hits_octomap", "thin_plate",
-                                           "position_limit", "velocity_limit", "wrist_singularity",
+                                           "position_limit", "velocity_limit", "feed_held",
+                                           "wrist_singularity",
                                            "unreachable", "configuration_change",
                                            "clean_tight_clearance"),
                          [](const ::testing::TestParamInfo<std::string>& p) { return p.param; });
@@ -364,7 +366,7 @@ INSTANTIATE_TEST_SUITE_P(Cells, ViolationsTest,
 TEST(ViolationsCell, EveryToolpathHasAnExpectedVerdict) {
   const Fixture& f = GetFixture();
   ASSERT_TRUE(f.error.empty()) << f.error;
-  EXPECT_EQ(f.cell.toolpaths.size(), 11u);
+  EXPECT_EQ(f.cell.toolpaths.size(), 12u);
   for (const CellToolpath& t : f.cell.toolpaths) {
     std::ifstream in(kCellDir + "/expected/" + t.name + ".json");
     EXPECT_TRUE(in.good()) << t.name;
