@@ -101,6 +101,7 @@ inline core::MotionOptions CaseOptions(const CaseCell& cell, const core::Toolpat
   if (t.tolerance) o.tolerance = *t.tolerance;
   if (t.angular_tolerance) o.angular_tolerance = *t.angular_tolerance;
   if (t.feed) o.feed = *t.feed;
+  if (t.as_programmed) o.as_programmed = *t.as_programmed;
   return o;
 }
 
