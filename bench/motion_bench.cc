@@ -57,7 +57,9 @@ Toolpath DensePath(int moves, double chord_mm, double feed_mm_per_s) {
   return t;
 }
 
-void Run(benchmark::State& state, const Toolpath& toolpath) {
+// `as_programmed`: the paper's plan (no feed schedule, no dense-stretch joining), for the
+// side-by-side comparison with the default plan in one process.
+void Run(benchmark::State& state, const Toolpath& toolpath, bool as_programmed = false) {
   const Fixture& f = GetFixture();
   if (!f.cell) {
     state.SkipWithError("cells/paper did not load");
@@ -66,7 +68,9 @@ void Run(benchmark::State& state, const Toolpath& toolpath) {
   MotionOptions options = f.cell->motion;
   if (toolpath.tolerance) options.tolerance = *toolpath.tolerance;
   if (toolpath.feed) options.feed = *toolpath.feed;
+  options.as_programmed = as_programmed;
   size_t samples = 0, blends = 0, shrinks = 0;
+  double cycle = 0;
   std::vector<JointSample> out;
   for (auto _ : state) {
     absl::StatusOr<MotionPlan> plan = PlanToolpath(f.context, toolpath, options);
@@ -80,10 +84,12 @@ void Run(benchmark::State& state, const Toolpath& toolpath) {
     samples += out.size();
     benchmark::DoNotOptimize(out.data());
     blends = plan->blends.size();
+    cycle = plan->duration();
     shrinks = 0;
     for (const CornerBlend& b : plan->blends) shrinks += b.shrink_steps;
   }
   state.counters["samples"] = static_cast<double>(out.size());
+  state.counters["cycle_s"] = cycle;
   state.counters["blends"] = static_cast<double>(blends);
   // Memory: what the caller keeps (samples) and what the plan holds, per item.
   state.counters["sample_bytes"] = static_cast<double>(sizeof(JointSample));
@@ -117,6 +123,28 @@ void BM_Dense10kShortChordsPlanAndSample(benchmark::State& state) {
   Run(state, DensePath(10000, 1.0, 100));
 }
 BENCHMARK(BM_Dense10kShortChordsPlanAndSample)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The same three as the paper plans them (MotionOptions::as_programmed), side by side.
+void BM_Table3PlanAndSampleAsProgrammed(benchmark::State& state) {
+  absl::StatusOr<Toolpath> t =
+      ReadPoseCsv(std::string(CELLPATH_SOURCE_DIR) + "/cells/paper/toolpaths/table3.csv");
+  if (!t.ok()) {
+    state.SkipWithError("table3.csv did not load");
+    return;
+  }
+  Run(state, *t, true);
+}
+BENCHMARK(BM_Table3PlanAndSampleAsProgrammed)->Unit(benchmark::kMillisecond);
+void BM_Dense10kPlanAndSampleAsProgrammed(benchmark::State& state) {
+  Run(state, DensePath(10000, 2.0, 50), true);
+}
+BENCHMARK(BM_Dense10kPlanAndSampleAsProgrammed)->Unit(benchmark::kMillisecond)->UseRealTime();
+void BM_Dense10kShortChordsPlanAndSampleAsProgrammed(benchmark::State& state) {
+  Run(state, DensePath(10000, 1.0, 100), true);
+}
+BENCHMARK(BM_Dense10kShortChordsPlanAndSampleAsProgrammed)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 void BM_Table3SampleOnly(benchmark::State& state) {
   const Fixture& f = GetFixture();

@@ -222,6 +222,8 @@ absl::Status PlanToolpathCall::OnEvents(std::span<const core::Event> events) {
 }
 
 absl::Status PlanToolpathCall::OnSummary(const core::PlanJobSummary& summary) {
+  // The samples delivered (the header's count may have been a lower bound).
+  log_.set_samples(static_cast<int64_t>(summary.trajectory.samples));
   auto message = std::make_unique<Message>();
   convert::ToProto(*cell_, summary, events_, message->mutable_summary());
   return Queue(std::move(message), false);

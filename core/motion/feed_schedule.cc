@@ -238,8 +238,9 @@ void FeedSchedule::CommitCell(const Cell& c, double v0, double v1) {
     }
     slowdown_.x_end = c.x1;
     slowdown_.t_end = t_committed_ + window_;
-    slowdown_.min_speed = std::min({slowdown_.min_speed, v0, v1});
     slowdown_.time_lost += dt - dx;
+    // The speed where a limit binds (not a start or stop ramp the stretch runs into).
+    if (c.cap_eroded < kSlow) slowdown_.min_speed = std::min({slowdown_.min_speed, v0, v1});
     if (c.cap_eroded < kSlow && c.cap_eroded < slowdown_.cap) {
       slowdown_.cap = c.cap_eroded;
       slowdown_.binding = c.binding_eroded;

@@ -64,7 +64,7 @@ struct FeedLimit {
 struct FeedSlowdown {
   double x_begin = 0, x_end = 0;  ///< nominal time [s]
   double t_begin = 0, t_end = 0;  ///< real time where the feed leaves and regains σ = 1 [s]
-  double min_speed = 1;           ///< smallest σ of the plan in the stretch
+  double min_speed = 1;           ///< smallest σ of the plan where a limit binds
   double cap = 1;                 ///< smallest cap
   FeedBinding binding = FeedBinding::kNone;
   int joint = -1;

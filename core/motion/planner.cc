@@ -45,9 +45,8 @@ constexpr int kMaxShrinkSteps = 60;
 // of a double, so that the waypoints' times, the blends' ends and the samples between them
 // stay distinct.
 constexpr double kTimeResolution = 1e-14;
-// Slow-downs smaller than both are not noted (feed_reduced warnings).
-constexpr double kNotedSlowdown = 0.99;  // fraction of the programmed feed
-constexpr double kNotedTimeLost = 0.02;  // [s]
+// Slow-downs to a feed above this fraction of the programmed one are not noted.
+constexpr double kNotedSlowdown = 0.99;
 
 std::string Line(int line) { return line > 0 ? absl::StrCat(" (line ", line, ")") : ""; }
 
@@ -945,18 +944,17 @@ class Planner {
     plan_.schedule.TakeSlowdowns(&slowdowns_);
     const RobotModel& robot = *plan_.context.robot;
     for (const FeedSlowdown& d : slowdowns_) {
-      // What costs under 1% of the feed and 20 ms is not worth a warning (it is in the
+      // A limit that takes less than 1% of the feed is not worth a warning (it is in the
       // cycle time all the same).
-      if (d.min_speed > kNotedSlowdown && d.time_lost < kNotedTimeLost) continue;
+      if (d.cap > kNotedSlowdown) continue;
       // A stretch that began in an earlier step was located then (its start may be released).
       const PathPlace first = d.x_begin == open_slowdown_x_ ? open_slowdown_ : Locate(d.x_begin);
       const PathPlace last = Locate(d.x_end);
       std::string feed;
       if (first.feed > 0) {
-        feed = absl::StrFormat("%.1f of %.1f mm/s", d.min_speed * first.feed * 1e3,
-                               first.feed * 1e3);
+        feed = absl::StrFormat("%.1f of %.1f mm/s", d.cap * first.feed * 1e3, first.feed * 1e3);
       } else {
-        feed = absl::StrFormat("%.1f of %.1f deg/s", d.min_speed * first.angular_rate / kDeg,
+        feed = absl::StrFormat("%.1f of %.1f deg/s", d.cap * first.angular_rate / kDeg,
                                first.angular_rate / kDeg);
       }
       const std::string by = d.binding == FeedBinding::kFeed
@@ -969,11 +967,12 @@ class Planner {
                     ? absl::StrCat(" (lines ", first.source_line, "-", last.source_line, ")")
                     : absl::StrCat(" (line ", first.source_line, ")");
       }
+      // The feed where the limit binds (the stretch may run into a start or stop ramp).
       PlanNote note(PlanNoteKind::kFeedReduced, first.source_index, first.source_line, first.move,
-                    d.min_speed,
+                    d.cap,
                     absl::StrFormat("feed reduced to %.0f%% (%s) over moves %d-%d%s by the %s; "
-                                    "%.3f s lost",
-                                    100.0 * d.min_speed, feed, first.source_index, last.source_index, lines,
+                                    "the stretch takes %.3f s more than at the programmed feed",
+                                    100.0 * d.cap, feed, first.source_index, last.source_index, lines,
                                     by, d.time_lost));
       note.slowdown = d;
       note.last_move = last.move;

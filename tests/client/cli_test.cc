@@ -190,11 +190,21 @@ TEST(CliTest, ValidateTable3PassesAndWritesJson) {
 }
 
 TEST(CliTest, ValidateTooFastIsAViolation) {
-  const Result r =
-      RunCli("validate --cell " + kCell + " --toolpath " + kToolpaths + "table3.csv --feed 3000");
+  // The paper's plan keeps 3000 mm/s and breaks the joint limits.
+  const Result r = RunCli("validate --cell " + kCell + " --toolpath " + kToolpaths +
+                          "table3.csv --feed 3000 --as-programmed");
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("verdict           FAIL"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("error"), std::string::npos);
+  EXPECT_NE(r.output.find("limits not held"), std::string::npos) << r.output;
+  // By default the feed schedule holds them and says where it slowed down and why.
+  const Result held =
+      RunCli("validate --cell " + kCell + " --toolpath " + kToolpaths + "table3.csv --feed 3000");
+  EXPECT_EQ(held.exit_code, 0) << held.output;
+  EXPECT_NE(held.output.find("verdict           PASS"), std::string::npos) << held.output;
+  EXPECT_NE(held.output.find("feed_reduced"), std::string::npos) << held.output;
+  EXPECT_NE(held.output.find("jerk limit"), std::string::npos) << held.output;
+  EXPECT_NE(held.output.find("at the feeds"), std::string::npos) << held.output;
 }
 
 TEST(CliTest, ValidateBadInputExitsTwo) {
@@ -365,7 +375,13 @@ TEST(CliTest, PlannedTrajectoryValidatesAgainAndPlots) {
   EXPECT_EQ(again.exit_code, 2) << again.output;  // --plot is not for --trajectory
   const Result check = RunCli("validate --cell paper --trajectory " + csv);
   ASSERT_EQ(check.exit_code, 0) << check.output;
-  EXPECT_NE(check.output.find("(494 samples)"), std::string::npos) << check.output;
+  // As many samples as the plan printed.
+  const size_t at = plan.output.find("cycle time");
+  ASSERT_NE(at, std::string::npos) << plan.output;
+  const size_t open = plan.output.find('(', at);
+  const std::string count = plan.output.substr(open + 1, plan.output.find(' ', open) - open - 1);
+  EXPECT_NE(check.output.find("(" + count + " samples)"), std::string::npos)
+      << count << "\n" << check.output;
   EXPECT_NE(check.output.find("verdict           PASS"), std::string::npos) << check.output;
 }
 
@@ -432,15 +448,21 @@ TEST(CliTest, PostedGcodeOfATrunnionMachineNeedsItsRotaryAxes) {
       RunCli("plan --cell paper --toolpath " + nx + "APT_Variable_Axis.txt --format apt_cl");
   ASSERT_NE(posted.exit_code, 2) << posted.output;
   ASSERT_NE(cl.exit_code, 2) << cl.output;
-  // The same moves, corners and cycle time (source lines and near-collinear corners' Eq. 17
-  // differ with the files' rounding).
-  const auto summary = [](const std::string& s) {
+  // The same moves and cycle time: within 0.1% (source lines, near-collinear corners' Eq. 17
+  // and the feed schedule's slow-downs differ a little with the files' rounding).
+  const auto moves = [](const std::string& s) {
     const size_t from = s.find("(348 waypoints");
     return from == std::string::npos ? std::string("missing")
-                                     : s.substr(from, s.find(" samples at", from) - from);
+                                     : s.substr(from, s.find(')', from) - from);
   };
-  EXPECT_NE(summary(posted.output), "missing") << posted.output;
-  EXPECT_EQ(summary(posted.output), summary(cl.output));
+  const auto cycle = [](const std::string& s) {
+    const size_t from = s.find("cycle time");
+    return from == std::string::npos ? -1.0 : std::atof(s.c_str() + from + 10);
+  };
+  EXPECT_NE(moves(posted.output), "missing") << posted.output;
+  EXPECT_EQ(moves(posted.output), moves(cl.output));
+  EXPECT_GT(cycle(cl.output), 0) << cl.output;
+  EXPECT_NEAR(cycle(posted.output), cycle(cl.output), 1e-3 * cycle(cl.output));
   const Result bad = RunCli(gcode + " --rotary-axes D:table:0,1,0");
   EXPECT_EQ(bad.exit_code, 2) << bad.output;
   EXPECT_NE(bad.output.find("machine.rotary_axes[0].letter must be A, B or C"), std::string::npos)

@@ -76,7 +76,15 @@ void ExpectSameAsInProcess(const PlanResult& served, const InProcess& local) {
   EXPECT_TRUE(served.ordered);
   EXPECT_EQ(served.headers, 1);
   EXPECT_EQ(served.summaries, 1);
-  EXPECT_EQ(served.header.sample_count(), static_cast<int64_t>(local.samples.size()));
+  // Exact as programmed or adapted; a lower bound with the feed schedule (the summary's is
+  // the final count).
+  if (served.header.duration_is_lower_bound()) {
+    EXPECT_LE(served.header.sample_count(), static_cast<int64_t>(local.samples.size()));
+  } else {
+    EXPECT_EQ(served.header.sample_count(), static_cast<int64_t>(local.samples.size()));
+  }
+  EXPECT_EQ(served.summary.trajectory().sample_count(),
+            static_cast<int64_t>(local.samples.size()));
   const v1::SampleChunk& chunk = served.samples;
   ASSERT_EQ(chunk.sample_count(), static_cast<int>(local.samples.size()));
   ASSERT_EQ(chunk.joint_positions_deg_size(), 6 * chunk.sample_count());
@@ -219,7 +227,9 @@ TEST(PlanToolpathTest, ChunksAreBoundedAndOptionsApply) {
   ASSERT_TRUE(r.status.ok()) << r.status.error_message();
   EXPECT_TRUE(r.ordered);
   EXPECT_EQ(r.max_chunk, 64u);
-  EXPECT_EQ(r.header.sample_count(), r.samples.sample_count());
+  EXPECT_TRUE(r.header.duration_is_lower_bound());
+  EXPECT_LE(r.header.sample_count(), r.samples.sample_count());
+  EXPECT_EQ(r.summary.trajectory().sample_count(), r.samples.sample_count());
   EXPECT_DOUBLE_EQ(r.header.period_s(), 0.002);
   EXPECT_DOUBLE_EQ(r.header.tolerance_mm(), 0.25);
   EXPECT_FALSE(r.header.validate());

@@ -94,7 +94,9 @@ void ExpectGoodRequestServed(TestServer& server, double within_s) {
       testing::Plan(*stub, testing::CellToolpathRequest("paper", "table3"));
   EXPECT_TRUE(result.status.ok()) << result.status.error_message();
   EXPECT_EQ(result.summaries, 1);
-  EXPECT_EQ(static_cast<size_t>(result.samples.sample_count()), result.header.sample_count());
+  // The header's count is a lower bound (the feed schedule); the summary has the final one.
+  EXPECT_GE(static_cast<size_t>(result.samples.sample_count()), result.header.sample_count());
+  EXPECT_EQ(result.samples.sample_count(), result.summary.trajectory().sample_count());
   EXPECT_LT(SecondsSince(start), within_s);
 }
 
