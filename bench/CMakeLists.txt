@@ -42,7 +42,8 @@ endforeach()
 
 # The feed schedule's acceptance table (a program that prints it, not a Google Benchmark).
 add_executable(motion_acceptance motion_acceptance.cc)
-target_link_libraries(motion_acceptance PRIVATE cellpath::core cellpath_warnings)
+target_link_libraries(motion_acceptance PRIVATE cellpath::core cellpath_time_optimal_reference
+                      cellpath_warnings)
 target_compile_definitions(motion_acceptance PRIVATE CELLPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            CELLPATH_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
 add_executable(motion_debug EXCLUDE_FROM_ALL /tmp/dbg.cc)
