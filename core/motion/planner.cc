@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <string>
 #include <thread>
 #include <utility>
@@ -14,8 +15,8 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "core/common/input_ranges.h"
-#include "core/motion/dense_stretch.h"
 #include "core/motion/feed_limits.h"
+#include "core/motion/waypoint_cleaning.h"
 
 namespace cellpath::core {
 namespace {
@@ -117,16 +118,6 @@ int WalkSteps(const LinearMove& m) {
   return std::max(1, static_cast<int>(std::ceil(steps)));
 }
 
-// Where the cleaning of a toolpath stands: the next input waypoint and the last pose kept.
-struct CleanCursor {
-  int next = 0;
-  bool has_last = false;
-  Vector3 p = Vector3::Zero();
-  Matrix3 R = Matrix3::Identity();
-  // Dense-stretch joining of the cleaned waypoints (with the feed schedule only).
-  std::optional<DenseStretchJoiner> joiner;
-};
-
 // Waypoints the incremental planner appends per step: enough corners for the threads (a
 // step blends about this many), few enough that the stretch it keeps stays small.
 constexpr int kStepWaypoints = 1024;
@@ -150,7 +141,7 @@ class Planner {
       return absl::InvalidArgumentError("plan context has no robot or IK solver");
     }
     toolpath_ = &toolpath;
-    CleanCursor cursor;
+    WaypointCleaner cleaner(toolpath, plan_.context, plan_.options, plan_.scheduled);
     PlanWaypoint previous, current;
     const Waypoint *previous_source = nullptr, *source = nullptr;
     // τ̇ = 1 is full feed on every move; the ramp's limits in τ units come from the fastest
@@ -164,12 +155,12 @@ class Planner {
     InterruptPoller poller(interrupt_, 256);
     for (;;) {
       if (absl::Status s = poller.Poll("planning"); !s.ok()) return s;
-      absl::StatusOr<bool> more = NextWaypoint(&cursor, &current, &source, nullptr);
+      absl::StatusOr<bool> more = cleaner.Next(&current, &source, nullptr);
       if (!more.ok()) return more.status();
       if (!*more) break;
       if (count > 0) {
         absl::StatusOr<LinearMove> m =
-            MakeMove(previous, *previous_source, current, *source, count);
+            cleaner.MakeMove(previous, *previous_source, current, *source, count);
         if (!m.ok()) return m.status();
         tip_speed = std::max(tip_speed, m->length / m->duration);
         angular_speed = std::max(angular_speed, m->rotation_angle / m->duration);
@@ -208,6 +199,7 @@ class Planner {
       plan_.feed = FeedProfile(tau, acceleration, jerk);
     }
     plan_.waypoint_count = count;
+    cleaner_.emplace(toolpath, plan_.context, plan_.options, plan_.scheduled);
     // A plan exists only with a finite, positive duration (the input ranges keep it so; this
     // guards the arithmetic that derives it).
     const double duration = plan_.feed.duration();
@@ -306,109 +298,6 @@ class Planner {
   int blends_made() const { return plan_.first_blend + static_cast<int>(plan_.blends.size()); }
 
  private:
-  // The programmed feeds of the move to waypoint `w` [m/s, rad/s].
-  double FeedOf(const Waypoint& w) const {
-    const MotionOptions& o = plan_.options;
-    return o.feed_override ? *o.feed_override : w.feed.value_or(toolpath_->feed.value_or(o.feed));
-  }
-  double AngularFeedOf(const Waypoint& w) const {
-    return w.angular_feed.value_or(plan_.options.angular_feed);
-  }
-
-  // The next waypoint of the plan: cleaned (NextCleaned), then, with the feed schedule,
-  // dense stretches joined into chords (core/motion/dense_stretch.h). Same arguments.
-  absl::StatusOr<bool> NextWaypoint(CleanCursor* cursor, PlanWaypoint* out, const Waypoint** source,
-                                    std::vector<PlanNote>* notes) const {
-    if (!plan_.scheduled) return NextCleaned(cursor, out, source, notes);
-    if (!cursor->joiner) {
-      cursor->joiner.emplace(plan_.options.tolerance, plan_.options.angular_tolerance, true);
-    }
-    const DenseStretchJoiner::Source pull = [&](JoinPoint* p) -> absl::StatusOr<bool> {
-      absl::StatusOr<bool> more = NextCleaned(cursor, &p->waypoint, &p->source, notes);
-      if (!more.ok() || !*more) return more;
-      p->feed = FeedOf(*p->source);
-      p->angular_feed = AngularFeedOf(*p->source);
-      return true;
-    };
-    JoinedPoint joined;
-    absl::StatusOr<bool> more = cursor->joiner->Next(pull, &joined);
-    if (!more.ok() || !*more) return more;
-    *out = joined.point.waypoint;
-    *source = joined.point.source;
-    out->joined = joined.joined;
-    out->joined_deviation = joined.deviation;
-    out->joined_angular_deviation = joined.angular_deviation;
-    return true;
-  }
-
-  // The next cleaned waypoint from the cursor (base frame), its input waypoint in *source;
-  // false after the last. A pose repeating the last one kept is dropped (a note in *notes,
-  // when given). InvalidArgumentError for a non-finite pose.
-  absl::StatusOr<bool> NextCleaned(CleanCursor* cursor, PlanWaypoint* out, const Waypoint** source,
-                                   std::vector<PlanNote>* notes) const {
-    const Toolpath& toolpath = *toolpath_;
-    const Isometry3& X_BP = plan_.context.X_BP;
-    for (; cursor->next < static_cast<int>(toolpath.waypoints.size()); ++cursor->next) {
-      const int i = cursor->next;
-      const Waypoint& w = toolpath.waypoints[i];
-      if (!w.p.allFinite() || !w.R.allFinite()) {
-        return absl::InvalidArgumentError(
-            absl::StrCat(toolpath.source, ": waypoint ", i, Line(w.source_line), " is not finite"));
-      }
-      // The readers and the server check their numbers; a toolpath built in code is checked
-      // here (core/common/input_ranges.h).
-      for (int k = 0; k < 3; ++k) {
-        if (std::string v = RangeViolation(w.p[k] * 1e3, kCoordinateRange, kUnitMm); !v.empty()) {
-          return absl::InvalidArgumentError(absl::StrCat(toolpath.source, ": waypoint ", i,
-                                                         Line(w.source_line), ": ",
-                                                         std::string(1, "xyz"[k]), " ", v));
-        }
-      }
-      const Vector3 p = X_BP * w.p;
-      const Matrix3 R = X_BP.linear() * w.R;
-      if (!p.allFinite() || !R.allFinite()) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            toolpath.source, ": waypoint ", i, Line(w.source_line), " is not finite when placed"));
-      }
-      if (cursor->has_last && (p - cursor->p).norm() < 1e-9 && RotationAngle(R, cursor->R) < 1e-9) {
-        if (notes != nullptr) {
-          notes->push_back({PlanNoteKind::kDroppedPose, i, w.source_line, -1, 0.0,
-                            absl::StrCat("waypoint ", i, Line(w.source_line),
-                                         " repeats the previous pose; dropped")});
-        }
-        continue;
-      }
-      out->p = p;
-      out->R = R;
-      out->source_line = w.source_line;
-      out->source_index = i;
-      *source = &w;
-      cursor->has_last = true;
-      cursor->p = p;
-      cursor->R = R;
-      ++cursor->next;
-      return true;
-    }
-    return false;
-  }
-
-  // The move from cleaned waypoint `from` to `to` (cleaned index `to_index`), at the feed of
-  // the options, the target waypoint or the toolpath.
-  absl::StatusOr<LinearMove> MakeMove(const PlanWaypoint& from, const Waypoint& from_source,
-                                      const PlanWaypoint& to, const Waypoint& to_source,
-                                      int to_index) const {
-    const double feed = FeedOf(to_source);
-    Waypoint a = from_source, b = to_source;
-    a.p = from.p, a.R = from.R;
-    b.p = to.p, b.R = to.R;
-    absl::StatusOr<LinearMove> move = MakeLinearMove(a, b, to_index, feed, AngularFeedOf(to_source));
-    if (!move.ok()) {
-      return absl::Status(move.status().code(),
-                          absl::StrCat(toolpath_->source, ": ", move.status().message()));
-    }
-    return move;
-  }
-
   // Appends up to `count` cleaned waypoints and the moves to them, with their nominal and
   // real times (τ summed in path order, as pass 1 summed it).
   absl::Status Append(int count) {
@@ -421,12 +310,12 @@ class Planner {
       if (absl::Status s = poller.Poll("planning"); !s.ok()) return s;
       PlanWaypoint w;
       const Waypoint* source = nullptr;
-      absl::StatusOr<bool> more = NextWaypoint(&cursor_, &w, &source, &plan_.notes);
+      absl::StatusOr<bool> more = cleaner_->Next(&w, &source, &plan_.notes);
       if (!more.ok()) return more.status();
       if (!*more) return absl::InternalError("the toolpath has fewer waypoints than outlined");
       if (end_ > 0) {
         absl::StatusOr<LinearMove> m =
-            MakeMove(plan_.waypoints.back(), *sources_.back(), w, *source, end_);
+            cleaner_->MakeMove(plan_.waypoints.back(), *sources_.back(), w, *source, end_);
         if (!m.ok()) return m.status();
         tau_ += m->duration;
         m->joined_deviation = w.joined_deviation;
@@ -940,8 +829,8 @@ class Planner {
       const PathPlace last = Locate(d.x_end);
       std::string feed;
       if (first.feed > 0) {
-        feed = absl::StrFormat("%.1f of %.1f mm/s", d.min_speed * first.feed * 1e3,
-                               first.feed * 1e3);
+        feed =
+            absl::StrFormat("%.1f of %.1f mm/s", d.min_speed * first.feed * 1e3, first.feed * 1e3);
       } else {
         feed = absl::StrFormat("%.1f of %.1f deg/s", d.min_speed * first.angular_rate / kDeg,
                                first.angular_rate / kDeg);
@@ -960,8 +849,8 @@ class Planner {
                     d.min_speed,
                     absl::StrFormat("feed reduced to %.0f%% (%s) over moves %d-%d%s by the %s; "
                                     "%.3f s lost",
-                                    100.0 * d.min_speed, feed, first.source_index, last.source_index, lines,
-                                    by, d.time_lost));
+                                    100.0 * d.min_speed, feed, first.source_index,
+                                    last.source_index, lines, by, d.time_lost));
       note.slowdown = d;
       note.last_move = last.move;
       plan_.notes.push_back(std::move(note));
@@ -979,13 +868,13 @@ class Planner {
   std::vector<FeedSlowdown> slowdowns_;
   const Interrupt* interrupt_;  // checked per waypoint and corner (every 256 in cheap loops)
   const Toolpath* toolpath_ = nullptr;
-  CleanCursor cursor_;                    // pass 2's cleaning
-  std::vector<const Waypoint*> sources_;  // input waypoint of each waypoint kept
-  double tau_ = 0;                        // τ at the last waypoint appended
-  int end_ = 0;                           // waypoints [0, end_) appended
-  int walked_ = 0;                        // anchors [0, walked_) walked
-  int blended_ = 1;                       // corners [1, blended_) blended
-  Joints reference_;                      // the last good configuration of the walk
+  std::optional<WaypointCleaner> cleaner_;  // pass 2's cleaning
+  std::vector<const Waypoint*> sources_;    // input waypoint of each waypoint kept
+  double tau_ = 0;                          // τ at the last waypoint appended
+  int end_ = 0;                             // waypoints [0, end_) appended
+  int walked_ = 0;                          // anchors [0, walked_) walked
+  int blended_ = 1;                         // corners [1, blended_) blended
+  Joints reference_;                        // the last good configuration of the walk
 };
 
 }  // namespace
