@@ -16,24 +16,17 @@
 #include "absl/strings/str_format.h"
 #include "core/common/input_ranges.h"
 #include "core/motion/feed_limits.h"
+#include "core/motion/ik_walk.h"
+#include "core/motion/planner_internal.h"
 #include "core/motion/waypoint_cleaning.h"
 
 namespace cellpath::core {
 namespace {
 
+using planner_internal::Line;
+using planner_internal::NoteMove;
+
 constexpr double kDeg = std::numbers::pi / 180.0;
-// Sub-step of the path walk that tracks the IK branch: at most this much tip travel or
-// rotation between two IK solutions.
-constexpr double kWalkStep = 2e-3;         // [m]
-constexpr double kWalkAngle = 2.0 * kDeg;  // [rad]
-// A joint step above this between two walk points is subdivided before it counts as a jump.
-constexpr double kMaxJointStep = 10.0 * kDeg;
-// How many moves the choice of a start (or restart) configuration looks ahead: each IK
-// solution of the start waypoint is walked over the next kLookaheadMoves moves (or to the end
-// of the path, if nearer) and scored. 25 moves cover a whole short program and, on a dense
-// CAM path, a stretch long enough for a wrist or A6 to run into its limit, while the cost
-// stays a constant per start: at most IkSolutions::kCapacity candidates × 25 move walks.
-constexpr int kLookaheadMoves = 25;
 // The FK deviation scan of one blend: the error is a bump over the window whose shape does
 // not depend on T_C, so a fixed number of scan points serves every blend; the largest local
 // maxima (those within kRefineRatio of the worst) are then refined by golden section.
@@ -46,13 +39,6 @@ constexpr int kMaxShrinkSteps = 60;
 // of a double, so that the waypoints' times, the blends' ends and the samples between them
 // stay distinct.
 constexpr double kTimeResolution = 1e-14;
-
-std::string Line(int line) { return line > 0 ? absl::StrCat(" (line ", line, ")") : ""; }
-
-std::string ConfigurationName(const Configuration& c) {
-  return absl::StrCat(c.shoulder >= 0 ? "front" : "back", "/", c.elbow >= 0 ? "up" : "down", "/",
-                      c.wrist >= 0 ? "noflip" : "flip");
-}
 
 // An option in SI, checked against its range and reported in `unit` (the API's).
 absl::Status CheckOption(double value, const InputRange& range, const InputUnit& unit,
@@ -90,13 +76,6 @@ absl::Status ValidateOptions(const MotionOptions& o) {
   return absl::OkStatus();
 }
 
-Isometry3 MakePose(const Vector3& p, const Matrix3& R) {
-  Isometry3 X = Isometry3::Identity();
-  X.linear() = R;
-  X.translation() = p;
-  return X;
-}
-
 // The chord from unit vector o to the nearest point of the move's tool-axis arc (the arc
 // O1 → O2 about the move's normal): 2·sin(angle/2), monotone in the angle of AngleToArc.
 double ChordToArc(const Vector3& o, const LinearMove& m) {
@@ -112,12 +91,6 @@ double ChordToArc(const Vector3& o, const LinearMove& m) {
   return std::min((o - o1).norm(), (o - o2).norm());
 }
 
-// Walk sub-steps a move needs so the IK branch is tracked.
-int WalkSteps(const LinearMove& m) {
-  const double steps = std::max(m.length / kWalkStep, m.rotation_angle / kWalkAngle);
-  return std::max(1, static_cast<int>(std::ceil(steps)));
-}
-
 // Waypoints the incremental planner appends per step: enough corners for the threads (a
 // step blends about this many), few enough that the stretch it keeps stays small.
 constexpr int kStepWaypoints = 1024;
@@ -125,11 +98,10 @@ constexpr int kStepWaypoints = 1024;
 class Planner {
  public:
   Planner(const PlanContext& context, const MotionOptions& options, const Interrupt* interrupt)
-      : interrupt_(interrupt) {
+      : interrupt_(interrupt), walker_(&plan_, context.q_home, interrupt) {
     plan_.context = context;
     plan_.options = options;
     plan_.scheduled = !options.as_programmed;
-    reference_ = context.q_home;
   }
 
   // Pass 1 over the whole toolpath: checks the options and every pose and move, counts the
@@ -227,15 +199,16 @@ class Planner {
   // (covered() > t) or the path is planned to its end.
   absl::Status PlanUntil(double t) {
     const int n = plan_.waypoint_count;
-    const auto geometry_done = [&] { return walked_ == n && blended_ >= n - 1; };
+    const auto geometry_done = [&] { return walker_.walked() == n && blended_ >= n - 1; };
     while (!(covered() > t)) {
       if (!geometry_done()) {
         // A whole plan is made in one step (the same plan: no step depends on the next).
         const int step = std::isinf(t) ? n : kStepWaypoints;
         if (absl::Status s = Append(step); !s.ok()) return s;
-        const int walk_to = end_ == n ? n : std::max(walked_, end_ - kLookaheadMoves - 1);
-        if (absl::Status s = WalkAnchors(walk_to); !s.ok()) return s;
-        if (absl::Status s = BlendCorners(std::min(walked_ - 1, n - 1)); !s.ok()) return s;
+        const int walk_to =
+            end_ == n ? n : std::max(walker_.walked(), end_ - BranchWalker::kLookaheadMoves - 1);
+        if (absl::Status s = walker_.WalkAnchors(walk_to); !s.ok()) return s;
+        if (absl::Status s = BlendCorners(std::min(walker_.walked() - 1, n - 1)); !s.ok()) return s;
       }
       if (!plan_.scheduled) {
         if (geometry_done()) break;
@@ -257,7 +230,7 @@ class Planner {
   double covered() const {
     const int n = plan_.waypoint_count;
     if (plan_.scheduled) return plan_.schedule.covered();
-    if (walked_ == n && blended_ >= n - 1) return std::numeric_limits<double>::infinity();
+    if (walker_.walked() == n && blended_ >= n - 1) return std::numeric_limits<double>::infinity();
     if (end_ == 0) return -std::numeric_limits<double>::infinity();  // nothing planned yet
     return plan_.waypoint(blended_ - 1).time;
   }
@@ -277,7 +250,8 @@ class Planner {
     // The move containing t starts at the waypoint before `after`; a blend there may reach
     // into the move before it.
     const int local = static_cast<int>(after - plan_.waypoints.begin()) - 2;
-    const int keep = std::min({plan_.first_waypoint + local, blended_ - 1, walked_ - 1, end_ - 1});
+    const int keep =
+        std::min({plan_.first_waypoint + local, blended_ - 1, walker_.walked() - 1, end_ - 1});
     const int drop = keep - plan_.first_waypoint;
     if (drop > 0) {
       plan_.waypoints.erase(plan_.waypoints.begin(), plan_.waypoints.begin() + drop);
@@ -406,211 +380,6 @@ class Planner {
 
   absl::Status Check() const {
     return interrupt_ == nullptr ? absl::OkStatus() : interrupt_->Check("planning");
-  }
-
-  // What a walk along a move met besides the poses it solved.
-  struct FollowReport {
-    bool jump = false;              // a joint step above kMaxJointStep (after subdivision)
-    int configuration_changes = 0;  // continuous IK branch changes
-  };
-
-  // IK along move `k` from progress u_from (solution `from`) to u_to, in sub-steps that
-  // track the branch. With `record`, jumps and configuration changes become notes; `report`
-  // (optional) counts them. Returns false at the first pose without an IK solution within
-  // limits (its progress in *u_failed, when given; *to untouched). Allocates nothing unless
-  // it records a note.
-  bool Follow(int k, double u_from, const IkSolution& from, double u_to, IkSolution* to,
-              bool record, FollowReport* report = nullptr, double* u_failed = nullptr) {
-    const LinearMove& m = plan_.moves[L(k)];
-    const int steps =
-        std::max(1, static_cast<int>(std::ceil(std::abs(u_to - u_from) * WalkSteps(m))));
-    IkSolution current = from;
-    for (int i = 1; i <= steps; ++i) {
-      const double u = u_from + (u_to - u_from) * i / steps;
-      IkSolution next;
-      if (!SolveAt(m, u, current.q, &next)) {
-        if (u_failed != nullptr) *u_failed = u;
-        return false;
-      }
-      // Subdivide a large joint step before calling it a jump.
-      const double step = (next.q - current.q).cwiseAbs().maxCoeff();
-      if (step > kMaxJointStep) {
-        const double u_prev = u_from + (u_to - u_from) * (i - 1) / steps;
-        IkSolution refined = current;
-        bool ok = true;
-        for (int j = 1; j <= 16 && ok; ++j) {
-          IkSolution sub;
-          ok = SolveAt(m, u_prev + (u - u_prev) * j / 16, refined.q, &sub);
-          if (ok) refined = sub;
-        }
-        if (ok) next = refined;
-        const double refined_step = (next.q - current.q).cwiseAbs().maxCoeff();
-        if (refined_step > kMaxJointStep) {
-          if (report != nullptr) report->jump = true;
-          if (record) {
-            Note(PlanNoteKind::kJointJump, k, refined_step,
-                 absl::StrFormat(
-                     "joint jump of %.1f deg within move %d (near a singularity or a joint limit)",
-                     refined_step / kDeg, k + 1));
-          }
-        }
-      }
-      if (!(next.configuration == current.configuration)) {
-        if (report != nullptr) ++report->configuration_changes;
-        if (record) {
-          Note(PlanNoteKind::kConfigurationChange, k, u,
-               absl::StrCat("configuration changes from ", ConfigurationName(current.configuration),
-                            " to ", ConfigurationName(next.configuration), " in move ", k + 1));
-        }
-      }
-      current = next;
-    }
-    *to = current;
-    return true;
-  }
-
-  // Why the walk of move k stopped: no IK solution at progress u.
-  std::string UnreachableMessage(int k, double u) const {
-    const PlanWaypoint& w = plan_.waypoints[L(k + 1)];
-    return absl::StrFormat(
-        "move %d to waypoint %d%s: pose at %.1f%% of the move has no IK solution within "
-        "joint limits",
-        k + 1, w.source_index, Line(w.source_line), 100.0 * u);
-  }
-
-  bool SolveAt(const LinearMove& m, double u, const Joints& q_previous, IkSolution* solution) {
-    Vector3 p;
-    Matrix3 R;
-    m.Pose(u, &p, &R);
-    const Isometry3 X_BF = MakePose(p, R) * plan_.context.X_FT.inverse();
-    return plan_.context.ik->SolveNearest(X_BF, q_previous, solution);
-  }
-
-  void Note(PlanNoteKind kind, int k, double value, std::string message,
-            std::vector<PlanNote>* notes = nullptr) {
-    const PlanWaypoint& w = plan_.waypoints[L(k + 1)];
-    (notes != nullptr ? notes : &plan_.notes)
-        ->push_back({kind, w.source_index, w.source_line, k, value,
-                     absl::StrCat(message, Line(w.source_line))});
-  }
-
-  // How well the path can be followed from one start configuration.
-  struct StartScore {
-    int moves = 0;                  // moves followed before an unreachable pose or a jump
-    int configuration_changes = 0;  // along those moves
-  };
-
-  // Walks up to `horizon` moves from waypoint i in configuration `start` (record=false),
-  // stopping after the first move that meets an unreachable pose or a joint jump.
-  StartScore Lookahead(int i, const IkSolution& start, int horizon) {
-    StartScore score;
-    IkSolution current = start;
-    for (int k = i; k < i + horizon; ++k) {
-      FollowReport report;
-      IkSolution next;
-      if (!Follow(k, 0.0, current, 1.0, &next, /*record=*/false, &report) || report.jump) break;
-      ++score.moves;
-      score.configuration_changes += report.configuration_changes;
-      current = next;
-    }
-    return score;
-  }
-
-  // The start (or restart) configuration at waypoint i, chosen by lookahead: the IK
-  // solutions of the waypoint in order of joint-space distance to `reference` (ties by
-  // SolveAll's order), each walked over the next kLookaheadMoves moves and scored
-  // lexicographically by (1) moves followed before the first unreachable pose or joint jump,
-  // more is better, (2) configuration changes along them, fewer is better, (3) distance.
-  // The first candidate that follows the whole lookahead with neither is taken at once.
-  // Returns false when the waypoint has no IK solution within limits.
-  bool ChooseStart(int i, const Joints& reference, IkSolution* solution) {
-    const PlanContext& c = plan_.context;
-    const PlanWaypoint& w = plan_.waypoints[L(i)];
-    IkSolutions solutions;
-    c.ik->SolveAll(MakePose(w.p, w.R) * c.X_FT.inverse(), &solutions);
-    if (solutions.count == 0) return false;
-    std::array<std::pair<double, int>, IkSolutions::kCapacity> order;
-    for (int j = 0; j < solutions.count; ++j) {
-      // A NaN distance would break std::sort's ordering (and its bounds): it sorts last.
-      const double d = (solutions.solutions[j].q - reference).squaredNorm();
-      order[j] = {std::isnan(d) ? std::numeric_limits<double>::infinity() : d, j};
-    }
-    std::sort(order.begin(), order.begin() + solutions.count);
-    const int horizon = std::min(kLookaheadMoves, plan_.move_count() - i);
-    int best = order[0].second;
-    StartScore best_score{-1, 0};
-    for (int j = 0; j < solutions.count; ++j) {
-      const int candidate = order[j].second;
-      const StartScore score = Lookahead(i, solutions.solutions[candidate], horizon);
-      if (score.moves > best_score.moves ||
-          (score.moves == best_score.moves &&
-           score.configuration_changes < best_score.configuration_changes)) {
-        best = candidate;
-        best_score = score;
-      }
-      if (score.moves == horizon && score.configuration_changes == 0) break;
-    }
-    *solution = solutions.solutions[best];
-    return true;
-  }
-
-  // Walks the path with IK over waypoints [walked_, last) (global), tracking the branch from
-  // the start configuration (ChooseStart from q_home). A move whose walk fails is marked
-  // unreachable with a note; tracking restarts at the next waypoint that has a solution
-  // (ChooseStart from the last good configuration). Needs the moves of each waypoint's
-  // lookahead (kLookaheadMoves, or to the end of the path).
-  absl::Status WalkAnchors(int last) {
-    for (int i = walked_; i < last; ++i) {
-      if (absl::Status s = Check(); !s.ok()) return s;
-      PlanWaypoint& w = plan_.waypoints[L(i)];
-      if (i > 0 && plan_.waypoints[L(i - 1)].reachable) {
-        const int k = i - 1;
-        double u_failed = 0;
-        if (Follow(k, 0.0, plan_.waypoints[L(k)].anchor, 1.0, &w.anchor, /*record=*/true, nullptr,
-                   &u_failed)) {
-          reference_ = w.anchor.q;
-          walked_ = i + 1;
-          continue;
-        }
-        plan_.moves[L(k)].reachable = false;
-        Note(PlanNoteKind::kUnreachable, k, 0.0, UnreachableMessage(k, u_failed));
-      } else if (i > 0) {
-        plan_.moves[L(i - 1)].reachable = false;
-      }
-      w.reachable = ChooseStart(i, reference_, &w.anchor);
-      if (w.reachable) {
-        reference_ = w.anchor.q;
-      } else {
-        plan_.notes.push_back({PlanNoteKind::kUnreachable, w.source_index, w.source_line,
-                               i > 0 ? i - 1 : -1, 1.0,
-                               absl::StrCat("waypoint ", w.source_index, Line(w.source_line),
-                                            " has no IK solution within joint limits")});
-      }
-      walked_ = i + 1;
-    }
-    return absl::OkStatus();
-  }
-
-  // Joint state of the unblended trajectory at time t inside move k, following the branch
-  // from the anchor at waypoint `anchor_waypoint` (k or k + 1). False when the path from the
-  // anchor meets a pose without an IK solution within limits (at progress *u_failed) that
-  // the walk stepped over: the caller reports the move unreachable.
-  bool StateAt(int k, double t, int anchor_waypoint, JointState* state, double* u_failed) {
-    double tau, tau_dot, tau_ddot;
-    plan_.feed.Evaluate(t, &tau, &tau_dot, &tau_ddot);
-    const LinearMove& m = plan_.moves[L(k)];
-    const double u = std::clamp((tau - plan_.waypoints[L(k)].tau) / m.duration, 0.0, 1.0);
-    PathState path;
-    m.Motion(u, tau_dot / m.duration, tau_ddot / m.duration, &path.p, &path.R, &path.V, &path.A);
-    const double u_anchor = anchor_waypoint == k ? 0.0 : 1.0;
-    IkSolution solution;
-    if (!Follow(k, u_anchor, plan_.waypoints[L(anchor_waypoint)].anchor, u, &solution,
-                /*record=*/false, nullptr, u_failed)) {
-      return false;
-    }
-    state->q = solution.q;
-    JointDerivatives(plan_.context, path.V, path.A, state);
-    return true;
   }
 
   // Worst tip distance [m] and tool-axis angle [rad] of the blend from the two commanded
@@ -752,13 +521,14 @@ class Planner {
       // violation like any other: the move is noted unreachable, the corner left unblended
       // (the samples there are flagged unreachable), and the rest is planned.
       double u_failed = 0;
-      if (!StateAt(k - 1, blend.t_start(), k, &blend.start, &u_failed)) {
-        Note(PlanNoteKind::kUnreachable, k - 1, u_failed, UnreachableMessage(k - 1, u_failed),
-             notes);
+      if (!walker_.StateAt(k - 1, blend.t_start(), k, &blend.start, &u_failed)) {
+        NoteMove(plan_, PlanNoteKind::kUnreachable, k - 1, u_failed,
+                 walker_.UnreachableMessage(k - 1, u_failed), notes);
         return absl::OkStatus();
       }
-      if (!StateAt(k, blend.t_end(), k, &blend.end, &u_failed)) {
-        Note(PlanNoteKind::kUnreachable, k, u_failed, UnreachableMessage(k, u_failed), notes);
+      if (!walker_.StateAt(k, blend.t_end(), k, &blend.end, &u_failed)) {
+        NoteMove(plan_, PlanNoteKind::kUnreachable, k, u_failed,
+                 walker_.UnreachableMessage(k, u_failed), notes);
         return absl::OkStatus();
       }
       AxisState<kDof> start{blend.start.q, blend.start.v, blend.start.a};
@@ -773,11 +543,12 @@ class Planner {
       if (ratio <= 1.0) break;
       if (iteration == kMaxShrinkSteps) {
         blend.within_tolerance = false;
-        Note(PlanNoteKind::kToleranceNotMet, k - 1, blend.deviation,
-             absl::StrFormat("corner at waypoint %d cannot be blended within tolerance: deviation "
-                             "%.4f mm, %.4f deg",
-                             w.source_index, blend.deviation * 1e3, blend.angular_deviation / kDeg),
-             notes);
+        NoteMove(
+            plan_, PlanNoteKind::kToleranceNotMet, k - 1, blend.deviation,
+            absl::StrFormat("corner at waypoint %d cannot be blended within tolerance: deviation "
+                            "%.4f mm, %.4f deg",
+                            w.source_index, blend.deviation * 1e3, blend.angular_deviation / kDeg),
+            notes);
         break;
       }
       // The deviation grows about linearly with T_C: aim a little inside the tolerance.
@@ -869,12 +640,11 @@ class Planner {
   const Interrupt* interrupt_;  // checked per waypoint and corner (every 256 in cheap loops)
   const Toolpath* toolpath_ = nullptr;
   std::optional<WaypointCleaner> cleaner_;  // pass 2's cleaning
+  BranchWalker walker_;                     // the IK branch walk of pass 2
   std::vector<const Waypoint*> sources_;    // input waypoint of each waypoint kept
   double tau_ = 0;                          // τ at the last waypoint appended
   int end_ = 0;                             // waypoints [0, end_) appended
-  int walked_ = 0;                          // anchors [0, walked_) walked
   int blended_ = 1;                         // corners [1, blended_) blended
-  Joints reference_;                        // the last good configuration of the walk
 };
 
 }  // namespace

@@ -19,22 +19,7 @@
 ///  - Corners where only the tool axis turns use the angular tolerance (the angular form of
 ///    Eq. 17); pure re-orientations run at the angular feed; repeated poses are dropped
 ///    with a note; collinear points with unchanged feed and orientation need no blend.
-///  - The start configuration is chosen by lookahead, not just nearest: of the IK solutions
-///    of the first waypoint (and of the waypoint where tracking restarts after an unreachable
-///    stretch), taken in order of joint-space distance to the reference (PlanContext::q_home
-///    at the start, the last good configuration at a restart; equal distances in SolveAll's
-///    order), each is followed with IK over the next 25 moves (or to the end of the path, if
-///    nearer) and scored lexicographically: (1) moves followed before the first pose without
-///    an IK solution within limits or the first joint jump (> 10° between walk points after
-///    subdivision), more is better; (2) configuration changes along those moves, fewer is
-///    better; (3) distance to the reference, nearer is better. The first candidate that
-///    follows the whole lookahead with neither a jump nor a configuration change is taken at
-///    once, so a path that is clean from the nearest solution keeps it. Deterministic; it
-///    allocates nothing. Cost: at most (IK solutions, ≤ IkSolutions::kCapacity = 64, about 11
-///    on the KR6 R900) × 25 move walks per start or restart, a constant per (re)start,
-///    independent of the path's length (one start on a path with no unreachable pose). A
-///    jump or change that only lies beyond the lookahead is not seen, and one that no start
-///    avoids is still reported.
+///  - The IK branch walk and the choice of the start configuration: ik_walk.h.
 
 #include <memory>
 #include <string>
@@ -62,8 +47,8 @@ struct PlanContext {
   Isometry3 X_BP = Isometry3::Identity();
   /// The reference of the start configuration [rad]: of the IK solutions of the first pose,
   /// the nearest to q_home among those that follow the path ahead best (most moves before an
-  /// unreachable pose or a joint jump, then fewest configuration changes; see the file
-  /// comment), which is the nearest one whenever that one follows the lookahead cleanly.
+  /// unreachable pose or a joint jump, then fewest configuration changes; see ik_walk.h),
+  /// which is the nearest one whenever that one follows the lookahead cleanly.
   Joints q_home = Joints::Zero();
 };
 
@@ -142,7 +127,7 @@ struct PlanWaypoint {
   double tau = 0;        ///< nominal time [s]
   double time = 0;       ///< real time of the unblended path [s]
   /// The joint solution the path follows here (unblended); at the first waypoint and where
-  /// tracking restarts, the start configuration chosen by lookahead (see the file comment).
+  /// tracking restarts, the start configuration chosen by lookahead (see ik_walk.h).
   IkSolution anchor;
   bool reachable = true;  ///< false: no IK solution within limits here (anchor unset)
   /// Dense-stretch smoothing: waypoints the move to this one replaces, and how far their
@@ -176,7 +161,7 @@ struct MotionPlan {
   /// The feed schedule from real time t to the nominal time x (unused as programmed). An
   /// IncrementalPlanner's holds the stretch its samples still need.
   FeedSchedule schedule;
-  bool scheduled = false;  ///< !options.as_programmed
+  bool scheduled = false;           ///< !options.as_programmed
   std::vector<CornerBlend> blends;  ///< sorted by time, disjoint
   /// PlanToolpath: dropped poses, then the walk's notes, then the corners'; an
   /// IncrementalPlanner appends each step's in that order.
@@ -224,8 +209,8 @@ struct MotionPlan {
                       PathState* state) const;
   /// A blend's joint state at real time t (its nominal time x, ẋ, ẍ, x⃛ from DomainTime):
   /// q, q̇ = q'ẋ, q̈ = q''ẋ² + q'ẍ and, when `jerk` is given, q⃛ = q'''ẋ³ + 3q''ẋẍ + q'x⃛.
-  void BlendStateAt(const CornerBlend& blend, double x, double x_dot, double x_ddot,
-                    double x_dddot, JointState* state, Joints* jerk = nullptr) const;
+  void BlendStateAt(const CornerBlend& blend, double x, double x_dot, double x_ddot, double x_dddot,
+                    JointState* state, Joints* jerk = nullptr) const;
 };
 
 /// Plans a toolpath. Errors: InvalidArgumentError for bad options, non-finite poses or fewer
