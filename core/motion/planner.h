@@ -1,25 +1,33 @@
 #pragma once
-/// The planner of the paper's algorithm: linear moves in the workspace (Lerp/Slerp with one
-/// shared duration, S-curve feed at the start and stop) and kinematic local corner smoothing
-/// in joint space (a 3-segment constant-jerk profile per joint over T_C, from the cornering
-/// tolerance, Eq. 17). The result is analytic: no sampling yet (see sampler.h).
+/// The planner: a toolpath becomes a MotionPlan, analytic (no sampling yet; see sampler.h).
+/// It sequences the steps of the pipeline, each in its own file:
+///  1. waypoint_cleaning.h: the waypoints checked and placed in the base frame, repeated
+///     poses dropped with a note; with the feed schedule, dense stretches joined into chords
+///     (dense_stretch.h); the linear moves between them at the programmed feeds
+///     (linear_move.h: Lerp/Slerp, one shared duration; a pure re-orientation runs at the
+///     angular feed).
+///  2. ik_walk.h: the IK branch walk, each waypoint's joint solution (its anchor) from a
+///     start configuration chosen by lookahead; unreachable poses, joint jumps and
+///     configuration changes become notes.
+///  3. corner_blend.h: each corner blended in joint space (the paper's 3-segment
+///     constant-jerk profile over T_C from Eq. 17), its deviation measured by FK and held
+///     within the tolerance.
+///  4. feed_limits.h, feed_schedule.h: the feed schedule, a look-ahead time warp of the
+///     nominal path that holds every joint's velocity, acceleration and jerk limit, the
+///     programmed feed as its ceiling; its slow-downs become kFeedReduced notes naming the
+///     moves and lines. As programmed (MotionOptions::as_programmed), the paper's S-curve
+///     ramps (feed_profile.h) instead.
 ///
-/// Beyond the paper:
-///  - The tolerance is a guarantee: each blend's deviation from the commanded polyline is
-///    measured by forward kinematics of its joint trajectory (tip distance and tool-axis
-///    angle), and T_C shrinks until it holds.
-///  - T_C is limited so that neighbouring blends never overlap and stay inside the path;
-///    each corner therefore depends on its two moves only, and the corners are blended on
-///    MotionOptions::planning_threads threads (ranges joined in order: the same plan, bit
-///    for bit, on any number of threads).
-///  - Only the feed profile depends on the whole path (its ramps on the fastest move, its
-///    length on the total time), so a first pass makes it and the rest can be planned a
-///    step at a time just ahead of the sampler (IncrementalPlanner): a long program is
-///    planned, sampled and streamed without its plan in memory.
-///  - Corners where only the tool axis turns use the angular tolerance (the angular form of
-///    Eq. 17); pure re-orientations run at the angular feed; repeated poses are dropped
-///    with a note; collinear points with unchanged feed and orientation need no blend.
-///  - The IK branch walk and the choice of the start configuration: ik_walk.h.
+/// Pass 1 cleans the whole toolpath and checks every pose and move, keeping nothing per
+/// waypoint: the cleaned waypoint count and the feed profile, which is all that depends on
+/// the whole path (its ramps on the fastest move, its length on the total time). Pass 2 runs
+/// the steps a stretch (1,024 waypoints) at a time: it appends waypoints and moves, walks the
+/// anchors whose lookahead is appended, blends the corners whose moves are walked and extends
+/// the schedule to the last corner blended. PlanToolpath runs it to the end; an
+/// IncrementalPlanner only as far as its samples need, so a long program is planned, sampled
+/// and streamed without its plan in memory. Each corner depends on its two moves only, so
+/// the corners of a stretch are blended on MotionOptions::planning_threads threads (ranges
+/// joined in order: the same plan, bit for bit, on any number of threads).
 
 #include <memory>
 #include <string>
@@ -28,6 +36,7 @@
 
 #include "absl/status/statusor.h"
 #include "core/common/interrupt.h"
+#include "core/motion/corner_blend.h"
 #include "core/motion/feed_profile.h"
 #include "core/motion/feed_schedule.h"
 #include "core/motion/jerk_profile.h"
@@ -50,31 +59,6 @@ struct PlanContext {
   /// unreachable pose or a joint jump, then fewest configuration changes; see ik_walk.h),
   /// which is the nearest one whenever that one follows the lookahead cleanly.
   Joints q_home = Joints::Zero();
-};
-
-/// Joint position [rad], velocity [rad/s] and acceleration [rad/s²].
-struct JointState {
-  Joints q = Joints::Zero(), v = Joints::Zero(), a = Joints::Zero();
-};
-
-/// One smoothed corner: the unblended trajectory on [t_center − T_C/2, t_center + T_C/2]
-/// is replaced per joint by a 3-segment constant-jerk profile.
-struct CornerBlend {
-  int waypoint = 0;              ///< index of the corner waypoint in the (cleaned) toolpath
-  double t_center = 0;           ///< [s] time the unblended path reaches the corner
-  double duration = 0;           ///< T_C [s]
-  double duration_eq17 = 0;      ///< T_C from Eq. 17 (tip and axis), before any limit [s]
-  double estimate = 0;           ///< Eq. 16 deviation for the final T_C [m]
-  double deviation = 0;          ///< measured max tip deviation from the polyline, by FK [m]
-  double angular_deviation = 0;  ///< measured max tool-axis deviation [rad]
-  double tolerance = 0;          ///< [m]
-  double angular_tolerance = 0;  ///< [rad]
-  bool within_tolerance = true;
-  int shrink_steps = 0;  ///< how often T_C was shrunk below Eq. 17 to meet the tolerance
-  JointState start, end;
-  ThreeSegmentProfile<kDof> profile;
-  double t_start() const { return t_center - 0.5 * duration; }
-  double t_end() const { return t_center + 0.5 * duration; }
 };
 
 /// What a note is about.
