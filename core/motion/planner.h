@@ -21,13 +21,13 @@
 /// Pass 1 cleans the whole toolpath and checks every pose and move, keeping nothing per
 /// waypoint: the cleaned waypoint count and the feed profile, which is all that depends on
 /// the whole path (its ramps on the fastest move, its length on the total time). Pass 2 runs
-/// the steps a stretch (1,024 waypoints) at a time: it appends waypoints and moves, walks the
-/// anchors whose lookahead is appended, blends the corners whose moves are walked and extends
-/// the schedule to the last corner blended. PlanToolpath runs it to the end; an
-/// IncrementalPlanner only as far as its samples need, so a long program is planned, sampled
-/// and streamed without its plan in memory. Each corner depends on its two moves only, so
-/// the corners of a stretch are blended on MotionOptions::planning_threads threads (ranges
-/// joined in order: the same plan, bit for bit, on any number of threads).
+/// the steps a stretch at a time: it appends waypoints and moves, walks the anchors whose
+/// lookahead is appended, blends the corners whose moves are walked and extends the schedule
+/// to the last corner blended. PlanToolpath's one stretch is the whole path; an
+/// IncrementalPlanner's are 1,024 waypoints, made as far as its samples need, so a long
+/// program is planned, sampled and streamed without its plan in memory. Each corner depends on its
+/// two moves only, so the corners of a stretch are blended on MotionOptions::planning_threads
+/// threads (ranges joined in order: the same plan, bit for bit, on any number of threads).
 
 #include <memory>
 #include <string>
