@@ -25,9 +25,10 @@
 /// lookahead is appended, blends the corners whose moves are walked and extends the schedule
 /// to the last corner blended. PlanToolpath's one stretch is the whole path; an
 /// IncrementalPlanner's are 1,024 waypoints, made as far as its samples need, so a long
-/// program is planned, sampled and streamed without its plan in memory. Each corner depends on its
-/// two moves only, so the corners of a stretch are blended on MotionOptions::planning_threads
-/// threads (ranges joined in order: the same plan, bit for bit, on any number of threads).
+/// program is planned, sampled and streamed without its plan in memory. Each corner depends
+/// on its two moves only, so the corners of a stretch are blended on
+/// MotionOptions::planning_threads threads (ranges joined in order: the same plan, bit for
+/// bit, on any number of threads).
 
 #include <memory>
 #include <string>
