@@ -1,11 +1,11 @@
 #include "core/motion/planner.h"
 
 #include <algorithm>
-#include <array>
 #include <atomic>
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <string>
 #include <thread>
 #include <utility>
@@ -14,46 +14,24 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "core/common/input_ranges.h"
-#include "core/motion/dense_stretch.h"
+#include "core/motion/corner_blend.h"
 #include "core/motion/feed_limits.h"
+#include "core/motion/ik_walk.h"
+#include "core/motion/planner_internal.h"
+#include "core/motion/waypoint_cleaning.h"
 
 namespace cellpath::core {
 namespace {
 
+using planner_internal::Line;
+
 constexpr double kDeg = std::numbers::pi / 180.0;
-// Sub-step of the path walk that tracks the IK branch: at most this much tip travel or
-// rotation between two IK solutions.
-constexpr double kWalkStep = 2e-3;         // [m]
-constexpr double kWalkAngle = 2.0 * kDeg;  // [rad]
-// A joint step above this between two walk points is subdivided before it counts as a jump.
-constexpr double kMaxJointStep = 10.0 * kDeg;
-// How many moves the choice of a start (or restart) configuration looks ahead: each IK
-// solution of the start waypoint is walked over the next kLookaheadMoves moves (or to the end
-// of the path, if nearer) and scored. 25 moves cover a whole short program and, on a dense
-// CAM path, a stretch long enough for a wrist or A6 to run into its limit, while the cost
-// stays a constant per start: at most IkSolutions::kCapacity candidates × 25 move walks.
-constexpr int kLookaheadMoves = 25;
-// The FK deviation scan of one blend: the error is a bump over the window whose shape does
-// not depend on T_C, so a fixed number of scan points serves every blend; the largest local
-// maxima (those within kRefineRatio of the worst) are then refined by golden section.
-constexpr int kScanPoints = 16;
-constexpr int kRefinedMaxima = 2;
-constexpr double kRefineRatio = 0.5;
-constexpr int kGoldenIterations = 14;
-constexpr int kMaxShrinkSteps = 60;
 // Shortest move accepted, as a fraction of the path's duration: 45 units in the last place
 // of a double, so that the waypoints' times, the blends' ends and the samples between them
 // stay distinct.
 constexpr double kTimeResolution = 1e-14;
 // Slow-downs to a feed above this fraction of the programmed one are not noted.
 constexpr double kNotedSlowdown = 0.99;
-
-std::string Line(int line) { return line > 0 ? absl::StrCat(" (line ", line, ")") : ""; }
-
-std::string ConfigurationName(const Configuration& c) {
-  return absl::StrCat(c.shoulder >= 0 ? "front" : "back", "/", c.elbow >= 0 ? "up" : "down", "/",
-                      c.wrist >= 0 ? "noflip" : "flip");
-}
 
 // An option in SI, checked against its range and reported in `unit` (the API's).
 absl::Status CheckOption(double value, const InputRange& range, const InputUnit& unit,
@@ -91,56 +69,19 @@ absl::Status ValidateOptions(const MotionOptions& o) {
   return absl::OkStatus();
 }
 
-Isometry3 MakePose(const Vector3& p, const Matrix3& R) {
-  Isometry3 X = Isometry3::Identity();
-  X.linear() = R;
-  X.translation() = p;
-  return X;
-}
-
-// The chord from unit vector o to the nearest point of the move's tool-axis arc (the arc
-// O1 → O2 about the move's normal): 2·sin(angle/2), monotone in the angle of AngleToArc.
-double ChordToArc(const Vector3& o, const LinearMove& m) {
-  const Vector3 o1 = m.R1.col(2), o2 = m.R2.col(2);
-  if (m.axis_angle <= 0.0) return (o - o1).norm();
-  const Vector3 p = o - m.normal * m.normal.dot(o);
-  const double p_norm = p.norm();
-  if (p_norm < 1e-15) return std::sqrt(2.0);  // o is a pole of the circle
-  const bool after_start = o1.cross(p).dot(m.normal) >= 0.0;
-  const bool before_end =
-      m.axis_angle >= std::numbers::pi - 1e-12 || p.cross(o2).dot(m.normal) >= 0.0;
-  if (after_start && before_end) return (o - p / p_norm).norm();
-  return std::min((o - o1).norm(), (o - o2).norm());
-}
-
-// Walk sub-steps a move needs so the IK branch is tracked.
-int WalkSteps(const LinearMove& m) {
-  const double steps = std::max(m.length / kWalkStep, m.rotation_angle / kWalkAngle);
-  return std::max(1, static_cast<int>(std::ceil(steps)));
-}
-
-// Where the cleaning of a toolpath stands: the next input waypoint and the last pose kept.
-struct CleanCursor {
-  int next = 0;
-  bool has_last = false;
-  Vector3 p = Vector3::Zero();
-  Matrix3 R = Matrix3::Identity();
-  // Dense-stretch joining of the cleaned waypoints (with the feed schedule only).
-  std::optional<DenseStretchJoiner> joiner;
-};
-
 // Waypoints the incremental planner appends per step: enough corners for the threads (a
 // step blends about this many), few enough that the stretch it keeps stays small.
 constexpr int kStepWaypoints = 1024;
 
+// Sequences the steps (planner.h): pass 1 over a WaypointCleaner of its own; pass 2 with
+// another cleaner, the BranchWalker and a CornerBlender per stretch, then the feed schedule.
 class Planner {
  public:
   Planner(const PlanContext& context, const MotionOptions& options, const Interrupt* interrupt)
-      : interrupt_(interrupt) {
+      : interrupt_(interrupt), walker_(&plan_, context.q_home, interrupt) {
     plan_.context = context;
     plan_.options = options;
     plan_.scheduled = !options.as_programmed;
-    reference_ = context.q_home;
   }
 
   // Pass 1 over the whole toolpath: checks the options and every pose and move, counts the
@@ -152,7 +93,7 @@ class Planner {
       return absl::InvalidArgumentError("plan context has no robot or IK solver");
     }
     toolpath_ = &toolpath;
-    CleanCursor cursor;
+    WaypointCleaner cleaner(toolpath, plan_.context, plan_.options, plan_.scheduled);
     PlanWaypoint previous, current;
     const Waypoint *previous_source = nullptr, *source = nullptr;
     // τ̇ = 1 is full feed on every move; the ramp's limits in τ units come from the fastest
@@ -166,12 +107,12 @@ class Planner {
     InterruptPoller poller(interrupt_, 256);
     for (;;) {
       if (absl::Status s = poller.Poll("planning"); !s.ok()) return s;
-      absl::StatusOr<bool> more = NextWaypoint(&cursor, &current, &source, nullptr);
+      absl::StatusOr<bool> more = cleaner.Next(&current, &source, nullptr);
       if (!more.ok()) return more.status();
       if (!*more) break;
       if (count > 0) {
         absl::StatusOr<LinearMove> m =
-            MakeMove(previous, *previous_source, current, *source, count);
+            cleaner.MakeMove(previous, *previous_source, current, *source, count);
         if (!m.ok()) return m.status();
         tip_speed = std::max(tip_speed, m->length / m->duration);
         angular_speed = std::max(angular_speed, m->rotation_angle / m->duration);
@@ -210,6 +151,7 @@ class Planner {
       plan_.feed = FeedProfile(tau, acceleration, jerk);
     }
     plan_.waypoint_count = count;
+    cleaner_.emplace(toolpath, plan_.context, plan_.options, plan_.scheduled);
     // A plan exists only with a finite, positive duration (the input ranges keep it so; this
     // guards the arithmetic that derives it).
     const double duration = plan_.feed.duration();
@@ -237,15 +179,16 @@ class Planner {
   // (covered() > t) or the path is planned to its end.
   absl::Status PlanUntil(double t) {
     const int n = plan_.waypoint_count;
-    const auto geometry_done = [&] { return walked_ == n && blended_ >= n - 1; };
+    const auto geometry_done = [&] { return walker_.walked() == n && blended_ >= n - 1; };
     while (!(covered() > t)) {
       if (!geometry_done()) {
         // A whole plan is made in one step (the same plan: no step depends on the next).
         const int step = std::isinf(t) ? n : kStepWaypoints;
         if (absl::Status s = Append(step); !s.ok()) return s;
-        const int walk_to = end_ == n ? n : std::max(walked_, end_ - kLookaheadMoves - 1);
-        if (absl::Status s = WalkAnchors(walk_to); !s.ok()) return s;
-        if (absl::Status s = BlendCorners(std::min(walked_ - 1, n - 1)); !s.ok()) return s;
+        const int walk_to =
+            end_ == n ? n : std::max(walker_.walked(), end_ - BranchWalker::kLookaheadMoves - 1);
+        if (absl::Status s = walker_.WalkAnchors(walk_to); !s.ok()) return s;
+        if (absl::Status s = BlendCorners(std::min(walker_.walked() - 1, n - 1)); !s.ok()) return s;
       }
       if (!plan_.scheduled) {
         if (geometry_done()) break;
@@ -274,7 +217,7 @@ class Planner {
                  ? std::min(covered, plan_.schedule.slowdown_begin_time())
                  : covered;
     }
-    if (walked_ == n && blended_ >= n - 1) return std::numeric_limits<double>::infinity();
+    if (walker_.walked() == n && blended_ >= n - 1) return std::numeric_limits<double>::infinity();
     if (end_ == 0) return -std::numeric_limits<double>::infinity();  // nothing planned yet
     return plan_.waypoint(blended_ - 1).time;
   }
@@ -294,7 +237,8 @@ class Planner {
     // The move containing t starts at the waypoint before `after`; a blend there may reach
     // into the move before it.
     const int local = static_cast<int>(after - plan_.waypoints.begin()) - 2;
-    const int keep = std::min({plan_.first_waypoint + local, blended_ - 1, walked_ - 1, end_ - 1});
+    const int keep =
+        std::min({plan_.first_waypoint + local, blended_ - 1, walker_.walked() - 1, end_ - 1});
     const int drop = keep - plan_.first_waypoint;
     if (drop > 0) {
       plan_.waypoints.erase(plan_.waypoints.begin(), plan_.waypoints.begin() + drop);
@@ -315,109 +259,6 @@ class Planner {
   int blends_made() const { return plan_.first_blend + static_cast<int>(plan_.blends.size()); }
 
  private:
-  // The programmed feeds of the move to waypoint `w` [m/s, rad/s].
-  double FeedOf(const Waypoint& w) const {
-    const MotionOptions& o = plan_.options;
-    return o.feed_override ? *o.feed_override : w.feed.value_or(toolpath_->feed.value_or(o.feed));
-  }
-  double AngularFeedOf(const Waypoint& w) const {
-    return w.angular_feed.value_or(plan_.options.angular_feed);
-  }
-
-  // The next waypoint of the plan: cleaned (NextCleaned), then, with the feed schedule,
-  // dense stretches joined into chords (core/motion/dense_stretch.h). Same arguments.
-  absl::StatusOr<bool> NextWaypoint(CleanCursor* cursor, PlanWaypoint* out, const Waypoint** source,
-                                    std::vector<PlanNote>* notes) const {
-    if (!plan_.scheduled) return NextCleaned(cursor, out, source, notes);
-    if (!cursor->joiner) {
-      cursor->joiner.emplace(plan_.options.tolerance, plan_.options.angular_tolerance, true);
-    }
-    const DenseStretchJoiner::Source pull = [&](JoinPoint* p) -> absl::StatusOr<bool> {
-      absl::StatusOr<bool> more = NextCleaned(cursor, &p->waypoint, &p->source, notes);
-      if (!more.ok() || !*more) return more;
-      p->feed = FeedOf(*p->source);
-      p->angular_feed = AngularFeedOf(*p->source);
-      return true;
-    };
-    JoinedPoint joined;
-    absl::StatusOr<bool> more = cursor->joiner->Next(pull, &joined);
-    if (!more.ok() || !*more) return more;
-    *out = joined.point.waypoint;
-    *source = joined.point.source;
-    out->joined = joined.joined;
-    out->joined_deviation = joined.deviation;
-    out->joined_angular_deviation = joined.angular_deviation;
-    return true;
-  }
-
-  // The next cleaned waypoint from the cursor (base frame), its input waypoint in *source;
-  // false after the last. A pose repeating the last one kept is dropped (a note in *notes,
-  // when given). InvalidArgumentError for a non-finite pose.
-  absl::StatusOr<bool> NextCleaned(CleanCursor* cursor, PlanWaypoint* out, const Waypoint** source,
-                                   std::vector<PlanNote>* notes) const {
-    const Toolpath& toolpath = *toolpath_;
-    const Isometry3& X_BP = plan_.context.X_BP;
-    for (; cursor->next < static_cast<int>(toolpath.waypoints.size()); ++cursor->next) {
-      const int i = cursor->next;
-      const Waypoint& w = toolpath.waypoints[i];
-      if (!w.p.allFinite() || !w.R.allFinite()) {
-        return absl::InvalidArgumentError(
-            absl::StrCat(toolpath.source, ": waypoint ", i, Line(w.source_line), " is not finite"));
-      }
-      // The readers and the server check their numbers; a toolpath built in code is checked
-      // here (core/common/input_ranges.h).
-      for (int k = 0; k < 3; ++k) {
-        if (std::string v = RangeViolation(w.p[k] * 1e3, kCoordinateRange, kUnitMm); !v.empty()) {
-          return absl::InvalidArgumentError(absl::StrCat(toolpath.source, ": waypoint ", i,
-                                                         Line(w.source_line), ": ",
-                                                         std::string(1, "xyz"[k]), " ", v));
-        }
-      }
-      const Vector3 p = X_BP * w.p;
-      const Matrix3 R = X_BP.linear() * w.R;
-      if (!p.allFinite() || !R.allFinite()) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            toolpath.source, ": waypoint ", i, Line(w.source_line), " is not finite when placed"));
-      }
-      if (cursor->has_last && (p - cursor->p).norm() < 1e-9 && RotationAngle(R, cursor->R) < 1e-9) {
-        if (notes != nullptr) {
-          notes->push_back({PlanNoteKind::kDroppedPose, i, w.source_line, -1, 0.0,
-                            absl::StrCat("waypoint ", i, Line(w.source_line),
-                                         " repeats the previous pose; dropped")});
-        }
-        continue;
-      }
-      out->p = p;
-      out->R = R;
-      out->source_line = w.source_line;
-      out->source_index = i;
-      *source = &w;
-      cursor->has_last = true;
-      cursor->p = p;
-      cursor->R = R;
-      ++cursor->next;
-      return true;
-    }
-    return false;
-  }
-
-  // The move from cleaned waypoint `from` to `to` (cleaned index `to_index`), at the feed of
-  // the options, the target waypoint or the toolpath.
-  absl::StatusOr<LinearMove> MakeMove(const PlanWaypoint& from, const Waypoint& from_source,
-                                      const PlanWaypoint& to, const Waypoint& to_source,
-                                      int to_index) const {
-    const double feed = FeedOf(to_source);
-    Waypoint a = from_source, b = to_source;
-    a.p = from.p, a.R = from.R;
-    b.p = to.p, b.R = to.R;
-    absl::StatusOr<LinearMove> move = MakeLinearMove(a, b, to_index, feed, AngularFeedOf(to_source));
-    if (!move.ok()) {
-      return absl::Status(move.status().code(),
-                          absl::StrCat(toolpath_->source, ": ", move.status().message()));
-    }
-    return move;
-  }
-
   // Appends up to `count` cleaned waypoints and the moves to them, with their nominal and
   // real times (τ summed in path order, as pass 1 summed it).
   absl::Status Append(int count) {
@@ -430,12 +271,12 @@ class Planner {
       if (absl::Status s = poller.Poll("planning"); !s.ok()) return s;
       PlanWaypoint w;
       const Waypoint* source = nullptr;
-      absl::StatusOr<bool> more = NextWaypoint(&cursor_, &w, &source, &plan_.notes);
+      absl::StatusOr<bool> more = cleaner_->Next(&w, &source, &plan_.notes);
       if (!more.ok()) return more.status();
       if (!*more) return absl::InternalError("the toolpath has fewer waypoints than outlined");
       if (end_ > 0) {
         absl::StatusOr<LinearMove> m =
-            MakeMove(plan_.waypoints.back(), *sources_.back(), w, *source, end_);
+            cleaner_->MakeMove(plan_.waypoints.back(), *sources_.back(), w, *source, end_);
         if (!m.ok()) return m.status();
         tau_ += m->duration;
         m->joined_deviation = w.joined_deviation;
@@ -463,8 +304,9 @@ class Planner {
   // first] set when corner k got a blend); stops early once *stop is set (another range
   // failed) or the interrupt fires. Reads the plan, writes only its own slots and *out:
   // ranges run in parallel.
-  void BlendRange(int first, int last, int slot0, const std::atomic<bool>* stop, CornerBlend* slots,
-                  char* made, CornerOutput* out) {
+  void BlendRange(const CornerBlender& blender, int first, int last, int slot0,
+                  const std::atomic<bool>* stop, CornerBlend* slots, char* made,
+                  CornerOutput* out) {
     for (int k = first; k < last; ++k) {
       if (stop->load(std::memory_order_relaxed)) return;
       if (absl::Status s = Check(); !s.ok()) {
@@ -473,7 +315,7 @@ class Planner {
       }
       if (!plan_.moves[L(k - 1)].reachable || !plan_.moves[L(k)].reachable) continue;
       bool blended = false;
-      if (absl::Status s = BlendCorner(k, &slots[k - slot0], &blended, &out->notes); !s.ok()) {
+      if (absl::Status s = blender.Blend(k, &slots[k - slot0], &blended, &out->notes); !s.ok()) {
         out->status = s;
         return;
       }
@@ -497,10 +339,11 @@ class Planner {
     std::vector<CornerOutput> outputs(static_cast<size_t>(threads));
     std::atomic<bool> stop{false};
     CornerBlend* slots = plan_.blends.data() + base;
+    const CornerBlender blender(plan_, walker_, toolpath_->source);
     const auto run = [&](int t) {
       CornerOutput& out = outputs[static_cast<size_t>(t)];
-      BlendRange(first + corners * t / threads, first + corners * (t + 1) / threads, first, &stop,
-                 slots, made.data(), &out);
+      BlendRange(blender, first + corners * t / threads, first + corners * (t + 1) / threads, first,
+                 &stop, slots, made.data(), &out);
       if (!out.status.ok()) stop.store(true, std::memory_order_relaxed);
     };
     std::vector<std::thread> workers;
@@ -526,388 +369,6 @@ class Planner {
 
   absl::Status Check() const {
     return interrupt_ == nullptr ? absl::OkStatus() : interrupt_->Check("planning");
-  }
-
-  // What a walk along a move met besides the poses it solved.
-  struct FollowReport {
-    bool jump = false;              // a joint step above kMaxJointStep (after subdivision)
-    int configuration_changes = 0;  // continuous IK branch changes
-  };
-
-  // IK along move `k` from progress u_from (solution `from`) to u_to, in sub-steps that
-  // track the branch. With `record`, jumps and configuration changes become notes; `report`
-  // (optional) counts them. Returns false at the first pose without an IK solution within
-  // limits (its progress in *u_failed, when given; *to untouched). Allocates nothing unless
-  // it records a note.
-  bool Follow(int k, double u_from, const IkSolution& from, double u_to, IkSolution* to,
-              bool record, FollowReport* report = nullptr, double* u_failed = nullptr) {
-    const LinearMove& m = plan_.moves[L(k)];
-    const int steps =
-        std::max(1, static_cast<int>(std::ceil(std::abs(u_to - u_from) * WalkSteps(m))));
-    IkSolution current = from;
-    for (int i = 1; i <= steps; ++i) {
-      const double u = u_from + (u_to - u_from) * i / steps;
-      IkSolution next;
-      if (!SolveAt(m, u, current.q, &next)) {
-        if (u_failed != nullptr) *u_failed = u;
-        return false;
-      }
-      // Subdivide a large joint step before calling it a jump.
-      const double step = (next.q - current.q).cwiseAbs().maxCoeff();
-      if (step > kMaxJointStep) {
-        const double u_prev = u_from + (u_to - u_from) * (i - 1) / steps;
-        IkSolution refined = current;
-        bool ok = true;
-        for (int j = 1; j <= 16 && ok; ++j) {
-          IkSolution sub;
-          ok = SolveAt(m, u_prev + (u - u_prev) * j / 16, refined.q, &sub);
-          if (ok) refined = sub;
-        }
-        if (ok) next = refined;
-        const double refined_step = (next.q - current.q).cwiseAbs().maxCoeff();
-        if (refined_step > kMaxJointStep) {
-          if (report != nullptr) report->jump = true;
-          if (record) {
-            Note(PlanNoteKind::kJointJump, k, refined_step,
-                 absl::StrFormat(
-                     "joint jump of %.1f deg within move %d (near a singularity or a joint limit)",
-                     refined_step / kDeg, k + 1));
-          }
-        }
-      }
-      if (!(next.configuration == current.configuration)) {
-        if (report != nullptr) ++report->configuration_changes;
-        if (record) {
-          Note(PlanNoteKind::kConfigurationChange, k, u,
-               absl::StrCat("configuration changes from ", ConfigurationName(current.configuration),
-                            " to ", ConfigurationName(next.configuration), " in move ", k + 1));
-        }
-      }
-      current = next;
-    }
-    *to = current;
-    return true;
-  }
-
-  // Why the walk of move k stopped: no IK solution at progress u.
-  std::string UnreachableMessage(int k, double u) const {
-    const PlanWaypoint& w = plan_.waypoints[L(k + 1)];
-    return absl::StrFormat(
-        "move %d to waypoint %d%s: pose at %.1f%% of the move has no IK solution within "
-        "joint limits",
-        k + 1, w.source_index, Line(w.source_line), 100.0 * u);
-  }
-
-  bool SolveAt(const LinearMove& m, double u, const Joints& q_previous, IkSolution* solution) {
-    Vector3 p;
-    Matrix3 R;
-    m.Pose(u, &p, &R);
-    const Isometry3 X_BF = MakePose(p, R) * plan_.context.X_FT.inverse();
-    return plan_.context.ik->SolveNearest(X_BF, q_previous, solution);
-  }
-
-  void Note(PlanNoteKind kind, int k, double value, std::string message,
-            std::vector<PlanNote>* notes = nullptr) {
-    const PlanWaypoint& w = plan_.waypoints[L(k + 1)];
-    (notes != nullptr ? notes : &plan_.notes)
-        ->push_back({kind, w.source_index, w.source_line, k, value,
-                     absl::StrCat(message, Line(w.source_line))});
-  }
-
-  // How well the path can be followed from one start configuration.
-  struct StartScore {
-    int moves = 0;                  // moves followed before an unreachable pose or a jump
-    int configuration_changes = 0;  // along those moves
-  };
-
-  // Walks up to `horizon` moves from waypoint i in configuration `start` (record=false),
-  // stopping after the first move that meets an unreachable pose or a joint jump.
-  StartScore Lookahead(int i, const IkSolution& start, int horizon) {
-    StartScore score;
-    IkSolution current = start;
-    for (int k = i; k < i + horizon; ++k) {
-      FollowReport report;
-      IkSolution next;
-      if (!Follow(k, 0.0, current, 1.0, &next, /*record=*/false, &report) || report.jump) break;
-      ++score.moves;
-      score.configuration_changes += report.configuration_changes;
-      current = next;
-    }
-    return score;
-  }
-
-  // The start (or restart) configuration at waypoint i, chosen by lookahead: the IK
-  // solutions of the waypoint in order of joint-space distance to `reference` (ties by
-  // SolveAll's order), each walked over the next kLookaheadMoves moves and scored
-  // lexicographically by (1) moves followed before the first unreachable pose or joint jump,
-  // more is better, (2) configuration changes along them, fewer is better, (3) distance.
-  // The first candidate that follows the whole lookahead with neither is taken at once.
-  // Returns false when the waypoint has no IK solution within limits.
-  bool ChooseStart(int i, const Joints& reference, IkSolution* solution) {
-    const PlanContext& c = plan_.context;
-    const PlanWaypoint& w = plan_.waypoints[L(i)];
-    IkSolutions solutions;
-    c.ik->SolveAll(MakePose(w.p, w.R) * c.X_FT.inverse(), &solutions);
-    if (solutions.count == 0) return false;
-    std::array<std::pair<double, int>, IkSolutions::kCapacity> order;
-    for (int j = 0; j < solutions.count; ++j) {
-      // A NaN distance would break std::sort's ordering (and its bounds): it sorts last.
-      const double d = (solutions.solutions[j].q - reference).squaredNorm();
-      order[j] = {std::isnan(d) ? std::numeric_limits<double>::infinity() : d, j};
-    }
-    std::sort(order.begin(), order.begin() + solutions.count);
-    const int horizon = std::min(kLookaheadMoves, plan_.move_count() - i);
-    int best = order[0].second;
-    StartScore best_score{-1, 0};
-    for (int j = 0; j < solutions.count; ++j) {
-      const int candidate = order[j].second;
-      const StartScore score = Lookahead(i, solutions.solutions[candidate], horizon);
-      if (score.moves > best_score.moves ||
-          (score.moves == best_score.moves &&
-           score.configuration_changes < best_score.configuration_changes)) {
-        best = candidate;
-        best_score = score;
-      }
-      if (score.moves == horizon && score.configuration_changes == 0) break;
-    }
-    *solution = solutions.solutions[best];
-    return true;
-  }
-
-  // Walks the path with IK over waypoints [walked_, last) (global), tracking the branch from
-  // the start configuration (ChooseStart from q_home). A move whose walk fails is marked
-  // unreachable with a note; tracking restarts at the next waypoint that has a solution
-  // (ChooseStart from the last good configuration). Needs the moves of each waypoint's
-  // lookahead (kLookaheadMoves, or to the end of the path).
-  absl::Status WalkAnchors(int last) {
-    for (int i = walked_; i < last; ++i) {
-      if (absl::Status s = Check(); !s.ok()) return s;
-      PlanWaypoint& w = plan_.waypoints[L(i)];
-      if (i > 0 && plan_.waypoints[L(i - 1)].reachable) {
-        const int k = i - 1;
-        double u_failed = 0;
-        if (Follow(k, 0.0, plan_.waypoints[L(k)].anchor, 1.0, &w.anchor, /*record=*/true, nullptr,
-                   &u_failed)) {
-          reference_ = w.anchor.q;
-          walked_ = i + 1;
-          continue;
-        }
-        plan_.moves[L(k)].reachable = false;
-        Note(PlanNoteKind::kUnreachable, k, 0.0, UnreachableMessage(k, u_failed));
-      } else if (i > 0) {
-        plan_.moves[L(i - 1)].reachable = false;
-      }
-      w.reachable = ChooseStart(i, reference_, &w.anchor);
-      if (w.reachable) {
-        reference_ = w.anchor.q;
-      } else {
-        plan_.notes.push_back({PlanNoteKind::kUnreachable, w.source_index, w.source_line,
-                               i > 0 ? i - 1 : -1, 1.0,
-                               absl::StrCat("waypoint ", w.source_index, Line(w.source_line),
-                                            " has no IK solution within joint limits")});
-      }
-      walked_ = i + 1;
-    }
-    return absl::OkStatus();
-  }
-
-  // Joint state of the unblended trajectory at time t inside move k, following the branch
-  // from the anchor at waypoint `anchor_waypoint` (k or k + 1). False when the path from the
-  // anchor meets a pose without an IK solution within limits (at progress *u_failed) that
-  // the walk stepped over: the caller reports the move unreachable.
-  bool StateAt(int k, double t, int anchor_waypoint, JointState* state, double* u_failed) {
-    double tau, tau_dot, tau_ddot;
-    plan_.feed.Evaluate(t, &tau, &tau_dot, &tau_ddot);
-    const LinearMove& m = plan_.moves[L(k)];
-    const double u = std::clamp((tau - plan_.waypoints[L(k)].tau) / m.duration, 0.0, 1.0);
-    PathState path;
-    m.Motion(u, tau_dot / m.duration, tau_ddot / m.duration, &path.p, &path.R, &path.V, &path.A);
-    const double u_anchor = anchor_waypoint == k ? 0.0 : 1.0;
-    IkSolution solution;
-    if (!Follow(k, u_anchor, plan_.waypoints[L(anchor_waypoint)].anchor, u, &solution,
-                /*record=*/false, nullptr, u_failed)) {
-      return false;
-    }
-    state->q = solution.q;
-    JointDerivatives(plan_.context, path.V, path.A, state);
-    return true;
-  }
-
-  // Worst tip distance [m] and tool-axis angle [rad] of the blend from the two commanded
-  // segments and arcs around corner waypoint k.
-  void Measure(int k, const CornerBlend& blend, double* deviation, double* angular_deviation) {
-    const LinearMove& before = plan_.moves[L(k - 1)];
-    const LinearMove& after = plan_.moves[L(k)];
-    const RobotModel& robot = *plan_.context.robot;
-    auto errors = [&](double t, double* d, double* e) {
-      Joints q, v, a;
-      blend.profile.Evaluate(t - blend.t_start(), &q, &v, &a);
-      const Isometry3 X_BT = robot.ForwardKinematics(q) * plan_.context.X_FT;
-      const Vector3 p = X_BT.translation();
-      const Vector3 O = X_BT.linear().col(2);
-      *d = std::min(DistanceToSegment(p, before.p1, before.p2),
-                    DistanceToSegment(p, after.p1, after.p2));
-      *e = std::min(ChordToArc(O, before), ChordToArc(O, after));
-    };
-    // Normalized error: the larger of the two ratios to their tolerances. The axis error is
-    // searched as a chord (monotone in the angle, no trigonometry) and converted at the end.
-    const double chord_tolerance = 2.0 * std::sin(0.5 * blend.angular_tolerance);
-    const double t0 = blend.t_start(), T = blend.duration, h = T / kScanPoints;
-    std::array<double, kScanPoints + 1> scores, d_scan, e_scan;
-    *deviation = 0;
-    *angular_deviation = 0;
-    double slope_d = 0, slope_e = 0;  // Lipschitz estimates of d(t), e(t) [per s]
-    for (int i = 0; i <= kScanPoints; ++i) {
-      errors(t0 + h * i, &d_scan[i], &e_scan[i]);
-      *deviation = std::max(*deviation, d_scan[i]);
-      *angular_deviation = std::max(*angular_deviation, e_scan[i]);
-      scores[i] = std::max(d_scan[i] / blend.tolerance, e_scan[i] / chord_tolerance);
-      if (i > 0) {
-        slope_d = std::max(slope_d, 2.0 * std::abs(d_scan[i] - d_scan[i - 1]) / h);
-        slope_e = std::max(slope_e, 2.0 * std::abs(e_scan[i] - e_scan[i - 1]) / h);
-      }
-    }
-    // Golden-section refinement around the largest local maxima of the scan (the error is
-    // smooth in t but for kinks where the nearer segment changes, which golden section
-    // also finds). What the last bracket may still hide is bounded by the slope estimate
-    // times its half-width and added: the result is an upper bound of the maximum.
-    std::array<int, kRefinedMaxima> peaks;
-    int peak_count = 0;
-    for (int i = 0; i <= kScanPoints; ++i) {
-      const bool left = i == 0 || scores[i] >= scores[i - 1];
-      const bool right = i == kScanPoints || scores[i] >= scores[i + 1];
-      if (!left || !right) continue;
-      if (peak_count < kRefinedMaxima) {
-        peaks[peak_count++] = i;
-      } else {
-        int smallest = 0;
-        for (int j = 1; j < kRefinedMaxima; ++j) {
-          if (scores[peaks[j]] < scores[peaks[smallest]]) smallest = j;
-        }
-        if (scores[i] > scores[peaks[smallest]]) peaks[smallest] = i;
-      }
-    }
-    const double g = (std::sqrt(5.0) - 1) / 2;
-    double top = 0;
-    for (int p = 0; p < peak_count; ++p) top = std::max(top, scores[peaks[p]]);
-    for (int p = 0; p < peak_count; ++p) {
-      const int worst = peaks[p];
-      if (scores[worst] < kRefineRatio * top) continue;
-      double best_d = d_scan[worst], best_e = e_scan[worst];
-      auto score = [&](double t) {
-        double d, e;
-        errors(t, &d, &e);
-        best_d = std::max(best_d, d);
-        best_e = std::max(best_e, e);
-        return std::max(d / blend.tolerance, e / chord_tolerance);
-      };
-      double lo = t0 + h * std::max(0, worst - 1);
-      double hi = t0 + h * std::min(kScanPoints, worst + 1);
-      double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
-      double f1 = score(x1), f2 = score(x2);
-      for (int i = 0; i < kGoldenIterations; ++i) {
-        if (f1 > f2) {
-          hi = x2, x2 = x1, f2 = f1, x1 = hi - g * (hi - lo), f1 = score(x1);
-        } else {
-          lo = x1, x1 = x2, f1 = f2, x2 = lo + g * (hi - lo), f2 = score(x2);
-        }
-      }
-      *deviation = std::max(*deviation, best_d + slope_d * (hi - lo) / 2);
-      *angular_deviation = std::max(*angular_deviation, best_e + slope_e * (hi - lo) / 2);
-    }
-    *angular_deviation = 2.0 * std::asin(std::min(1.0, 0.5 * *angular_deviation));
-  }
-
-  // Blends corner k into *out (*made: false for a corner that is smooth already; a
-  // tolerance note goes to *notes); reads the plan only.
-  absl::Status BlendCorner(int k, CornerBlend* out, bool* made, std::vector<PlanNote>* notes) {
-    const LinearMove& before = plan_.moves[L(k - 1)];
-    const LinearMove& after = plan_.moves[L(k)];
-    const PlanWaypoint& w = plan_.waypoints[L(k)];
-    double tau, tau_dot, tau_ddot;
-    plan_.feed.Evaluate(w.time, &tau, &tau_dot, &tau_ddot);
-    // Velocities of the unblended path just before and after the corner (Eq. 16's F·t).
-    Vector3 p;
-    Matrix3 R;
-    Twist V1, V2, A;
-    before.Motion(1.0, tau_dot / before.duration, 0, &p, &R, &V1, &A);
-    after.Motion(0.0, tau_dot / after.duration, 0, &p, &R, &V2, &A);
-    const double dv = (V2.head<3>() - V1.head<3>()).norm();
-    const double dw = (V2.tail<3>() - V1.tail<3>()).norm();
-    if (dv < 1e-12 && dw < 1e-12) return absl::OkStatus();  // smooth already: no corner
-
-    CornerBlend blend;
-    blend.waypoint = k;
-    blend.t_center = w.time;
-    blend.tolerance = plan_.options.tolerance;
-    blend.angular_tolerance = plan_.options.angular_tolerance;
-    // A joined chord (dense_stretch.h) used part of the tolerance already: the blend
-    // measures against the chords and gets the rest.
-    const double joined = std::max(before.joined_deviation, after.joined_deviation);
-    const double joined_angle =
-        std::max(before.joined_angular_deviation, after.joined_angular_deviation);
-    blend.duration_eq17 =
-        std::min(CornerDurationForTolerance(dv, blend.tolerance - joined),
-                 CornerDurationForTolerance(dw, blend.angular_tolerance - joined_angle));
-    // Room: a move between two corners gives each half of its time; the first and last
-    // moves give all of theirs (the path's ends are inside the ramps, where speed is low).
-    const int n_moves = plan_.move_count();
-    const double room_before = (w.time - plan_.waypoints[L(k - 1)].time) * (k == 1 ? 1.0 : 0.5);
-    const double room_after =
-        (plan_.waypoints[L(k + 1)].time - w.time) * (k + 1 == n_moves ? 1.0 : 0.5);
-    double T_C = std::min(blend.duration_eq17, 2.0 * std::min(room_before, room_after));
-    // Outline's check of the time resolution keeps T_C > 0 with distinct ends; a blend of no
-    // duration would divide by zero.
-    if (!(T_C > 0 && std::isfinite(T_C) && blend.t_center - 0.5 * T_C < blend.t_center &&
-          blend.t_center + 0.5 * T_C > blend.t_center)) {
-      return absl::InvalidArgumentError(absl::StrFormat(
-          "%s: the corner at waypoint %d%s cannot be blended: its moves are too short to resolve "
-          "in time (T_C = %g s at t = %g s)",
-          toolpath_->source, w.source_index, Line(w.source_line), T_C, w.time));
-    }
-
-    for (int iteration = 0;; ++iteration) {
-      blend.duration = T_C;
-      // An unreachable pose inside a move the walk passed (between two of its steps) is a
-      // violation like any other: the move is noted unreachable, the corner left unblended
-      // (the samples there are flagged unreachable), and the rest is planned.
-      double u_failed = 0;
-      if (!StateAt(k - 1, blend.t_start(), k, &blend.start, &u_failed)) {
-        Note(PlanNoteKind::kUnreachable, k - 1, u_failed, UnreachableMessage(k - 1, u_failed),
-             notes);
-        return absl::OkStatus();
-      }
-      if (!StateAt(k, blend.t_end(), k, &blend.end, &u_failed)) {
-        Note(PlanNoteKind::kUnreachable, k, u_failed, UnreachableMessage(k, u_failed), notes);
-        return absl::OkStatus();
-      }
-      AxisState<kDof> start{blend.start.q, blend.start.v, blend.start.a};
-      AxisState<kDof> end{blend.end.q, blend.end.v, blend.end.a};
-      blend.profile = ThreeSegmentProfile<kDof>(start, end, T_C);
-      Measure(k, blend, &blend.deviation, &blend.angular_deviation);
-      // Against the original polyline: at most the chords' deviation more.
-      blend.deviation += joined;
-      blend.angular_deviation += joined_angle;
-      const double ratio = std::max(blend.deviation / blend.tolerance,
-                                    blend.angular_deviation / blend.angular_tolerance);
-      if (ratio <= 1.0) break;
-      if (iteration == kMaxShrinkSteps) {
-        blend.within_tolerance = false;
-        Note(PlanNoteKind::kToleranceNotMet, k - 1, blend.deviation,
-             absl::StrFormat("corner at waypoint %d cannot be blended within tolerance: deviation "
-                             "%.4f mm, %.4f deg",
-                             w.source_index, blend.deviation * 1e3, blend.angular_deviation / kDeg),
-             notes);
-        break;
-      }
-      // The deviation grows about linearly with T_C: aim a little inside the tolerance.
-      T_C *= std::clamp(0.97 / ratio, 0.2, 0.97);
-      ++blend.shrink_steps;
-    }
-    blend.estimate = MidCornerDeviation(dv, blend.duration);
-    *out = blend;
-    *made = true;
-    return absl::OkStatus();
   }
 
   // The kept waypoint whose move contains nominal time x (the first kept one before them).
@@ -991,13 +452,12 @@ class Planner {
   std::vector<FeedSlowdown> slowdowns_;
   const Interrupt* interrupt_;  // checked per waypoint and corner (every 256 in cheap loops)
   const Toolpath* toolpath_ = nullptr;
-  CleanCursor cursor_;                    // pass 2's cleaning
-  std::vector<const Waypoint*> sources_;  // input waypoint of each waypoint kept
-  double tau_ = 0;                        // τ at the last waypoint appended
-  int end_ = 0;                           // waypoints [0, end_) appended
-  int walked_ = 0;                        // anchors [0, walked_) walked
-  int blended_ = 1;                       // corners [1, blended_) blended
-  Joints reference_;                      // the last good configuration of the walk
+  std::optional<WaypointCleaner> cleaner_;  // pass 2's cleaning
+  BranchWalker walker_;                     // the IK branch walk of pass 2
+  std::vector<const Waypoint*> sources_;    // input waypoint of each waypoint kept
+  double tau_ = 0;                          // τ at the last waypoint appended
+  int end_ = 0;                             // waypoints [0, end_) appended
+  int blended_ = 1;                         // corners [1, blended_) blended
 };
 
 }  // namespace
