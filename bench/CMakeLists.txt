@@ -46,9 +46,3 @@ target_link_libraries(motion_acceptance PRIVATE cellpath::core cellpath_time_opt
                       cellpath_warnings)
 target_compile_definitions(motion_acceptance PRIVATE CELLPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            CELLPATH_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
-add_executable(motion_debug EXCLUDE_FROM_ALL /tmp/dbg.cc)
-target_link_libraries(motion_debug PRIVATE cellpath::core)
-target_compile_definitions(motion_debug PRIVATE CELLPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CELLPATH_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
-add_executable(motion_debug2 EXCLUDE_FROM_ALL /tmp/dbg2.cc)
-target_link_libraries(motion_debug2 PRIVATE cellpath::core)
-target_compile_definitions(motion_debug2 PRIVATE CELLPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CELLPATH_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")

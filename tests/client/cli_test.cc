@@ -397,7 +397,8 @@ TEST(CliTest, RegressReplaysEveryCellFixture) {
   // The committed expected files under cells/*/regress/ match what the server answers now.
   const Result r = RunCli("regress " + std::string(CELLPATH_SOURCE_DIR) + "/cells");
   EXPECT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("ok    paper/table3 (pass, 0 events)"), std::string::npos) << r.output;
+  // Table 3 passes with one warning: the feed schedule slows two corners (feed_reduced).
+  EXPECT_NE(r.output.find("ok    paper/table3 (pass, 1 events)"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("0 differ"), std::string::npos) << r.output;
 }
 
