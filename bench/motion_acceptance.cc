@@ -136,10 +136,9 @@ int Main(int argc, char** argv) {
   if (paper == nullptr) return 2;
   const std::vector<MotionCase> cases =
       AcceptanceCases(source, CELLPATH_SHARED_DIR, *paper, deburring.get());
-  std::printf(
-      "%-26s %6s %8s %6s | %9s %7s %7s %8s %8s %6s %8s %6s | %8s %9s | %8s %9s\n", "case",
-      "moves", "len mm", "feed", "events", "dev mm", "tol mm", "cycle s", "L/F s", "/L/F", "ref s",
-      "/ref", "as-prog", "events", "adapt", "events");
+  std::printf("%-26s %6s %8s %6s | %9s %7s %7s %8s %8s %6s %8s %6s | %8s %9s | %8s %9s\n", "case",
+              "moves", "len mm", "feed", "events", "dev mm", "tol mm", "cycle s", "L/F s", "/L/F",
+              "ref s", "/ref", "as-prog", "events", "adapt", "events");
   for (const MotionCase& c : cases) {
     if (!only.empty() && c.name.find(only) == std::string::npos) continue;
     MotionOptions options = c.options;

@@ -38,7 +38,8 @@ inline std::unique_ptr<CaseCell> LoadCaseCell(const std::string& directory, bool
   std::string dir = directory;
   if (half_limits) {
     namespace fs = std::filesystem;
-    const fs::path tmp = fs::temp_directory_path() / ("cellpath_half_" + fs::path(dir).filename().string());
+    const fs::path tmp =
+        fs::temp_directory_path() / ("cellpath_half_" + fs::path(dir).filename().string());
     fs::create_directories(tmp);
     std::ifstream in(dir + "/cell.yaml");
     std::stringstream text;
@@ -61,7 +62,8 @@ inline std::unique_ptr<CaseCell> LoadCaseCell(const std::string& directory, bool
     // Relative paths resolve against the original folder.
     yaml = std::regex_replace(yaml, std::regex(R"(urdf: ([^\s]+))"), "urdf: " + dir + "/$1");
     yaml = std::regex_replace(yaml, std::regex(R"(: \.\./)"), ": " + dir + "/../");
-    yaml = std::regex_replace(yaml, std::regex(R"(file: toolpaths/)"), "file: " + dir + "/toolpaths/");
+    yaml =
+        std::regex_replace(yaml, std::regex(R"(file: toolpaths/)"), "file: " + dir + "/toolpaths/");
     std::ofstream(tmp / "cell.yaml") << yaml;
     dir = tmp.string();
   }
@@ -136,8 +138,8 @@ inline std::vector<MotionCase> AcceptanceCases(const std::string& source, const 
     const int n = static_cast<int>(std::ceil(std::numbers::pi * R / chord));
     for (int i = 0; i <= n; ++i) {
       const double th = std::numbers::pi * i / n;
-      t.waypoints.push_back(CaseWaypoint(577 + R * std::cos(th), 26 + R * std::sin(th) - 10, 704,
-                                         5, -30, 10));
+      t.waypoints.push_back(
+          CaseWaypoint(577 + R * std::cos(th), 26 + R * std::sin(th) - 10, 704, 5, -30, 10));
     }
     for (double f : {50.0, 150.0, 300.0}) add(absl::StrCat("arc 0.25mm @", f), paper, t, f, false);
   }
@@ -165,7 +167,8 @@ inline std::vector<MotionCase> AcceptanceCases(const std::string& source, const 
     core::Toolpath r;
     r.source = "reorientation";
     r.waypoints = {CaseWaypoint(560, 26, 704, 5, -30, 10), CaseWaypoint(577, 26, 704, 5, -30, 10),
-                   CaseWaypoint(577, 26, 704, -10, -10, 40), CaseWaypoint(594, 26, 704, -10, -10, 40)};
+                   CaseWaypoint(577, 26, 704, -10, -10, 40),
+                   CaseWaypoint(594, 26, 704, -10, -10, 40)};
     add("reorientation @80", paper, r, 80.0, false);
   }
   if (deburring != nullptr) {
@@ -178,8 +181,7 @@ inline std::vector<MotionCase> AcceptanceCases(const std::string& source, const 
         std::fprintf(stderr, "%s: %s\n", file, std::string(t.status().message()).c_str());
         continue;
       }
-      add(std::string("deburring ") + file, *deburring, *t, std::nullopt,
-          t->frame == "workpiece");
+      add(std::string("deburring ") + file, *deburring, *t, std::nullopt, t->frame == "workpiece");
     }
   }
   // The dense zig-zag of the benchmarks.

@@ -1,7 +1,7 @@
 #include "client/plan_stream.h"
 
-#include <algorithm>
 #include <unistd.h>
+#include <algorithm>
 
 #include <cstdio>
 #include <string>

@@ -263,8 +263,9 @@ absl::Status PlanJob::Impl::Step(PlanJobSink* sink) {
       positions.erase(positions.begin(),
                       positions.begin() + static_cast<std::ptrdiff_t>(point_count));
       chunk_corners.clear();
-      builder->TakeCorners(last ? std::numeric_limits<double>::infinity() : chunk.back().nominal_time,
-                           &chunk_corners);
+      builder->TakeCorners(
+          last ? std::numeric_limits<double>::infinity() : chunk.back().nominal_time,
+          &chunk_corners);
       if (absl::Status s = sink->OnSamples(first, chunk, chunk_positions, chunk_corners); !s.ok()) {
         return s;
       }

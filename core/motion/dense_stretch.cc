@@ -13,9 +13,7 @@ namespace {
 // Neighbouring chords of a dense stretch differ in duration by at most this factor.
 constexpr double kMaxChordRatio = 4.0;
 
-double Angle(const Vector3& a, const Vector3& b) {
-  return std::atan2(a.cross(b).norm(), a.dot(b));
-}
+double Angle(const Vector3& a, const Vector3& b) { return std::atan2(a.cross(b).norm(), a.dot(b)); }
 
 // Angle from unit vector o to the great-circle arc a → b (|a, b| < 90°).
 double AngleToArc(const Vector3& o, const Vector3& a, const Vector3& b) {

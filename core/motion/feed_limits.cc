@@ -10,7 +10,7 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 // Steps of the linear sections: at most this much tip travel or rotation of the move.
-constexpr double kStep = 2e-3;         // [m]
+constexpr double kStep = 2e-3;           // [m]
 constexpr double kStepAngle = 2 * kDeg;  // [rad]
 // A step whose bounds the Taylor remainder widens by more than this fraction is halved, at
 // most kMaxDepth times.
@@ -93,8 +93,8 @@ void FeedLimitBuilder::AppendBounds(double x_end, const Joints& q1, const Joints
   schedule->Append(l);
 }
 
-bool FeedLimitBuilder::PointAt(const MotionPlan& plan, const LinearMove& m, double x_move,
-                               double x, const Joints& q_near, PathPoint* point) const {
+bool FeedLimitBuilder::PointAt(const MotionPlan& plan, const LinearMove& m, double x_move, double x,
+                               const Joints& q_near, PathPoint* point) const {
   (void)plan;
   const double u = std::clamp((x - x_move) / m.duration, 0.0, 1.0);
   Vector3 p;
@@ -209,10 +209,9 @@ void FeedLimitBuilder::AppendBlend(const MotionPlan& plan, const CornerBlend& bl
                                    FeedSchedule* schedule) {
   const LinearMove& before = plan.move(blend.waypoint - 1);
   const LinearMove& after = plan.move(blend.waypoint);
-  const double tip =
-      std::max(before.length / before.duration, after.length / after.duration);
-  const double angular = std::max(before.rotation_angle / before.duration,
-                                  after.rotation_angle / after.duration);
+  const double tip = std::max(before.length / before.duration, after.length / after.duration);
+  const double angular =
+      std::max(before.rotation_angle / before.duration, after.rotation_angle / after.duration);
   const double feed = std::max(before.feed, after.feed);
   const RobotModel& robot = *context_.robot;
   const double third = blend.duration / 3.0;
@@ -247,7 +246,8 @@ void FeedLimitBuilder::AppendBlend(const MotionPlan& plan, const CornerBlend& bl
       Joints q_mid, v_mid, a_mid;
       blend.profile.Evaluate(third * (i + 0.5), &q_mid, &v_mid, &a_mid);
       double speed = 0;
-      for (const auto& [qq, vv] : {std::pair{q, v0}, std::pair{q_mid, v_mid}, std::pair{q_end, v1}}) {
+      for (const auto& [qq, vv] :
+           {std::pair{q, v0}, std::pair{q_mid, v_mid}, std::pair{q_end, v1}}) {
         const Jacobian J = robot.TcpJacobian(qq, context_.X_FT);
         speed = std::max(speed, (J.topRows<3>() * vv).norm());
       }

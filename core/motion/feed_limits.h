@@ -69,10 +69,10 @@ class FeedLimitBuilder {
   PlanContext context_;
   MotionOptions options_;
   std::array<JointLimits, kDof> limits_{};
-  int reached_ = -1;     // waypoint reached
-  int next_blend_ = 0;   // global index of the next blend to read
-  double x_ = 0;         // nominal time appended up to
-  PathPoint last_;       // the path's state at x_ (where it has one)
+  int reached_ = -1;    // waypoint reached
+  int next_blend_ = 0;  // global index of the next blend to read
+  double x_ = 0;        // nominal time appended up to
+  PathPoint last_;      // the path's state at x_ (where it has one)
   bool has_last_ = false;
 };
 

@@ -222,8 +222,9 @@ void FeedSchedule::CommitCell(const Cell& c, double v0, double v1) {
   const bool slow = std::max(v0, v1) < kSlow;
   // A long stretch is reported in pieces, so that a job streaming it waits for a bounded
   // stretch only (IncrementalPlanner holds its samples until the stretch's note exists).
-  if (slow && in_slowdown_ && (t_committed_ - slowdown_.t_begin > kMaxSlowdown ||
-                               c.x1 - slowdown_.x_begin > kMaxSlowdown)) {
+  if (slow && in_slowdown_ &&
+      (t_committed_ - slowdown_.t_begin > kMaxSlowdown ||
+       c.x1 - slowdown_.x_begin > kMaxSlowdown)) {
     if (slowdown_.binding != FeedBinding::kNone) slowdowns_.push_back(slowdown_);
     in_slowdown_ = false;
   }

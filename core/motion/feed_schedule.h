@@ -51,12 +51,12 @@ const char* FeedBindingName(FeedBinding binding);
 
 /// The limits of the warp over one stretch of the path, [previous x_end, x_end).
 struct FeedLimit {
-  double x_end = 0;  ///< [s of nominal time]
-  double cap = 1;    ///< max σ, in (0, 1]
+  double x_end = 0;                                               ///< [s of nominal time]
+  double cap = 1;                                                 ///< max σ, in (0, 1]
   double acceleration = std::numeric_limits<double>::infinity();  ///< max |σ̇| [1/s]
   double jerk = std::numeric_limits<double>::infinity();          ///< max |σ̈| [1/s²]
-  FeedBinding binding = FeedBinding::kNone;  ///< what sets cap
-  int joint = -1;                            ///< the joint that sets cap, −1: none
+  FeedBinding binding = FeedBinding::kNone;                       ///< what sets cap
+  int joint = -1;  ///< the joint that sets cap, −1: none
 };
 
 /// A stretch where the schedule runs below the programmed feed because a limit binds

@@ -433,8 +433,8 @@ class Planner {
                     d.cap,
                     absl::StrFormat("feed reduced to %.0f%% (%s) over moves %d-%d%s by the %s; "
                                     "the stretch takes %.3f s more than at the programmed feed",
-                                    100.0 * d.cap, feed, first.source_index, last.source_index, lines,
-                                    by, d.time_lost));
+                                    100.0 * d.cap, feed, first.source_index, last.source_index,
+                                    lines, by, d.time_lost));
       note.slowdown = d;
       note.last_move = last.move;
       plan_.notes.push_back(std::move(note));

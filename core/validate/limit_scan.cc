@@ -22,9 +22,9 @@ absl::StatusOr<LimitScan> ScanPlanLimits(const MotionPlan& plan, const LimitScan
   }
   const double n = std::ceil(duration / options.step) + 1;
   if (!(n <= static_cast<double>(options.max_points))) {
-    return absl::ResourceExhaustedError(absl::StrFormat(
-        "a limit scan of %g s at %g s has %.0f points, more than %zu", duration, options.step, n,
-        options.max_points));
+    return absl::ResourceExhaustedError(
+        absl::StrFormat("a limit scan of %g s at %g s has %.0f points, more than %zu", duration,
+                        options.step, n, options.max_points));
   }
   const auto& joints = plan.context.robot->joints();
   // Open intervals per (kind, joint).
@@ -33,8 +33,7 @@ absl::StatusOr<LimitScan> ScanPlanLimits(const MotionPlan& plan, const LimitScan
     scan.excesses.push_back(it->second);
     return open.erase(it);
   };
-  const auto violate = [&](EventKind kind, int j, double t, double value, double limit,
-                           int move) {
+  const auto violate = [&](EventKind kind, int j, double t, double value, double limit, int move) {
     const std::pair<int, int> key{static_cast<int>(kind), j};
     auto it = open.find(key);
     if (it != open.end() && t - it->second.t_end <= options.merge_gap) {
@@ -88,8 +87,7 @@ absl::StatusOr<LimitScan> ScanPlanLimits(const MotionPlan& plan, const LimitScan
       // Not across a branch change: a joint jump is its own event (kConfigurationChange).
       if (has_previous && !(previous.flags & kSampleUnreachable) &&
           !(s.flags & kSampleConfigurationChange)) {
-        jerk = std::max(jerk,
-                        std::abs(s.joints.a[j] - previous.joints.a[j]) / (s.t - previous.t));
+        jerk = std::max(jerk, std::abs(s.joints.a[j] - previous.joints.a[j]) / (s.t - previous.t));
       }
       scan.jerk_ratio[j] = std::max(scan.jerk_ratio[j], jerk / l.jerk);
       if (jerk > l.jerk * (1 + 1e-9)) violate(EventKind::kJerkLimit, j, s.t, jerk, l.jerk, s.move);

@@ -5,10 +5,11 @@
 /// each point (q̇ = J⁻¹V, q̈ from the profile or J⁻¹(A − J̇q̇)); the jerk is exact in blends
 /// and, on linear sections, the change of q̈ over one step, which is the mean of the jerk
 /// over the step (q̈ is continuous): a step of 0.25 ms resolves every jerk phase the planner
-/// makes. Not across a change of IK branch (a joint jump, reported as its own event). Excesses are intervals of the plan's time, merged per joint and quantity across
-/// gaps shorter than `merge_gap`, so their number depends on neither the controller period
-/// nor the scan step once the step resolves them. Also the tip's speed against the
-/// programmed feed and the largest tip deviation from the polyline.
+/// makes. Not across a change of IK branch (a joint jump, reported as its own event). Excesses are
+/// intervals of the plan's time, merged per joint and quantity across gaps shorter than
+/// `merge_gap`, so their number depends on neither the controller period nor the scan step once the
+/// step resolves them. Also the tip's speed against the programmed feed and the largest tip
+/// deviation from the polyline.
 
 #include <array>
 #include <vector>
@@ -30,8 +31,8 @@ struct LimitExcess {
 };
 
 struct LimitScanOptions {
-  double step = 0.25e-3;     ///< [s]
-  double merge_gap = 0.05;   ///< [s]
+  double step = 0.25e-3;    ///< [s]
+  double merge_gap = 0.05;  ///< [s]
   size_t max_points = 200'000'000;
 };
 

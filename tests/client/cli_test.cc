@@ -380,8 +380,8 @@ TEST(CliTest, PlannedTrajectoryValidatesAgainAndPlots) {
   ASSERT_NE(at, std::string::npos) << plan.output;
   const size_t open = plan.output.find('(', at);
   const std::string count = plan.output.substr(open + 1, plan.output.find(' ', open) - open - 1);
-  EXPECT_NE(check.output.find("(" + count + " samples)"), std::string::npos)
-      << count << "\n" << check.output;
+  EXPECT_NE(check.output.find("(" + count + " samples)"), std::string::npos) << count << "\n"
+                                                                             << check.output;
   EXPECT_NE(check.output.find("verdict           PASS"), std::string::npos) << check.output;
 }
 

@@ -83,8 +83,7 @@ void ExpectSameAsInProcess(const PlanResult& served, const InProcess& local) {
   } else {
     EXPECT_EQ(served.header.sample_count(), static_cast<int64_t>(local.samples.size()));
   }
-  EXPECT_EQ(served.summary.trajectory().sample_count(),
-            static_cast<int64_t>(local.samples.size()));
+  EXPECT_EQ(served.summary.trajectory().sample_count(), static_cast<int64_t>(local.samples.size()));
   const v1::SampleChunk& chunk = served.samples;
   ASSERT_EQ(chunk.sample_count(), static_cast<int>(local.samples.size()));
   ASSERT_EQ(chunk.joint_positions_deg_size(), 6 * chunk.sample_count());

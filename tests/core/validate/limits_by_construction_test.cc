@@ -37,8 +37,8 @@ std::string Describe(const LimitScan& scan, const MotionPlan& plan) {
   std::string out;
   for (const LimitExcess& e : scan.excesses) {
     out += absl::StrFormat("\n  %s %s at %.4f-%.4f s: %.1f / %.1f (move %d)", EventKindName(e.kind),
-                           plan.context.robot->joints()[e.joint].name, e.t_start, e.t_end,
-                           e.peak, e.limit, e.move);
+                           plan.context.robot->joints()[e.joint].name, e.t_start, e.t_end, e.peak,
+                           e.limit, e.move);
     if (out.size() > 2000) break;
   }
   return out;
@@ -95,9 +95,9 @@ TEST(LimitsByConstructionTest, ThePapersCornersAreKeptWhereNoLimitBinds) {
   const Cells& cells = LoadedCells(false);
   for (const char* table : {"table1", "table2a", "table2b", "table3"}) {
     SCOPED_TRACE(table);
-    absl::StatusOr<Toolpath> t = ReadToolpath(
-        std::string(CELLPATH_SOURCE_DIR) + "/cells/paper/toolpaths/" + table + ".csv",
-        ToolpathFormat::kPoseCsv);
+    absl::StatusOr<Toolpath> t =
+        ReadToolpath(std::string(CELLPATH_SOURCE_DIR) + "/cells/paper/toolpaths/" + table + ".csv",
+                     ToolpathFormat::kPoseCsv);
     ASSERT_TRUE(t.ok());
     MotionOptions options = bench::CaseOptions(*cells.paper, *t);
     absl::StatusOr<MotionPlan> scheduled = PlanToolpath(cells.paper->context, *t, options);

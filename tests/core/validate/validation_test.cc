@@ -31,7 +31,8 @@ TEST(ValidationTest, PaperTable3PassesJointAndSingularityChecks) {
   const Planned v = PlanAndValidate(toolpath, OptionsFor(toolpath));
   // The feed schedule slows two corners a little (feed_reduced warnings); nothing else.
   for (const Event& e : v.report.events) {
-    if (e.kind != EventKind::kFeedReduced) ADD_FAILURE() << EventKindName(e.kind) << ": " << e.message;
+    if (e.kind != EventKind::kFeedReduced)
+      ADD_FAILURE() << EventKindName(e.kind) << ": " << e.message;
   }
   EXPECT_TRUE(v.report.summary.pass);
   EXPECT_LE(v.report.summary.max_deviation, 0.5e-3);

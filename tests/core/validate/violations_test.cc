@@ -357,9 +357,8 @@ INSTANTIATE_TEST_SUITE_P(Cells, ViolationsTest,
                          ::testing::Values("self_collision", "holder_hits_workpiece",
                                            "link_hits_fixture", "link_hits_octomap", "thin_plate",
                                            "position_limit", "velocity_limit", "feed_held",
-                                           "wrist_singularity",
-                                           "unreachable", "configuration_change",
-                                           "clean_tight_clearance"),
+                                           "wrist_singularity", "unreachable",
+                                           "configuration_change", "clean_tight_clearance"),
                          [](const ::testing::TestParamInfo<std::string>& p) { return p.param; });
 
 // Every toolpath the cell lists has its expected file, and the test covers them all.
