@@ -12,6 +12,8 @@ namespace {
 
 // Neighbouring chords of a dense stretch differ in duration by at most this factor.
 constexpr double kMaxChordRatio = 4.0;
+// The share of the tolerance a joined chord may use (its blends get the rest).
+constexpr double kJoinShare = 0.5;
 
 double Angle(const Vector3& a, const Vector3& b) { return std::atan2(a.cross(b).norm(), a.dot(b)); }
 
@@ -71,7 +73,7 @@ bool DenseStretchJoiner::Joinable(const JoinPoint& end, double* deviation,
   const JoinPoint& a = chain_.front().point;
   const Vector3 oa = a.waypoint.R.col(2), ob = end.waypoint.R.col(2);
   if (Angle(oa, ob) > 0.5 * std::numbers::pi) return false;
-  const double d_max = 0.5 * tolerance_, e_max = 0.5 * angular_tolerance_;
+  const double d_max = kJoinShare * tolerance_, e_max = kJoinShare * angular_tolerance_;
   double d = 0, e = 0;
   for (size_t k = 1; k < chain_.size(); ++k) {
     const JoinPoint& i = chain_[k].point;
