@@ -107,8 +107,19 @@ bool EventBefore(const Event& a, const Event& b) {
                                         b.t_end, b.move, b.message);
 }
 
+// A joint's velocity, acceleration or jerk excess is one event across gaps shorter than this
+// [s], so that the number of events does not depend on the sampling period (a dense path
+// breaks a limit at every corner: one event per stretch, not per sample run).
+constexpr double kLimitMergeGap = 0.05;
+
+bool MergedAcrossGaps(EventKind kind) {
+  return kind == EventKind::kVelocityLimit || kind == EventKind::kAccelerationLimit ||
+         kind == EventKind::kJerkLimit;
+}
+
 // Merges per-sample violations into events: one open event per key (kind, joint, pair),
-// extended while consecutive samples violate, keeping the worst value. Samples are named by
+// extended while consecutive samples violate (joint velocity, acceleration and jerk: while
+// they violate again within kLimitMergeGap), keeping the worst value. Samples are named by
 // their index in the trajectory; the builder keeps what it needs of them (time, move), so
 // the samples themselves may be gone by the time an event closes.
 class EventBuilder {
@@ -124,7 +135,9 @@ class EventBuilder {
                  const Vector3& p_a = Vector3::Zero(), const Vector3& p_b = Vector3::Zero()) {
     const Key key{static_cast<int>(kind), joint, body_a, body_b};
     auto it = open_.find(key);
-    if (it != open_.end() && it->second.last_sample + 1 >= index) {
+    if (it != open_.end() &&
+        (it->second.last_sample + 1 >= index ||
+         (MergedAcrossGaps(kind) && s.t - it->second.event.t_end <= kLimitMergeGap))) {
       Open& o = it->second;
       o.last_sample = std::max(o.last_sample, index);
       o.event.t_end = std::max(o.event.t_end, s.t);
@@ -167,10 +180,14 @@ class EventBuilder {
   // An event complete as it is (the planner's notes).
   void Add(Event event) { done_.push_back(std::move(event)); }
 
-  // Closes the open events that no violation at sample `next_index` or later can extend.
-  void CloseBefore(size_t next_index) {
+  // Closes the open events that no violation at sample `next_index` (at time next_t) or
+  // later can extend.
+  void CloseBefore(size_t next_index, double next_t) {
     for (auto it = open_.begin(); it != open_.end();) {
-      if (it->second.last_sample + 1 < next_index) {
+      const Open& o = it->second;
+      const bool mergeable = MergedAcrossGaps(static_cast<EventKind>(std::get<0>(it->first)));
+      if (o.last_sample + 1 < next_index &&
+          !(mergeable && next_t - o.event.t_end <= kLimitMergeGap)) {
         it = Close(it);
       } else {
         ++it;
@@ -725,7 +742,7 @@ absl::Status TrajectoryValidator::Validate(std::span<JointSample> block, JointSa
     if (absl::Status status = m.Sweep(block, next); !status.ok()) return status;
   }
   m.next_index += block.size();
-  m.events.CloseBefore(m.next_index);
+  m.events.CloseBefore(m.next_index, m.last_t);
   return absl::OkStatus();
 }
 

@@ -280,3 +280,40 @@ TEST(ValidationTest, JointTrajectoryNumbersOutOfRangeAreRefused) {
 
 }  // namespace
 }  // namespace cellpath::core
+
+namespace cellpath::core {
+namespace {
+
+// Issue 11: limit events are intervals whose number does not depend on the sampling period.
+// A dense arc as the paper plans it breaks the jerk limit at corner after corner; sampled at
+// 4 ms and at 1 ms it gives the same events (consecutive excesses closer than 50 ms are one).
+TEST(ValidationTest, LimitEventsDoNotMultiplyWithTheSamplingRate) {
+  Toolpath toolpath;
+  toolpath.source = "arc";
+  for (int i = 0; i <= 250; ++i) {
+    const double a = 3.14159265358979 * i / 250;  // 0.25 mm chords of a 20 mm radius
+    toolpath.waypoints.push_back(
+        PaperWaypoint(577 + 20 * std::cos(a), 16 + 20 * std::sin(a), 704, 5, -30, 10, i + 1));
+  }
+  MotionOptions options = PaperCell().cell->motion;
+  options.feed_override = 0.3;
+  options.as_programmed = true;
+  std::array<int, 2> counts{};
+  int run = 0;
+  for (double period : {0.004, 0.001}) {
+    options.period = period;
+    const Planned v = PlanAndValidate(toolpath, options);
+    counts[run++] = Count(v.report, EventKind::kJerkLimit) +
+                    Count(v.report, EventKind::kAccelerationLimit) +
+                    Count(v.report, EventKind::kVelocityLimit);
+  }
+  EXPECT_GT(counts[0], 0);
+  EXPECT_EQ(counts[0], counts[1]);
+  // The default plan holds the limits at either rate.
+  options.as_programmed = false;
+  const Planned held = PlanAndValidate(toolpath, options);
+  EXPECT_EQ(Count(held.report, EventKind::kJerkLimit), 0);
+}
+
+}  // namespace
+}  // namespace cellpath::core
