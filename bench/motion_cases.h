@@ -4,13 +4,13 @@
 // tool axis turns, a reversal, a re-orientation in place, the deburring cell's programs, the
 // 10,000-move dense zig-zag and real NX CL files from ../shared/fixtures (when present).
 
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <memory>
 #include <numbers>
-#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -45,25 +45,40 @@ inline std::unique_ptr<CaseCell> LoadCaseCell(const std::string& directory, bool
     std::stringstream text;
     text << in.rdbuf();
     std::string yaml = text.str();
+    // `key: number` → half the number (no std::regex: GCC 12 warns inside it at -O1).
     const auto halve = [&](const std::string& key) {
-      std::regex re(key + R"(: *([0-9.]+))");
       std::string out;
-      auto begin = std::sregex_iterator(yaml.begin(), yaml.end(), re);
-      size_t last = 0;
-      for (auto it = begin; it != std::sregex_iterator(); ++it) {
-        out += yaml.substr(last, static_cast<size_t>(it->position()) - last);
-        out += key + ": " + std::to_string(0.5 * std::stod((*it)[1].str()));
-        last = static_cast<size_t>(it->position() + it->length());
+      size_t at = 0;
+      for (size_t found; (found = yaml.find(key + ":", at)) != std::string::npos;) {
+        size_t begin = found + key.size() + 1;
+        while (begin < yaml.size() && yaml[begin] == ' ') ++begin;
+        size_t end = begin;
+        while (end < yaml.size() &&
+               (std::isdigit(static_cast<unsigned char>(yaml[end])) != 0 || yaml[end] == '.')) {
+          ++end;
+        }
+        out += yaml.substr(at, found - at);
+        out += key + ": " + std::to_string(0.5 * std::stod(yaml.substr(begin, end - begin)));
+        at = end;
       }
-      yaml = out + yaml.substr(last);
+      yaml = out + yaml.substr(at);
+    };
+    // Replaces every `from` by `to`.
+    const auto replace = [&](const std::string& from, const std::string& to) {
+      std::string out;
+      size_t at = 0;
+      for (size_t found; (found = yaml.find(from, at)) != std::string::npos;
+           at = found + from.size()) {
+        out += yaml.substr(at, found - at) + to;
+      }
+      yaml = out + yaml.substr(at);
     };
     halve("acceleration_deg_per_s2");
     halve("jerk_deg_per_s3");
     // Relative paths resolve against the original folder.
-    yaml = std::regex_replace(yaml, std::regex(R"(urdf: ([^\s]+))"), "urdf: " + dir + "/$1");
-    yaml = std::regex_replace(yaml, std::regex(R"(: \.\./)"), ": " + dir + "/../");
-    yaml =
-        std::regex_replace(yaml, std::regex(R"(file: toolpaths/)"), "file: " + dir + "/toolpaths/");
+    replace("urdf: ", "urdf: " + dir + "/");
+    replace(": ../", ": " + dir + "/../");
+    replace("file: toolpaths/", "file: " + dir + "/toolpaths/");
     std::ofstream(tmp / "cell.yaml") << yaml;
     dir = tmp.string();
   }

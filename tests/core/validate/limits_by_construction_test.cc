@@ -53,6 +53,9 @@ void ExpectLimitsHeld(bool half) {
   int paper_breaks = 0;
   for (const bench::MotionCase& c : cases) {
     SCOPED_TRACE(c.name);
+    // Under the sanitizers (CELLPATH_SLOWDOWN > 1) the two 10,000-move zig-zags would take
+    // minutes each: the Release run checks them.
+    if (CELLPATH_SLOWDOWN > 1 && c.name.rfind("zigzag", 0) == 0) continue;
     PlanContext context = c.cell->context;
     context.X_BP = c.X_BP;
     MotionOptions options = c.options;
