@@ -213,9 +213,10 @@ void FeedSchedule::CommitCell(const Cell& c, double v0, double v1) {
   piece.a = (v1 - v0) / dt;
   piece.integral0 = integral_committed_;
   pieces_.push_back(piece);
-  integral_committed_ += static_cast<long double>(c.x0) * dt +
-                         static_cast<long double>(v0) * dt * dt / 2 +
-                         static_cast<long double>(piece.a) * dt * dt * dt / 6;
+  const long double T = static_cast<long double>(dt);
+  integral_committed_ += static_cast<long double>(c.x0) * T +
+                         static_cast<long double>(v0) * T * T / 2 +
+                         static_cast<long double>(piece.a) * T * T * T / 6;
   t_committed_ += dt;
   time_lost_ += dt - dx;
   // Slow-down stretches: runs below the programmed feed that a cap causes.
@@ -279,7 +280,8 @@ void FeedSchedule::PlanState(double s, double* tau, double* sigma, double* sigma
     // Past the committed end: only a finished path is read here (at rest at its end).
     *tau = x_committed_;
     *sigma = *sigma_dot = 0;
-    *integral = integral_committed_ + static_cast<long double>(x_committed_) * (s - t_committed_);
+    *integral = integral_committed_ + static_cast<long double>(x_committed_) *
+                                          static_cast<long double>(s - t_committed_);
     return;
   }
   auto it = std::upper_bound(pieces_.begin(), pieces_.end(), s,
@@ -290,9 +292,10 @@ void FeedSchedule::PlanState(double s, double* tau, double* sigma, double* sigma
   *tau = p.x0 + p.v0 * h + 0.5 * p.a * h * h;
   *sigma = p.v0 + p.a * h;
   *sigma_dot = p.a;
-  *integral = p.integral0 + static_cast<long double>(p.x0) * h +
-              static_cast<long double>(p.v0) * h * h / 2 +
-              static_cast<long double>(p.a) * h * h * h / 6;
+  const long double H = static_cast<long double>(h);
+  *integral = p.integral0 + static_cast<long double>(p.x0) * H +
+              static_cast<long double>(p.v0) * H * H / 2 +
+              static_cast<long double>(p.a) * H * H * H / 6;
 }
 
 void FeedSchedule::Evaluate(double t, double* x, double* x_dot, double* x_ddot,
@@ -305,7 +308,7 @@ void FeedSchedule::Evaluate(double t, double* x, double* x_dot, double* x_ddot,
   PlanState(t, &tau1, &sigma1, &a1, &i1);
   PlanState(t - window_, &tau0, &sigma0, &a0, &i0);
   const double W = window_;
-  *x = static_cast<double>((i1 - i0) / W);
+  *x = static_cast<double>((i1 - i0) / static_cast<long double>(W));
   // The mean lies between the window's ends; rounding must not take it outside.
   *x = std::clamp(*x, tau0, tau1);
   *x_dot = (tau1 - tau0) / W;
