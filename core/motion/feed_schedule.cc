@@ -280,8 +280,8 @@ void FeedSchedule::PlanState(double s, double* tau, double* sigma, double* sigma
     // Past the committed end: only a finished path is read here (at rest at its end).
     *tau = x_committed_;
     *sigma = *sigma_dot = 0;
-    *integral = integral_committed_ + static_cast<long double>(x_committed_) *
-                                          static_cast<long double>(s - t_committed_);
+    *integral = integral_committed_ +
+                static_cast<long double>(x_committed_) * static_cast<long double>(s - t_committed_);
     return;
   }
   auto it = std::upper_bound(pieces_.begin(), pieces_.end(), s,

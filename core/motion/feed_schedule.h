@@ -11,8 +11,9 @@
 /// so bounds on σ, σ̇ and σ̈ per stretch bound every joint's velocity, acceleration and jerk.
 ///
 /// The warp is built so that those bounds hold wherever x(t) is, not only at samples:
-///  1. Erosion: each stretch takes the smallest cap and A (A ≤ J·W/2 first) found within
-///     the window W on either side of it.
+///  1. Erosion: each stretch takes the smallest cap e found within W·e on either side of it
+///     (the mean's reach in x where ẋ ≤ e), and the smallest A (A ≤ J·W/2 first) within
+///     W·(the largest eroded cap within W).
 ///  2. An acceleration-limited speed profile over the stretches' ends, by a backward and a
 ///     forward pass (σ² changes by at most 2·A·Δx over a stretch), σ = 0 at both ends of the
 ///     path. Its plan time τ(t) is piecewise quadratic: constant σ̇ per stretch.

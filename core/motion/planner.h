@@ -69,8 +69,9 @@ enum class PlanNoteKind {
   kConfigurationChange,  ///< the IK branch changes along a move (continuously)
   kJointJump,            ///< a joint jumps along a move (a discontinuous branch change)
   kToleranceNotMet,      ///< a corner could not be blended within tolerance
-  /// The feed schedule slowed a stretch down to hold a limit (value: the lowest fraction of
-  /// the programmed feed; slowdown and last_move say where, why and what it cost), or feed
+  /// The feed schedule slowed a stretch down to hold a limit (value: the fraction of the
+  /// programmed feed where the limit binds; slowdown and last_move say where, why and what it
+  /// cost), or feed
   /// adaptation lowered a move's feed (value: the feed reached).
   kFeedReduced,
 };
