@@ -93,9 +93,8 @@ void FeedLimitBuilder::AppendBounds(double x_end, const Joints& q1, const Joints
   schedule->Append(l);
 }
 
-bool FeedLimitBuilder::PointAt(const MotionPlan& plan, const LinearMove& m, double x_move, double x,
-                               const Joints& q_near, PathPoint* point) const {
-  (void)plan;
+bool FeedLimitBuilder::PointAt(const LinearMove& m, double x_move, double x, const Joints& q_near,
+                               PathPoint* point) const {
   const double u = std::clamp((x - x_move) / m.duration, 0.0, 1.0);
   Vector3 p;
   Matrix3 R;
@@ -135,8 +134,7 @@ void FeedLimitBuilder::AppendStep(const MotionPlan& plan, const LinearMove& m, d
   }
   if (depth < kMaxDepth && widening > kRefineFraction) {
     PathPoint mid;
-    if (PointAt(plan, m, x_move, a.x + 0.5 * h, a.q, &mid) &&
-        (mid.q - a.q).cwiseAbs().maxCoeff() < 0.5) {
+    if (PointAt(m, x_move, a.x + 0.5 * h, a.q, &mid) && (mid.q - a.q).cwiseAbs().maxCoeff() < 0.5) {
       AppendStep(plan, m, x_move, a, mid, depth + 1, schedule);
       AppendStep(plan, m, x_move, mid, b, depth + 1, schedule);
       return;
@@ -167,7 +165,7 @@ void FeedLimitBuilder::AppendLinear(const MotionPlan& plan, int move, double x_e
   PathPoint a;
   if (has_last_) {
     a = last_;
-  } else if (!PointAt(plan, m, x_move, x_, start.anchor.q, &a)) {
+  } else if (!PointAt(m, x_move, x_, start.anchor.q, &a)) {
     unconstrained(x_end);
     x_ = x_end;
     has_last_ = false;
@@ -187,7 +185,7 @@ void FeedLimitBuilder::AppendLinear(const MotionPlan& plan, int move, double x_e
       b.ddq = end_state->a;
       ok = true;
     } else {
-      ok = PointAt(plan, m, x_move, x, a.q, &b);
+      ok = PointAt(m, x_move, x, a.q, &b);
     }
     if (!ok) {
       // The walk passed this pose; a pose without a solution between its steps is noted by

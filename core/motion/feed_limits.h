@@ -60,8 +60,8 @@ class FeedLimitBuilder {
   void AppendBlend(const MotionPlan& plan, const CornerBlend& blend, FeedSchedule* schedule);
   void AppendStep(const MotionPlan& plan, const LinearMove& m, double x_move, const PathPoint& a,
                   const PathPoint& b, int depth, FeedSchedule* schedule);
-  bool PointAt(const MotionPlan& plan, const LinearMove& m, double x_move, double x,
-               const Joints& q_near, PathPoint* point) const;
+  bool PointAt(const LinearMove& m, double x_move, double x, const Joints& q_near,
+               PathPoint* point) const;
   void AppendBounds(double x_end, const Joints& q1, const Joints& q2, const Joints& q3,
                     double tip_speed, double angular_speed, double feed_cap,
                     FeedSchedule* schedule) const;
