@@ -145,7 +145,7 @@ void PrintSummary(const PlanResult& result) {
                 s.configuration_change_count());
   }
   for (const v1::PlanNote& note : result.summary.notes()) {
-    std::printf("note: %s\n", note.message().c_str());
+    std::printf("%s: %s\n", note.warning() ? "warning" : "note", note.message().c_str());
   }
 }
 

@@ -44,6 +44,8 @@ DenseStretchJoiner::DenseStretchJoiner(double tolerance, double angular_toleranc
 
 bool DenseStretchJoiner::DenseCorner(const JoinPoint& before, const JoinPoint& at,
                                      const JoinPoint& after) const {
+  // A stop is the end of a stretch: the tool comes to rest there as programmed.
+  if (at.waypoint.stop != StopKind::kNone) return false;
   const double D1 = MoveDuration(before, at), D2 = MoveDuration(at, after);
   if (!(D1 > 0 && D2 > 0)) return false;
   // Dense CAM output has chords of similar length; a short move next to a long one is a

@@ -14,8 +14,9 @@
 /// squeezed between their neighbours and turn into jerk spikes) and whose two chords differ
 /// in duration by at most 4× (dense CAM output; a short move beside a long one is the edge of
 /// a feature). Straight-through points (no corner) are kept as they are. Isolated corners, and
-/// every corner of the paper's tables, keep the paper's blend exactly. A feed change is
-/// never joined across. Chains are bounded (kMaxJoined waypoints), so the look-ahead is.
+/// every corner of the paper's tables, keep the paper's blend exactly. A feed change or a
+/// stop (PlanWaypoint::stop) is never joined across. Chains are bounded (kMaxJoined waypoints), so
+/// the look-ahead is.
 ///
 /// Streaming: points come in one at a time and kept points go out once the next one shows
 /// that the chain ends, so a pass over the toolpath holds one chain.

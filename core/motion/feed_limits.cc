@@ -271,6 +271,8 @@ void FeedLimitBuilder::AppendUntil(const MotionPlan& plan, int waypoint, FeedSch
       x_ = 0;
       has_last_ = false;
       reached_ = 0;
+      // A dwell before the first move.
+      if (plan.waypoint(0).stop != StopKind::kNone) schedule->AppendStop(plan.waypoint(0).dwell);
       continue;
     }
     const PlanWaypoint& w = plan.waypoint(k);
@@ -287,6 +289,11 @@ void FeedLimitBuilder::AppendUntil(const MotionPlan& plan, int waypoint, FeedSch
     } else {
       AppendLinear(plan, k - 1, w.time, nullptr, schedule);
       x_ = w.time;
+    }
+    if (w.stop != StopKind::kNone) {
+      // At rest here: the next move starts from its own state (q' jumps at the corner).
+      schedule->AppendStop(w.dwell);
+      has_last_ = false;
     }
     reached_ = k;
   }

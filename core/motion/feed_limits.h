@@ -9,7 +9,8 @@
 /// (σ ≤ 1), each joint, so their sums hold each limit whatever σ the schedule chooses within
 /// the bounds. The ramps also keep the path's own limits (MotionOptions path and angular
 /// acceleration and jerk, as the paper's S-curve does), and in a blend σ keeps the tip at or
-/// below the faster of the two programmed feeds.
+/// below the faster of the two programmed feeds. At a stop (PlanWaypoint::stop) the schedule
+/// comes to rest and holds for the dwell (FeedSchedule::AppendStop).
 ///
 /// Blends are cubic in x (the 3-segment profile): their bounds are exact per third (q'''
 /// constant, q'' linear, |q'| at the ends or where q'' = 0). Linear sections follow the IK

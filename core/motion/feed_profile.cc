@@ -61,26 +61,63 @@ double SCurveRamp::PeakForDistance(double distance, double max_acceleration, dou
   return 0.5 * a * (-b + std::sqrt(b * b + 8.0 * distance / a));
 }
 
-FeedProfile::FeedProfile(double nominal_duration, double max_acceleration, double max_jerk)
-    : nominal_duration_(nominal_duration) {
-  ramp_ = SCurveRamp(1.0, max_acceleration, max_jerk);
-  if (2.0 * ramp_.distance() > nominal_duration_) {
-    ramp_ =
-        SCurveRamp(SCurveRamp::PeakForDistance(nominal_duration_ / 2, max_acceleration, max_jerk),
-                   max_acceleration, max_jerk);
+FeedProfile::Run FeedProfile::MakeRun(double tau0, double length, double t0,
+                                      double max_acceleration, double max_jerk) {
+  Run run;
+  run.tau0 = tau0;
+  run.length = length;
+  run.t0 = t0;
+  run.ramp = SCurveRamp(1.0, max_acceleration, max_jerk);
+  if (2.0 * run.ramp.distance() > length) {
+    run.ramp = SCurveRamp(SCurveRamp::PeakForDistance(length / 2, max_acceleration, max_jerk),
+                          max_acceleration, max_jerk);
   }
-  cruise_speed_ = ramp_.peak();
-  const double cruise = nominal_duration_ - 2.0 * ramp_.distance();
-  duration_ =
-      2.0 * ramp_.duration() + (cruise_speed_ > 0 ? std::max(0.0, cruise) / cruise_speed_ : 0);
+  run.cruise_speed = run.ramp.peak();
+  const double cruise = length - 2.0 * run.ramp.distance();
+  run.duration = 2.0 * run.ramp.duration() +
+                 (run.cruise_speed > 0 ? std::max(0.0, cruise) / run.cruise_speed : 0);
+  return run;
+}
+
+FeedProfile::FeedProfile(double nominal_duration, double max_acceleration, double max_jerk,
+                         const std::vector<FeedStop>& stops)
+    : nominal_duration_(nominal_duration) {
+  double tau = 0, t = 0;
+  for (const FeedStop& stop : stops) {
+    const double at = std::clamp(stop.tau, tau, nominal_duration_);
+    if (at > tau) {
+      runs_.push_back(MakeRun(tau, at - tau, t, max_acceleration, max_jerk));
+      t += runs_.back().duration;
+      tau = at;
+    }
+    t += stop.dwell;
+    dwell_ += stop.dwell;
+  }
+  if (nominal_duration_ > tau || runs_.empty()) {
+    runs_.push_back(MakeRun(tau, nominal_duration_ - tau, t, max_acceleration, max_jerk));
+    t += runs_.back().duration;
+  }
+  duration_ = t;
 }
 
 FeedProfile FeedProfile::Identity(double nominal_duration) {
   FeedProfile p;
   p.nominal_duration_ = p.duration_ = nominal_duration;
-  p.cruise_speed_ = 1.0;
   p.identity_ = true;
   return p;
+}
+
+const FeedProfile::Run& FeedProfile::RunAtTime(double t) const {
+  auto it = std::upper_bound(runs_.begin(), runs_.end(), t,
+                             [](double time, const Run& r) { return time < r.t0; });
+  return it == runs_.begin() ? runs_.front() : *(it - 1);
+}
+
+const FeedProfile::Run& FeedProfile::RunAtTau(double tau) const {
+  // The run that reaches tau (a stop belongs to the run arriving there).
+  auto it = std::lower_bound(runs_.begin(), runs_.end(), tau,
+                             [](const Run& r, double x) { return r.tau0 + r.length < x; });
+  return it == runs_.end() ? runs_.back() : *it;
 }
 
 void FeedProfile::Evaluate(double t, double* tau, double* tau_dot, double* tau_ddot) const {
@@ -91,45 +128,57 @@ void FeedProfile::Evaluate(double t, double* tau, double* tau_dot, double* tau_d
     *tau_ddot = 0.0;
     return;
   }
-  const double T_r = ramp_.duration();
-  if (t <= T_r) {
-    ramp_.Evaluate(t, tau, tau_dot, tau_ddot);
+  const Run& run = RunAtTime(t);
+  const double s = t - run.t0;
+  const double T_r = run.ramp.duration();
+  if (s <= 0.0 || s >= run.duration) {
+    // At rest: before the run (a dwell at the start) or after it (a dwell at its stop).
+    *tau = s <= 0.0 ? run.tau0 : run.tau0 + run.length;
+    *tau_dot = 0.0;
+    *tau_ddot = 0.0;
     return;
   }
-  if (t >= duration_ - T_r) {
+  if (s <= T_r) {
+    run.ramp.Evaluate(s, tau, tau_dot, tau_ddot);
+    *tau += run.tau0;
+    return;
+  }
+  if (s >= run.duration - T_r) {
     double x, v, a;
-    ramp_.Evaluate(duration_ - t, &x, &v, &a);
-    *tau = nominal_duration_ - x;
+    run.ramp.Evaluate(run.duration - s, &x, &v, &a);
+    *tau = run.tau0 + run.length - x;
     *tau_dot = v;
     *tau_ddot = -a;
     return;
   }
-  *tau = ramp_.distance() + cruise_speed_ * (t - T_r);
-  *tau_dot = cruise_speed_;
+  *tau = run.tau0 + run.ramp.distance() + run.cruise_speed * (s - T_r);
+  *tau_dot = run.cruise_speed;
   *tau_ddot = 0.0;
 }
 
 double FeedProfile::TimeAt(double tau) const {
   tau = std::clamp(tau, 0.0, nominal_duration_);
   if (identity_) return tau;
-  const double T_r = ramp_.duration();
-  const double ramp_distance = ramp_.distance();
-  auto invert_ramp = [&](double x) {
-    // τ(t) is increasing on the ramp: bisection, then Newton polish.
+  const Run& run = RunAtTau(tau);
+  const double x = std::clamp(tau - run.tau0, 0.0, run.length);
+  const double T_r = run.ramp.duration();
+  const double ramp_distance = run.ramp.distance();
+  auto invert_ramp = [&](double d) {
+    // τ(t) is increasing on the ramp: bisection.
     double lo = 0.0, hi = T_r;
     for (int i = 0; i < 60 && hi - lo > 1e-15; ++i) {
       const double mid = 0.5 * (lo + hi);
       double xm, vm, am;
-      ramp_.Evaluate(mid, &xm, &vm, &am);
-      (xm < x ? lo : hi) = mid;
+      run.ramp.Evaluate(mid, &xm, &vm, &am);
+      (xm < d ? lo : hi) = mid;
     }
     return 0.5 * (lo + hi);
   };
-  if (tau <= ramp_distance) return invert_ramp(tau);
-  if (tau >= nominal_duration_ - ramp_distance) {
-    return duration_ - invert_ramp(nominal_duration_ - tau);
+  if (x <= ramp_distance) return run.t0 + invert_ramp(x);
+  if (x >= run.length - ramp_distance) {
+    return run.t0 + run.duration - invert_ramp(run.length - x);
   }
-  return T_r + (tau - ramp_distance) / cruise_speed_;
+  return run.t0 + T_r + (x - ramp_distance) / run.cruise_speed;
 }
 
 }  // namespace cellpath::core

@@ -47,6 +47,35 @@ void FeedSchedule::Append(const FeedLimit& limit) {
   c.joint = c.cap < kSlow ? limit.joint : -1;
   cells_.push_back(c);
   x_known_ = limit.x_end;
+  ++cells_since_rest_;
+}
+
+void FeedSchedule::SplitLast() {
+  Cell second = cells_.back();
+  const double mid = 0.5 * (second.x0 + second.x1);
+  cells_.back().x1 = mid;
+  cells_.back().stop = false;
+  cells_.back().dwell = 0;
+  second.x0 = mid;
+  cells_.push_back(second);
+}
+
+void FeedSchedule::AppendStop(double dwell) {
+  if (finished_) return;
+  dwell = std::isfinite(dwell) ? std::max(0.0, dwell) : 0.0;
+  if (cells_.empty()) {
+    initial_dwell_ += dwell;
+    return;
+  }
+  if (cells_.back().stop) {
+    cells_.back().dwell += dwell;
+    return;
+  }
+  // One stretch from rest to rest could not move (σ = 0 at both of its ends): split it.
+  if (cells_since_rest_ == 1) SplitLast();
+  cells_.back().stop = true;
+  cells_.back().dwell = dwell;
+  cells_since_rest_ = 0;
 }
 
 void FeedSchedule::Erode(size_t from) {
@@ -134,15 +163,9 @@ void FeedSchedule::Plan(bool finished) {
   if (finished_) return;
   if (finished) {
     finished_ = true;
-    // A path of one open stretch starting at rest could not move (σ = 0 at both of its
-    // ends): split it.
-    if (cells_.size() == open_ + 1 && v_committed_ == 0) {
-      Cell second = cells_.back();
-      const double mid = 0.5 * (second.x0 + second.x1);
-      cells_.back().x1 = mid;
-      second.x0 = mid;
-      cells_.push_back(second);
-    }
+    // A last stretch of one cell from rest (the start or a stop) could not move (σ = 0 at
+    // both of its ends): split it.
+    if (cells_since_rest_ == 1) SplitLast();
   }
   Erode(open_);
   const size_t n = cells_.size() - open_;  // open cells; points 0 … n
@@ -158,6 +181,11 @@ void FeedSchedule::Plan(bool finished) {
     double cap = p == 0 ? v_committed_ : std::min(cell(p - 1).cap_eroded, c.cap_eroded);
     backward_[p] = std::min(cap, std::sqrt(backward_[p + 1] * backward_[p + 1] + d));
     stop_[p] = std::sqrt(stop_[p + 1] * stop_[p + 1] + d);
+    if (p > 0 && cell(p - 1).stop) {
+      // A stop: at rest here, and what comes before no longer depends on the assumed end.
+      backward_[p] = 0;
+      stop_[p] = std::numeric_limits<double>::infinity();
+    }
   }
   // Forward from the committed point.
   forward_[0] = v_committed_;
@@ -184,7 +212,10 @@ void FeedSchedule::Plan(bool finished) {
 }
 
 void FeedSchedule::Commit(size_t count) {
-  for (size_t c = 0; c < count; ++c) CommitCell(cells_[open_ + c], forward_[c], forward_[c + 1]);
+  for (size_t c = 0; c < count; ++c) {
+    const bool last = finished_ && open_ + c + 1 == cells_.size();
+    CommitCell(cells_[open_ + c], forward_[c], forward_[c + 1], last);
+  }
   if (count == 0) return;
   v_committed_ = forward_[count];
   open_ += count;
@@ -200,7 +231,20 @@ void FeedSchedule::Commit(size_t count) {
   }
 }
 
-void FeedSchedule::CommitCell(const Cell& c, double v0, double v1) {
+void FeedSchedule::CommitHold(double x, double dt) {
+  if (!(dt > 0)) return;
+  Piece piece;
+  piece.t0 = t_committed_;
+  piece.dt = dt;
+  piece.x0 = x;
+  piece.integral0 = integral_committed_;
+  pieces_.push_back(piece);
+  integral_committed_ += static_cast<long double>(x) * static_cast<long double>(dt);
+  t_committed_ += dt;
+}
+
+void FeedSchedule::CommitCell(const Cell& c, double v0, double v1, bool last) {
+  if (pieces_.empty() && initial_dwell_ > 0) CommitHold(c.x0, initial_dwell_);
   const double dx = c.x1 - c.x0;
   // Both ends at rest happens only for a stretch that cannot move; crawl through it.
   const double sum = std::max(v0 + v1, 2.0 * kMinCap);
@@ -251,6 +295,17 @@ void FeedSchedule::CommitCell(const Cell& c, double v0, double v1) {
   } else if (in_slowdown_) {
     in_slowdown_ = false;
     if (slowdown_.binding != FeedBinding::kNone) slowdowns_.push_back(slowdown_);
+  }
+  if (c.stop) {
+    // At rest: a slow-down into the stop ends here. The hold is W (the warp's arrival) plus
+    // the dwell; at the path's end the duration adds W itself.
+    if (in_slowdown_) {
+      in_slowdown_ = false;
+      if (slowdown_.binding != FeedBinding::kNone) slowdowns_.push_back(slowdown_);
+    }
+    const double hold = c.dwell + (last ? 0.0 : window_);
+    CommitHold(c.x1, hold);
+    time_lost_ += hold - c.dwell;
   }
 }
 

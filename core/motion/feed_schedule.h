@@ -22,7 +22,8 @@
 ///     |x⃛| ≤ 2A/W ≤ J at x(t): every τ(s) of the window lies within W of x(t) (σ ≤ 1), which
 ///     the erosion covers. The warp is analytic (piecewise cubic); its derivatives are exact.
 ///     The path starts and ends at rest with zero acceleration, and the real duration is the
-///     plan's plus W.
+///     plan's plus W. A stop (AppendStop) is an end and a start in one: σ = 0 there, and the
+///     plan time holds for W plus the dwell, so the warp rests for the dwell.
 /// Look-ahead is bounded: the passes run over the stretches appended so far, as if the path
 /// stopped at the last one. What that assumed stop cannot change (a point from which
 /// stopping at full feed takes less than its distance to the last stretch) and whose erosion
@@ -82,6 +83,11 @@ class FeedSchedule {
 
   /// Appends the limits of the next stretch (x_end increasing, cap > 0).
   void Append(const FeedLimit& limit);
+  /// The path comes to rest at appended() (σ = 0 there: a stop) and stays `dwell` seconds
+  /// (≥ 0) before it goes on; before the first Append, a dwell at the start. The plan time
+  /// holds for W + dwell, so that the warp, the window's mean, arrives with ẋ = ẍ = 0 and
+  /// rests for the dwell.
+  void AppendStop(double dwell);
   /// The x_end of the last stretch appended (0 before the first).
   double appended() const { return x_known_; }
   /// Plans with what is appended; `finished`: the path ends at appended(). After a finished
@@ -119,6 +125,8 @@ class FeedSchedule {
  private:
   struct Cell {
     double x0 = 0, x1 = 0, cap = 1, acceleration = 0;
+    bool stop = false;  // at rest at x1, for `dwell` [s]
+    double dwell = 0;
     FeedBinding binding = FeedBinding::kNone;
     int joint = -1;
     // Eroded by the window (final once x1 + W ≤ appended(), or finished).
@@ -134,7 +142,11 @@ class FeedSchedule {
 
   void Erode(size_t from);
   void Commit(size_t count);
-  void CommitCell(const Cell& c, double v0, double v1);
+  void CommitCell(const Cell& c, double v0, double v1, bool last);
+  // A piece at rest at x for dt (a stop's hold).
+  void CommitHold(double x, double dt);
+  // Splits the last cell in two (a stretch from rest to rest needs a point between).
+  void SplitLast();
   // τ, σ, σ̇ of the plan at plan time s, and ∫_0^s τ.
   void PlanState(double s, double* tau, double* sigma, double* sigma_dot,
                  long double* integral) const;
@@ -145,6 +157,8 @@ class FeedSchedule {
   double x_known_ = 0, x_committed_ = 0;
   double v_committed_ = 0;  // σ at x_committed_
   bool finished_ = false;
+  double initial_dwell_ = 0;  // a dwell before the first stretch [s]
+  int cells_since_rest_ = 0;  // cells appended since the start or the last stop
   std::deque<Piece> pieces_;
   double t_committed_ = 0;  // plan time at x_committed_
   long double integral_committed_ = 0;

@@ -104,6 +104,9 @@ class Planner {
     double shortest = std::numeric_limits<double>::infinity();
     int shortest_waypoint = 0, shortest_line = 0;
     int count = 0;
+    // Where the path comes to rest (as programmed, the feed profile's runs end there).
+    std::vector<FeedStop> stops;
+    double dwell = 0;
     InterruptPoller poller(interrupt_, 256);
     for (;;) {
       if (absl::Status s = poller.Poll("planning"); !s.ok()) return s;
@@ -122,6 +125,10 @@ class Planner {
           shortest_waypoint = current.source_index;
           shortest_line = current.source_line;
         }
+      }
+      if (current.stop != StopKind::kNone) {
+        dwell += current.dwell;
+        if (!plan_.scheduled) stops.push_back({tau, current.dwell});
       }
       previous = current;
       previous_source = source;
@@ -148,8 +155,9 @@ class Planner {
       plan_.schedule = FeedSchedule(ScheduleWindow(*plan_.context.robot, o));
       limits_ = FeedLimitBuilder(plan_.context, o);
     } else {
-      plan_.feed = FeedProfile(tau, acceleration, jerk);
+      plan_.feed = FeedProfile(tau, acceleration, jerk, stops);
     }
+    plan_.dwell = dwell;
     plan_.waypoint_count = count;
     cleaner_.emplace(toolpath, plan_.context, plan_.options, plan_.scheduled);
     // A plan exists only with a finite, positive duration (the input ranges keep it so; this
@@ -314,6 +322,8 @@ class Planner {
         return;
       }
       if (!plan_.moves[L(k - 1)].reachable || !plan_.moves[L(k)].reachable) continue;
+      // A stop is not blended: the tool comes to rest there.
+      if (plan_.waypoints[L(k)].stop != StopKind::kNone) continue;
       bool blended = false;
       if (absl::Status s = blender.Blend(k, &slots[k - slot0], &blended, &out->notes); !s.ok()) {
         out->status = s;

@@ -74,6 +74,9 @@ enum class PlanNoteKind {
   /// cost), or feed
   /// adaptation lowered a move's feed (value: the feed reached).
   kFeedReduced,
+  /// What the program's reader told (Toolpath::notes: a tool change, a stop, a code read as
+  /// doing nothing); value 1 for a warning, 0 for information.
+  kProgram,
 };
 
 /// Something the planner found that the user must know. Violations are results, not
@@ -120,6 +123,10 @@ struct PlanWaypoint {
   /// tips [m] and tool axes [rad] are from it at most (core/motion/dense_stretch.h).
   int joined = 0;
   double joined_deviation = 0, joined_angular_deviation = 0;
+  /// The tool comes to rest here (no corner blend) and stays `dwell` seconds
+  /// (Waypoint::stop, with the dwells of the repeated poses dropped after it added up).
+  StopKind stop = StopKind::kNone;
+  double dwell = 0;  ///< [s]
 };
 
 /// Cartesian state of the unblended path at one instant (base frame).
@@ -155,16 +162,20 @@ struct MotionPlan {
   int first_waypoint = 0;  ///< index of waypoints[0] and moves[0] in the whole path
   int first_blend = 0;     ///< index of blends[0] among the whole path's blends
   int waypoint_count = 0;  ///< cleaned waypoints of the whole path
+  double dwell = 0;        ///< the dwells' total over the whole path [s] (pass 1)
   int move_count() const { return waypoint_count - 1; }
   /// Real duration [s]: +∞ while an IncrementalPlanner's schedule is not finished.
   double duration() const { return scheduled ? schedule.duration() : feed.duration(); }
   /// The duration at the programmed feeds, without ramps or slow-downs (the nominal time of
-  /// the whole path) [s]: a lower bound of duration() that pass 1 already knows.
+  /// the whole path) [s]: the moves' time, not the dwells'.
   double nominal_duration() const { return feed.nominal_duration(); }
+  /// The programmed cycle time: nominal_duration() plus the dwells [s], a lower bound of
+  /// duration() that pass 1 already knows.
+  double programmed_duration() const { return feed.nominal_duration() + dwell; }
   /// The real duration as far as pass 1 knows it: duration() as programmed, else a lower
-  /// bound (nominal_duration() plus the schedule's window).
+  /// bound (programmed_duration() plus the schedule's window).
   double duration_lower_bound() const {
-    return scheduled ? feed.nominal_duration() + schedule.window() : feed.duration();
+    return scheduled ? programmed_duration() + schedule.window() : feed.duration();
   }
 
   /// The nominal time x at real time t and its derivatives ẋ, ẍ, x⃛ (x = t, 1, 0, 0 as

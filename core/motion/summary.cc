@@ -11,7 +11,7 @@ SummaryBuilder::SummaryBuilder(const MotionPlan& plan) {
   // The last sample's time (the plan's duration, which an incremental plan with a feed
   // schedule knows only at its end).
   summary.cycle_time = 0;
-  summary.programmed_cycle_time = plan.nominal_duration();
+  summary.programmed_cycle_time = plan.programmed_duration();
   const auto& joints = plan.context.robot->joints();
   for (int j = 0; j < kDof; ++j) {
     summary.velocity_limit[j] = joints[j].limits.velocity;

@@ -1,5 +1,7 @@
 #include "core/motion/waypoint_cleaning.h"
 
+#include <algorithm>
+#include <limits>
 #include <string>
 
 #include "absl/strings/str_cat.h"
@@ -46,52 +48,102 @@ absl::StatusOr<bool> WaypointCleaner::Next(PlanWaypoint* out, const Waypoint** s
   return true;
 }
 
+absl::Status WaypointCleaner::Place(int i, Vector3* p, Matrix3* R) const {
+  const Toolpath& toolpath = *toolpath_;
+  const Waypoint& w = toolpath.waypoints[static_cast<size_t>(i)];
+  if (!w.p.allFinite() || !w.R.allFinite()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(toolpath.source, ": waypoint ", i, Line(w.source_line), " is not finite"));
+  }
+  // The readers and the server check their numbers; a toolpath built in code is checked
+  // here (core/common/input_ranges.h).
+  for (int k = 0; k < 3; ++k) {
+    if (std::string v = RangeViolation(w.p[k] * 1e3, kCoordinateRange, kUnitMm); !v.empty()) {
+      return absl::InvalidArgumentError(absl::StrCat(toolpath.source, ": waypoint ", i,
+                                                     Line(w.source_line), ": ",
+                                                     std::string(1, "xyz"[k]), " ", v));
+    }
+  }
+  if (!(w.dwell >= 0 && w.dwell <= kMaxDwell)) {
+    return absl::InvalidArgumentError(absl::StrCat(toolpath.source, ": waypoint ", i,
+                                                   Line(w.source_line), ": dwell ", w.dwell,
+                                                   " s is not in [0, ", kMaxDwell, "] s"));
+  }
+  *p = X_BP_ * w.p;
+  *R = X_BP_.linear() * w.R;
+  if (!p->allFinite() || !R->allFinite()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        toolpath.source, ": waypoint ", i, Line(w.source_line), " is not finite when placed"));
+  }
+  return absl::OkStatus();
+}
+
+void WaypointCleaner::TakeToolpathNotes(int up_to, int move, std::vector<PlanNote>* notes) {
+  const std::vector<ToolpathNote>& from = toolpath_->notes;
+  for (; next_note_ < from.size() && from[next_note_].waypoint <= up_to; ++next_note_) {
+    if (notes == nullptr) continue;
+    const ToolpathNote& n = from[next_note_];
+    notes->push_back({PlanNoteKind::kProgram, n.waypoint, n.source_line, move,
+                      n.warning ? 1.0 : 0.0, n.message});
+  }
+}
+
 absl::StatusOr<bool> WaypointCleaner::NextCleaned(PlanWaypoint* out, const Waypoint** source,
                                                   std::vector<PlanNote>* notes) {
   const Toolpath& toolpath = *toolpath_;
-  const Isometry3& X_BP = X_BP_;
-  for (; next_ < static_cast<int>(toolpath.waypoints.size()); ++next_) {
-    const int i = next_;
-    const Waypoint& w = toolpath.waypoints[i];
-    if (!w.p.allFinite() || !w.R.allFinite()) {
-      return absl::InvalidArgumentError(
-          absl::StrCat(toolpath.source, ": waypoint ", i, Line(w.source_line), " is not finite"));
-    }
-    // The readers and the server check their numbers; a toolpath built in code is checked
-    // here (core/common/input_ranges.h).
-    for (int k = 0; k < 3; ++k) {
-      if (std::string v = RangeViolation(w.p[k] * 1e3, kCoordinateRange, kUnitMm); !v.empty()) {
-        return absl::InvalidArgumentError(absl::StrCat(toolpath.source, ": waypoint ", i,
-                                                       Line(w.source_line), ": ",
-                                                       std::string(1, "xyz"[k]), " ", v));
-      }
-    }
-    const Vector3 p = X_BP * w.p;
-    const Matrix3 R = X_BP.linear() * w.R;
-    if (!p.allFinite() || !R.allFinite()) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          toolpath.source, ": waypoint ", i, Line(w.source_line), " is not finite when placed"));
-    }
-    if (has_last_ && (p - p_).norm() < 1e-9 && RotationAngle(R, R_) < 1e-9) {
-      if (notes != nullptr) {
-        notes->push_back({PlanNoteKind::kDroppedPose, i, w.source_line, -1, 0.0,
-                          absl::StrCat("waypoint ", i, Line(w.source_line),
-                                       " repeats the previous pose; dropped")});
-      }
-      continue;
-    }
-    out->p = p;
-    out->R = R;
-    out->source_line = w.source_line;
-    out->source_index = i;
-    *source = &w;
-    has_last_ = true;
-    p_ = p;
-    R_ = R;
-    ++next_;
-    return true;
+  const int n = static_cast<int>(toolpath.waypoints.size());
+  if (next_ >= n) {
+    TakeToolpathNotes(std::numeric_limits<int>::max(), kept_ - 1, notes);
+    return false;
   }
-  return false;
+  // The waypoint kept (the first is never a repeat: repeats are consumed with the waypoint
+  // they repeat, below).
+  const int i = next_;
+  const Waypoint& w = toolpath.waypoints[static_cast<size_t>(i)];
+  Vector3 p;
+  Matrix3 R;
+  if (absl::Status s = Place(i, &p, &R); !s.ok()) return s;
+  out->p = p;
+  out->R = R;
+  out->source_line = w.source_line;
+  out->source_index = i;
+  out->stop = w.stop;
+  out->dwell = w.dwell;
+  *source = &w;
+  // The move arriving here (the first waypoint's notes are at the start).
+  const int move = std::max(0, kept_ - 1);
+  TakeToolpathNotes(i, move, notes);
+  // The poses repeating it, to the end of the toolpath too: dropped with a note each, their
+  // stops and dwells passed on to it.
+  for (next_ = i + 1; next_ < n; ++next_) {
+    const Waypoint& r = toolpath.waypoints[static_cast<size_t>(next_)];
+    Vector3 p_r;
+    Matrix3 R_r;
+    if (absl::Status s = Place(next_, &p_r, &R_r); !s.ok()) return s;
+    if (!((p_r - p).norm() < 1e-9 && RotationAngle(R_r, R) < 1e-9)) break;
+    if (notes != nullptr) {
+      notes->push_back({PlanNoteKind::kDroppedPose, next_, r.source_line, -1, 0.0,
+                        absl::StrCat("waypoint ", next_, Line(r.source_line),
+                                     " repeats the previous pose; dropped")});
+    }
+    if (r.stop != StopKind::kNone &&
+        (out->stop == StopKind::kNone || out->stop == StopKind::kExactStop ||
+         out->stop == StopKind::kDwell)) {
+      out->stop = r.stop;
+    }
+    out->dwell += r.dwell;
+    if (out->dwell > 0 && out->stop == StopKind::kNone) out->stop = StopKind::kDwell;
+    TakeToolpathNotes(next_, move, notes);
+  }
+  // The notes after the last waypoint go with it.
+  if (next_ >= n) TakeToolpathNotes(std::numeric_limits<int>::max(), move, notes);
+  if (out->dwell > kMaxDwell) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        toolpath.source, ": waypoint ", i, Line(w.source_line), ": the dwells there add up to ",
+        out->dwell, " s, more than ", kMaxDwell, " s"));
+  }
+  ++kept_;
+  return true;
 }
 
 absl::StatusOr<LinearMove> WaypointCleaner::MakeMove(const PlanWaypoint& from,

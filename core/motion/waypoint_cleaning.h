@@ -1,7 +1,9 @@
 #pragma once
 /// Waypoint cleaning, the first step of the planner: the input toolpath's waypoints one at a
 /// time, checked (finite, coordinates within core/common/input_ranges.h), placed in the robot
-/// base frame (PlanContext::X_BP), a pose repeating the last one kept dropped with a note;
+/// base frame (PlanContext::X_BP), a pose repeating the last one kept dropped with a note
+/// (its stop and dwell passed on to the one kept); the toolpath's notes (Toolpath::notes) as
+/// kProgram plan notes at their waypoints;
 /// with the feed schedule (!MotionOptions::as_programmed), dense stretches then joined into
 /// chords (core/motion/dense_stretch.h). Also the programmed feeds of a move and the move
 /// between two cleaned waypoints. Pass 1 and pass 2 of the planner each own a cleaner and
@@ -19,6 +21,9 @@
 
 namespace cellpath::core {
 
+/// The longest dwell at one waypoint [s] (a day): a longer one is an input error.
+inline constexpr double kMaxDwell = 86400.0;
+
 class WaypointCleaner {
  public:
   /// `toolpath` must outlive the cleaner. `scheduled`: join dense stretches.
@@ -26,7 +31,8 @@ class WaypointCleaner {
                   const MotionOptions& options, bool scheduled);
 
   /// The next waypoint of the plan (base frame), its input waypoint in *source; false after
-  /// the last. Dropped repeated poses become kDroppedPose notes in *notes (when given).
+  /// the last. Dropped repeated poses become kDroppedPose notes in *notes (when given), the
+  /// toolpath's notes kProgram notes.
   /// InvalidArgumentError for a non-finite pose or a coordinate out of range, naming the
   /// toolpath, the waypoint and its line.
   absl::StatusOr<bool> Next(PlanWaypoint* out, const Waypoint** source,
@@ -49,15 +55,20 @@ class WaypointCleaner {
   absl::StatusOr<bool> NextCleaned(PlanWaypoint* out, const Waypoint** source,
                                    std::vector<PlanNote>* notes);
 
+  // Input waypoint i checked and placed in the base frame.
+  absl::Status Place(int i, Vector3* p, Matrix3* R) const;
+  // The toolpath's notes at input waypoints up to `up_to`, as kProgram notes on `move`.
+  void TakeToolpathNotes(int up_to, int move, std::vector<PlanNote>* notes);
+
   const Toolpath* toolpath_;
   Isometry3 X_BP_;  // the toolpath frame in the base frame (PlanContext::X_BP)
   MotionOptions options_;
   bool scheduled_;
-  // Where the cleaning stands: the next input waypoint and the last pose kept.
+  // Where the cleaning stands: the next input waypoint, the waypoints kept, the next
+  // toolpath note.
   int next_ = 0;
-  bool has_last_ = false;
-  Vector3 p_ = Vector3::Zero();
-  Matrix3 R_ = Matrix3::Identity();
+  int kept_ = 0;
+  size_t next_note_ = 0;
   // Dense-stretch joining of the cleaned waypoints (with the feed schedule only).
   std::optional<DenseStretchJoiner> joiner_;
 };

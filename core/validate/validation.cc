@@ -395,7 +395,8 @@ struct TrajectoryValidator::Impl {
     const auto by_move = [](const NoteEvent& a, const NoteEvent& b) { return a.move < b.move; };
     const size_t old = notes.size();
     for (const PlanNote& note : new_notes) {
-      if (note.kind == PlanNoteKind::kDroppedPose) continue;
+      // Dropped poses and the program's own notes are the plan's notes, not findings.
+      if (note.kind == PlanNoteKind::kDroppedPose || note.kind == PlanNoteKind::kProgram) continue;
       notes.push_back(NoteEvent(note, *plan));
     }
     const auto first_new = notes.begin() + static_cast<std::ptrdiff_t>(old);
@@ -442,6 +443,7 @@ struct TrajectoryValidator::Impl {
           }
           break;
         case PlanNoteKind::kDroppedPose:
+        case PlanNoteKind::kProgram:
           break;
       }
       if (move >= 0) event.t_start = event.t_end = plan.waypoint(move).time;

@@ -73,6 +73,8 @@ v1::PlanNoteKind NoteKind(core::PlanNoteKind kind) {
       return v1::PLAN_NOTE_KIND_TOLERANCE_NOT_MET;
     case core::PlanNoteKind::kFeedReduced:
       return v1::PLAN_NOTE_KIND_FEED_REDUCED;
+    case core::PlanNoteKind::kProgram:
+      return v1::PLAN_NOTE_KIND_PROGRAM;
   }
   return v1::PLAN_NOTE_KIND_UNSPECIFIED;
 }
@@ -690,6 +692,7 @@ void ToProto(const core::PlanNote& note, v1::PlanNote* out) {
   out->set_waypoint(note.waypoint);
   out->set_source_line(note.source_line);
   out->set_message(note.message);
+  if (note.kind == core::PlanNoteKind::kProgram) out->set_warning(note.value != 0);
 }
 
 namespace {
