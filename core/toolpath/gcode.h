@@ -1,95 +1,98 @@
 #pragma once
-/// Reader of G-code (ISO 6983 / RS-274, Fanuc-style milling dialect) as CAM systems post it:
-/// the tool tip moves G0/G1 (and G2/G3 arcs) with X Y Z, the tool orientation either as the
-/// paper's angles (A B C = α β γ) or as a declared machine's rotary axes.
+/// Reader of G-code as CAM systems post it, LinuxCNC/RS274NGC and Fanuc-style: an
+/// interpreter (gcode_lexer → gcode_expression → gcode_program → gcode_interpreter) that runs
+/// the program's parameters, expressions, O-word control flow, subroutines and canned cycles
+/// and turns its modal machine state into waypoints. Whatever it does not read right is
+/// refused naming the file, line and word; whatever it reads as doing nothing gets a note.
 ///
 /// Blocks and words
 /// ----------------
-/// - A block is one line of words: a letter and a number without exponent (`X-.918`, `Z3.`,
-///   `G01`), with or without blanks between words (`G1X10Y5F600`) and between a letter and
-///   its number. Letters are case-insensitive. A letter other than G and M appears at most
-///   once per block; two G codes of one modal group in one block are an error.
-/// - Comments `( ... )` (closed on the same line) and `;` to the end of the line are skipped.
-///   `N` sequence numbers are skipped. A block starting with `/` (block delete) is read as a
-///   controller with the block-delete switch off runs it. A block starting with `O` is the
-///   program number or name (e.g. NX's `Omnf01_vx_0`): the rest of its line is skipped.
-/// - `%` lines mark the tape: the first one (before any block) opens the program, the next
-///   one ends it, and nothing after it is read (as on a controller; NX appends a listing
-///   note there). A block with words after M2/M30 is an error.
-/// - Blank lines are skipped; LF and CRLF ends are accepted; a UTF-8 byte order mark is
-///   skipped.
-/// - Numbers are in their ranges (core/common/input_ranges.h), else an error naming the line
-///   and the word: X Y Z I J K R and every position a move reaches (after G91 increments)
-///   within ±100 m, A B C and the angles they add up to within ±36000°, F within the feed
-///   range (0.06 to 6e6 mm/min).
+/// - A block is one line: words (a letter and a value; letters case-insensitive, blanks
+///   allowed), `#` assignments, comments `( … )` and `;` to the end of the line, an N number
+///   (skipped), a leading `/` (block delete, read with the switch off). A value is a number
+///   without exponent, `[expression]`, a parameter `#12` `##1` `#<name>` `#[expr]` or a
+///   function `SIN[30]`, each with an optional sign. `%` lines mark the tape as before; a
+///   UTF-8 BOM and CRLF are accepted. Numbers are in their ranges (input_ranges.h).
+/// - Parameters: #1–#4999 and named ones (`#<name>` local to the call, `#<_name>` global).
+///   Reading one before the program sets it is an error (the machine's value is not known
+///   here; Fanuc keeps #500–#999 across power-off), except #1–#30 inside a call (arguments
+///   not passed read 0, as LinuxCNC and Fanuc). #5000 and up are the machine's state: #5220
+///   (coordinate system), #5400 (tool), #5420–#5425 (position in the active system, program
+///   units) are read from the interpreter's state; every other one is refused naming it;
+///   none may be set (G10 sets offsets). Assignments take effect after the block's values
+///   are read (RS274NGC). Fanuc macro B `#100=#101+1` (operators without brackets) is read;
+///   its IF/GOTO/WHILE/DO/END are refused.
+/// - Expressions: + - * / MOD ** AND OR XOR EQ NE GT GE LT LE (RS274NGC precedence),
+///   ABS ACOS ASIN ATAN[y]/[x] COS EXP FIX FUP LN ROUND SIN SQRT TAN EXISTS[#<name>], angles
+///   in degrees; division by zero, SQRT/LN/ACOS/ASIN out of domain are errors.
+/// - O-words: sub/endsub, call [args] (#1–#30), return [value] / endsub [value] (#<_value>),
+///   do/while, while/endwhile, if/elseif/else/endif, repeat [n]/endrepeat, break/continue;
+///   the structure is checked before the program runs (an unclosed or mismatched O-word is an
+///   error naming its line). Fanuc subprograms: O-number … M99, called by M98 P L (after
+///   M30); M99 in the main program is an error. At most kMaxGcodeBlocks blocks run
+///   (ResourceExhausted naming the loop's line) and kMaxGcodeCallDepth nested calls; the
+///   request's interrupt is polled every 256 blocks. A message inside a call names it.
 ///
-/// Words read
-/// ----------
-/// - G0 rapid, G1 linear, G2/G3 arcs (modal). G2 turns clockwise, G3 counterclockwise, seen
-///   from the positive end of the plane's normal (G17: +Z, G18: +Y, G19: +X), with the centre
-///   as I J K (incremental from the start under G91.1, the default; absolute under G90.1) or
-///   the radius R (R < 0: the arc longer than a half turn); an end point equal to the start
-///   with I J K is a full circle; a move along the normal makes a helix. Arcs are replaced
-///   by moves within ToolpathReadOptions::arc_tolerance; rotary/angle words in an arc block
-///   are an error; start and end radius must agree within 0.01 mm + 0.1 %.
-/// - G90/G91 absolute/incremental (for X Y Z and A B C), G20/G21 inch/mm (lengths and F;
-///   before either, ToolpathReadOptions::default_length_unit), F feed in mm/min or in/min
-///   (> 0, modal; a rapid does not use it), G17/G18/G19 plane.
-/// - Rapids (G0) are marked Waypoint::rapid and get ToolpathReadOptions::rapid_feed.
-/// - Accepted knowingly, as they do not move the tool: G17 G18 G19, G40 (cutter
-///   compensation off), G43 (tool length compensation: X Y Z are the tool tip, as read
-///   anyway) and G49, G80 (canned cycle off), G94 (feed per minute), G54–G59 work offsets
-///   (one per program: switching to another is an error, the poses would be in two
-///   frames), G98/G99 (canned-cycle return), G255 (Haas: cancel dynamic work offset), G4
-///   dwell (P or X is the time), M0 M1 M2 M3 M4 M5 M6 M7 M8 M9 M10 M11 M12 M13 M30
-///   (stops, spindle, tool change, coolant, rotary brakes, end), S, T, H, N, O, `%`, `/`.
-/// - Machine positions: G28/G30 (home via an intermediate point) and G53 (machine
-///   coordinates) do not make waypoints. The linear axes they name are at an unknown place
-///   in the workpiece afterwards; G28 sends the rotary axes it names to 0°, G30 and G53 make
-///   them unknown. A move made while X, Y or Z is unknown (before all three have been
-///   programmed, or after a home move) is a positioning move from a machine position and
-///   makes no waypoint; the first waypoint is the first move at which X, Y and Z are known.
-///   A waypoint that needs an unknown rotary axis is an error.
-/// - Anything else is an error naming the line and the word: G41/G42 (cutter compensation),
-///   canned cycles (G73–G89), G93/G95 feed modes, G43.5 (tool axis as I J K), G68/G68.2
-///   rotations, G52/G92 offsets, G254 (dynamic work offset), subprograms (M98/M99), D E L Q
-///   U V W words, I J K R outside arcs, P outside G4.
+/// Motion and modes
+/// ----------------
+/// - G0/G1/G2/G3 as before (arcs by I J K or R, G17/G18/G19, G90.1/G91.1, helices); G90/G91;
+///   G20/G21; F in mm/min or in/min (G94). G93 inverse time: every feed move needs its own F
+///   (the move takes 1/F min): its feed is its length over that time, its angular feed its
+///   rotation over that time (a pure rotation has no linear feed); after G93, G94 needs a new
+///   F before the next feed move. G95 (per revolution) is refused.
+/// - Canned cycles G73 G81 G82 G83 G85 G86 G89 (XY plane, LinuxCNC's semantics: preliminary
+///   rapid to R, rapid XY, R plane, the cycle's moves, retract to R (G99) or the higher of R
+///   and the Z before the block (G98); G91: R from the current Z, Z from R, X Y per repeat
+///   L); R Z Q P sticky; each point an exact stop, the bottom of G82/G86/G89 a dwell P [s];
+///   G73 retracts and G83 re-enters 0.254 mm above the last peck. G80 (its own group, as on
+///   Fanuc) or a motion word cancels. P in G73/G83 (LinuxCNC: clearance, Fanuc: dwell), G84/
+///   G74 tapping (spindle-synchronized), G87/G88 and G76 are refused.
+/// - Stops (Waypoint::stop, on the waypoint where the tool is): G4 P [s] (or Fanuc's X [s])
+///   a dwell (a P ≥ 100 written without a decimal point gets a warning: Fanuc reads it in
+///   ms); M0 M1 M60 program stops; M6 a tool change with a note naming the T word and the
+///   block's comment; G61/G61.1 exact stop on every programmed point while active, G9 for
+///   its block. G64 P: the program's cornering tolerance (Toolpath::tolerance; several P:
+///   the smallest, with a warning); G64 Q is noted as not read.
+/// - Work offsets: the poses are in the frame of the first work offset in effect at the
+///   first move ("workpiece"). G10 L2 (machine origins: the offset between two systems is
+///   known when both are set) and G10 L20 (from the current position) set the others;
+///   switching to a system whose offset is not known is an error naming it; G10 on the
+///   reference system after the first move is an error. G92 (from the current position, so
+///   it must be known), G92.1, G92.2, G92.3, G52 (the offset itself) are applied.
+/// - The first moves before X, Y and Z are all known make waypoints with
+///   Waypoint::axes_from_start set for the unknown axes (the job fills them from the cell's
+///   start pose); a G91 move of such an axis is an error. G28/G30/G53 keep their meaning:
+///   no waypoint, the axes named are unknown afterwards, and moves until they are known
+///   again are positioning moves without a waypoint.
+/// - Tool centre point: G43.4 / G234 / M429 on; G43 / G49 / M428 off (M428/M429: LinuxCNC
+///   switchkins kinstype 0/1 of its 5-axis sim configurations, identity first; a note says
+///   so); G43.5 and M430 are refused. Other M codes (spindle, coolant, user M100–M199,
+///   vendor codes) do not move the tool: one note per code with its count and first line
+///   (a warning for user and unknown codes). Unknown G codes and letters are refused.
 ///
 /// A B C: tool angles or machine axes
 /// ----------------------------------
-/// - Without ToolpathReadOptions::machine, A B C are the paper's α β γ in degrees:
-///   R = Rx(α)·Ry(β)·Rz(γ), tool axis R·e_z (RotationFromPaperAngles), each 0 until given,
-///   Waypoint::gamma = γ. But a program posted for a machine speaks of the machine's rotary
-///   axes (e.g. the B/C of a trunnion table), and reading those as α β γ gives wrong tool
-///   axes. So a program that shows it was posted for a machine — a tool centre point control
-///   code (G234 Haas, G43.4 Fanuc) or a G28/G30/G53 block with an A/B/C word — and has an
-///   A/B/C word anywhere (before or after that sign) is refused, naming the first A/B/C word
-///   and its line. A plain program with A B C and no such sign reads them as α β γ.
-/// - With ToolpathReadOptions::machine, the declared letters are rotary axis positions in
-///   degrees (MachineKinematics gives R; Waypoint::gamma stays unset). That R is a full
-///   orientation, spin included: the one the machine gives the tool relative to the part (a
-///   C table turning under a vertical spindle spins the tool about its axis in part
-///   coordinates), continuous as the axes move, so unlike APT CL data (apt_cl.h) no spin is
-///   chosen here: α β γ or a machine, no G-code pose is axis-only. X Y Z are tool tip
-///   positions in the workpiece only under tool centre point control (G234 or G43.4, on
-///   until G43/G49, which share its modal group); without it they are machine positions,
-///   which equal workpiece positions only with every rotary axis at 0° (mod 360°), so a
-///   waypoint with a rotary axis turned and no TCPC active is an error. An A/B/C letter the
-///   machine does not declare is an error.
+/// - A program with an A/B/C word must say what they are: ToolpathReadOptions::machine
+///   (--rotary-axes) makes them the machine's rotary axes; ToolpathReadOptions::abc_angles
+///   (--abc-angles) or the directive comment `(cellpath: abc=angles)` anywhere before the
+///   first such word makes them the paper's α β γ in degrees (R = Rx(α)·Ry(β)·Rz(γ),
+///   Waypoint::gamma = γ). Neither: refused at the first A/B/C word, naming both ways out;
+///   both: an error. An unknown `(cellpath: …)` directive is an error.
+/// - With a machine, as before: MachineKinematics gives R; X Y Z are tool tip positions only
+///   under tool centre point control, so a turned rotary axis without it is an error; an
+///   undeclared letter is an error. When most waypoints have the tool axis pointing into the
+///   part (z < 0 in the workpiece frame), a warning names the declaration to check.
 ///
-/// Verified: the NX post of the fixtures' Haas UMC-750 (HAAS_UMC750_5AXIS_MILL_IN.pui,
-/// userFour/MECH491-postprocessor) declares machine type 5_axis_dual_table, B a table axis
-/// about (0,1,0), C a table axis about (0,0,1), both "standard" rotation, spindle (0,0,1).
-/// Haas documents G234 TCPC as modal group 08 — the tool length group of G43/G49
-/// (RS274NGC group 8) — keeping the program's linear coordinate system fixed to the table.
-/// Reading the posted PostProcessed_Variable_Axis.txt with those axes gives the tool axes of
-/// its CL file APT_Variable_Axis.txt within 0.00052° on all 348 moves, the tips within the
-/// files' 0.0001 in rounding (tests/core/toolpath/gcode_test.cc).
+/// Verified: the NX post of the fixtures' Haas UMC-750 (HAAS_UMC750_5AXIS_MILL_IN.pui)
+/// declares B a table axis about (0,1,0) and C a table axis about (0,0,1); reading the posted
+/// PostProcessed_Variable_Axis.txt with those axes gives the tool axes of its CL file
+/// APT_Variable_Axis.txt within 0.00052° on all 348 moves (tests/core/toolpath/gcode_test.cc).
 ///
-/// The result is in SI units in the "workpiece" frame (the program's work coordinates);
-/// every waypoint keeps its 1-based source line (arc points: the arc's block).
+/// The result is in SI units in the "workpiece" frame; every waypoint keeps its 1-based source
+/// line (arc points and cycle moves: their block's; inside a call: the sub's line).
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <string_view>
 
@@ -105,17 +108,22 @@ inline constexpr std::size_t kMaxGcodeBytes = std::size_t{64} << 20;
 inline constexpr std::size_t kMaxGcodeLines = 4'000'000;
 /// Longest line accepted [bytes].
 inline constexpr std::size_t kMaxGcodeLineBytes = 4096;
-/// Largest number of waypoints a program may make (arc points included).
+/// Largest number of waypoints a program may make (arc points and canned cycles included).
 inline constexpr std::size_t kMaxGcodeWaypoints = 4'000'000;
+/// Largest number of blocks a program may execute (loops and calls counted each time): a
+/// `while [1]` ends in ResourceExhaustedError naming the loop's line.
+inline constexpr std::uint64_t kMaxGcodeBlocks = 20'000'000;
+/// Deepest nesting of calls (o… call, M98).
+inline constexpr std::size_t kMaxGcodeCallDepth = 64;
 
 /// Parses G-code text (format above); `source` names it in messages and becomes
 /// Toolpath::source.
 /// @returns InvalidArgumentError naming source, line and word, e.g.
 ///          `part.nc:12: unsupported word: 'G41' (cutter radius compensation ...)`, for a
-///          malformed or unsupported block, a machine program read without a declared
-///          machine, invalid options, or a program with no move whose X, Y and Z are known;
-///          ResourceExhaustedError above kMaxGcodeBytes, kMaxGcodeLines or
-///          kMaxGcodeWaypoints.
+///          malformed or unsupported block, A/B/C words without a declaration, invalid
+///          options, or a program with no move; ResourceExhaustedError above kMaxGcodeBytes,
+///          kMaxGcodeLines, kMaxGcodeWaypoints, kMaxGcodeBlocks or kMaxGcodeCallDepth;
+///          DeadlineExceeded / Cancelled from ToolpathReadOptions::interrupt.
 absl::StatusOr<Toolpath> ParseGcode(std::string_view text, const std::string& source,
                                     const ToolpathReadOptions& options = {});
 

@@ -44,8 +44,8 @@ absl::StatusOr<ToolpathFormat> ToolpathFormatFromPath(std::string_view path) {
   const std::filesystem::path file{std::string(path)};
   const std::string extension = Lowercase(file.extension().string());
   if (extension == ".csv") return ToolpathFormat::kPoseCsv;
-  if (extension == ".nc" || extension == ".ngc" || extension == ".gcode" || extension == ".tap" ||
-      extension == ".mpf") {
+  if (extension == ".nc" || extension == ".ngc" || extension == ".gc" || extension == ".gcode" ||
+      extension == ".tap" || extension == ".cnc" || extension == ".mpf") {
     return ToolpathFormat::kGcode;
   }
   if (extension == ".cl" || extension == ".cls" || extension == ".clsf" || extension == ".apt") {
@@ -54,7 +54,7 @@ absl::StatusOr<ToolpathFormat> ToolpathFormatFromPath(std::string_view path) {
   return absl::InvalidArgumentError(absl::StrCat(
       file.filename().string(),
       ": cannot tell the toolpath format from the extension; known: .csv (pose_csv), "
-      ".nc .ngc .gcode .tap .mpf (gcode), .cl .cls .clsf .apt (apt_cl); name the format"));
+      ".nc .ngc .gc .gcode .tap .cnc .mpf (gcode), .cl .cls .clsf .apt (apt_cl); name the format"));
 }
 
 absl::StatusOr<Toolpath> ParseToolpath(std::string_view text, ToolpathFormat format,

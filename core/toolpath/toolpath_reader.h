@@ -24,7 +24,8 @@ enum class ToolpathFormat {
 /// Name of the format as the API and messages spell it: "pose_csv", "gcode", "apt_cl".
 absl::string_view ToolpathFormatName(ToolpathFormat format);
 
-/// Format from a file name's extension: .csv → pose CSV; .nc .ngc .gcode .tap .mpf → G-code;
+/// Format from a file name's extension: .csv → pose CSV; .nc .ngc .gc .gcode .tap .cnc .mpf →
+/// G-code;
 /// .cl .cls .clsf .apt → APT CL data. Other names (e.g. NX's .txt): InvalidArgumentError
 /// naming the file and the extensions known, so the caller says which format it is.
 absl::StatusOr<ToolpathFormat> ToolpathFormatFromPath(std::string_view path);
@@ -106,9 +107,13 @@ struct ToolpathReadOptions {
   /// Unit of lengths when the file does not say (G-code before any G20/G21; APT CL data with
   /// no UNITS record and no FEDRAT unit word, see apt_cl.h).
   LengthUnit default_length_unit = LengthUnit::kMm;
-  /// The machine a G-code program was posted for. Unset: A B C are the paper's α β γ, and a
-  /// program that shows it was posted for a machine (gcode.h) is refused.
+  /// The machine a G-code program was posted for: its A B C words are the machine's rotary
+  /// axes. Unset: see abc_angles.
   std::optional<MachineKinematics> machine;
+  /// G-code: A B C words are the paper's tool angles α β γ in degrees (as the program's
+  /// directive `(cellpath: abc=angles)` says). With neither this nor `machine` (nor the
+  /// directive), a program with an A/B/C word is refused (gcode.h); both set: an error.
+  bool abc_angles = false;
   /// Sense of APT CIRCLE axes (default: as NX writes them).
   AptCircleSense apt_circle_sense = AptCircleSense::kClockwise;
   /// APT CL data: map poses from the MCS (the CL file's coordinates, which posted programs

@@ -1,4 +1,4 @@
-G0 X10 Y10 Z10
+G0 X10 Y10 Z10 (cellpath: abc=angles)
 G91 G1 X5 Z-2 F60
 X5
 G90 X0

@@ -140,7 +140,7 @@ TEST(GcodeTest, IncrementalMoves) {
 
 TEST(GcodeTest, AbcAreThePapersAnglesInDegrees) {
   absl::StatusOr<Toolpath> toolpath =
-      Parse("G0 X550 Y30 Z700 A30 B-25 C-10\nG1 X590 F6000\nB-30\n");
+      Parse("(cellpath: abc=angles)\nG0 X550 Y30 Z700 A30 B-25 C-10\nG1 X590 F6000\nB-30\n");
   ASSERT_TRUE(toolpath.ok()) << toolpath.status();
   ASSERT_EQ(toolpath->waypoints.size(), 3u);
   const auto expect_angles = [](const Waypoint& waypoint, double a, double b, double g) {
@@ -196,6 +196,7 @@ TEST(GcodeTest, WordsThatDoNotMoveAreAcceptedKnowingly) {
   ASSERT_EQ(toolpath->waypoints.size(), 3u);
   EXPECT_EQ(toolpath->waypoints[0].source_line, 6);
   EXPECT_EQ(toolpath->waypoints[1].source_line, 12);
+  EXPECT_EQ(toolpath->waypoints[1].stop, StopKind::kProgramStop);  // M1 M0 on line 13
   EXPECT_EQ(toolpath->waypoints[2].source_line, 14);
 }
 
@@ -217,11 +218,18 @@ TEST(GcodeTest, HomeAndMachineMovesMakeNoWaypoints) {
   EXPECT_LT((toolpath->waypoints[2].p - Vector3(0.005, 0.005, 0.020)).norm(), 1e-15);
 }
 
-TEST(GcodeTest, NoMoveWithKnownPositionIsAnError) {
-  absl::StatusOr<Toolpath> toolpath = Parse("G1 X10 Y5 F600\n");
-  ASSERT_FALSE(toolpath.ok());
-  EXPECT_EQ(toolpath.status().code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_TRUE(Contains(toolpath.status().message(), "part.nc: has no moves with X, Y and Z known"));
+// Issue 12: the first moves before X, Y and Z are all known make waypoints whose unknown
+// axes the job takes from the cell's start pose (they were dropped before).
+TEST(GcodeTest, MovesBeforeXyzIsKnownComeFromTheStart) {
+  absl::StatusOr<Toolpath> toolpath = Parse("G1 X10 Y5 F600\nG1 Z1\n");
+  ASSERT_TRUE(toolpath.ok()) << toolpath.status();
+  ASSERT_EQ(toolpath->waypoints.size(), 2u);
+  EXPECT_EQ(toolpath->waypoints[0].axes_from_start, 4);  // z
+  EXPECT_EQ(toolpath->waypoints[0].p, Vector3(0.010, 0.005, 0));
+  EXPECT_EQ(toolpath->waypoints[1].axes_from_start, 0);
+  absl::StatusOr<Toolpath> none = Parse("G21 G90\n");
+  ASSERT_FALSE(none.ok());
+  EXPECT_TRUE(Contains(none.status().message(), "part.nc: has no moves"));
 }
 
 // The points of an arc lie on its circle and every chord keeps within the tolerance.
@@ -291,6 +299,8 @@ TEST(GcodeTest, FullCircleAndHelixInOtherPlanes) {
   for (std::size_t i = 1; i < helix.size(); ++i) EXPECT_GT(helix[i].p.x(), helix[i - 1].p.x());
 }
 
+// Issue 12: A B C need a declaration (the machine, or the directive / option for the paper's
+// angles); the message names both ways out.
 TEST(GcodeTest, PostedProgramWithoutMachineIsRefusedAtItsFirstRotaryWord) {
   if (!HaveNxFixtures()) GTEST_SKIP() << "no shared fixtures at " << NxDir();
   absl::StatusOr<Toolpath> toolpath = ReadGcode(NxDir() + "PostProcessed_Variable_Axis.txt");
@@ -298,21 +308,22 @@ TEST(GcodeTest, PostedProgramWithoutMachineIsRefusedAtItsFirstRotaryWord) {
   EXPECT_EQ(toolpath.status().code(), absl::StatusCode::kInvalidArgument);
   // Line 21 is "N20 G91 G28 B0.0 C0.0".
   EXPECT_TRUE(Contains(toolpath.status().message(),
-                       "PostProcessed_Variable_Axis.txt:21: 'B0.0' is a machine rotary axis word"));
-  EXPECT_TRUE(Contains(toolpath.status().message(), "ToolpathReadOptions::machine"));
+                       "PostProcessed_Variable_Axis.txt:21: 'B0.0': the program does not say "
+                       "what its A B C words are"));
+  EXPECT_TRUE(Contains(toolpath.status().message(), "--rotary-axes"));
+  EXPECT_TRUE(Contains(toolpath.status().message(), "(cellpath: abc=angles)"));
 }
 
-TEST(GcodeTest, ToolCentrePointControlLaterStillRefusesEarlierAngleWords) {
+// Issue 12: any A/B/C word without a declaration is refused (not only after a machine's
+// signature), however the program goes on.
+TEST(GcodeTest, UndeclaredRotaryWordsAreRefusedWithOrWithoutSignature) {
   absl::StatusOr<Toolpath> toolpath = Parse("G0 X0 Y0 Z10\nG1 Z0 B10 C5 F100\nX1\nG43.4 H1\nX2\n");
   ASSERT_FALSE(toolpath.ok());
   EXPECT_TRUE(Contains(toolpath.status().message(),
-                       "part.nc:2: 'B10' is a machine rotary axis word, not a tool angle"));
-  EXPECT_TRUE(Contains(toolpath.status().message(), "G43.4 tool centre point control on line 4"));
-
+                       "part.nc:2: 'B10': the program does not say what its A B C words are"));
   absl::StatusOr<Toolpath> after = Parse("G234 H1\nG0 X0 Y0 Z10\nG1 Z0 A5 F100\n");
   ASSERT_FALSE(after.ok());
-  EXPECT_TRUE(Contains(after.status().message(), "part.nc:3: 'A5' is a machine rotary axis word"));
-  EXPECT_TRUE(Contains(after.status().message(), "G234 tool centre point control on line 1"));
+  EXPECT_TRUE(Contains(after.status().message(), "part.nc:3: 'A5': the program does not say"));
 
   // A program with such a signature but no A/B/C word is a 3-axis program: fine.
   EXPECT_TRUE(Parse("G234 H1\nG0 X0 Y0 Z10\nG1 Z0 F100\n").ok());
@@ -378,14 +389,15 @@ TEST(GcodeTest, MachineAxesNeedToolCentrePointControlWhenTurned) {
   // Rotary axes at 0 (or a full turn): machine X Y Z are workpiece X Y Z.
   absl::StatusOr<Toolpath> flat = Parse("G0 B0 C360\nG0 X1 Y2 Z3\nG1 Z0 F100\n", options);
   ASSERT_TRUE(flat.ok()) << flat.status();
-  EXPECT_EQ(flat->waypoints.size(), 2u);
+  EXPECT_EQ(flat->waypoints.size(), 3u);  // the first from the start pose (issue 12)
+  EXPECT_EQ(flat->waypoints[0].axes_from_start, 7);
   EXPECT_LT((ToolAxis(flat->waypoints[0]) - Vector3::UnitZ()).norm(), 1e-12);
 
   absl::StatusOr<Toolpath> turned = Parse("G0 B0 C0\nG0 X1 Y2 Z3\nG1 B10 F100\n", options);
   ASSERT_FALSE(turned.ok());
   EXPECT_TRUE(Contains(turned.status().message(),
                        "part.nc:3: the rotary axes are turned (B10 C0) but no tool centre point "
-                       "control (G234, G43.4) is active"));
+                       "control (G43.4, G234, M429) is active"));
   // G49 ends TCPC (same modal group).
   absl::StatusOr<Toolpath> cancelled =
       Parse("G234 H1\nG0 B10 C0\nG0 X1 Y2 Z3\nG49\nG1 Z0 F100\n", options);
@@ -395,7 +407,7 @@ TEST(GcodeTest, MachineAxesNeedToolCentrePointControlWhenTurned) {
   absl::StatusOr<Toolpath> unknown = Parse("G234 H1\nG0 B10\nG0 X1 Y2 Z3\n", options);
   ASSERT_FALSE(unknown.ok());
   EXPECT_TRUE(
-      Contains(unknown.status().message(), "part.nc:3: rotary axis C has no known position here"));
+      Contains(unknown.status().message(), "part.nc:2: rotary axis C has no known position here"));
 
   absl::StatusOr<Toolpath> undeclared = Parse("G234 H1\nG0 X1 Y2 Z3 A5\n", options);
   ASSERT_FALSE(undeclared.ok());
@@ -477,17 +489,21 @@ INSTANTIATE_TEST_SUITE_P(
                   "bad.nc:2: number out of range: 'X999"},
         ErrorCase{"CutterCompensation", kStart + "G41 D1 G1 X1\n", kInvalid,
                   "bad.nc:2: unsupported word: 'G41' (cutter radius compensation"},
-        ErrorCase{"CannedCycle", kStart + "G81 X1 Y1 Z-1 R1\n", kInvalid,
-                  "bad.nc:2: unsupported word: 'G81' (canned cycles are not supported)"},
-        ErrorCase{"InverseTime", "G93\n", kInvalid, "bad.nc:1: unsupported word: 'G93'"},
+        ErrorCase{"CannedCycleWithoutFeed", kStart + "G81 X1 Y1 Z-1 R1\n", kInvalid,
+                  "bad.nc:2: canned cycle G81 with no feed F programmed"},
+        ErrorCase{"InverseTimeWithoutF", kStart + "G93 G1 X1\n", kInvalid,
+                  "bad.nc:2: a feed move in inverse time mode (G93) needs its own F"},
         ErrorCase{"VectorTcp", "G43.5 H1\n", kInvalid,
                   "bad.nc:1: unsupported word: 'G43.5' (tool centre point control with I J K"},
         ErrorCase{"UnknownG", kStart + "G12.3\n", kInvalid, "bad.nc:2: unsupported word: 'G12.3'"},
-        ErrorCase{"UnknownM", kStart + "M50\n", kInvalid, "bad.nc:2: unsupported word: 'M50'"},
-        ErrorCase{"Subprogram", kStart + "M98 P100\n", kInvalid,
-                  "bad.nc:2: unsupported word: 'M98' (subprogram calls are not supported)"},
-        ErrorCase{"UnsupportedLetter", kStart + "G1 X1 Q5\n", kInvalid,
-                  "bad.nc:2: unsupported word: 'Q5'"},
+        ErrorCase{"FractionalM", kStart + "M50.5\n", kInvalid,
+                  "bad.nc:2: unsupported word: 'M50.5' (an M code is a whole number)"},
+        ErrorCase{"SubprogramNotInTheFile", kStart + "M98 P100\n", kInvalid,
+                  "bad.nc:2: M98 P100 calls O100, which the file does not hold"},
+        ErrorCase{"QOutsideItsCodes", kStart + "G1 X1 Q5\n", kInvalid,
+                  "bad.nc:2: word 'Q5' is only read with G64"},
+        ErrorCase{"UnsupportedLetter", kStart + "G1 X1 W5\n", kInvalid,
+                  "bad.nc:2: unsupported word: 'W5'"},
         ErrorCase{"DLetter", kStart + "G40 D1\n", kInvalid, "bad.nc:2: unsupported word: 'D1'"},
         ErrorCase{"CommentNotClosed", kStart + "G1 X1 (open\n", kInvalid,
                   "bad.nc:2: comment is not closed: '(open'"},
@@ -506,8 +522,8 @@ INSTANTIATE_TEST_SUITE_P(
         ErrorCase{"NegativeSpindle", "S-100\n", kInvalid, "bad.nc:1: spindle speed must be >= 0"},
         ErrorCase{"FractionalH", "G43 H1.5\n", kInvalid,
                   "bad.nc:1: tool length offset number must be a whole number"},
-        ErrorCase{"WorkOffsetChanges", "G54\n" + kStart + "G55 G1 X1\n", kInvalid,
-                  "bad.nc:3: work offset changes from G54 (line 1) to 'G55'"},
+        ErrorCase{"WorkOffsetNeverSet", "G54\n" + kStart + "G55 G1 X1\n", kInvalid,
+                  "bad.nc:3: the program switches to G55 but never sets its X offset"},
         ErrorCase{"BlockAfterEnd", kStart + "M30\nG1 X1\n", kInvalid,
                   "bad.nc:3: block after the end of the program (M2/M30 on line 2)"},
         ErrorCase{"NoMotionMode", "X1 Y2 Z3\n", kInvalid,
@@ -526,8 +542,8 @@ INSTANTIATE_TEST_SUITE_P(
                   "bad.nc:2: arc start and end are not on one circle"},
         ErrorCase{"ArcRadiusTooSmall", kStart + "G2 X10 Y0 R2\n", kInvalid,
                   "bad.nc:2: arc radius 'R2' is smaller than half the distance"},
-        ErrorCase{"ArcWithRotary", kStart + "G2 X10 Y0 I5 A3\n", kInvalid,
-                  "bad.nc:2: rotary or angle words (A B C) in an arc block"},
+        ErrorCase{"ArcWithRotary", "(cellpath: abc=angles)\n" + kStart + "G2 X10 Y0 I5 A3\n",
+                  kInvalid, "bad.nc:3: rotary or angle words (A B C) in an arc block"},
         ErrorCase{"ArcOffPlaneCentre", kStart + "G17 G2 X10 Y0 I5 K1\n", kInvalid,
                   "bad.nc:2: word 'K1' is along the normal of the arc's plane"},
         ErrorCase{"NoMoves", "%\nG21 G90\nM30\n%\n", kInvalid, "bad.nc: has no moves"},
@@ -584,15 +600,16 @@ TEST(GcodeTest, NumbersOutOfRangeAreRefusedNamingTheLineAndWord) {
       {"G1 X1000000000 Y0 Z0 F600\n", "bad.nc:1: X must be within ±100000 mm, got 1e+09"},
       {"G20 G1 X0 Y0 Z4000 F60\n", "bad.nc:1: Z must be within ±3937.01 in, got 4000"},
       {"G1 X0 Y0 Z0 F600\nG2 X0 Y0 I200000\n", "bad.nc:2: I must be within"},
-      {"G1 X0 Y0 Z0 A40000 F600\n", "bad.nc:1: A must be within ±36000 deg"},
+      {"(cellpath: abc=angles)\nG1 X0 Y0 Z0 A40000 F600\n",
+       "bad.nc:2: A must be within ±36000 deg"},
       {"G1 X0 Y0 Z0 F0.000000001\n",
        "bad.nc:1: feed must be within [0.06, 6e+06] mm/min, got 1e-09"},
       {"G1 X0 Y0 Z0 F100000000000\n", "bad.nc:1: feed must be within"},
       // Increments add up past the range: the position is refused, not the word.
       {"G90 G1 X0 Y0 Z0 F600\nG91 X60000\nX60000\n",
        "bad.nc:3: the position's X must be within ±100000 mm, got 120000"},
-      {"G90 G1 X0 Y0 Z0 C30000 F600\nG91 C30000\n",
-       "bad.nc:2: the angle C must be within ±36000 deg"},
+      {"(cellpath: abc=angles)\nG90 G1 X0 Y0 Z0 C30000 F600\nG91 C30000\n",
+       "bad.nc:3: the angle C must be within ±36000 deg"},
   };
   for (const auto& [text, message] : cases) {
     SCOPED_TRACE(text);
