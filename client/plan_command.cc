@@ -31,6 +31,7 @@ constexpr char kPlanUsage[] =
     "           [--as-programmed] [--adapt-feed] [--frame base|workpiece] [--rapid-feed MM_PER_S]\n"
     "           [--arc-tolerance MM] [--unit mm|in] [--timeout S] [--server ADDR]\n"
     "           [--rotary-axes B:table:0,1,0/C:table:0,0,1]  (posted G-code's machine axes)\n"
+    "           [--abc-angles]  (G-code A B C are the paper's tool angles alpha beta gamma)\n"
     "       cellpath plan|validate --cell ID --cell-toolpath NAME [same options]\n"
     "       cellpath validate --cell ID --trajectory traj.csv [--json [FILE]] [--server ADDR]\n";
 
@@ -328,7 +329,7 @@ int RunPlan(int argc, char** argv, bool validate) {
       "--out",         "--plot",   "--feed",       "--tolerance",     "--angular-tolerance",
       "--period",      "--frame",  "--rapid-feed", "--arc-tolerance", "--unit",
       "--timeout",     "--server", "--trajectory"};
-  spec.switches = {"--adapt-feed", "--as-programmed"};
+  spec.switches = {"--adapt-feed", "--as-programmed", "--abc-angles"};
   spec.optional_values = {"--json"};
   Flags flags;
   if (std::string error = ParseFlags(argc, argv, 2, spec, &flags); !error.empty()) {
@@ -417,6 +418,12 @@ int RunPlan(int argc, char** argv, bool validate) {
     } else {
       return Fail("--unit must be mm or in, got '" + unit + "'");
     }
+  }
+  if (flags.Has("--abc-angles")) {
+    if (flags.Has("--rotary-axes")) {
+      return Fail("--abc-angles and --rotary-axes say two things about A B C; give one");
+    }
+    options->set_abc_angles(true);
   }
   if (flags.Has("--rotary-axes")) {
     if (error = ParseRotaryAxes(flags.Get("--rotary-axes"), options->mutable_machine());

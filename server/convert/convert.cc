@@ -340,6 +340,13 @@ absl::StatusOr<core::ToolpathReadOptions> ReadOptionsFromProto(const v1::PlanOpt
     }
     read.machine = std::move(machine);
   }
+  if (options.has_abc_angles()) {
+    if (options.abc_angles() && read.machine) {
+      return Invalid(absl::StrCat(Join(field, "abc_angles"), " and ", Join(field, "machine"),
+                                  " say two things about A B C; give one"));
+    }
+    read.abc_angles = options.abc_angles();
+  }
   return read;
 }
 
