@@ -15,7 +15,14 @@ using planner_internal::Line;
 
 WaypointCleaner::WaypointCleaner(const Toolpath& toolpath, const PlanContext& context,
                                  const MotionOptions& options, bool scheduled)
-    : toolpath_(&toolpath), X_BP_(context.X_BP), options_(options), scheduled_(scheduled) {}
+    : toolpath_(&toolpath), X_BP_(context.X_BP), options_(options), scheduled_(scheduled) {
+  // The tip at the start configuration's reference, in the toolpath frame: where the machine
+  // is before a program has named all of X, Y and Z.
+  if (context.robot != nullptr) {
+    start_tip_ = X_BP_.inverse() *
+                 (context.robot->ForwardKinematics(context.q_home) * context.X_FT).translation();
+  }
+}
 
 double WaypointCleaner::FeedOf(const Waypoint& w) const {
   const MotionOptions& o = options_;
@@ -69,7 +76,11 @@ absl::Status WaypointCleaner::Place(int i, Vector3* p, Matrix3* R) const {
                                                    Line(w.source_line), ": dwell ", w.dwell,
                                                    " s is not in [0, ", kMaxDwell, "] s"));
   }
-  *p = X_BP_ * w.p;
+  Vector3 tip = w.p;
+  for (int k = 0; k < 3; ++k) {
+    if (w.axes_from_start & (1u << k)) tip[k] = start_tip_[k];
+  }
+  *p = X_BP_ * tip;
   *R = X_BP_.linear() * w.R;
   if (!p->allFinite() || !R->allFinite()) {
     return absl::InvalidArgumentError(absl::StrCat(
@@ -113,6 +124,21 @@ absl::StatusOr<bool> WaypointCleaner::NextCleaned(PlanWaypoint* out, const Waypo
   // The move arriving here (the first waypoint's notes are at the start).
   const int move = std::max(0, kept_ - 1);
   TakeToolpathNotes(i, move, notes);
+  if (w.axes_from_start != 0 && !noted_start_ && notes != nullptr) {
+    noted_start_ = true;
+    std::string axes, values;
+    for (int k = 0; k < 3; ++k) {
+      if (!(w.axes_from_start & (1u << k))) continue;
+      absl::StrAppend(&axes, axes.empty() ? "" : ", ", std::string(1, "XYZ"[k]));
+      absl::StrAppend(&values, values.empty() ? "" : ", ", std::string(1, "xyz"[k]), " = ",
+                      absl::SixDigits(start_tip_[k] * 1e3), " mm");
+    }
+    notes->push_back({PlanNoteKind::kProgram, i, w.source_line, move, 1.0,
+                      absl::StrCat("waypoint ", i, Line(w.source_line), ": ", axes,
+                                   " not programmed yet; taken from the cell's start pose (the "
+                                   "tip at its home configuration, in the toolpath frame: ",
+                                   values, ") until the program names them")});
+  }
   // The poses repeating it, to the end of the toolpath too: dropped with a note each, their
   // stops and dwells passed on to it.
   for (next_ = i + 1; next_ < n; ++next_) {

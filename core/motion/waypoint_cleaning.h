@@ -2,8 +2,9 @@
 /// Waypoint cleaning, the first step of the planner: the input toolpath's waypoints one at a
 /// time, checked (finite, coordinates within core/common/input_ranges.h), placed in the robot
 /// base frame (PlanContext::X_BP), a pose repeating the last one kept dropped with a note
-/// (its stop and dwell passed on to the one kept); the toolpath's notes (Toolpath::notes) as
-/// kProgram plan notes at their waypoints;
+/// (its stop and dwell passed on to the one kept); the coordinates a program left where the
+/// machine is (Waypoint::axes_from_start) taken from the tip at PlanContext::q_home, with a
+/// note; the toolpath's notes (Toolpath::notes) as kProgram plan notes at their waypoints;
 /// with the feed schedule (!MotionOptions::as_programmed), dense stretches then joined into
 /// chords (core/motion/dense_stretch.h). Also the programmed feeds of a move and the move
 /// between two cleaned waypoints. Pass 1 and pass 2 of the planner each own a cleaner and
@@ -69,6 +70,10 @@ class WaypointCleaner {
   int next_ = 0;
   int kept_ = 0;
   size_t next_note_ = 0;
+  // Waypoint::axes_from_start: the tip at PlanContext::q_home in the toolpath frame, and
+  // whether its note was made.
+  Vector3 start_tip_ = Vector3::Zero();
+  bool noted_start_ = false;
   // Dense-stretch joining of the cleaned waypoints (with the feed schedule only).
   std::optional<DenseStretchJoiner> joiner_;
 };

@@ -60,8 +60,8 @@
 ///   reference system after the first move is an error. G92 (from the current position, so
 ///   it must be known), G92.1, G92.2, G92.3, G52 (the offset itself) are applied.
 /// - The first moves before X, Y and Z are all known make waypoints with
-///   Waypoint::axes_from_start set for the unknown axes (the job fills them from the cell's
-///   start pose); a G91 move of such an axis is an error. G28/G30/G53 keep their meaning:
+///   Waypoint::axes_from_start set for the unknown axes (the planner fills them from the
+///   cell's start pose, with a note); a G91 move of such an axis is an error. G28/G30/G53 keep their meaning:
 ///   no waypoint, the axes named are unknown afterwards, and moves until they are known
 ///   again are positioning moves without a waypoint.
 /// - Tool centre point: G43.4 / G234 / M429 on; G43 / G49 / M428 off (M428/M429: LinuxCNC

@@ -49,9 +49,9 @@ struct Waypoint {
   double dwell = 0;  ///< [s]
   /// Coordinates of p that the program leaves where the machine is (G-code before X, Y and Z
   /// have all been programmed): bit 0 x, bit 1 y, bit 2 z. The reader sets them only on the
-  /// waypoints before all three are known (p holds 0 there); the job fills them from the
-  /// cell's start pose (the tip at its home configuration, in the toolpath frame) and says so
-  /// in a note.
+  /// waypoints before all three are known (p holds 0 there); the planner fills them from the
+  /// cell's start pose (the tip at PlanContext::q_home, in the toolpath frame) and says so in
+  /// a note (core/motion/waypoint_cleaning.h).
   uint8_t axes_from_start = 0;
   int source_line = 0;  ///< 1-based line in the source file (0: not from a file)
 };

@@ -307,6 +307,33 @@ TEST(StopsTest, IncrementalPlanEqualsTheWholeOneWithStops) {
   EXPECT_EQ(planner.plan().duration(), whole.duration());
 }
 
+// Coordinates a program leaves where the machine is (G-code before X, Y and Z are all
+// programmed) come from the tip at the start configuration's reference, with one note.
+TEST(StopsTest, AxesTheProgramLeavesOpenComeFromTheStartPose) {
+  Toolpath toolpath = PaperToolpath("table3.csv");
+  for (int i = 0; i < 2; ++i) {
+    toolpath.waypoints[i].axes_from_start = 0b011;  // X and Y unknown
+    toolpath.waypoints[i].p.x() = toolpath.waypoints[i].p.y() = 0;
+  }
+  PlanContext context = PaperCell().context;
+  context.q_home << 0.1, -0.3, 0.4, 0.2, -0.5, 0.3;
+  const Vector3 start =
+      (PaperCell().cell->robot.ForwardKinematics(context.q_home) * context.X_FT).translation();
+  absl::StatusOr<MotionPlan> plan = PlanToolpath(context, toolpath, Options(false));
+  ASSERT_TRUE(plan.ok()) << plan.status();
+  // The first two waypoints repeat the start's X and Y: the second is dropped.
+  EXPECT_NEAR(plan->waypoints[0].p.x(), start.x(), 1e-12);
+  EXPECT_NEAR(plan->waypoints[0].p.y(), start.y(), 1e-12);
+  EXPECT_NEAR(plan->waypoints[0].p.z(), toolpath.waypoints[0].p.z(), 1e-12);
+  int notes = 0;
+  for (const PlanNote& n : plan->notes) {
+    if (n.kind != PlanNoteKind::kProgram) continue;
+    ++notes;
+    EXPECT_NE(n.message.find("X, Y not programmed yet"), std::string::npos) << n.message;
+  }
+  EXPECT_EQ(notes, 1);
+}
+
 // Out-of-range dwells are refused, naming the waypoint and its line.
 TEST(StopsTest, ADwellOutOfRangeIsRefused) {
   Toolpath toolpath = PaperToolpath("table3.csv");
