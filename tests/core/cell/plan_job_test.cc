@@ -16,6 +16,7 @@
 #include <thread>
 
 #include <gtest/gtest.h>
+#include "core/toolpath/gcode.h"
 #include "core/toolpath/pose_csv.h"
 #include "core/toolpath/toolpath_reader.h"
 
@@ -651,6 +652,92 @@ TEST(PlanJobTest, StreamedValidationEqualsWholeTrajectoryValidation) {
     }
   }
   EXPECT_GT(crossing, 0) << "no event crosses a block boundary: the test proves little";
+}
+
+// Issue 12's acceptance, end to end: a program with O-word loops, a subroutine, parameters,
+// a canned cycle, G93, G4, M6 and G64 P plans to exactly the moves of its hand expansion
+// (tests/core/toolpath/gcode_interpreter_test.cc checks the reader's), with G64 P as the
+// tolerance, the dwell as time at rest, the cycle's points as exact stops (no corner blended
+// there, the tool at rest on each), the tool change as a note.
+TEST(PlanJobTest, AGcodeProgramPlansToItsHandExpansionWithItsStops) {
+  const std::string program =
+      "%\n"
+      "(cellpath: abc=angles)\n"
+      "o<slot> sub\n"
+      "G1 X[#1 + #2] F#<_feed>\n"
+      "G1 Y#3\n"
+      "o<slot> endsub\n"
+      "G21 G90 G17 G64 P0.05\n"
+      "T1 M6 (8MM END MILL)\n"
+      "#<_feed> = 600\n"
+      "G0 X0 Y0 Z5\n"
+      "#10 = 0\n"
+      "o100 while [#10 LT 2]\n"
+      "o<slot> call [#10 * 10] [5] [#10 + 1]\n"
+      "#10 = [#10 + 1]\n"
+      "o100 endwhile\n"
+      "G4 P0.5\n"
+      "G98 G81 X30 Y0 Z-2 R1\n"
+      "G80\n"
+      "G93 G1 X40 A10 F6\n"
+      "G94 F300\n"
+      "o101 repeat [2]\n"
+      "G91 G1 Z-1\n"
+      "o101 endrepeat\n"
+      "G90 M30\n"
+      "%\n";
+  absl::StatusOr<Toolpath> toolpath = ParseGcode(program, "part.ngc");
+  ASSERT_TRUE(toolpath.ok()) << toolpath.status();
+  PlanJobOptions options;
+  options.validate = false;  // the cycle drills into the blank: the motion is what is tested
+  RecordingSink sink;
+  ASSERT_TRUE(RunPlanJob(Paper(), *toolpath, options, Interrupt(), &sink).ok());
+  // The hand expansion in the workpiece frame [mm], placed on the blank's top face.
+  const std::vector<Vector3> expansion = {{0, 0, 5},  {5, 0, 5},  {5, 1, 5},  {15, 1, 5},
+                                          {15, 2, 5}, {30, 0, 5}, {30, 0, 1}, {30, 0, -2},
+                                          {30, 0, 5}, {40, 0, 5}, {40, 0, 4}, {40, 0, 3}};
+  const Isometry3 X_BP = *Paper().WorkpieceInBase(std::nullopt);
+  ASSERT_EQ(sink.positions.size(), expansion.size());
+  for (size_t i = 0; i < expansion.size(); ++i) {
+    EXPECT_LT((sink.positions[i] - X_BP * (expansion[i] * 1e-3)).norm(), 1e-9) << "waypoint " << i;
+  }
+  EXPECT_NEAR(sink.summary.options.tolerance, 0.05e-3, 1e-15);  // G64 P0.05
+  // No corner is blended at the dwell (waypoint 4) or the cycle's points (5-8).
+  for (const CornerSummary& c : sink.summary.trajectory.corners) {
+    EXPECT_TRUE(c.waypoint < 4 || c.waypoint > 8) << "corner at waypoint " << c.waypoint;
+  }
+  // The tool rests 0.5 s on the dwell's pose and passes each cycle point at rest.
+  const auto at_rest = [&](const Vector3& p) {
+    double first = -1, last = -1;
+    for (const JointSample& s : sink.samples) {
+      if ((s.p - p).norm() < 1e-6 && s.feed < 1e-3) {
+        if (first < 0) first = s.t;
+        last = s.t;
+      }
+    }
+    return std::pair{first, last};
+  };
+  const auto [dwell_start, dwell_end] = at_rest(X_BP * (expansion[4] * 1e-3));
+  EXPECT_GE(dwell_end - dwell_start, 0.5 - 2 * sink.summary.options.period);
+  for (int k : {6, 7}) {
+    double nearest = 1e9;
+    for (const JointSample& s : sink.samples) {
+      nearest = std::min(nearest, (s.p - X_BP * (expansion[k] * 1e-3)).norm());
+    }
+    EXPECT_LT(nearest, 1e-5) << "cycle point " << k;
+  }
+  // The dwell is in the programmed cycle time; the G93 move lasts its 1/6 min.
+  EXPECT_GT(sink.summary.trajectory.programmed_cycle_time, 10.0 + 0.5);
+  EXPECT_GE(sink.samples.back().t, sink.summary.trajectory.programmed_cycle_time);
+  bool tool_note = false;
+  for (const PlanNote& n : sink.summary.notes) {
+    tool_note = tool_note || (n.kind == PlanNoteKind::kProgram &&
+                              n.message.find("T1 (8MM END MILL)") != std::string::npos);
+  }
+  EXPECT_TRUE(tool_note);
+  for (const PlanNote& n : sink.summary.notes) {
+    EXPECT_NE(n.kind, PlanNoteKind::kUnreachable) << n.message;
+  }
 }
 
 }  // namespace
