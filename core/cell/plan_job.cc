@@ -287,6 +287,19 @@ absl::Status PlanJob::Impl::Step(PlanJobSink* sink) {
   }
   summary.trajectory = builder->summary();
   summary.notes = InToolpathOrder(plan->notes);
+  // A machine declaration that puts most of the program out of reach is more likely wrong
+  // than the program: say so beside the unreachable notes.
+  const TrajectorySummary& t = summary.trajectory;
+  if (toolpath.machine_axes && t.samples > 0 &&
+      2 * static_cast<size_t>(t.unreachable_samples) > t.samples) {
+    summary.notes.push_back(
+        {PlanNoteKind::kProgram, -1, 0, -1, 1.0,
+         absl::StrFormat("%d of %zu samples are out of reach with the declared rotary axes "
+                         "(--rotary-axes, PlanOptions.machine): check the axes' letters, "
+                         "directions and carriers against the machine the program was posted "
+                         "for",
+                         t.unreachable_samples, t.samples)});
+  }
   done = true;
   return sink->OnSummary(summary);
 }

@@ -1488,6 +1488,7 @@ absl::StatusOr<Toolpath> Interpreter::Finish() {
                      "or P with a decimal point, in seconds"));
   }
   if (abc_ == Abc::kMachine) {
+    toolpath_.machine_axes = true;
     int into_part = 0;
     for (const Waypoint& w : toolpath_.waypoints) {
       if (w.R(2, 2) < -1e-9) ++into_part;

@@ -83,6 +83,10 @@ struct Toolpath {
   /// The paper's plan as programmed, without the feed schedule (MotionOptions::as_programmed;
   /// a request's option overrides it).
   std::optional<bool> as_programmed;
+  /// The tool orientations come from a declared machine's rotary axes (G-code read with
+  /// ToolpathReadOptions::machine, `--rotary-axes`): a plan that finds most of the program
+  /// out of reach says the declaration is worth checking.
+  bool machine_axes = false;
   /// What the reader found worth telling (sorted by ToolpathNote::waypoint). Readers keep it
   /// bounded: a code seen many times is one note with its count and first lines.
   std::vector<ToolpathNote> notes;

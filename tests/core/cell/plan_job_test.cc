@@ -740,5 +740,47 @@ TEST(PlanJobTest, AGcodeProgramPlansToItsHandExpansionWithItsStops) {
   }
 }
 
+// A machine declaration that turns the tool upside down (A table about X at 180°, under tool
+// centre point control) leaves most of the program out of reach: the reader warns that the
+// tool points into the part, the job that most samples are unreachable with the declaration.
+TEST(PlanJobTest, ADeclarationThatPutsTheProgramOutOfReachIsNamed) {
+  const std::string program =
+      "G21 G90 G43.4 H1\n"
+      "G0 X0 Y0 Z5 A180\n"
+      "G1 X10 F600\n"
+      "G1 Y10\n"
+      "G1 X0\n"
+      "M30\n";
+  ToolpathReadOptions read;
+  read.machine = MachineKinematics{{{'A', RotaryAxisCarrier::kTable, Vector3::UnitX()}}};
+  absl::StatusOr<Toolpath> toolpath = ParseGcode(program, "upside_down.ngc", read);
+  ASSERT_TRUE(toolpath.ok()) << toolpath.status();
+  EXPECT_TRUE(toolpath->machine_axes);
+  PlanJobOptions options;
+  options.validate = false;
+  RecordingSink sink;
+  ASSERT_TRUE(RunPlanJob(Paper(), *toolpath, options, Interrupt(), &sink).ok());
+  bool into_part = false, out_of_reach = false;
+  for (const PlanNote& n : sink.summary.notes) {
+    if (n.kind != PlanNoteKind::kProgram) continue;
+    into_part = into_part || n.message.find("pointing into the part") != std::string::npos;
+    out_of_reach = out_of_reach || n.message.find("out of reach with the declared rotary axes") !=
+                                       std::string::npos;
+  }
+  EXPECT_TRUE(into_part);
+  EXPECT_TRUE(out_of_reach);
+  // The same program without the turn is reachable and gets neither note.
+  std::string upright = program;
+  upright.replace(upright.find("A180"), 4, "A0");
+  absl::StatusOr<Toolpath> plain = ParseGcode(upright, "upright.ngc", read);
+  ASSERT_TRUE(plain.ok()) << plain.status();
+  RecordingSink upright_sink;
+  ASSERT_TRUE(RunPlanJob(Paper(), *plain, options, Interrupt(), &upright_sink).ok());
+  for (const PlanNote& n : upright_sink.summary.notes) {
+    EXPECT_NE(n.kind, PlanNoteKind::kUnreachable) << n.message;
+    EXPECT_EQ(n.message.find("out of reach"), std::string::npos) << n.message;
+  }
+}
+
 }  // namespace
 }  // namespace cellpath::core
