@@ -606,8 +606,15 @@ struct CollisionChecker::Impl {
   }
 
   // One FCL distance query into *result (which it only lowers). False when FCL threw.
+  // FCL moves a mesh pair's nearest points from the first body's frame into the world at the
+  // end of every query whose result names that pair (result.o1, o2), whether or not this
+  // query found them: a staged query that does not improve on the last one would move
+  // world points again. So o1 and o2 are cleared first and the points, already in the world,
+  // are left alone unless this query sets them anew (Measure keeps o1 for the swap).
   bool Run(const CollisionWorld::Impl::Pair& pair, const std::vector<Isometry3>& X,
            const fcl::DistanceRequestd& request, fcl::DistanceResultd* result) const {
+    result->o1 = nullptr;
+    result->o2 = nullptr;
     try {
       fcl::distance(world.bodies[pair.a].geometry.get(), internal::ToFcl(X[pair.a]),
                     world.bodies[pair.b].geometry.get(), internal::ToFcl(X[pair.b]), request,
@@ -635,12 +642,19 @@ struct CollisionChecker::Impl {
     contact->body_a = pair.a;
     contact->body_b = pair.b;
     *measured = true;
+    // The first object of the query that last set the nearest points (Run clears o1).
+    const fcl::CollisionGeometryd* first = nullptr;
+    const auto run = [&](const fcl::DistanceRequestd& request) {
+      if (!Run(pair, X, request, &result)) return false;
+      if (result.o1 != nullptr) first = result.o1;
+      return true;
+    };
     auto finish = [&](double d) {
       contact->distance = d;
       contact->p_a = internal::FromFcl(result.nearest_points[0]);
       contact->p_b = internal::FromFcl(result.nearest_points[1]);
       // The octree leaf may come back as o1 or o2: put each point on its own body.
-      if (result.o1 != world.bodies[pair.a].geometry.get()) std::swap(contact->p_a, contact->p_b);
+      if (first != world.bodies[pair.a].geometry.get()) std::swap(contact->p_a, contact->p_b);
     };
     auto failed = [&]() {
       contact->distance = 0;
@@ -655,7 +669,7 @@ struct CollisionChecker::Impl {
       return cap;
     };
     if (!exact_only) {
-      if (!Run(pair, X, bound_request, &result)) return failed();
+      if (!run(bound_request)) return failed();
       if (result.min_distance >= cap) return pruned();
       double d = std::max(result.min_distance, 0.0);
       if (d <= 0) {
@@ -667,7 +681,7 @@ struct CollisionChecker::Impl {
         *measured = false;
         return bound;
       }
-      if (!Run(pair, X, tolerance_request, &result)) return failed();
+      if (!run(tolerance_request)) return failed();
       if (result.min_distance >= cap) return pruned();
       d = std::max(result.min_distance, 0.0);
       if (d > kDistanceTolerance && !(d >= margin && d < margin + kDistanceTolerance)) {
@@ -675,7 +689,7 @@ struct CollisionChecker::Impl {
         return d - kDistanceTolerance;
       }
     }
-    if (!Run(pair, X, exact_request, &result)) return failed();
+    if (!run(exact_request)) return failed();
     if (result.min_distance >= cap) return pruned();
     const double d = std::max(result.min_distance, 0.0);
     finish(d);

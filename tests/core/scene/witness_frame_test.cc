@@ -1,0 +1,273 @@
+// Witness points of CollisionChecker are in the world frame, for contacts and for clearances,
+// whichever of FCL's staged distance queries measured them. Checked against computations
+// that do not use FCL: a point probe's nearest point on a box is the clamp of the point into
+// the box, and every witness point lies on the surface of its own body placed in the world
+// by forward kinematics, as far from the other witness as the distance says.
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "core/robot/robot_model.h"
+#include "core/scene/collision_world.h"
+
+namespace cellpath::core {
+namespace {
+
+TriangleMesh Box(const Vector3& size) {
+  TriangleMesh mesh;
+  const Vector3 h = 0.5 * size;
+  for (int i = 0; i < 8; ++i) {
+    mesh.vertices.emplace_back(i & 1 ? h.x() : -h.x(), i & 2 ? h.y() : -h.y(),
+                               i & 4 ? h.z() : -h.z());
+  }
+  mesh.triangles = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
+                    {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+  mesh.source = "test box";
+  return mesh;
+}
+
+Isometry3 Pose(const Vector3& p, double rz, double ry) {
+  Isometry3 X = Isometry3::Identity();
+  X.linear() = (Eigen::AngleAxisd(rz, Vector3::UnitZ()) * Eigen::AngleAxisd(ry, Vector3::UnitY()))
+                   .toRotationMatrix();
+  X.translation() = p;
+  return X;
+}
+
+struct BoxBody {
+  BodyDescription body;
+  Vector3 half;
+};
+
+BoxBody MakeBox(const std::string& name, BodyKind kind, int frame, const Isometry3& X_FB,
+                const Vector3& size) {
+  BoxBody b;
+  b.body.name = name;
+  b.body.kind = kind;
+  b.body.frame = frame;
+  b.body.X_FB = X_FB;
+  b.body.mesh = Box(size);
+  b.half = 0.5 * size;
+  return b;
+}
+
+// World pose of a body at q, computed here from the robot's joint frames (not by the world).
+Isometry3 WorldPose(const RobotModel& robot, const Isometry3& X_WB, const BodyDescription& body,
+                    const Joints& q) {
+  if (body.frame == kWorldFrame) return body.X_FB;
+  if (body.frame == kBaseFrame) return X_WB * body.X_FB;
+  std::array<Isometry3, kDof> X_Bj;
+  robot.JointFrames(q, &X_Bj);
+  return X_WB * X_Bj[static_cast<size_t>(body.frame)] * body.X_FB;
+}
+
+// How far p_W is from the surface of the box (half extents `half`) posed at X_WBox [m].
+double DistanceToBoxSurface(const Isometry3& X_WBox, const Vector3& half, const Vector3& p_W) {
+  const Vector3 p = X_WBox.inverse() * p_W;
+  const Vector3 outside = (p.cwiseAbs() - half).cwiseMax(0.0);
+  if (outside.norm() > 0) return outside.norm();
+  return (half - p.cwiseAbs()).minCoeff();  // inside: to the nearest face
+}
+
+class WitnessFrameTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    auto robot = RobotModel::FromUrdfFile(std::string(CELLPATH_SOURCE_DIR) +
+                                          "/cells/paper/robot/kr6_r900.urdf");
+    ASSERT_TRUE(robot.ok()) << robot.status();
+    robot_ = std::make_unique<RobotModel>(*std::move(robot));
+  }
+  std::unique_ptr<RobotModel> robot_;
+};
+
+// A 2 µm cube on the flange frame is a point probe: its nearest point on a workpiece box is
+// the clamp of the probe's position into the box. Random robot states and box placements,
+// the probe at clearances from 0.1 to 300 mm (every stage of the staged queries).
+TEST_F(WitnessFrameTest, PointProbeClearanceWitnessIsTheClampIntoTheBox) {
+  std::mt19937 rng(12);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  int checked = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    SceneDescription scene;
+    scene.X_WB = Pose(Vector3(0.3 * unit(rng), 0.3 * unit(rng), 0.1 * unit(rng)), unit(rng), 0);
+    scene.always_colliding_samples = 0;
+    const Isometry3 X_FProbe = Pose(Vector3(0.05 * unit(rng), 0.05 * unit(rng), 0.1), 0, 0);
+    BoxBody probe = MakeBox("probe", BodyKind::kToolHolder, 5, X_FProbe, Vector3::Constant(2e-6));
+    Joints q;
+    for (int j = 0; j < kDof; ++j) q[j] = 0.8 * unit(rng);
+    // The box somewhere near the probe, turned about z and y.
+    const Isometry3 X_WProbe = WorldPose(*robot_, scene.X_WB, probe.body, q);
+    const Vector3 size(0.05 + 0.2 * std::abs(unit(rng)), 0.05 + 0.2 * std::abs(unit(rng)),
+                       0.05 + 0.2 * std::abs(unit(rng)));
+    const Vector3 direction = Vector3(unit(rng), unit(rng), unit(rng)).normalized();
+    const double gap = 1e-4 * std::pow(3000.0, 0.5 * (unit(rng) + 1));  // 0.1 .. 300 mm
+    const Vector3 centre = X_WProbe.translation() + direction * (gap + size.maxCoeff());
+    BoxBody box = MakeBox("workpiece", BodyKind::kWorkpiece, kWorldFrame,
+                          Pose(centre, 3 * unit(rng), unit(rng)), size);
+    scene.bodies = {probe.body, box.body};
+    auto world = CollisionWorld::Create(*robot_, scene);
+    ASSERT_TRUE(world.ok()) << world.status();
+    CollisionChecker checker(**world);
+    std::vector<Contact> contacts;
+    checker.CheckState(q, 1.0, &contacts);
+    ASSERT_EQ(contacts.size(), 1u) << "trial " << trial;
+    const Contact& c = contacts[0];
+    const int iprobe = (*world)->FindBody("probe");
+    const Vector3 p_probe = c.body_a == iprobe ? c.p_a : c.p_b;
+    const Vector3 p_box = c.body_a == iprobe ? c.p_b : c.p_a;
+    const Isometry3 X_WBox = box.body.X_FB;
+    const Vector3 local = X_WBox.inverse() * X_WProbe.translation();
+    const Vector3 clamped = X_WBox * local.cwiseMax(-box.half).cwiseMin(box.half);
+    const double expected = (clamped - X_WProbe.translation()).norm();
+    if (expected <= 1e-5) continue;  // the probe inside the box: no clearance to check
+    ++checked;
+    EXPECT_NEAR(c.distance, expected, 2e-6) << "trial " << trial;
+    EXPECT_LT((p_box - clamped).norm(), 1e-5)
+        << "trial " << trial << ": witness on the box at (" << p_box.transpose() * 1e3
+        << ") mm, expected (" << clamped.transpose() * 1e3 << ") mm";
+    EXPECT_LT((p_probe - X_WProbe.translation()).norm(), 1e-5)
+        << "trial " << trial << ": witness on the probe at (" << p_probe.transpose() * 1e3
+        << ") mm, the probe is at (" << X_WProbe.translation().transpose() * 1e3 << ") mm";
+  }
+  EXPECT_GT(checked, 40);
+}
+
+// Boxes on robot frames, on the base and in the world, in random states: every witness point
+// of every contact and clearance lies on its own body's surface (posed here by forward
+// kinematics) and the two are `distance` apart.
+TEST_F(WitnessFrameTest, EveryWitnessLiesOnItsBodyInTheWorld) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  SceneDescription scene;
+  scene.X_WB = Pose(Vector3(0.2, -0.1, 0.05), 0.4, 0);
+  scene.always_colliding_samples = 0;
+  std::vector<BoxBody> boxes = {
+      MakeBox("link_2", BodyKind::kRobotLink, 1, Pose(Vector3(0.2, 0, 0.05), 0, 0),
+              Vector3(0.35, 0.08, 0.08)),
+      MakeBox("tool/holder", BodyKind::kToolHolder, 5, Pose(Vector3(0.06, 0, 0), 0, 1.57),
+              Vector3(0.04, 0.04, 0.12)),
+      MakeBox("workpiece", BodyKind::kWorkpiece, kWorldFrame, Pose(Vector3(1.0, 0.0, 0.3), 0.3, 0),
+              Vector3(0.2, 0.3, 0.15)),
+      MakeBox("fixture/post", BodyKind::kFixture, kBaseFrame,
+              Pose(Vector3(0.5, 0.5, 0.4), 0.2, 0.1), Vector3(0.1, 0.1, 0.8)),
+  };
+  for (const BoxBody& b : boxes) scene.bodies.push_back(b.body);
+  auto world = CollisionWorld::Create(*robot_, scene);
+  ASSERT_TRUE(world.ok()) << world.status();
+  CollisionChecker checker(**world);
+  std::vector<Contact> contacts;
+  int clearances = 0, touching = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    Joints q;
+    for (int j = 0; j < kDof; ++j) q[j] = 1.2 * unit(rng);
+    checker.CheckState(q, 0.3, &contacts);
+    for (const Contact& c : contacts) {
+      const BoxBody& a = boxes[static_cast<size_t>(c.body_a)];
+      const BoxBody& b = boxes[static_cast<size_t>(c.body_b)];
+      const double on_a =
+          DistanceToBoxSurface(WorldPose(*robot_, scene.X_WB, a.body, q), a.half, c.p_a);
+      const double on_b =
+          DistanceToBoxSurface(WorldPose(*robot_, scene.X_WB, b.body, q), b.half, c.p_b);
+      const std::string what = "trial " + std::to_string(trial) + " " + a.body.name + " - " +
+                               b.body.name + " at " + std::to_string(c.distance * 1e3) + " mm";
+      if (c.distance > 0) {
+        ++clearances;
+        EXPECT_LT(on_a, 1e-6) << what;
+        EXPECT_LT(on_b, 1e-6) << what;
+        EXPECT_NEAR((c.p_a - c.p_b).norm(), c.distance, 1e-6) << what;
+      } else {
+        // In contact FCL gives a point of the intersecting triangles: on both surfaces.
+        ++touching;
+        EXPECT_LT(on_a, 1e-6) << what;
+        EXPECT_LT(on_b, 1e-6) << what;
+      }
+    }
+  }
+  EXPECT_GT(clearances, 50);
+  std::printf("%d clearances and %d contacts checked\n", clearances, touching);
+}
+
+struct Sweep {
+  Joints q0, q1;
+  double duration;
+};
+
+Joints SweepState(const void* context, double t) {
+  const Sweep& s = *static_cast<const Sweep*>(context);
+  return s.q0 + (t / s.duration) * (s.q1 - s.q0);
+}
+
+// The same bodies along motions (CheckMotion, which measures in stages: a coarse query, one
+// within a tolerance, an exact one): every finding's witness points lie on their bodies at
+// the finding's state and are its distance apart. Before the fix the staged queries reused
+// one FCL result, whose points FCL moves into the world once per query.
+TEST_F(WitnessFrameTest, MotionFindingsHaveWorldWitnessesAtEveryStage) {
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  SceneDescription scene;
+  scene.X_WB = Pose(Vector3(0.2, -0.1, 0.05), 0.4, 0);
+  scene.always_colliding_samples = 0;
+  std::vector<BoxBody> boxes = {
+      MakeBox("link_2", BodyKind::kRobotLink, 1, Pose(Vector3(0.2, 0, 0.05), 0, 0),
+              Vector3(0.35, 0.08, 0.08)),
+      MakeBox("tool/holder", BodyKind::kToolHolder, 5, Pose(Vector3(0.06, 0, 0), 0, 1.57),
+              Vector3(0.04, 0.04, 0.12)),
+      MakeBox("workpiece", BodyKind::kWorkpiece, kWorldFrame, Pose(Vector3(1.0, 0.0, 0.3), 0.3, 0),
+              Vector3(0.2, 0.3, 0.15)),
+      MakeBox("fixture/post", BodyKind::kFixture, kBaseFrame,
+              Pose(Vector3(0.5, 0.5, 0.4), 0.2, 0.1), Vector3(0.1, 0.1, 0.8)),
+  };
+  for (const BoxBody& b : boxes) scene.bodies.push_back(b.body);
+  auto world = CollisionWorld::Create(*robot_, scene);
+  ASSERT_TRUE(world.ok()) << world.status();
+  CollisionChecker checker(**world);
+  MotionCheckResult result;
+  int clearances = 0, contacts = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    Sweep sweep;
+    for (int j = 0; j < kDof; ++j) {
+      sweep.q0[j] = 1.2 * unit(rng);
+      sweep.q1[j] = sweep.q0[j] + 0.3 * unit(rng);
+    }
+    sweep.duration = 1.0;
+    std::vector<CheckedState> states;
+    for (int k = 0; k <= 20; ++k) {
+      const double t = sweep.duration * k / 20;
+      states.push_back({t, SweepState(&sweep, t)});
+    }
+    checker.CheckMotion(states, &SweepState, &sweep, 0.1, &result);
+    for (const MotionCheckResult::Finding& f : result.findings) {
+      const Contact& c = f.contact;
+      const Joints q = SweepState(&sweep, f.t);
+      const BoxBody& a = boxes[static_cast<size_t>(c.body_a)];
+      const BoxBody& b = boxes[static_cast<size_t>(c.body_b)];
+      const double on_a =
+          DistanceToBoxSurface(WorldPose(*robot_, scene.X_WB, a.body, q), a.half, c.p_a);
+      const double on_b =
+          DistanceToBoxSurface(WorldPose(*robot_, scene.X_WB, b.body, q), b.half, c.p_b);
+      const std::string what = "trial " + std::to_string(trial) + " t " + std::to_string(f.t) +
+                               " " + a.body.name + " - " + b.body.name + " at " +
+                               std::to_string(c.distance * 1e3) + " mm";
+      EXPECT_LT(on_a, 1e-6) << what << ": witness " << (c.p_a.transpose() * 1e3) << " mm";
+      EXPECT_LT(on_b, 1e-6) << what << ": witness " << (c.p_b.transpose() * 1e3) << " mm";
+      if (c.distance > 0) {
+        ++clearances;
+        EXPECT_NEAR((c.p_a - c.p_b).norm(), c.distance, 1e-6) << what;
+      } else {
+        ++contacts;
+      }
+    }
+  }
+  EXPECT_GT(clearances, 20);
+  std::printf("%d clearance and %d contact findings checked\n", clearances, contacts);
+}
+
+}  // namespace
+}  // namespace cellpath::core
