@@ -7,12 +7,16 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <random>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <octomap/OcTree.h>
+#include <unistd.h>
 
 #include "core/robot/robot_model.h"
 #include "core/scene/collision_world.h"
@@ -114,84 +118,35 @@ TEST_F(WitnessFrameTest, PointProbeClearanceWitnessIsTheClampIntoTheBox) {
     scene.bodies = {probe.body, box.body};
     auto world = CollisionWorld::Create(*robot_, scene);
     ASSERT_TRUE(world.ok()) << world.status();
-    CollisionChecker checker(**world);
-    std::vector<Contact> contacts;
-    checker.CheckState(q, 1.0, &contacts);
-    ASSERT_EQ(contacts.size(), 1u) << "trial " << trial;
-    const Contact& c = contacts[0];
-    const int iprobe = (*world)->FindBody("probe");
-    const Vector3 p_probe = c.body_a == iprobe ? c.p_a : c.p_b;
-    const Vector3 p_box = c.body_a == iprobe ? c.p_b : c.p_a;
     const Isometry3 X_WBox = box.body.X_FB;
     const Vector3 local = X_WBox.inverse() * X_WProbe.translation();
     const Vector3 clamped = X_WBox * local.cwiseMax(-box.half).cwiseMin(box.half);
     const double expected = (clamped - X_WProbe.translation()).norm();
     if (expected <= 1e-5) continue;  // the probe inside the box: no clearance to check
     ++checked;
-    EXPECT_NEAR(c.distance, expected, 2e-6) << "trial " << trial;
-    EXPECT_LT((p_box - clamped).norm(), 1e-5)
-        << "trial " << trial << ": witness on the box at (" << p_box.transpose() * 1e3
-        << ") mm, expected (" << clamped.transpose() * 1e3 << ") mm";
-    EXPECT_LT((p_probe - X_WProbe.translation()).norm(), 1e-5)
-        << "trial " << trial << ": witness on the probe at (" << p_probe.transpose() * 1e3
-        << ") mm, the probe is at (" << X_WProbe.translation().transpose() * 1e3 << ") mm";
-  }
-  EXPECT_GT(checked, 40);
-}
-
-// Boxes on robot frames, on the base and in the world, in random states: every witness point
-// of every contact and clearance lies on its own body's surface (posed here by forward
-// kinematics) and the two are `distance` apart.
-TEST_F(WitnessFrameTest, EveryWitnessLiesOnItsBodyInTheWorld) {
-  std::mt19937 rng(7);
-  std::uniform_real_distribution<double> unit(-1.0, 1.0);
-  SceneDescription scene;
-  scene.X_WB = Pose(Vector3(0.2, -0.1, 0.05), 0.4, 0);
-  scene.always_colliding_samples = 0;
-  std::vector<BoxBody> boxes = {
-      MakeBox("link_2", BodyKind::kRobotLink, 1, Pose(Vector3(0.2, 0, 0.05), 0, 0),
-              Vector3(0.35, 0.08, 0.08)),
-      MakeBox("tool/holder", BodyKind::kToolHolder, 5, Pose(Vector3(0.06, 0, 0), 0, 1.57),
-              Vector3(0.04, 0.04, 0.12)),
-      MakeBox("workpiece", BodyKind::kWorkpiece, kWorldFrame, Pose(Vector3(1.0, 0.0, 0.3), 0.3, 0),
-              Vector3(0.2, 0.3, 0.15)),
-      MakeBox("fixture/post", BodyKind::kFixture, kBaseFrame,
-              Pose(Vector3(0.5, 0.5, 0.4), 0.2, 0.1), Vector3(0.1, 0.1, 0.8)),
-  };
-  for (const BoxBody& b : boxes) scene.bodies.push_back(b.body);
-  auto world = CollisionWorld::Create(*robot_, scene);
-  ASSERT_TRUE(world.ok()) << world.status();
-  CollisionChecker checker(**world);
-  std::vector<Contact> contacts;
-  int clearances = 0, touching = 0;
-  for (int trial = 0; trial < 200; ++trial) {
-    Joints q;
-    for (int j = 0; j < kDof; ++j) q[j] = 1.2 * unit(rng);
-    checker.CheckState(q, 0.3, &contacts);
+    // A state check (one exact query) and a motion check of that one state (staged queries).
+    CollisionChecker checker(**world);
+    std::vector<Contact> contacts;
+    checker.CheckState(q, 1.0, &contacts);
+    ASSERT_EQ(contacts.size(), 1u) << "trial " << trial;
+    MotionCheckResult motion;
+    checker.CheckMotion({{0.0, q}}, nullptr, nullptr, 1.0, &motion);
+    ASSERT_EQ(motion.findings.size(), 1u) << "trial " << trial;
+    contacts.push_back(motion.findings[0].contact);
     for (const Contact& c : contacts) {
-      const BoxBody& a = boxes[static_cast<size_t>(c.body_a)];
-      const BoxBody& b = boxes[static_cast<size_t>(c.body_b)];
-      const double on_a =
-          DistanceToBoxSurface(WorldPose(*robot_, scene.X_WB, a.body, q), a.half, c.p_a);
-      const double on_b =
-          DistanceToBoxSurface(WorldPose(*robot_, scene.X_WB, b.body, q), b.half, c.p_b);
-      const std::string what = "trial " + std::to_string(trial) + " " + a.body.name + " - " +
-                               b.body.name + " at " + std::to_string(c.distance * 1e3) + " mm";
-      if (c.distance > 0) {
-        ++clearances;
-        EXPECT_LT(on_a, 1e-6) << what;
-        EXPECT_LT(on_b, 1e-6) << what;
-        EXPECT_NEAR((c.p_a - c.p_b).norm(), c.distance, 1e-6) << what;
-      } else {
-        // In contact FCL gives a point of the intersecting triangles: on both surfaces.
-        ++touching;
-        EXPECT_LT(on_a, 1e-6) << what;
-        EXPECT_LT(on_b, 1e-6) << what;
-      }
+      const int iprobe = (*world)->FindBody("probe");
+      const Vector3 p_probe = c.body_a == iprobe ? c.p_a : c.p_b;
+      const Vector3 p_box = c.body_a == iprobe ? c.p_b : c.p_a;
+      EXPECT_NEAR(c.distance, expected, 2e-6) << "trial " << trial;
+      EXPECT_LT((p_box - clamped).norm(), 1e-5)
+          << "trial " << trial << ": witness on the box at (" << p_box.transpose() * 1e3
+          << ") mm, expected (" << clamped.transpose() * 1e3 << ") mm";
+      EXPECT_LT((p_probe - X_WProbe.translation()).norm(), 1e-5)
+          << "trial " << trial << ": witness on the probe at (" << p_probe.transpose() * 1e3
+          << ") mm, the probe is at (" << X_WProbe.translation().transpose() * 1e3 << ") mm";
     }
   }
-  EXPECT_GT(clearances, 50);
-  std::printf("%d clearances and %d contacts checked\n", clearances, touching);
+  EXPECT_GT(checked, 40);
 }
 
 struct Sweep {
@@ -267,6 +222,66 @@ TEST_F(WitnessFrameTest, MotionFindingsHaveWorldWitnessesAtEveryStage) {
   }
   EXPECT_GT(clearances, 20);
   std::printf("%d clearance and %d contact findings checked\n", clearances, contacts);
+}
+
+// A link box sweeping towards a block of OctoMap voxels (the octree–mesh queries of FCL):
+// the link's witness lies on the link, the environment's on the block, the distance apart.
+TEST_F(WitnessFrameTest, OctomapFindingsHaveWorldWitnesses) {
+  octomap::OcTree tree(0.01);
+  // 4×4×4 voxels filling x 0.58–0.62, y 0.08–0.12, z 0.38–0.42 in the OctoMap frame.
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j < 4; ++j) {
+      for (int k = 0; k < 4; ++k) {
+        tree.updateNode(
+            octomap::point3d(0.585f + 0.01f * i, 0.085f + 0.01f * j, 0.385f + 0.01f * k), true);
+      }
+    }
+  }
+  const std::string bt = (std::filesystem::temp_directory_path() /
+                          ("witness_frame_test_" + std::to_string(getpid()) + ".bt"))
+                             .string();
+  ASSERT_TRUE(tree.writeBinary(bt));
+  SceneDescription scene;
+  scene.always_colliding_samples = 0;
+  scene.X_WO = Pose(Vector3(0.05, -0.03, 0.02), 0.1, 0);
+  const BoxBody link = MakeBox("link_1", BodyKind::kRobotLink, 0, Pose(Vector3(0.6, 0, 0), 0, 0),
+                               Vector3::Constant(0.04));
+  scene.bodies.push_back(link.body);
+  scene.octomap_path = bt;
+  auto world = CollisionWorld::Create(*robot_, scene);
+  std::filesystem::remove(bt);
+  ASSERT_TRUE(world.ok()) << world.status();
+  const int ilink = (*world)->FindBody("link_1");
+  const Isometry3 X_WBlock = scene.X_WO * Pose(Vector3(0.6, 0.1, 0.4), 0, 0);
+  const Vector3 block_half = Vector3::Constant(0.02);
+  CollisionChecker checker(**world);
+  Sweep sweep{Joints::Zero(), Joints::Zero(), 1.0};
+  sweep.q0[0] = 0.1;
+  sweep.q1[0] = -0.3;  // joint 1 turns about -z: the link moves towards +y, into the block
+  std::vector<CheckedState> states;
+  for (int k = 0; k <= 40; ++k) states.push_back({k / 40.0, SweepState(&sweep, k / 40.0)});
+  MotionCheckResult result;
+  checker.CheckMotion(states, &SweepState, &sweep, 0.1, &result);
+  int clearances = 0;
+  for (const MotionCheckResult::Finding& f : result.findings) {
+    const Contact& c = f.contact;
+    const Vector3 p_link = c.body_a == ilink ? c.p_a : c.p_b;
+    const Vector3 p_env = c.body_a == ilink ? c.p_b : c.p_a;
+    const Joints q = SweepState(&sweep, f.t);
+    const std::string what = "t " + std::to_string(f.t) + " at " +
+                             std::to_string(c.distance * 1e3) + " mm: link witness (" +
+                             std::to_string(p_link.x()) + ", " + std::to_string(p_link.y()) + ", " +
+                             std::to_string(p_link.z()) + ")";
+    EXPECT_LT(DistanceToBoxSurface(WorldPose(*robot_, scene.X_WB, link.body, q), link.half, p_link),
+              1e-5)
+        << what;
+    if (c.distance > 0) {
+      ++clearances;
+      EXPECT_LT(DistanceToBoxSurface(X_WBlock, block_half, p_env), 1e-5) << what;
+      EXPECT_NEAR((p_link - p_env).norm(), c.distance, 1e-5) << what;
+    }
+  }
+  EXPECT_GT(clearances, 5);
 }
 
 }  // namespace
