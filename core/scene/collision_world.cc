@@ -18,6 +18,7 @@
 #include <fcl/geometry/bvh/BVH_model.h>
 #include <fcl/geometry/octree/octree.h>
 #include <fcl/math/bv/OBBRSS.h>
+#include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/distance.h>
 #include <octomap/AbstractOcTree.h>
 #include <octomap/OcTree.h>
@@ -655,6 +656,7 @@ struct CollisionChecker::Impl {
       contact->p_b = internal::FromFcl(result.nearest_points[1]);
       // The octree leaf may come back as o1 or o2: put each point on its own body.
       if (first != world.bodies[pair.a].geometry.get()) std::swap(contact->p_a, contact->p_b);
+      if (d <= 0 && (IsOctree(pair.a) || IsOctree(pair.b))) OctreeContactPoint(pair, X, contact);
     };
     auto failed = [&]() {
       contact->distance = 0;
@@ -694,6 +696,29 @@ struct CollisionChecker::Impl {
     const double d = std::max(result.min_distance, 0.0);
     finish(d);
     return d;
+  }
+
+  bool IsOctree(int body) const {
+    return world.bodies[static_cast<size_t>(body)].geometry->getObjectType() == fcl::OT_OCTREE;
+  }
+
+  // An octree box penetrating a triangle: FCL's distance query gives no nearest points (GJK
+  // reports the penetration without them), so the witness of the contact is a contact point
+  // of a collision query (world frame), on both bodies. Unchanged when that finds none.
+  void OctreeContactPoint(const CollisionWorld::Impl::Pair& pair, const std::vector<Isometry3>& X,
+                          Contact* contact) {
+    collision_result.clear();
+    try {
+      fcl::collide(world.bodies[pair.a].geometry.get(), internal::ToFcl(X[pair.a]),
+                   world.bodies[pair.b].geometry.get(), internal::ToFcl(X[pair.b]),
+                   collision_request, collision_result);
+    } catch (const std::exception&) {
+      return;
+    }
+    if (collision_result.numContacts() == 0) return;
+    const Vector3 p = internal::FromFcl(collision_result.getContact(0).pos);
+    contact->p_a = p;
+    contact->p_b = p;
   }
 
   // Per-joint path length bound [rad] between q0 and q1 with midpoint qm: the two chords
@@ -803,6 +828,8 @@ struct CollisionChecker::Impl {
   std::vector<Vector3> center_W;
   std::vector<double> lower_bound;
   fcl::DistanceRequestd bound_request, tolerance_request, exact_request;
+  fcl::CollisionRequestd collision_request{1, true};  // one contact, with its point
+  fcl::CollisionResultd collision_result;
 
   // Per CheckMotion call.
   MotionCheckResult* motion = nullptr;

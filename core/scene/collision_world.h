@@ -65,7 +65,10 @@ struct SceneDescription {
 struct Contact {
   int body_a = -1, body_b = -1;  ///< indices into CollisionWorld::bodies()
   double distance = 0;           ///< [m]; 0 when in contact (FCL gives no depth for meshes)
-  Vector3 p_a = Vector3::Zero(), p_b = Vector3::Zero();  ///< witness points, world [m]
+  /// Witness points in the world frame [m]: the nearest points of body_a and body_b
+  /// (distance apart); in contact, points of the contact (the same point where an OctoMap
+  /// voxel penetrates a mesh), whichever query stage measured them.
+  Vector3 p_a = Vector3::Zero(), p_b = Vector3::Zero();
 };
 
 struct BodyInfo {

@@ -284,5 +284,55 @@ TEST_F(WitnessFrameTest, OctomapFindingsHaveWorldWitnesses) {
   EXPECT_GT(clearances, 5);
 }
 
+// A link box pressed about 1 mm into a block of OctoMap voxels: FCL's distance query reports
+// the penetration without nearest points; the contact's witness is still on both bodies.
+TEST_F(WitnessFrameTest, OctomapContactHasAWitnessOnBothBodies) {
+  octomap::OcTree tree(0.01);
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j < 4; ++j) {
+      for (int k = 0; k < 4; ++k) {
+        tree.updateNode(
+            octomap::point3d(0.585f + 0.01f * i, 0.085f + 0.01f * j, 0.385f + 0.01f * k), true);
+      }
+    }
+  }
+  const std::string bt = (std::filesystem::temp_directory_path() /
+                          ("witness_contact_test_" + std::to_string(getpid()) + ".bt"))
+                             .string();
+  ASSERT_TRUE(tree.writeBinary(bt));
+  SceneDescription scene;
+  scene.always_colliding_samples = 0;
+  const BoxBody link = MakeBox("link_1", BodyKind::kRobotLink, 0, Pose(Vector3(0.6, 0, 0), 0, 0),
+                               Vector3::Constant(0.04));
+  scene.bodies.push_back(link.body);
+  scene.octomap_path = bt;
+  auto world = CollisionWorld::Create(*robot_, scene);
+  std::filesystem::remove(bt);
+  ASSERT_TRUE(world.ok()) << world.status();
+  const int ilink = (*world)->FindBody("link_1");
+  const Isometry3 X_WBlock = Pose(Vector3(0.6, 0.1, 0.4), 0, 0);
+  // Joint 1 (about -z) at -0.0987 rad: the cube's leading edge, 0.6·sin θ + 0.02·(cos θ +
+  // sin θ) = 0.081 m, is 1 mm into the block (which starts at y 0.08 m).
+  Joints q = Joints::Zero();
+  q[0] = -0.0987;
+  CollisionChecker checker(**world);
+  std::vector<Contact> contacts;
+  checker.CheckState(q, 0.0, &contacts);
+  MotionCheckResult motion;
+  checker.CheckMotion({{0.0, q}}, nullptr, nullptr, 0.005, &motion);
+  for (const MotionCheckResult::Finding& f : motion.findings) contacts.push_back(f.contact);
+  ASSERT_EQ(contacts.size(), 2u);
+  for (const Contact& c : contacts) {
+    EXPECT_EQ(c.distance, 0.0);
+    const Vector3 p_link = c.body_a == ilink ? c.p_a : c.p_b;
+    const Vector3 p_env = c.body_a == ilink ? c.p_b : c.p_a;
+    const double on_link =
+        DistanceToBoxSurface(WorldPose(*robot_, scene.X_WB, link.body, q), link.half, p_link);
+    const double on_block = DistanceToBoxSurface(X_WBlock, Vector3::Constant(0.02), p_env);
+    EXPECT_LT(on_link, 2e-3) << "link witness (" << p_link.transpose() * 1e3 << ") mm";
+    EXPECT_LT(on_block, 2e-3) << "environment witness (" << p_env.transpose() * 1e3 << ") mm";
+  }
+}
+
 }  // namespace
 }  // namespace cellpath::core
