@@ -493,6 +493,10 @@ void TrajectoryValidator::Impl::Sample(size_t i, JointSample& s, const JointSamp
   const auto& joints = robot.joints();
   const bool noted_unreachable = plan != nullptr && !notes.empty() && UpdateNotes(s);
   if (s.flags & kSampleUnreachable) {
+    ++summary.unreachable_samples;
+    if (plan != nullptr) {
+      summary.max_unreachable_deviation = std::max(summary.max_unreachable_deviation, s.deviation);
+    }
     // Reported from the planner's notes (a move the walk marked unreachable has one, on it
     // or on its unreachable waypoint); an unreachable sample on a move the walk passed, that
     // no note covers, is an event of its own, so that no unreachable pose passes.

@@ -71,7 +71,13 @@ struct ValidationOptions {
 struct ValidationSummary {
   bool pass = true;  ///< no error events
   double cycle_time = 0;
-  double max_deviation = 0;          ///< tip deviation from the polyline [m]
+  /// Largest tip deviation from the polyline over the reachable samples [m].
+  double max_deviation = 0;
+  /// Samples without an IK solution and the largest tip deviation among them [m]: where IK
+  /// fails the robot does not follow the path, so these are stated apart from max_deviation
+  /// rather than hidden (0 / 0 when every sample is reachable or without a plan).
+  int unreachable_samples = 0;
+  double max_unreachable_deviation = 0;
   double max_angular_deviation = 0;  ///< tool-axis deviation in blends [rad]
   /// Smallest distance between checked bodies and its bodies (infinity without collision
   /// checks): exact within the clearance margin, an estimate from above beyond it (see

@@ -2,6 +2,9 @@
 
 #include "core/validate/feed_adaptation.h"
 
+#include <algorithm>
+#include <cstdio>
+
 #include <gtest/gtest.h>
 #include "tests/core/motion/paper_cell.h"
 #include "tests/core/validate/planned.h"
@@ -126,6 +129,39 @@ TEST(ValidationTest, UnreachablePoseIsAnErrorEventWithItsLine) {
     if (e.kind == EventKind::kUnreachable) line3 = line3 || e.source_line == 3;
   }
   EXPECT_TRUE(line3);
+}
+
+// Samples without an IK solution do not follow the path: the summary states them apart from
+// the reachable samples' max deviation (their count and their own worst deviation), computed
+// here from the samples themselves.
+TEST(ValidationTest, UnreachableSamplesDeviationIsStatedApart) {
+  Toolpath toolpath;
+  toolpath.source = "far.csv";
+  toolpath.waypoints = {PaperWaypoint(570, 20, 705, 5, -25, 0, 2),
+                        PaperWaypoint(3000, 20, 705, 5, -25, 0, 3),
+                        PaperWaypoint(590, 40, 705, 5, -25, 0, 4)};
+  const Planned v = PlanAndValidate(toolpath, PaperCell().cell->motion);
+  int unreachable = 0;
+  double reachable_max = 0, unreachable_max = 0;
+  for (const JointSample& s : v.samples) {
+    if (s.flags & kSampleUnreachable) {
+      ++unreachable;
+      unreachable_max = std::max(unreachable_max, s.deviation);
+    } else {
+      reachable_max = std::max(reachable_max, s.deviation);
+    }
+  }
+  ASSERT_GT(unreachable, 0);
+  ASSERT_GT(unreachable_max, 0.01);  // the held pose is far off the path to x 3000 mm
+  const ValidationSummary& summary = v.report.summary;
+  EXPECT_EQ(summary.unreachable_samples, unreachable);
+  EXPECT_DOUBLE_EQ(summary.max_unreachable_deviation, unreachable_max);
+  // max_deviation covers the reachable samples (and the blends' measured deviations).
+  EXPECT_GE(summary.max_deviation, reachable_max);
+  EXPECT_LT(summary.max_deviation, unreachable_max);
+  std::printf("max deviation %.4f mm over reachable samples; %d unreachable up to %.1f mm\n",
+              summary.max_deviation * 1e3, summary.unreachable_samples,
+              summary.max_unreachable_deviation * 1e3);
 }
 
 TEST(ValidationTest, PositionMarginWarns) {

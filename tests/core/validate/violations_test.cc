@@ -3,6 +3,7 @@
 // cells/violations/README.md). The pipeline is the one of `cellpath validate`.
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -11,6 +12,7 @@
 #include <memory>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -246,6 +248,101 @@ std::string Describe(const Event& e) {
          std::to_string(e.move) + " line " + std::to_string(e.source_line) + ": " + e.message;
 }
 
+// Distance from p to triangle (a, b, c) [m] (Ericson, Real-Time Collision Detection 5.1.5).
+double PointTriangleDistance(const Vector3& p, const Vector3& a, const Vector3& b,
+                             const Vector3& c) {
+  const Vector3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return (p - a).norm();
+  const Vector3 bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return (p - b).norm();
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return (p - (a + ab * (d1 / (d1 - d3)))).norm();
+  const Vector3 cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return (p - c).norm();
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return (p - (a + ac * (d2 / (d2 - d6)))).norm();
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+    return (p - (b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))))).norm();
+  }
+  const double denominator = 1 / (va + vb + vc);
+  return (p - (a + ab * (vb * denominator) + ac * (vc * denominator))).norm();
+}
+
+// Distance from the world point p_W to the surface of `body` posed at q [m], by brute force
+// over its triangles (no FCL).
+double DistanceToBody(const Fixture& f, const BodyDescription& body, const Joints& q,
+                      const Vector3& p_W) {
+  Isometry3 X_WB = body.X_FB;
+  if (body.frame == kBaseFrame) X_WB = f.scene.X_WB * body.X_FB;
+  if (body.frame >= 0) {
+    std::array<Isometry3, kDof> X_Bj;
+    f.cell.robot.JointFrames(q, &X_Bj);
+    X_WB = f.scene.X_WB * X_Bj[static_cast<size_t>(body.frame)] * body.X_FB;
+  }
+  const Vector3 p = X_WB.inverse() * p_W;
+  double best = std::numeric_limits<double>::infinity();
+  for (const auto& t : body.mesh.triangles) {
+    best =
+        std::min(best, PointTriangleDistance(p, body.mesh.vertices[t[0]], body.mesh.vertices[t[1]],
+                                             body.mesh.vertices[t[2]]));
+  }
+  return best;
+}
+
+// The witness points of every collision and clearance event are in the world frame: each
+// lies on its own body (a static body at its placement, a moving one at some state of the
+// planned motion within the event's span, both by brute force over the body's triangles;
+// the OctoMap environment is not a mesh and is left out), and a clearance's two points are
+// its distance apart. Returns how many events were checked.
+int CheckWitnesses(const Fixture& f, const CaseRun& run, const std::string& name) {
+  int checked = 0;
+  for (const Event& e : run.report.events) {
+    if (e.kind != EventKind::kCollision && e.kind != EventKind::kClearance) continue;
+    ++checked;
+    const std::string what = name + ": " + Describe(e);
+    if (e.kind == EventKind::kClearance) {
+      EXPECT_NEAR((e.p_a - e.p_b).norm(), e.value, 1e-6) << what;
+    }
+    for (const auto& [body_name, p_W] : {std::pair{e.body_a, e.p_a}, std::pair{e.body_b, e.p_b}}) {
+      const BodyDescription* body = nullptr;
+      for (const BodyDescription& b : f.scene.bodies) {
+        if (b.name == body_name) body = &b;
+      }
+      if (body_name == "environment") continue;
+      if (body == nullptr) {
+        ADD_FAILURE() << what << ": no body " << body_name;
+        continue;
+      }
+      double distance = std::numeric_limits<double>::infinity();
+      if (body->frame == kWorldFrame || body->frame == kBaseFrame) {
+        distance = DistanceToBody(f, *body, Joints::Zero(), p_W);
+      } else {
+        // The finding lies between the event's first sample and the sample after its last.
+        const double t0 = e.t_start, t1 = e.t_end + 2 * f.cell.motion.period;
+        Joints q = run.samples.front().joints.q;
+        for (const JointSample& s : run.samples) {
+          if (s.t <= t0) q = s.joints.q;
+        }
+        for (int k = 0; k <= 400; ++k) {
+          const double t = std::min(t0 + (t1 - t0) * k / 400, run.plan.duration());
+          if (!PlannedJointsAt(run.plan, t, q, &q)) continue;
+          distance = std::min(distance, DistanceToBody(f, *body, q, p_W));
+        }
+      }
+      // Static bodies exactly; a moving one within what it moves in 1/400 of the span.
+      const double allowed = body->frame < 0 ? 1e-6 : 5e-4;
+      EXPECT_LT(distance, allowed)
+          << what << ": the witness on " << body_name << " at (" << p_W.transpose() * 1e3
+          << ") mm is " << distance * 1e3 << " mm off it";
+    }
+  }
+  return checked;
+}
+
 class ViolationsTest : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(ViolationsTest, MatchesExpected) {
@@ -285,6 +382,10 @@ TEST_P(ViolationsTest, MatchesExpected) {
         EXPECT_FALSE(Matches(f, e, x)) << name << ": must not report " << Describe(e);
       }
     }
+  }
+  const int witnessed = CheckWitnesses(f, run, name);
+  if (name.find("hits") != std::string::npos || name == "self_collision") {
+    EXPECT_GT(witnessed, 0) << name << ": no collision event to check";
   }
   if (expected.Has("min_clearance_mm")) {
     const double lo = expected["min_clearance_mm"].array.at(0).number;
