@@ -163,7 +163,10 @@ void PlanToolpathCall::Prepare(std::shared_ptr<const core::PreparedCell> cell) {
       const std::lock_guard lock(mutex_);
       job_ = std::move(*job);
     }
-    log_.set_moves(job_->outline().moves);
+    // One move count everywhere: the program's (input poses − 1, set above), and the planned
+    // one beside it where repeated poses were dropped (the header's move_count).
+    log_.set_planned_moves(job_->outline().moves);
+    log_.set_dropped_poses(convert::RepeatedPoses(*toolpath_));
     return OnPlanned(job_->outline(), job_->summary());
   });
   WorkEnded(status);
@@ -226,6 +229,10 @@ absl::Status PlanToolpathCall::OnSummary(const core::PlanJobSummary& summary) {
   log_.set_samples(static_cast<int64_t>(summary.trajectory.samples));
   auto message = std::make_unique<Message>();
   convert::ToProto(*cell_, summary, events_, message->mutable_summary());
+  const core::PlanOutline& outline = job_->outline();
+  message->mutable_summary()->set_move_count(std::max(0, outline.input_waypoints - 1));
+  message->mutable_summary()->set_planned_move_count(outline.moves);
+
   return Queue(std::move(message), false);
 }
 

@@ -12,13 +12,16 @@
 namespace cellpath::server {
 namespace {
 
-// Cuts `text` to at most `limit` bytes without splitting a UTF-8 sequence.
+// Cuts `text` to at most `limit` bytes without splitting a UTF-8 sequence, ending in
+// "... (N more bytes)" so that the client knows how much was cut.
 std::string Cap(std::string text, std::size_t limit) {
   if (text.size() <= limit) return text;
-  std::size_t end = limit - 3;
+  constexpr std::size_t kSuffix = 32;  // "... (" + up to 20 digits + " more bytes)"
+  std::size_t end = limit > kSuffix ? limit - kSuffix : 0;
   while (end > 0 && (static_cast<unsigned char>(text[end]) & 0xC0) == 0x80) --end;
+  const std::size_t cut = text.size() - end;
   text.resize(end);
-  return text + "...";
+  return absl::StrCat(text, "... (", cut, " more bytes)");
 }
 
 // The cells roots of the live MessageRoot objects (one entry per object).

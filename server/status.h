@@ -19,7 +19,7 @@ inline constexpr std::size_t kMaxStatusMessageChars = 1024;
 /// The gRPC status of a core status: the same code (abseil keeps its codes identical to
 /// google.rpc.Code) and message, its server paths scrubbed (ScrubPaths, with the roots of
 /// every live MessageRoot), capped at kMaxStatusMessageChars (cut at a character boundary,
-/// ending in "...").
+/// ending in "... (N more bytes)").
 grpc::Status ToGrpcStatus(const absl::Status& status);
 
 /// What a client may see of `message`: every absolute path in it rewritten. A path under

@@ -6,6 +6,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "core/common/input_ranges.h"
+#include "core/geometry/pose.h"
 #include "core/motion/summary.h"
 #include "core/validate/validation.h"
 
@@ -634,6 +635,8 @@ void ToProto(const core::ValidationSummary& summary, const core::PreparedCell& c
   }
   out->set_max_deviation_mm(summary.max_deviation * kMmPerM);
   out->set_max_angular_deviation_deg(summary.max_angular_deviation * kDegPerRad);
+  out->set_unreachable_sample_count(summary.unreachable_samples);
+  out->set_max_unreachable_deviation_mm(summary.max_unreachable_deviation * kMmPerM);
   if (std::isfinite(summary.min_clearance)) {
     out->set_min_clearance_mm(summary.min_clearance * kMmPerM);
     out->set_clearance_body_a(summary.clearance_body_a);
@@ -897,6 +900,22 @@ void ToProto(const core::PreparedCell& prepared, const std::string& cell_id, v1:
   for (const core::BodyInfo& body : prepared.world().bodies()) out->add_body_names(body.name);
 }
 
+int RepeatedPoses(const core::Toolpath& toolpath) {
+  // The waypoint cleaner's rule (core/motion/waypoint_cleaning.cc): a pose within 1 nm and
+  // 1 nrad of the last one kept is dropped.
+  int repeated = 0;
+  const core::Waypoint* kept = nullptr;
+  for (const core::Waypoint& w : toolpath.waypoints) {
+    if (kept != nullptr && (w.p - kept->p).norm() < 1e-9 &&
+        core::RotationAngle(w.R, kept->R) < 1e-9) {
+      ++repeated;
+      continue;
+    }
+    kept = &w;
+  }
+  return repeated;
+}
+
 void ToProto(const core::PreparedCell& cell, const std::string& cell_id,
              const core::Toolpath& toolpath, const core::PlanOutline& outline,
              const core::PlanJobSummary& summary, v1::PlanHeader* out) {
@@ -905,6 +924,7 @@ void ToProto(const core::PreparedCell& cell, const std::string& cell_id,
   ToProto(cell, out->mutable_joints());
   out->set_waypoint_count(outline.input_waypoints);
   out->set_move_count(outline.moves);
+  out->set_repeated_pose_count(RepeatedPoses(toolpath));
   out->set_sample_count(static_cast<int64_t>(outline.samples));
   out->set_period_s(summary.options.period);
   out->set_duration_s(outline.duration);

@@ -23,13 +23,19 @@ class CellpathdProcess {
   using Clock = std::chrono::steady_clock;
 
   /// Starts `binary --listen 127.0.0.1:0 --cells cells_root extra...` (a --listen in `extra`
-  /// wins: the last one counts).
+  /// wins: the last one counts); its stderr (the request log) goes to `stderr_path` when given.
   CellpathdProcess(const std::string& binary, const std::string& cells_root,
-                   const std::vector<std::string>& extra = {}) {
+                   const std::vector<std::string>& extra = {},
+                   const std::string& stderr_path = "") {
     int out[2];
     EXPECT_EQ(pipe(out), 0);
     pid_ = fork();
     if (pid_ == 0) {
+      if (!stderr_path.empty()) {
+        if (std::FILE* log = std::fopen(stderr_path.c_str(), "w"); log != nullptr) {
+          dup2(fileno(log), STDERR_FILENO);
+        }
+      }
       dup2(out[1], STDOUT_FILENO);
       close(out[0]);
       close(out[1]);
