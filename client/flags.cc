@@ -1,8 +1,10 @@
 #include "client/flags.h"
 
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <string>
 
 namespace cellpath::client {
 namespace {
@@ -85,6 +87,106 @@ std::string PositiveNumber(const Flags& flags, const std::string& name, bool all
   }
   *value = x;
   return "";
+}
+
+const std::vector<FieldFlag>& PlanFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"toolpath_file.format", "--format"},
+      {"toolpath_file.content", "--toolpath"},
+      {"toolpath_file", "--toolpath"},
+      {"cell_toolpath_name", "--cell-toolpath"},
+      {"cell_id", "--cell"},
+      {"settings.cell_id", "--cell"},
+      {"options.tolerance_mm", "--tolerance"},
+      {"options.angular_tolerance_deg", "--angular-tolerance"},
+      {"options.period_s", "--period"},
+      {"options.feed_override_mm_per_s", "--feed"},
+      {"options.rapid_feed_mm_per_s", "--rapid-feed"},
+      {"options.arc_tolerance_mm", "--arc-tolerance"},
+      {"options.toolpath_frame", "--frame"},
+      {"options.toolpath_length_unit", "--unit"},
+      {"options.machine.rotary_axes", "--rotary-axes"},
+      {"options.machine", "--rotary-axes"},
+      {"options.adapt_feed", "--adapt-feed"},
+      {"options.as_programmed", "--as-programmed"},
+      // The core's toolpath readers name their C++ option.
+      {"ToolpathReadOptions::machine", "--rotary-axes"},
+      {"ToolpathReadOptions::arc_tolerance", "--arc-tolerance"},
+      {"ToolpathReadOptions::rapid_feed", "--rapid-feed"},
+      {"ToolpathReadOptions::default_length_unit", "--unit"},
+  };
+  return table;
+}
+
+const std::vector<FieldFlag>& IkFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"cell_id", "--cell"},
+      {"tcp_pose.position.x_mm", "--pose x"},
+      {"tcp_pose.position.y_mm", "--pose y"},
+      {"tcp_pose.position.z_mm", "--pose z"},
+      {"tcp_pose.paper_angles.alpha_deg", "--pose alpha"},
+      {"tcp_pose.paper_angles.beta_deg", "--pose beta"},
+      {"tcp_pose.paper_angles.gamma_deg", "--pose gamma"},
+      {"tcp_pose", "--pose"},
+  };
+  return table;
+}
+
+namespace {
+
+bool PathChar(char c) {
+  return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_' || c == '.' || c == ':' ||
+         c == '[' || c == ']';
+}
+
+}  // namespace
+
+std::string NameFlags(const std::string& message, const std::vector<FieldFlag>& table) {
+  std::string out;
+  size_t i = 0;
+  while (i < message.size()) {
+    // A path starts where the previous character cannot continue one.
+    if (i > 0 && PathChar(message[i - 1])) {
+      out += message[i++];
+      continue;
+    }
+    const FieldFlag* best = nullptr;
+    size_t best_length = 0;
+    for (const FieldFlag& entry : table) {
+      const size_t n = std::char_traits<char>::length(entry.field);
+      if (n <= best_length || message.compare(i, n, entry.field) != 0) continue;
+      // Alone (a full stop may end the sentence), or followed by a deeper path ('.' or '[').
+      const char next = i + n < message.size() ? message[i + n] : ' ';
+      const bool deeper = (next == '.' || next == '[') && i + n + 1 < message.size() &&
+                          PathChar(message[i + n + 1]);
+      if (PathChar(next) && !deeper && next != '.') continue;
+      best = &entry;
+      best_length = n;
+    }
+    if (best == nullptr) {
+      out += message[i++];
+      continue;
+    }
+    out += best->flag;
+    size_t end = i + best_length;
+    if (end + 1 < message.size() && (message[end] == '.' || message[end] == '[') &&
+        PathChar(message[end + 1])) {
+      size_t deeper = end;
+      while (deeper < message.size() && PathChar(message[deeper])) ++deeper;
+      // A sentence's full stop is not part of the path.
+      while (deeper > end && message[deeper - 1] == '.') --deeper;
+      std::string rest = message.substr(end, deeper - end);
+      if (!rest.empty() && rest[0] == '.') rest.erase(0, 1);
+      // The last component of the field (e.g. "rotary_axes") leads the deeper path.
+      const std::string field = best->field;
+      const size_t dot = field.find_last_of(".:");
+      const std::string leaf = dot == std::string::npos ? field : field.substr(dot + 1);
+      out += " (" + (message[end] == '[' ? leaf + rest : rest) + ")";
+      end = deeper;
+    }
+    i = end;
+  }
+  return out;
 }
 
 }  // namespace cellpath::client

@@ -40,4 +40,22 @@ std::string ParseFlags(int argc, char** argv, int first, const FlagSpec& spec, F
 std::string PositiveNumber(const Flags& flags, const std::string& name, bool allow_zero,
                            std::optional<double>* value);
 
+/// An API field path (or a C++ name the core's messages use) and what the user typed for it.
+struct FieldFlag {
+  const char* field;  ///< e.g. "options.tolerance_mm", "toolpath_file.format"
+  const char* flag;   ///< e.g. "--tolerance", "--format"
+};
+
+/// The field paths of PlanToolpath's messages and the flags of `cellpath plan|validate`.
+const std::vector<FieldFlag>& PlanFieldFlags();
+/// SolveInverseKinematics's field paths and the flags of `cellpath ik`.
+const std::vector<FieldFlag>& IkFieldFlags();
+
+/// `message` (a server's or the core's) with every field path of `table` replaced by the flag
+/// the user typed: a path standing alone (not part of a longer name), or followed by a deeper
+/// path, which is kept in parentheses ("options.machine.rotary_axes[0].letter must be A, B
+/// or C" → "--rotary-axes (rotary_axes[0].letter) must be A, B or C"). The longest path
+/// wins.
+std::string NameFlags(const std::string& message, const std::vector<FieldFlag>& table);
+
 }  // namespace cellpath::client

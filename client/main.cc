@@ -10,8 +10,10 @@
 // Every command takes --server ADDR (default 127.0.0.1:50051) and the TLS and token flags of
 // rpc.h (kConnectionUsage). Exit codes: 0 pass, 1 violations, 2 bad input (one message naming
 // the file, line and field; also a failed TLS handshake and UNAUTHENTICATED, with what to
-// pass), 3 no server, 4 not finished (a busy server, a deadline or the server's time limit,
-// a cancellation, an internal error: a retry may succeed).
+// pass), 3 no server, 4 not finished (a busy server, a cancellation by the server, an internal
+// error: a retry may succeed), 5 the deadline passed (--timeout or the server's time limit),
+// 130 stopped by SIGINT (Ctrl-C). After 4, 5 and 130 the files written (--out, --json) say
+// that they are incomplete and why.
 
 #include <cstring>
 #include <iostream>
@@ -32,7 +34,9 @@ constexpr char kUsage[] =
     "  regress DIR [--bless]                       replay every cell fixture under DIR\n"
     "Run `cellpath <command> --help` for its options.\n"
     "Exit codes: 0 pass, 1 violations, 2 bad input, 3 server unreachable, 4 not finished\n"
-    "(server busy, deadline or time limit, cancelled, internal error: retry may succeed).\n";
+    "(server busy, cancelled by the server, internal error: retry may succeed), 5 deadline\n"
+    "passed (--timeout or the server's time limit), 130 interrupted (Ctrl-C); after 4, 5\n"
+    "and 130 the files written are marked incomplete.\n";
 
 }  // namespace
 

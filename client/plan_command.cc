@@ -80,8 +80,8 @@ namespace {
 
 void PrintHeader(const v1::PlanHeader& h) {
   std::printf("cell              %s\n", h.cell_id().c_str());
-  std::printf("toolpath          %s (%d waypoints, %d moves)\n", h.toolpath_name().c_str(),
-              h.waypoint_count(), h.move_count());
+  std::printf("toolpath          %s (%s)\n", h.toolpath_name().c_str(),
+              MovesText(h.waypoint_count(), h.move_count(), h.repeated_pose_count()).c_str());
 }
 
 void PrintSummary(const PlanResult& result) {
@@ -160,8 +160,17 @@ std::string KindName(v1::EventKind kind) {
 void PrintValidation(const v1::ValidationSummary& v, const std::vector<v1::Event>& events) {
   std::printf("verdict           %s (%d errors, %d warnings)\n", v.pass() ? "PASS" : "FAIL",
               v.error_count(), v.warning_count());
-  std::printf("max deviation     %.4f mm, tool axis %.4f deg\n", v.max_deviation_mm(),
-              v.max_angular_deviation_deg());
+  // Unreachable samples do not follow the path: stated apart, in the same line.
+  if (v.unreachable_sample_count() > 0) {
+    std::printf(
+        "max deviation     %.4f mm over reachable samples, tool axis %.4f deg; %d unreachable "
+        "samples up to %.4f mm off the path\n",
+        v.max_deviation_mm(), v.max_angular_deviation_deg(), v.unreachable_sample_count(),
+        v.max_unreachable_deviation_mm());
+  } else {
+    std::printf("max deviation     %.4f mm, tool axis %.4f deg\n", v.max_deviation_mm(),
+                v.max_angular_deviation_deg());
+  }
   // Within the margin the distance is exact; beyond it the checker proved the margin with
   // distance bounds and measured only some pairs exactly (the closest of those is shown).
   if (v.has_min_clearance_mm() && v.min_clearance_mm() <= v.clearance_margin_mm()) {
@@ -300,7 +309,10 @@ int ValidateTrajectoryFile(const Flags& flags, const std::string& cell_id) {
   }
   writer->WritesDone();
   const grpc::Status status = writer->Finish();
-  if (!status.ok()) return Fail(status);
+  if (!status.ok()) {
+    return Fail(
+        grpc::Status(status.error_code(), NameFlags(status.error_message(), PlanFieldFlags())));
+  }
   const bool json_stdout = flags.switches.count("--json") > 0;
   if (!json_stdout) {
     std::printf("cell              %s\n", response.cell_id().c_str());
@@ -432,6 +444,7 @@ int RunPlan(int argc, char** argv, bool validate) {
     call.timeout = std::chrono::milliseconds(static_cast<int64_t>(std::ceil(*timeout_s * 1e3)));
   }
   call.progress = true;
+  call.cancel_on_sigint = true;
 
   // Samples go to the CSV as they arrive; the plot keeps a compact copy.
   const bool want_plot = flags.Has("--plot");
@@ -450,8 +463,32 @@ int RunPlan(int argc, char** argv, bool validate) {
   auto channel = Connect(flags, std::chrono::milliseconds(3000), &error, &connect_exit);
   if (!channel) return Fail(error, connect_exit);
   PlanResult result;
-  const grpc::Status status = RunPlanCall(channel, call, &result);
-  if (!status.ok()) return Fail(status);
+  grpc::Status status = RunPlanCall(channel, call, &result);
+  if (!status.ok()) {
+    // The server names its API fields; the user typed flags.
+    status = grpc::Status(status.error_code(), NameFlags(status.error_message(), PlanFieldFlags()));
+    if (result.end.stopped_by != "interrupt") result.end.status_message = status.error_message();
+    // What was written stays, marked incomplete: the CSV's footer, and the report of what
+    // arrived when the stream had begun.
+    const std::string why = IncompleteSentence(result.end);
+    if (csv) {
+      csv->WriteFooter("incomplete: " + why);
+      csv->Close();
+      if (result.has_header) {
+        std::fprintf(stderr, "cellpath: %s is incomplete: %s\n", flags.Get("--out").c_str(),
+                     why.c_str());
+      }
+    }
+    if (flags.Has("--json") && result.has_header) {
+      const bool to_stdout = flags.switches.count("--json") > 0;
+      const std::string path = to_stdout ? "-" : flags.Get("--json");
+      if (WriteText(path, PlanReportJson(result), &error) && !to_stdout) {
+        std::fprintf(stderr, "cellpath: %s is incomplete (\"complete\": false)\n", path.c_str());
+      }
+    }
+    const int code = Fail(status);
+    return result.end.stopped_by == "interrupt" ? kExitInterrupted : code;
+  }
 
   const bool json_stdout = flags.switches.count("--json") > 0;
   if (!json_stdout) {
@@ -460,6 +497,10 @@ int RunPlan(int argc, char** argv, bool validate) {
     if (validate) PrintValidation(result.summary.validation(), result.events);
   }
   if (csv) {
+    char footer[128];
+    std::snprintf(footer, sizeof footer, "complete: %lld samples, the last at t_s %.6f",
+                  result.end.samples, std::max(0.0, result.end.last_t_s));
+    csv->WriteFooter(footer);
     if (!csv->Close()) return Fail("cannot write " + flags.Get("--out"));
     if (!json_stdout) std::printf("wrote %s\n", flags.Get("--out").c_str());
   }

@@ -1,10 +1,18 @@
 #include "client/plan_stream.h"
 
+#include <signal.h>
 #include <unistd.h>
 #include <algorithm>
 
+#include <atomic>
+#include <condition_variable>
+#include <csignal>
 #include <cstdio>
+#include <mutex>
 #include <string>
+#include <thread>
+
+#include "client/rpc.h"
 
 namespace cellpath::client {
 namespace {
@@ -47,6 +55,78 @@ class ProgressBar {
   std::chrono::steady_clock::time_point last_;
 };
 
+volatile std::sig_atomic_t g_sigint = 0;
+
+extern "C" void OnSigint(int) { g_sigint = 1; }
+
+// While alive (and enabled), SIGINT cancels `context`; the previous handler comes back once it
+// fired or at the end, so a second Ctrl-C ends the process.
+class SigintCanceller {
+ public:
+  SigintCanceller(bool enabled, grpc::ClientContext* context) {
+    if (!enabled) return;
+    g_sigint = 0;
+    struct sigaction action = {};
+    action.sa_handler = OnSigint;
+    sigemptyset(&action.sa_mask);
+    if (sigaction(SIGINT, &action, &previous_) != 0) return;
+    installed_ = true;
+    watcher_ = std::thread([this, context] {
+      std::unique_lock lock(mutex_);
+      while (!done_) {
+        if (g_sigint != 0) {
+          fired_.store(true);
+          sigaction(SIGINT, &previous_, nullptr);
+          context->TryCancel();
+          return;
+        }
+        wake_.wait_for(lock, std::chrono::milliseconds(20));
+      }
+    });
+  }
+  ~SigintCanceller() { Stop(); }
+  SigintCanceller(const SigintCanceller&) = delete;
+  SigintCanceller& operator=(const SigintCanceller&) = delete;
+
+  // Ends the watch; true when SIGINT cancelled the call.
+  bool Stop() {
+    if (!installed_) return false;
+    {
+      const std::lock_guard lock(mutex_);
+      done_ = true;
+    }
+    wake_.notify_all();
+    if (watcher_.joinable()) watcher_.join();
+    if (!fired_.load()) sigaction(SIGINT, &previous_, nullptr);
+    installed_ = false;
+    return fired_.load();
+  }
+
+ private:
+  bool installed_ = false;
+  struct sigaction previous_ = {};
+  std::thread watcher_;
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  bool done_ = false;
+  std::atomic<bool> fired_{false};
+};
+
+// How a stream that did not complete stopped (StreamEnd::stopped_by).
+std::string StoppedBy(const grpc::Status& status, bool interrupted) {
+  if (interrupted) return "interrupt";
+  switch (status.error_code()) {
+    case grpc::StatusCode::DEADLINE_EXCEEDED:
+      return "deadline";
+    case grpc::StatusCode::CANCELLED:
+      return "cancelled";
+    case grpc::StatusCode::UNAVAILABLE:
+      return "connection_lost";
+    default:
+      return "error";
+  }
+}
+
 }  // namespace
 
 std::string SampleChunkError(const v1::SampleChunk& chunk) {
@@ -88,7 +168,22 @@ grpc::Status RunPlanCall(const std::shared_ptr<grpc::Channel>& channel, const Pl
   if (call.timeout) context.set_deadline(std::chrono::system_clock::now() + *call.timeout);
   std::unique_ptr<grpc::ClientReader<v1::PlanToolpathResponse>> reader =
       stub->PlanToolpath(&context, call.request);
+  SigintCanceller sigint(call.cancel_on_sigint, &context);
   ProgressBar progress(call.progress);
+  result->end = StreamEnd{};
+  // Every return below goes through here: how the stream ended, for the partial outputs.
+  const auto finish = [&](grpc::Status status) {
+    const bool interrupted = sigint.Stop();
+    StreamEnd& end = result->end;
+    end.complete = status.ok();
+    if (!status.ok()) {
+      end.stopped_by = StoppedBy(status, interrupted);
+      end.status_code = StatusCodeName(status.error_code());
+      end.status_message = interrupted ? "interrupted by SIGINT (Ctrl-C)" : status.error_message();
+      if (interrupted) status = grpc::Status(grpc::StatusCode::CANCELLED, end.status_message);
+    }
+    return status;
+  };
   v1::PlanToolpathResponse response;
   int64_t received = 0;
   google::protobuf::RepeatedPtrField<v1::CornerSummary> corners;
@@ -102,12 +197,16 @@ grpc::Status RunPlanCall(const std::shared_ptr<grpc::Channel>& channel, const Pl
         if (std::string error = SampleChunkError(response.sample_chunk()); !error.empty()) {
           context.TryCancel();
           reader->Finish();
-          return grpc::Status(grpc::StatusCode::INTERNAL,
-                              "the server sent a malformed chunk at sample " +
-                                  std::to_string(response.sample_chunk().first_sample_index()) +
-                                  ": " + error);
+          return finish(grpc::Status(
+              grpc::StatusCode::INTERNAL,
+              "the server sent a malformed chunk at sample " +
+                  std::to_string(response.sample_chunk().first_sample_index()) + ": " + error));
         }
         received += response.sample_chunk().sample_count();
+        result->end.samples = received;
+        if (const int n = response.sample_chunk().sample_count(); n > 0) {
+          result->end.last_t_s = response.sample_chunk().times_s(n - 1);
+        }
         for (const v1::Position& p : response.sample_chunk().waypoint_positions()) {
           result->waypoint_positions.push_back(p);
         }
@@ -131,10 +230,10 @@ grpc::Status RunPlanCall(const std::shared_ptr<grpc::Channel>& channel, const Pl
   progress.Clear();
   grpc::Status status = reader->Finish();
   if (status.ok() && (!result->has_header || !result->has_summary)) {
-    return grpc::Status(grpc::StatusCode::INTERNAL,
-                        "the server's plan stream ended without its header or summary");
+    return finish(grpc::Status(grpc::StatusCode::INTERNAL,
+                               "the server's plan stream ended without its header or summary"));
   }
-  return status;
+  return finish(status);
 }
 
 }  // namespace cellpath::client

@@ -5,13 +5,16 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <string>
 #include <tuple>
 #include <utility>
+#include <vector>
 
 #include "absl/strings/ascii.h"
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
 #include "absl/strings/string_view.h"
 
 namespace cellpath::client {
@@ -92,16 +95,52 @@ size_t Utf8Length(absl::string_view s, size_t i) {
   return n;
 }
 
+// 7806 → "7,806".
+std::string Thousands(size_t n) {
+  std::string digits = std::to_string(n), out;
+  for (size_t i = 0; i < digits.size(); ++i) {
+    if (i > 0 && (digits.size() - i) % 3 == 0) out += ',';
+    out += digits[i];
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string MarkerNote(size_t events, size_t shown, size_t beyond_cap, size_t shared,
+                       size_t placeless) {
+  if (shown == events) return "";
+  std::string note = absl::StrCat("event markers: ", beyond_cap > 0 ? "first " : "",
+                                  Thousands(shown), " of ", Thousands(events), " events shown");
+  std::vector<std::string> why;
+  if (beyond_cap > 0) {
+    why.push_back(absl::StrCat("errors first, at most ", Thousands(kMaxMarkers), " markers; ",
+                               Thousands(beyond_cap), " not marked"));
+  }
+  if (shared > 0) why.push_back(absl::StrCat(Thousands(shared), " share a marker's spot"));
+  if (placeless > 0)
+    why.push_back(absl::StrCat(Thousands(placeless), " without a place on the path"));
+  if (!why.empty()) absl::StrAppend(&note, " (", absl::StrJoin(why, "; "), ")");
+  return note + "; --json lists every event";
+}
+
+namespace {
+
 // XML-escapes text for element content and attribute values: the five special characters
 // become entities, control characters a space, invalid UTF-8 U+FFFD; text longer than
-// max_chars characters is cut with an ellipsis.
+// max_chars characters is cut with an ellipsis and the number of characters cut.
 std::string Escape(absl::string_view s, size_t max_chars = kMaxTextChars) {
   std::string out;
   out.reserve(s.size() + 8);
   size_t chars = 0;
   for (size_t i = 0; i < s.size();) {
     if (chars++ == max_chars) {
-      out.append("\xE2\x80\xA6");
+      // Say what was cut: the characters left (UTF-8 lead bytes from here on).
+      size_t rest = 0;
+      for (size_t k = i; k < s.size(); ++k) {
+        rest += (static_cast<unsigned char>(s[k]) & 0xC0) != 0x80 ? 1 : 0;
+      }
+      absl::StrAppend(&out, "\xE2\x80\xA6 (", rest, " more characters)");
       break;
     }
     const unsigned char c = static_cast<unsigned char>(s[i]);
@@ -1200,25 +1239,39 @@ class Plotter {
   }
 
   // Event markers on the tip path at the sample nearest each event's start; errors first,
-  // one marker per pixel and severity, at most kMaxMarkers.
+  // one marker per pixel and severity, at most kMaxMarkers. When not every event has a
+  // marker of its own, a line under the panel says how many are shown (MarkerNote).
   void DrawMarkers(const Axis& x, const Axis& y, const std::string& clip, bool labels) {
     if (ordered_.empty() || data_.events.empty()) return;
     std::vector<std::pair<long, long>> seen;  // (severity, pixel key)
-    size_t count = 0;
+    size_t count = 0, beyond_cap = 0, shared = 0, placeless = 0;
     svg_.Raw(absl::StrCat("<g clip-path=\"", clip, "\" fill=\"none\" stroke-width=\"2\">\n"));
     std::string label_text;
     for (bool errors : {true, false}) {
       for (const PlotEvent& e : data_.events) {
-        if (IsError(e) != errors || count >= kMaxMarkers) continue;
+        if (IsError(e) != errors) continue;
+        if (count >= kMaxMarkers) {
+          ++beyond_cap;
+          continue;
+        }
         const double t = Usable(e.start_s) ? e.start_s : e.end_s;
-        if (!Usable(t)) continue;
+        if (!Usable(t)) {
+          ++placeless;
+          continue;
+        }
         const PlotSample& s = NearestSample(t);
         const Vec3 p = SamplePoint(s);
-        if (!Usable3(p)) continue;
+        if (!Usable3(p)) {
+          ++placeless;
+          continue;
+        }
         const double px = x.Map(Dot(projection_.u, p)), py = y.Map(Dot(projection_.v, p));
         const long key = std::lround(px) * 100000 + std::lround(py);
         const std::pair<long, long> id(errors ? 1 : 0, key);
-        if (std::find(seen.begin(), seen.end(), id) != seen.end()) continue;
+        if (std::find(seen.begin(), seen.end(), id) != seen.end()) {
+          ++shared;
+          continue;
+        }
         seen.push_back(id);
         ++count;
         absl::StrAppend(&svg_.out(), "<circle cx=\"", Px(px), "\" cy=\"", Px(py),
@@ -1237,6 +1290,11 @@ class Plotter {
     if (!label_text.empty()) {
       svg_.Raw(absl::StrCat("<g clip-path=\"", clip, "\" font-size=\"10\" ", kHalo, ">\n",
                             label_text, "</g>\n"));
+    }
+    const std::string note = MarkerNote(data_.events.size(), count, beyond_cap, shared, placeless);
+    if (!note.empty()) {
+      svg_.Text(kLeft, kPathTop + kPathHeight + 50, note,
+                "class=\"marker-note\" font-size=\"11\" fill=\"#a00\"");
     }
   }
 

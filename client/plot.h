@@ -69,6 +69,14 @@ std::string RenderSvg(const PlotData& data);
 /// The plot as a self-contained HTML page: the SVG inline and a table of the events.
 std::string RenderHtml(const PlotData& data);
 
+/// The line the tip-path panel carries when not every one of `events` has a marker of its
+/// own, e.g. "event markers: first 200 of 7,806 events shown (errors first, at most 200
+/// markers; 7,606 not marked); --json lists every event"; "" when all `shown`. `beyond_cap`
+/// events came after the marker cap, `shared` fell on a marker's pixel, `placeless` have no
+/// usable time or point.
+std::string MarkerNote(size_t events, size_t shown, size_t beyond_cap, size_t shared,
+                       size_t placeless);
+
 /// Writes the plot to `path`: SVG for *.svg, HTML for *.html or *.htm (case-insensitive).
 /// @returns InvalidArgumentError naming the path for any other extension;
 ///          PermissionDeniedError (or NotFoundError) naming the path if it cannot be written.

@@ -208,7 +208,10 @@ int RunIk(int argc, char** argv) {
   context.set_deadline(std::chrono::system_clock::now() + kQueryDeadline);
   v1::SolveInverseKinematicsResponse response;
   const grpc::Status status = stub->SolveInverseKinematics(&context, request, &response);
-  if (!status.ok()) return Fail(status);
+  if (!status.ok()) {
+    return Fail(
+        grpc::Status(status.error_code(), NameFlags(status.error_message(), IkFieldFlags())));
+  }
   if (flags.Has("--json")) {
     std::printf("%s\n", MessageJson(response).c_str());
     return kExitPass;

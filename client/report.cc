@@ -2,6 +2,9 @@
 
 #include <google/protobuf/util/json_util.h>
 
+#include <algorithm>
+#include <cstdio>
+
 namespace cellpath::client {
 
 std::string MessageJson(const google::protobuf::Message& message, bool indent) {
@@ -68,6 +71,26 @@ std::string Quote(const std::string& s) {
 
 }  // namespace
 
+std::string MovesText(int waypoints, int planned_moves, int dropped) {
+  // The program's moves as its author counts them (every pose after the first), and the
+  // planned ones beside them where the plan has fewer: the server's log says the same.
+  const int moves = std::max(0, waypoints - 1);
+  std::string text = std::to_string(waypoints) + " waypoints, " + std::to_string(moves) + " moves";
+  if (planned_moves == moves) return text;
+  text += " (" + std::to_string(planned_moves) + " planned: ";
+  if (dropped < 0) return text + "repeated poses dropped, dense stretches joined into chords)";
+  const int joined = moves - planned_moves - dropped;
+  std::string why;
+  if (dropped > 0) {
+    why = std::to_string(dropped) + " repeated pose" + (dropped == 1 ? "" : "s") + " dropped";
+  }
+  if (joined > 0) {
+    why += (why.empty() ? "" : ", ") + std::to_string(joined) + " waypoint" +
+           (joined == 1 ? "" : "s") + " joined into " + (joined == 1 ? "a chord" : "chords");
+  }
+  return text + why + ")";
+}
+
 bool PlanPassed(const PlanResult& result) {
   const v1::PlanSummary& summary = result.summary;
   if (!summary.pass() || summary.trajectory().unreachable_sample_count() != 0) return false;
@@ -83,14 +106,49 @@ bool PlanPassed(const PlanResult& result) {
   return true;
 }
 
+std::string IncompleteSentence(const StreamEnd& end) {
+  std::string reason;
+  if (end.stopped_by == "deadline") {
+    reason = "the deadline";
+  } else if (end.stopped_by == "interrupt") {
+    reason = "an interrupt (SIGINT)";
+  } else if (end.stopped_by == "cancelled") {
+    reason = "the server's cancellation";
+  } else if (end.stopped_by == "connection_lost") {
+    reason = "the lost connection";
+  } else {
+    reason = "an error";
+  }
+  char when[64] = "";
+  if (end.last_t_s >= 0) std::snprintf(when, sizeof when, ", the last at t_s %.6f", end.last_t_s);
+  return std::to_string(end.samples) + " samples" + when + "; stopped by " + reason + " (" +
+         end.status_code + ": " + end.status_message + ")";
+}
+
 std::string PlanReportJson(const PlanResult& result) {
   const v1::PlanHeader& header = result.header;
+  const StreamEnd& end = result.end;
   std::string json = "{\n";
   json += "  \"cell_id\": " + Quote(header.cell_id()) + ",\n";
   json += "  \"toolpath\": " + Quote(header.toolpath_name()) + ",\n";
-  json += "  \"verdict\": " + std::string(PlanPassed(result) ? "\"pass\"" : "\"fail\"") + ",\n";
+  const char* verdict = !end.complete        ? "\"incomplete\""
+                        : PlanPassed(result) ? "\"pass\""
+                                             : "\"fail\"";
+  json += "  \"verdict\": " + std::string(verdict) + ",\n";
+  json += "  \"complete\": " + std::string(end.complete ? "true" : "false") + ",\n";
+  if (!end.complete) {
+    json += "  \"stopped_by\": " + Quote(end.stopped_by) + ",\n";
+    json += "  \"status_code\": " + Quote(end.status_code) + ",\n";
+    json += "  \"status_message\": " + Quote(end.status_message) + ",\n";
+    json += "  \"samples_received\": " + std::to_string(end.samples) + ",\n";
+    char t[64];
+    std::snprintf(t, sizeof t, "%.6f", end.last_t_s);
+    json += "  \"last_sample_t_s\": " + std::string(end.last_t_s >= 0 ? t : "null") + ",\n";
+  }
   json += "  \"header\": " + Indent(MessageJson(header), 2) + ",\n";
-  json += "  \"summary\": " + Indent(SummaryJson(result.summary), 2) + ",\n";
+  if (result.has_summary) {
+    json += "  \"summary\": " + Indent(SummaryJson(result.summary), 2) + ",\n";
+  }
   json += "  \"events\": [";
   for (size_t i = 0; i < result.events.size(); ++i) {
     json += (i == 0 ? "\n    " : ",\n    ") + Indent(MessageJson(result.events[i]), 4);

@@ -304,6 +304,7 @@ int ExitCodeFor(const grpc::Status& status) {
       // message) or a real precondition, which no retry cures.
       return Contains(status.error_message(), "retry later") ? kExitNotFinished : kExitBadInput;
     case grpc::StatusCode::DEADLINE_EXCEEDED:
+      return kExitDeadline;
     case grpc::StatusCode::CANCELLED:
     case grpc::StatusCode::ABORTED:
     case grpc::StatusCode::INTERNAL:

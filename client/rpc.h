@@ -19,9 +19,17 @@ inline constexpr int kExitViolation = 1;    ///< the program has violations (err
 inline constexpr int kExitBadInput = 2;     ///< bad input: the message names what and where
 inline constexpr int kExitUnreachable = 3;  ///< no server at --server (or it went away)
 /// The server could not finish the request now: busy (a budget full, "retry later"), the
-/// deadline or the server's time limit passed, the call was cancelled, or an internal
-/// error. Trying again later may succeed, unlike after kExitBadInput.
+/// call was cancelled by the server, or an internal error. Trying again later may succeed,
+/// unlike after kExitBadInput.
 inline constexpr int kExitNotFinished = 4;
+/// The deadline passed before the request finished: the client's (--timeout) or the
+/// server's time limit (cellpathd --max-request-s, DEADLINE_EXCEEDED either way). What was
+/// written (--out, --json) is marked incomplete. A longer --timeout, a faster server or a
+/// shorter program may finish.
+inline constexpr int kExitDeadline = 5;
+/// The user stopped the command (SIGINT, Ctrl-C): the call was cancelled and what was
+/// written (--out, --json) is marked incomplete. 128 + SIGINT, as shells report it.
+inline constexpr int kExitInterrupted = 130;
 
 /// Default address of cellpathd.
 inline constexpr char kDefaultServer[] = "127.0.0.1:50051";
@@ -79,9 +87,10 @@ std::shared_ptr<grpc::Channel> Connect(const std::string& address,
                                        std::chrono::milliseconds connect_timeout,
                                        std::string* error);
 
-/// The exit code for a failed call: kExitNotFinished for a busy server or a cell load the
-/// server will try again (RESOURCE_EXHAUSTED or FAILED_PRECONDITION saying "retry later"),
-/// DEADLINE_EXCEEDED, CANCELLED, ABORTED, INTERNAL and UNKNOWN; kExitUnreachable for UNAVAILABLE
+/// The exit code for a failed call: kExitDeadline for DEADLINE_EXCEEDED; kExitNotFinished
+/// for a busy server or a cell load the server will try again (RESOURCE_EXHAUSTED or
+/// FAILED_PRECONDITION saying "retry later"), CANCELLED, ABORTED, INTERNAL and UNKNOWN;
+/// kExitUnreachable for UNAVAILABLE
 /// (the server is gone) unless the TLS handshake failed, kExitBadInput for every other code (the
 /// message says what and where; UNAUTHENTICATED: which token to pass).
 int ExitCodeFor(const grpc::Status& status);

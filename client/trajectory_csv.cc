@@ -47,6 +47,11 @@ void TrajectoryCsvWriter::Write(const v1::SampleChunk& chunk) {
   }
 }
 
+void TrajectoryCsvWriter::WriteFooter(const std::string& text) {
+  if (!ok()) return;
+  if (std::fprintf(file_, "# %s\n", text.c_str()) < 0) failed_ = true;
+}
+
 bool TrajectoryCsvWriter::Close() {
   if (file_ == nullptr) return false;
   const bool closed = std::fclose(file_) == 0;

@@ -26,6 +26,11 @@ class TrajectoryCsvWriter {
   bool ok() const { return file_ != nullptr && !failed_; }
   /// Appends the chunk's samples; `chunk` passes SampleChunkError (RunPlanCall checks it).
   void Write(const v1::SampleChunk& chunk);
+  /// Writes the last line, a comment saying whether the file is whole:
+  /// `# complete: N samples, the last at t_s T` or `# incomplete: <why>` (IncompleteSentence).
+  /// A file without it was cut short before its writer finished (the client was killed).
+  /// Readers skip `#` lines (ReadJointTrajectoryCsv does).
+  void WriteFooter(const std::string& text);
   /// Flushes and closes; false when anything failed to write.
   bool Close();
 

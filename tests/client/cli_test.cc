@@ -323,11 +323,11 @@ TEST(CliTest, UnknownCommandAndNoServer) {
   EXPECT_NE(none.output.find("127.0.0.1:1"), std::string::npos) << none.output;
 }
 
-// A request the server could not finish now (here: its deadline passed) is exit code 4, apart
-// from bad input (2) and no server (3): a job script may retry it.
-TEST(CliTest, ADeadlineIsExitCode4NotBadInput) {
+// A deadline that passed is exit code 5, apart from bad input (2), no server (3) and a
+// server that could not finish now (4): a job script may retry it with a longer --timeout.
+TEST(CliTest, ADeadlineIsExitCode5NotBadInput) {
   const Result late = RunCli("plan --cell paper --cell-toolpath table3 --timeout 0.000001");
-  EXPECT_EQ(late.exit_code, 4) << late.output;
+  EXPECT_EQ(late.exit_code, 5) << late.output;
   EXPECT_NE(late.output.find("DEADLINE_EXCEEDED"), std::string::npos) << late.output;
 }
 
@@ -466,7 +466,9 @@ TEST(CliTest, PostedGcodeOfATrunnionMachineNeedsItsRotaryAxes) {
   EXPECT_NEAR(cycle(posted.output), cycle(cl.output), 1e-3 * cycle(cl.output));
   const Result bad = RunCli(gcode + " --rotary-axes D:table:0,1,0");
   EXPECT_EQ(bad.exit_code, 2) << bad.output;
-  EXPECT_NE(bad.output.find("machine.rotary_axes[0].letter must be A, B or C"), std::string::npos)
+  // The server's options.machine.rotary_axes[0].letter, as the flag the user typed.
+  EXPECT_NE(bad.output.find("--rotary-axes (rotary_axes[0].letter) must be A, B or C"),
+            std::string::npos)
       << bad.output;
 }
 
