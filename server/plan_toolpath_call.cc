@@ -166,7 +166,7 @@ void PlanToolpathCall::Prepare(std::shared_ptr<const core::PreparedCell> cell) {
     // One move count everywhere: the program's (input poses − 1, set above), and the planned
     // one beside it where repeated poses were dropped (the header's move_count).
     log_.set_planned_moves(job_->outline().moves);
-    log_.set_dropped_poses(convert::RepeatedPoses(*toolpath_));
+    log_.set_dropped_poses(job_->outline().repeated_poses);
     return OnPlanned(job_->outline(), job_->summary());
   });
   WorkEnded(status);

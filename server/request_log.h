@@ -20,7 +20,7 @@ class RequestLog {
   /// (repeated poses dropped); the line prints the planned count only where it differs.
   void set_moves(std::int64_t moves) { moves_ = moves; }
   void set_planned_moves(std::int64_t planned) { planned_moves_ = planned; }
-  /// Repeated poses dropped (convert::RepeatedPoses); the rest of the difference was joined
+  /// Repeated poses dropped (PlanOutline::repeated_poses); the rest of the difference was joined
   /// into chords. −1: not known.
   void set_dropped_poses(std::int64_t dropped) { dropped_poses_ = dropped; }
   void set_samples(std::int64_t samples) { samples_ = samples; }

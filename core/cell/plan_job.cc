@@ -184,6 +184,7 @@ absl::Status PlanJob::Impl::Start() {
     plan = &adapted->plan;
     summary.plans = adapted->iterations;
     outline.moves = plan->move_count();
+    outline.repeated_poses = plan->dropped_poses;
     outline.samples = adapted->samples.size();
     outline.duration = plan->duration();
   } else {
@@ -199,6 +200,7 @@ absl::Status PlanJob::Impl::Start() {
       return s;
     }
     outline.moves = plan->move_count();
+    outline.repeated_poses = plan->dropped_poses;
     outline.duration = plan->duration_lower_bound();
     outline.exact = !plan->scheduled;
     // The first step: the start configuration the sampler begins from.

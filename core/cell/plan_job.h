@@ -51,7 +51,8 @@ struct PlanJobOptions {
 /// What a job knows before its first sample (after pass 1 over the toolpath).
 struct PlanOutline {
   int input_waypoints = 0;  ///< poses of the input toolpath
-  int moves = 0;            ///< linear moves (repeated poses dropped)
+  int moves = 0;            ///< linear moves planned (repeated poses dropped, chords joined)
+  int repeated_poses = 0;   ///< input poses dropped as repeats of the one before
   /// Samples the job delivers and the duration [s]: exact when `exact`, else lower bounds
   /// (the feed schedule, planned as the job streams, may slow the path down; the summary
   /// has the final figures).

@@ -159,6 +159,7 @@ class Planner {
     }
     plan_.dwell = dwell;
     plan_.waypoint_count = count;
+    plan_.dropped_poses = cleaner.dropped();
     cleaner_.emplace(toolpath, plan_.context, plan_.options, plan_.scheduled);
     // A plan exists only with a finite, positive duration (the input ranges keep it so; this
     // guards the arithmetic that derives it).

@@ -162,6 +162,7 @@ struct MotionPlan {
   int first_waypoint = 0;  ///< index of waypoints[0] and moves[0] in the whole path
   int first_blend = 0;     ///< index of blends[0] among the whole path's blends
   int waypoint_count = 0;  ///< cleaned waypoints of the whole path
+  int dropped_poses = 0;   ///< input poses dropped as repeats of the one before (pass 1)
   double dwell = 0;        ///< the dwells' total over the whole path [s] (pass 1)
   int move_count() const { return waypoint_count - 1; }
   /// Real duration [s]: +∞ while an IncrementalPlanner's schedule is not finished.

@@ -147,6 +147,7 @@ absl::StatusOr<bool> WaypointCleaner::NextCleaned(PlanWaypoint* out, const Waypo
     Matrix3 R_r;
     if (absl::Status s = Place(next_, &p_r, &R_r); !s.ok()) return s;
     if (!((p_r - p).norm() < 1e-9 && RotationAngle(R_r, R) < 1e-9)) break;
+    ++dropped_;
     if (notes != nullptr) {
       notes->push_back({PlanNoteKind::kDroppedPose, next_, r.source_line, -1, 0.0,
                         absl::StrCat("waypoint ", next_, Line(r.source_line),

@@ -39,6 +39,9 @@ class WaypointCleaner {
   absl::StatusOr<bool> Next(PlanWaypoint* out, const Waypoint** source,
                             std::vector<PlanNote>* notes);
 
+  /// Input waypoints dropped so far as repeats of the one before.
+  int dropped() const { return dropped_; }
+
   /// The programmed feeds of the move to input waypoint `w` [m/s, rad/s]: the override, the
   /// waypoint's, the toolpath's or the options' feed; the waypoint's or the options' angular
   /// feed.
@@ -69,6 +72,7 @@ class WaypointCleaner {
   // toolpath note.
   int next_ = 0;
   int kept_ = 0;
+  int dropped_ = 0;
   size_t next_note_ = 0;
   // Waypoint::axes_from_start: the tip at PlanContext::q_home in the toolpath frame, and
   // whether its note was made.

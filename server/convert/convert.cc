@@ -910,22 +910,6 @@ void ToProto(const core::PreparedCell& prepared, const std::string& cell_id, v1:
   for (const core::BodyInfo& body : prepared.world().bodies()) out->add_body_names(body.name);
 }
 
-int RepeatedPoses(const core::Toolpath& toolpath) {
-  // The waypoint cleaner's rule (core/motion/waypoint_cleaning.cc): a pose within 1 nm and
-  // 1 nrad of the last one kept is dropped.
-  int repeated = 0;
-  const core::Waypoint* kept = nullptr;
-  for (const core::Waypoint& w : toolpath.waypoints) {
-    if (kept != nullptr && (w.p - kept->p).norm() < 1e-9 &&
-        core::RotationAngle(w.R, kept->R) < 1e-9) {
-      ++repeated;
-      continue;
-    }
-    kept = &w;
-  }
-  return repeated;
-}
-
 void ToProto(const core::PreparedCell& cell, const std::string& cell_id,
              const core::Toolpath& toolpath, const core::PlanOutline& outline,
              const core::PlanJobSummary& summary, v1::PlanHeader* out) {
@@ -934,7 +918,7 @@ void ToProto(const core::PreparedCell& cell, const std::string& cell_id,
   ToProto(cell, out->mutable_joints());
   out->set_waypoint_count(outline.input_waypoints);
   out->set_move_count(outline.moves);
-  out->set_repeated_pose_count(RepeatedPoses(toolpath));
+  out->set_repeated_pose_count(outline.repeated_poses);
   out->set_sample_count(static_cast<int64_t>(outline.samples));
   out->set_period_s(summary.options.period);
   out->set_duration_s(outline.duration);

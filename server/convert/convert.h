@@ -122,10 +122,6 @@ void ToProto(const core::CornerSummary& corner, v1::CornerSummary* out);
 /// The robot's chain joints with their limits and the cell's margins.
 void ToProto(const core::PreparedCell& cell, google::protobuf::RepeatedPtrField<v1::Joint>* out);
 /// The whole cell (GetCell).
-/// Poses of `toolpath` that repeat the last one kept, as the planner's waypoint cleaner
-/// drops them (PlanHeader.repeated_pose_count).
-int RepeatedPoses(const core::Toolpath& toolpath);
-
 void ToProto(const core::PreparedCell& cell, const std::string& cell_id, v1::Cell* out);
 /// The header of a PlanToolpath stream.
 void ToProto(const core::PreparedCell& cell, const std::string& cell_id,
