@@ -60,30 +60,90 @@
 ///   programs keep them (NX's posted X Y Z equal the GOTO values), so the result stays in
 ///   the MCS unless ToolpathReadOptions::apt_apply_msys maps later poses to the absolute
 ///   frame (p_abs = origin + R·p, axis_abs = R·axis).
-/// - `CIRCLE/x,y,z,i,j,k,r[,t,f,d,e]` (NX: centre, axis, radius, total tolerance, in/out
-///   ratio, tool diameter, corner radius; the last four are not used): the next GOTO is the
-///   end of an arc from the current position about the centre, turning clockwise about
+/// - `CIRCLE/x,y,z,i,j,k,r[,t,f,d,e][,TIMES,n]` (NX: centre, axis, radius, total tolerance,
+///   in/out ratio, tool diameter, corner radius; the last four are not used): the next GOTO is
+///   the end of an arc from the current position about the centre, turning clockwise about
 ///   (i, j, k) as NX writes it (ToolpathReadOptions::apt_circle_sense; PTC Creo turns the
-///   other way). An end equal to the start is a full circle; an end off the plane makes a
-///   helix. The arc is replaced by moves within ToolpathReadOptions::arc_tolerance, its
-///   points carrying the CIRCLE's line; the tool axis turns (Slerp) from the start's to the
-///   end GOTO's. Start and end must lie within 0.01 mm + 1 % of r of the circle. `TIMES`
-///   (helix turns) is an error; a CIRCLE not followed by a GOTO is an error.
-/// - Skipped knowingly (they do not move the tool): TOOL PATH, TLDATA, PAINT, SPINDL, COOLNT,
-///   LOADTL, LOAD, SELCTL, CUTTER, TOOLNO, MACHIN, PARTNO, PPRINT, OPSTOP, STOP, DELAY,
-///   MULTAX, END-OF-PATH (NX: the end of one operation's path), END, and NX's listing note
-///   `Tool Path Listing has N lines.`. END is the post-processor's end of a program section
-///   (stop, spindle and coolant off); like STOP it ends nothing here, and the records after
-///   it are read: a CL file may hold several sections, each closed by END.
+///   other way). An end off the plane makes a helix: the in-plane radius and the height along
+///   the axis change linearly with the angle turned. Without TIMES the arc turns from the
+///   start's angle to the end's, a full circle when they are the same; `TIMES,n` (a whole
+///   number in [0, kMaxAptClTurns]) adds n full turns before that arc (n ≥ 1 turns exactly
+///   when the end is at the start's angle; TIMES,0 reads as no TIMES), so the pitch is the end's
+///   height over n + φ/2π turns. An end within 10 µm + 0.1 % of r (along the circle) of the start's
+///   angle is at it: a rounded full circle is not read as a sliver, nor n turns as n + 1. The arc
+///   is replaced by moves within ToolpathReadOptions::arc_tolerance (at most 90° each), its points
+///   carrying the CIRCLE's line; the tool axis turns (Slerp) from the start's to the end GOTO's
+///   over the whole sweep. Start and end must lie within 0.01 mm + 1 % of r of the circle. A CIRCLE
+///   not followed by a GOTO is an error.
+/// - `CYCLE/DRILL,DEPTH,a,MMPM|IPM,f,CLEAR,c[,RAPTO,d]` (PTC Creo's "couplet" form; the words
+///   in any order) up to `CYCLE/OFF`: each GOTO is a hole's top P with tool axis O (the
+///   GOTO's or the one in force), expanded as G81 with G99: up along O to the clearance level
+///   c above P when the tool is below it, over at that level to above P, down to P + c·O, a
+///   further rapid by d toward P (RAPTO), down at the feed f (mm or inch per minute) to
+///   P − a·O, rapid back to P + c·O. The points of the hole are exact stops
+///   (StopKind::kExactStop) and keep the GOTO's line. Another cycle type (DEEP, BRKCHP, TAP,
+///   BORE, …), the positional form (`CYCLE/DRILL,5,MMPM,100,3`, whose fields CAM systems
+///   order differently), RETURN, per-revolution feeds, any other word, and CIRCLE or FROM
+///   inside the cycle are errors naming the line and the word.
+/// - Tools: `TOOL PATH/operation,TOOL,name` (NX: the start of an operation and its tool's
+///   name), `TLDATA/type,diameter,…` and `CUTTER/diameter` (the diameter, for the note),
+///   `LOADTL/n[,…]` and `LOAD/TOOL,n[,…]` (load tool n), `SELECT/TOOL,n`, `SELCTL/n` and
+///   `TOOLNO/n` (name tool n; in a group that also loads one, the load's number wins: NX writes
+///   SELECT/TOOL to preselect the next tool). The tool records between two motion records name
+///   one tool; when it is not the one in the spindle (its number or name differs, or neither
+///   can be compared, or its diameter differs) it is a tool change: the waypoint where the
+///   tool is when the next move begins (the last one made; the first one for the program's
+///   first tool) gets StopKind::kToolChange, and a note "Tool change at line L (records): tool
+///   n 'name', diameter d mm; …" (one per change, the first 64; the later ones share one
+///   note). The same tool again (a new operation with the tool in the spindle) changes
+///   nothing.
+/// - Stops, where the tool is when the record comes (the last waypoint made; before the first
+///   GOTO, the first waypoint): `STOP` and `OPSTOP` (an optional stop, read as one)
+///   StopKind::kProgramStop; `DELAY/t[,SEC]` (seconds) and `DELAY/REV,n` (spindle
+///   revolutions at the last `SPINDL/RPM` speed; an error without one) StopKind::kDwell,
+///   Waypoint::dwell += t, t within [0, kMaxAptClDwell] s; `END` (the post-processor's end of
+///   a program section: the machine stops, spindle and coolant off) StopKind::kProgramStop, and
+///   the records after it are read: a CL file may hold several sections. Several stops at one
+///   waypoint: the strongest kind (tool change > program stop > dwell > exact stop), the
+///   dwells added.
 /// - `FINI` ends the CL data: a record after it is an error naming FINI's line (only NX's
 ///   listing note, comments and blank lines may follow), as the G-code reader treats blocks
 ///   after M2/M30.
-/// - Anything else is an error naming the line and the record, with a reason for CYCLE
-///   (canned cycles), CUTCOM (cutter compensation), GODLTA, GOHOME, RETRCT and INSERT.
+/// - MSYS changes: with ToolpathReadOptions::apt_apply_msys off (the default), an MSYS that
+///   differs from the one before it (or, after poses made without one, from the part's frame)
+///   is an error naming the line: the poses after it would be in another frame than those
+///   before. The same MSYS repeated (NX writes one per operation) is read. With
+///   apt_apply_msys on, every MSYS maps the poses after it to the part's frame, so operations
+///   with different MSYS records land in one frame.
+/// - NX's listing header, which NX's Information window writes before the CLSF: a first line
+///   `Information listing created by : user` (any case; lines of `=`, `-`, `*` or `_` before
+///   it belong to it), then `Key : value` lines (`Date`, `Current work part`, `Node name`, …)
+///   and separator lines up to the first other line: skipped with one note. Only at the start
+///   of the file; elsewhere such a line is an unknown record.
+/// - Skipped, each word with one note ("PAINT at lines 5, 6, 7 and 112 more (115 records):
+///   display settings …; skipped, it does not move the tool"), at the waypoint after its first
+///   record: PAINT, SPINDL, COOLNT, PPRINT, PARTNO, MACHIN, MULTAX, END-OF-PATH (NX: the end
+///   of one operation's path), SEQNO, CLRSRF, `CUTCOM/OFF`, `INSERT` whose text is empty or
+///   one `(comment)`, NX's listing note `Tool Path Listing has N lines.`, and, as warnings,
+///   AUXFUN (a vendor's M function) and OPSKIP (block skip: every move is read). The records
+///   read (TOOL PATH, TLDATA, LOAD/TOOL, SELECT/TOOL, MSYS, STOP, DELAY, END, CYCLE/DRILL, …)
+///   have one such note too, saying what was read.
+/// - Anything else is an error naming the line and the record, with a reason for CUTCOM (but
+///   OFF), INSERT with NC text (it may move or stop the machine), PREFUN, GODLTA, GOHOME,
+///   RETRCT, ROTABL, ROTHED, ORIGIN, TRANS, INDEX/COPY (repeats), CALSUB/DEFSUB/ENDSUB
+///   (subroutines), and the CYCLE forms above.
+///
+/// Notes (Toolpath::notes) are sorted by waypoint and bounded: one per record word, one per
+/// tool change (at most 64 and one more), one for the header.
 ///
 /// Verified against documentation: NX CLSF Manager (CIRCLE fields and sense), PTC Creo "CL
-/// Output for Circular Interpolation" (GOTO start, CIRCLE, GOTO end; right-hand sense),
-/// SURFCAM's FEDRAT (IPM/MMPM are units per minute, IPR/MMPR per revolution), ICAM's MSYS.
+/// Output for Circular Interpolation" (GOTO start, CIRCLE, GOTO end; right-hand sense; a
+/// helix as a CIRCLE whose end differs in height), PTC Creo "CL Output for Holemaking Cycles"
+/// (CYCLE/DRILL,DEPTH,a,IPM,b,CLEAR,c,RAPTO,d,RETURN,e) and "Supported CL Data Commands"
+/// (DELAY/t in seconds, COOLNT, CUTCOM, CALSUB/DEFSUB), SURFCAM's FEDRAT (IPM/MMPM are units
+/// per minute, IPR/MMPR per revolution), ICAM's MSYS. Not found in documentation, and read as
+/// said above: where NX puts TIMES in a CIRCLE record (after its numbers) and that n counts
+/// the full turns before the arc; NX's SELECT/TOOL as a preselection; the header's layout.
 ///
 /// The result is in SI units in the "workpiece" frame (the MCS); every waypoint keeps its
 /// 1-based source line (a continued record: its first line).
@@ -108,6 +168,10 @@ inline constexpr std::size_t kMaxAptClLineBytes = 4096;
 inline constexpr std::size_t kMaxAptClRecordBytes = 16384;
 /// Largest number of waypoints a file may make (CIRCLE points included).
 inline constexpr std::size_t kMaxAptClWaypoints = 4'000'000;
+/// Longest DELAY accepted [s].
+inline constexpr double kMaxAptClDwell = 3600;
+/// Most full turns a CIRCLE's TIMES may ask for.
+inline constexpr double kMaxAptClTurns = 10000;
 
 /// Parses APT CL text (format above); `source` names it in messages and becomes
 /// Toolpath::source.

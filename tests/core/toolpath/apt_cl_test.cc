@@ -506,8 +506,10 @@ INSTANTIATE_TEST_SUITE_P(
         ErrorCase{"UnknownRecord", kStart + "FOO/1,2\n", kInvalid,
                   "bad.cls:3: unknown record 'FOO': 'FOO/1,2'"},
         ErrorCase{"NoName", kStart + "/1,2\n", kInvalid, "bad.cls:3: record has no name"},
+        // CYCLE/DRILL in its keyword form is expanded (AptClCycleTest); a positional form
+        // or another cycle is refused, naming the word.
         ErrorCase{"Cycle", kStart + "CYCLE/DRILL,1,2\n", kInvalid,
-                  "bad.cls:3: unsupported record 'CYCLE' (canned cycles are not supported)"},
+                  "bad.cls:3: unsupported CYCLE/DRILL word '1'"},
         ErrorCase{"Cutcom", kStart + "CUTCOM/LEFT\n", kInvalid,
                   "bad.cls:3: unsupported record 'CUTCOM'"},
         ErrorCase{"PerRevolution", kStart + "FEDRAT/IPR,0.1\n", kInvalid,
@@ -535,8 +537,9 @@ INSTANTIATE_TEST_SUITE_P(
                   "bad.cls:4: CIRCLE follows the CIRCLE on line 3"},
         ErrorCase{"CircleShort", kStart + "CIRCLE/0,0,0,0,0,1\n", kInvalid,
                   "bad.cls:3: CIRCLE needs 7 to 11 numbers"},
-        ErrorCase{"CircleTimes", kStart + "CIRCLE/0,0,0,0,0,1,5,TIMES,2\n", kInvalid,
-                  "bad.cls:3: CIRCLE with TIMES (helix turns) is not supported"},
+        // CIRCLE with TIMES is read (AptClHelixTest); a malformed TIMES is refused.
+        ErrorCase{"CircleTimes", kStart + "CIRCLE/0,0,0,0,0,1,5,TIMES,2.5\nGOTO/5,0,0\n", kInvalid,
+                  "bad.cls:3: CIRCLE TIMES must be a whole number of turns"},
         ErrorCase{"CircleRadius", kStart + "CIRCLE/0,0,0,0,0,1,-5\n", kInvalid,
                   "bad.cls:3: CIRCLE radius must be > 0"},
         ErrorCase{"CircleMisses", "UNITS/MM\nGOTO/5,0,0\nCIRCLE/0,0,0,0,0,1,5\nGOTO/0,7,0\n",
