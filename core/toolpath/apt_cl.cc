@@ -401,7 +401,28 @@ class AptParser {
       fini_line_ = line_;
       return absl::OkStatus();
     }
-    if (major == "GOTO" || major == "FROM") return Goto(major, text, fields);
+    const bool after_goto = after_goto_;
+    after_goto_ = false;
+    if (major == "GOTO" || major == "FROM") {
+      after_goto_ = major == "GOTO";
+      return Goto(major, text, fields);
+    }
+    if (text.find('/') == absl::string_view::npos &&
+        (absl::ascii_isdigit(static_cast<unsigned char>(major[0])) || major[0] == '-' ||
+         major[0] == '+' || major[0] == '.')) {
+      // PTC Creo writes the points after a GOTO as records of numbers alone ("GOTO / x, y, z"
+      // then "x, y, z" lines): each one more GOTO point.
+      if (!after_goto) {
+        return Error(
+            absl::StrCat("a record of numbers alone (a GOTO's next point) follows no "
+                         "GOTO: ",
+                         Quote(text)));
+      }
+      fields.clear();
+      for (absl::string_view field : absl::StrSplit(text, ',')) fields.push_back(Trim(field));
+      after_goto_ = true;
+      return Goto("GOTO", text, fields);
+    }
     if (major == "FEDRAT") return Fedrat(text, fields);
     if (major == "RAPID") {
       if (!fields.empty()) return Error(absl::StrCat("RAPID takes no arguments: ", Quote(text)));
@@ -1205,7 +1226,8 @@ class AptParser {
   Vector3 axis_ = Vector3::UnitZ();     // tool axis of the last waypoint, output frame
   bool axis_given_ = false;             // false before the first waypoint (axis: MCS +z)
   std::optional<Circle> circle_;
-  int fini_line_ = 0;  // line of the FINI record, 0 before it
+  int fini_line_ = 0;        // line of the FINI record, 0 before it
+  bool after_goto_ = false;  // the record before was a GOTO or one of its further points
   Matrix3 msys_R_ = Matrix3::Identity();
   Vector3 msys_origin_ = Vector3::Zero();
   int msys_line_ = 0;  // of the last MSYS record, 0 before one

@@ -301,3 +301,35 @@ TEST(AptClSkippedTest, RecordsThatWouldChangeTheMotionAreRefusedNamingLineAndWor
 
 }  // namespace
 }  // namespace cellpath::core
+
+namespace cellpath::core {
+namespace {
+
+// PTC Creo: "GOTO / x, y, z" then further points as records of numbers alone.
+TEST(AptClCreoTest, PointsAfterAGotoAreMoreGotos) {
+  absl::StatusOr<Toolpath> toolpath = Parse(
+      "UNITS/MM\n"
+      "GOTO / 1.0, 2.0, 3.0\n"
+      "4.0, 5.0, 6.0\n"
+      "7.0, 8.0, 9.0, 0.0, 0.0, 1.0\n"
+      "FEDRAT / 12.0, MMPM\n"
+      "GOTO / 10.0, 0.0, 0.0\n"
+      "-1.5, +2.5, .5\n");
+  ASSERT_TRUE(toolpath.ok()) << toolpath.status();
+  const std::vector<Waypoint>& w = toolpath->waypoints;
+  ASSERT_EQ(w.size(), 5u);
+  EXPECT_LT((w[1].p - Vector3(4, 5, 6) * 1e-3).norm(), 1e-15);
+  EXPECT_EQ(w[1].source_line, 3);
+  EXPECT_LT((w[2].p - Vector3(7, 8, 9) * 1e-3).norm(), 1e-15);
+  EXPECT_LT((w[4].p - Vector3(-1.5, 2.5, 0.5) * 1e-3).norm(), 1e-15);
+  EXPECT_DOUBLE_EQ(w[4].feed.value_or(0), 0.012 / 60);
+  // Numbers alone after anything but a GOTO are refused: nothing says what they are.
+  EXPECT_TRUE(Refused(Parse("GOTO/0,0,0\nFEDRAT/MMPM,100\n1,2,3\n"),
+                      "part.cls:3: a record of numbers alone (a GOTO's next point) follows no "
+                      "GOTO: '1,2,3'"));
+  EXPECT_TRUE(Refused(Parse("1,2,3\n"), "part.cls:1: a record of numbers alone"));
+  EXPECT_TRUE(Refused(Parse("GOTO/0,0,0\n1,2\n"), "part.cls:2: GOTO needs 3 numbers"));
+}
+
+}  // namespace
+}  // namespace cellpath::core
