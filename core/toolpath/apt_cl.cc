@@ -893,6 +893,18 @@ class AptParser {
       return Error(absl::StrCat("the tool axis reverses along the CIRCLE on line ", circle.line,
                                 " (no unique way to turn it)"));
     }
+    // Too many points for the waypoint limit: refused before any is made (a TIMES helix is
+    // one record).
+    const double radius = std::max(r0, r1);
+    double step = std::numbers::pi / 2;
+    if (options_.arc_tolerance < radius) {
+      step = std::min(step, 2.0 * std::acos(1.0 - options_.arc_tolerance / radius));
+    }
+    if (sweep / step > static_cast<double>(kMaxAptClWaypoints - toolpath_.waypoints.size())) {
+      return absl::ResourceExhaustedError(absl::StrCat(
+          toolpath_.source, ":", circle.line, ": the CIRCLE needs more than the limit of ",
+          kMaxAptClWaypoints, " waypoints at arc_tolerance ", options_.arc_tolerance, " m"));
+    }
     std::vector<internal::ArcPoint> points;
     double theta = 0;
     Vector3 piece_start = position_;

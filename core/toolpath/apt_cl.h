@@ -171,7 +171,7 @@ inline constexpr std::size_t kMaxAptClWaypoints = 4'000'000;
 /// Longest DELAY accepted [s].
 inline constexpr double kMaxAptClDwell = 3600;
 /// Most full turns a CIRCLE's TIMES may ask for.
-inline constexpr double kMaxAptClTurns = 10000;
+inline constexpr double kMaxAptClTurns = 1000;
 
 /// Parses APT CL text (format above); `source` names it in messages and becomes
 /// Toolpath::source.
