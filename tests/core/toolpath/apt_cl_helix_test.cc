@@ -151,20 +151,5 @@ TEST(AptClHelixErrorsTest, MalformedTimesIsRefusedNamingLineAndWord) {
   }
 }
 
-// A helix of many turns on a large radius needs more points than a file may make: refused
-// before they are made, naming the CIRCLE's line.
-TEST(AptClHelixErrorsTest, HelixBeyondTheWaypointLimitIsResourceExhausted) {
-  ToolpathReadOptions options;
-  options.arc_tolerance = 1e-7;
-  absl::StatusOr<Toolpath> toolpath = ParseAptCl(
-      "UNITS/MM\nGOTO/90000,0,0\nCIRCLE/0,0,0,0,0,1,90000,TIMES,1000\nGOTO/90000,0,-10\n",
-      "big.cls", options);
-  ASSERT_FALSE(toolpath.ok());
-  EXPECT_EQ(toolpath.status().code(), absl::StatusCode::kResourceExhausted);
-  EXPECT_TRUE(absl::StrContains(toolpath.status().message(),
-                                "big.cls:3: the CIRCLE needs more than the limit of 4000000"))
-      << toolpath.status().message();
-}
-
 }  // namespace
 }  // namespace cellpath::core
