@@ -871,12 +871,12 @@ class AptParser {
     u0 -= circle.normal * circle.normal.dot(u0);
     u1 -= circle.normal * circle.normal.dot(u1);
     // The angle from the start to the end, right-handed about the normal, in [0, 2π); an end
-    // within kAptClSameAngle (10 µm + 0.1 % of r along the circle) of the start's angle is at
-    // it: a full circle without TIMES, n full turns with TIMES/n.
+    // within 5 µm along the circle (at most 0.01 rad) of the start's angle is at it, as a file
+    // rounds it: a full circle without TIMES, n full turns with TIMES,n.
     constexpr double kTwoPi = 2 * std::numbers::pi;
     double angle = std::atan2(circle.normal.dot(u0.cross(u1)), u0.dot(u1));
     if (angle < 0) angle += kTwoPi;
-    const double same = 1e-5 / circle.radius + 1e-3;
+    const double same = std::min(5e-6 / circle.radius, 0.01);
     if (angle < same || angle > kTwoPi - same) angle = 0;
     const double sweep = kTwoPi * circle.turns + (angle == 0 && circle.turns == 0 ? kTwoPi : angle);
     // A sweep beyond a turn goes in pieces of at most a turn, their ends on the helix.

@@ -67,13 +67,15 @@
 ///   other way). An end off the plane makes a helix: the in-plane radius and the height along
 ///   the axis change linearly with the angle turned. Without TIMES the arc turns from the
 ///   start's angle to the end's, a full circle when they are the same; `TIMES,n` (a whole
-///   number in [0, kMaxAptClTurns]) adds n full turns before that arc (n ≥ 1 turns exactly
-///   when the end is at the start's angle; TIMES,0 reads as no TIMES), so the pitch is the end's
-///   height over n + φ/2π turns. An end within 10 µm + 0.1 % of r (along the circle) of the start's
-///   angle is at it: a rounded full circle is not read as a sliver, nor n turns as n + 1. The arc
-///   is replaced by moves within ToolpathReadOptions::arc_tolerance (at most 90° each), its points
-///   carrying the CIRCLE's line; the tool axis turns (Slerp) from the start's to the end GOTO's
-///   over the whole sweep. Start and end must lie within 0.01 mm + 1 % of r of the circle. A CIRCLE
+///   number in [0, kMaxAptClTurns]) adds n full turns before that arc: exactly n turns
+///   when the end is at the start's angle (n of at least 1; TIMES,0 reads as no TIMES), so
+///   the pitch is the end's height over n + phi/2pi turns. An end within 5 um along the
+///   circle (at most 0.01 rad) of the start's angle is at it (the last digit a file writes):
+///   a rounded full circle is not read as a sliver, nor n turns as n + 1; a real arc that
+///   short is not written as a CIRCLE. The arc is replaced by moves within
+///   ToolpathReadOptions::arc_tolerance (at most 90 degrees each), its points carrying the
+///   CIRCLE's line; the tool axis turns (Slerp) from the start's to the end GOTO's over the
+///   whole sweep. Start and end must lie within 0.01 mm + 1 % of r of the circle. A CIRCLE
 ///   not followed by a GOTO is an error.
 /// - `CYCLE/DRILL,DEPTH,a,MMPM|IPM,f,CLEAR,c[,RAPTO,d]` (PTC Creo's "couplet" form; the words
 ///   in any order) up to `CYCLE/OFF`: each GOTO is a hole's top P with tool axis O (the

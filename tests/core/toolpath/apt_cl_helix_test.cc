@@ -128,6 +128,22 @@ TEST(AptClHelixRoundingTest, EndRoundedNearTheStartAngleIsWholeTurns) {
       ParseAptCl("UNITS/MM\nGOTO/5,0,0\nCIRCLE/0,0,0,0,0,1,5\nGOTO/5,-0.0001,0\n", "full.cls");
   ASSERT_TRUE(full.ok()) << full.status();
   EXPECT_GE(full->waypoints.size(), 50u);
+  // A real short arc (0.5 degrees, 44 um of arc at r 5 mm, clockwise) stays one, with TIMES
+  // and without.
+  const std::string short_end = "GOTO/4.99981,-0.04363,0\n";
+  absl::StatusOr<Toolpath> arc =
+      ParseAptCl("UNITS/MM\nGOTO/5,0,0\nCIRCLE/0,0,0,0,0,1,5\n" + short_end, "short.cls");
+  ASSERT_TRUE(arc.ok()) << arc.status();
+  EXPECT_EQ(arc->waypoints.size(), 2u);
+  absl::StatusOr<Toolpath> turn =
+      ParseAptCl("UNITS/MM\nGOTO/5,0,0\nCIRCLE/0,0,0,0,0,1,5,TIMES,1\n" + short_end, "short.cls");
+  ASSERT_TRUE(turn.ok()) << turn.status();
+  double angle = 0;
+  for (std::size_t i = 1; i < turn->waypoints.size(); ++i) {
+    const Vector3 a = turn->waypoints[i - 1].p, b = turn->waypoints[i].p;
+    angle += -std::atan2(a.x() * b.y() - a.y() * b.x(), a.x() * b.x() + a.y() * b.y());
+  }
+  EXPECT_NEAR(angle, 2 * kPi + 0.5 * kPi / 180, 1e-5);
 }
 
 TEST(AptClHelixErrorsTest, MalformedTimesIsRefusedNamingLineAndWord) {
