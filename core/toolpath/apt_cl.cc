@@ -20,6 +20,7 @@
 #include "absl/strings/str_split.h"
 #include "absl/strings/string_view.h"
 #include "core/common/input_ranges.h"
+#include "core/toolpath/apt_cl_records.h"
 #include "core/toolpath/toolpath_reader_internal.h"
 
 namespace cellpath::core {
@@ -27,12 +28,6 @@ namespace {
 
 using internal::Quote;
 using internal::Trim;
-
-// Records read from the text: continuation lines joined, comments cut.
-struct Record {
-  int line = 0;      // first line of the record
-  std::string text;  // without comment and continuation marks
-};
 
 // Records that do not move the tool, skipped with one note per word (its count and first
 // lines) saying what it is. END, STOP, OPSTOP, DELAY, the tool records, MSYS and FINI are
@@ -82,46 +77,6 @@ constexpr std::array<Refusal, 15> kRefusedRecords = {{
     {"ENDSUB", "subroutines are not expanded"},
 }};
 
-// First line of the listing header NX's Information window writes before the CLSF.
-constexpr absl::string_view kNxHeaderStart = "INFORMATION LISTING CREATED BY";
-
-// A line of '=', '-', '*' or '_' only (NX's listing frames its header with them).
-bool IsSeparatorLine(absl::string_view line) {
-  if (line.size() < 3) return false;
-  for (char c : line) {
-    if (c != '=' && c != '-' && c != '*' && c != '_') return false;
-  }
-  return true;
-}
-
-// A header line "Key : value" (Date, Current work part, Node name, ...): a key of letters,
-// digits, blanks and '.', '_' before the first ':' and no '/' in it.
-bool IsHeaderFieldLine(absl::string_view line) {
-  const std::size_t colon = line.find(':');
-  if (colon == absl::string_view::npos || colon == 0) return false;
-  const absl::string_view key = Trim(line.substr(0, colon));
-  if (key.empty()) return false;
-  for (char c : key) {
-    const unsigned char u = static_cast<unsigned char>(c);
-    if (!absl::ascii_isalnum(u) && c != ' ' && c != '\t' && c != '.' && c != '_') return false;
-  }
-  return absl::ascii_isalpha(static_cast<unsigned char>(key[0]));
-}
-
-// NX's note after the last record, e.g. "Tool Path Listing has 388 lines."
-bool IsNxListingNote(absl::string_view text) {
-  constexpr absl::string_view kPrefix = "Tool Path Listing has ";
-  constexpr absl::string_view kSuffix = " lines.";
-  if (!absl::StartsWith(text, kPrefix) || !absl::EndsWith(text, kSuffix)) return false;
-  const absl::string_view count =
-      text.substr(kPrefix.size(), text.size() - kPrefix.size() - kSuffix.size());
-  if (count.empty()) return false;
-  for (char c : count) {
-    if (!absl::ascii_isdigit(static_cast<unsigned char>(c))) return false;
-  }
-  return true;
-}
-
 class AptParser {
  public:
   AptParser(const std::string& source, const ToolpathReadOptions& options)
@@ -135,10 +90,21 @@ class AptParser {
     if (absl::Status s = internal::CheckTextSize(text, toolpath_.source, kMaxAptClBytes); !s.ok()) {
       return s;
     }
-    std::vector<Record> records;
-    if (absl::Status s = SplitRecords(text, &records); !s.ok()) return s;
+    std::vector<internal::AptRecord> records;
+    internal::AptListingHeader header;
+    if (absl::Status s =
+            internal::SplitAptRecords(text, toolpath_.source, &poller_, &records, &header);
+        !s.ok()) {
+      return s;
+    }
+    if (header.first_line != 0) {
+      AddNote(0, header.first_line, false,
+              absl::StrCat("NX's listing header at lines ", header.first_line, "-",
+                           header.last_line, " (Information listing created by ",
+                           Quote(header.creator), ") skipped: it is not CL data"));
+    }
     if (absl::Status s = InitialUnit(records); !s.ok()) return s;
-    for (const Record& record : records) {
+    for (const internal::AptRecord& record : records) {
       line_ = record.line;
       if (absl::Status s = poller_.Poll(internal::kReading); !s.ok()) return s;
       if (absl::Status s = Execute(record.text); !s.ok()) return s;
@@ -169,92 +135,6 @@ class AptParser {
     return absl::InvalidArgumentError(absl::StrCat(toolpath_.source, ":", line_, ": ", message));
   }
 
-  absl::Status SplitRecords(absl::string_view text, std::vector<Record>* records) {
-    internal::LineSplitter lines(text);
-    absl::string_view line;
-    Record pending;
-    bool continued = false;
-    // NX's listing header: only before the first record (apt_cl.h).
-    enum class Header { kMaybe, kIn, kDone } header = Header::kMaybe;
-    std::vector<Record> frame_lines;  // separator lines that may open the header
-    int header_first = 0, header_last = 0;
-    std::string header_creator;
-    while (lines.Next(&line)) {
-      line_ = lines.line_number();
-      if (absl::Status s = poller_.Poll(internal::kReading); !s.ok()) return s;
-      if (absl::Status s = internal::CheckLine(toolpath_.source, line_, line, kMaxAptClLines,
-                                               kMaxAptClLineBytes);
-          !s.ok()) {
-        return s;
-      }
-      if (header != Header::kDone && !continued) {
-        const absl::string_view trimmed = Trim(line);
-        if (trimmed.empty()) continue;
-        if (header == Header::kMaybe && IsSeparatorLine(trimmed)) {
-          frame_lines.push_back(Record{line_, std::string(trimmed)});
-          continue;
-        }
-        if (header == Header::kMaybe && absl::StartsWithIgnoreCase(trimmed, kNxHeaderStart)) {
-          header = Header::kIn;
-          header_first = frame_lines.empty() ? line_ : frame_lines.front().line;
-          header_last = line_;
-          frame_lines.clear();
-          const std::size_t colon = trimmed.find(':');
-          if (colon != absl::string_view::npos) {
-            header_creator = std::string(Trim(trimmed.substr(colon + 1)));
-          }
-          continue;
-        }
-        if (header == Header::kIn && (IsSeparatorLine(trimmed) || IsHeaderFieldLine(trimmed))) {
-          header_last = line_;
-          continue;
-        }
-        if (header == Header::kIn) {
-          AddNote(0, header_first, false,
-                  absl::StrCat("NX's listing header at lines ", header_first, "-", header_last,
-                               " (Information listing created by ", Quote(header_creator),
-                               ") skipped: it is not CL data"));
-        }
-        header = Header::kDone;
-        // Separator lines not followed by the header are records (and refused as such).
-        for (Record& frame : frame_lines) records->push_back(std::move(frame));
-        frame_lines.clear();
-      }
-      if (const std::size_t comment = line.find("$$"); comment != absl::string_view::npos) {
-        line = line.substr(0, comment);
-      }
-      line = Trim(line);
-      if (line.empty()) continue;
-      const bool continues = line.back() == '$';
-      if (continues) line = Trim(line.substr(0, line.size() - 1));
-      if (!continued) {
-        pending.line = line_;
-        pending.text.clear();
-      }
-      if (pending.text.size() + line.size() > kMaxAptClRecordBytes) {
-        return absl::InvalidArgumentError(absl::StrCat(toolpath_.source, ":", pending.line,
-                                                       ": record is longer than the limit of ",
-                                                       kMaxAptClRecordBytes, " bytes"));
-      }
-      pending.text.append(line.data(), line.size());
-      continued = continues;
-      if (!continued) records->push_back(std::move(pending));
-    }
-    if (continued) {
-      return absl::InvalidArgumentError(
-          absl::StrCat(toolpath_.source, ":", pending.line,
-                       ": record continues ('$' at the end of a line) but the file ends"));
-    }
-    if (header == Header::kIn) {
-      AddNote(0, header_first, false,
-              absl::StrCat("NX's listing header at lines ", header_first, "-", header_last,
-                           " (Information listing created by ", Quote(header_creator),
-                           ") skipped: it is not CL data"));
-    }
-    for (Record& frame : frame_lines) records->push_back(std::move(frame));
-    return absl::OkStatus();
-  }
-
   // Splits "MAJOR/args" into the upper-case major word and the trimmed fields.
   static void SplitRecord(absl::string_view text, std::string* major,
                           std::vector<absl::string_view>* fields) {
@@ -268,12 +148,12 @@ class AptParser {
   }
 
   // The length unit before the first UNITS record (apt_cl.h).
-  absl::Status InitialUnit(const std::vector<Record>& records) {
+  absl::Status InitialUnit(const std::vector<internal::AptRecord>& records) {
     std::optional<LengthUnit> found;
     int found_line = 0;
     std::string major;
     std::vector<absl::string_view> fields;
-    for (const Record& record : records) {
+    for (const internal::AptRecord& record : records) {
       SplitRecord(record.text, &major, &fields);
       if (major == "UNITS") break;
       if (major != "FEDRAT") continue;
@@ -385,7 +265,7 @@ class AptParser {
   }
 
   absl::Status Execute(absl::string_view text) {
-    if (IsNxListingNote(text)) {
+    if (internal::IsNxListingNote(text)) {
       Skip("Tool Path Listing", "NX's count of the listing's lines", false);
       return absl::OkStatus();
     }
