@@ -947,6 +947,12 @@ class AptParser {
     // identity MSYS).
     const bool same = (R - msys_R_).cwiseAbs().maxCoeff() <= kToolAxisNormTolerance &&
                       (origin - msys_origin_).norm() <= 1e-6;
+    if (circle_ && !same) {
+      return Error(absl::StrCat("MSYS between the CIRCLE on line ", circle_->line,
+                                " and its end point GOTO (the arc's centre and end would be in "
+                                "two frames): ",
+                                Quote(text)));
+    }
     const bool poses_before = !toolpath_.waypoints.empty() || circle_.has_value();
     if (!options_.apt_apply_msys && !same && (msys_line_ != 0 || poses_before)) {
       return Error(absl::StrCat(

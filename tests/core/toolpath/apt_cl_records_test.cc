@@ -220,6 +220,9 @@ TEST(AptClMsysTest, ADifferentMsysIsRefusedUnlessApplied) {
   EXPECT_LT((applied->waypoints[2].p - Vector3(0.100, 0.010, 0)).norm(), 1e-15);
   EXPECT_EQ(NotesWith(*applied, "the poses after it are mapped from it to the part's frame").size(),
             1u);
+  // Between a CIRCLE and its end, a new MSYS would put the centre and the end in two frames.
+  EXPECT_TRUE(Refused(Parse("UNITS/MM\nGOTO/5,0,0\nCIRCLE/0,0,0,0,0,1,5\n" + op2, options),
+                      "part.cls:4: MSYS between the CIRCLE on line 3 and its end point GOTO"));
 }
 
 TEST(AptClHeaderTest, NxListingHeaderIsSkippedWithOneNote) {
