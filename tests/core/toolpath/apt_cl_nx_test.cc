@@ -15,6 +15,7 @@
 #include "absl/strings/ascii.h"
 #include "absl/strings/match.h"
 #include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
 #include "absl/strings/strip.h"
 #include "core/toolpath/apt_cl.h"
@@ -248,6 +249,42 @@ TEST(AptClNxTest, FifteenOperationsWithThreeToolsReadRecordByRecord) {
     previous = w[k].p;
   }
   EXPECT_NEAR(turned, 2.75 * 2 * std::numbers::pi, 1e-9);
+}
+
+// The NX fixtures of ../shared (skipped when absent): read as before (apt_cl_test checks
+// every pose), now with the first tool as a tool change at the start and nothing else
+// stopping, and one note per record word.
+TEST(AptClNxTest, SharedNxFixturesHaveOneToolAndTheirRecordsNoted) {
+  const std::string dir = std::string(CELLPATH_SHARED_DIR) + "/fixtures/toolpaths/nx_clsf/";
+  struct Fixture {
+    const char* file;
+    const char* tool;
+    int paint;
+  };
+  for (const Fixture& fixture :
+       {Fixture{"APT_Variable_Axis.txt", "tool 'BALL_MILL_1.00', diameter 1 inch", 31},
+        Fixture{"APT_Zig_Zag_Smoothed.txt", "tool 0 'FACEMILL', diameter 10 mm", 42}}) {
+    SCOPED_TRACE(fixture.file);
+    const std::string text = ReadText(dir + fixture.file);
+    if (text.empty()) GTEST_SKIP() << "no shared fixtures at " << dir;
+    absl::StatusOr<Toolpath> toolpath = ReadAptCl(dir + fixture.file);
+    ASSERT_TRUE(toolpath.ok()) << toolpath.status();
+    for (std::size_t i = 0; i < toolpath->waypoints.size(); ++i) {
+      EXPECT_EQ(toolpath->waypoints[i].stop, i == 0 ? StopKind::kToolChange : StopKind::kNone) << i;
+      EXPECT_EQ(toolpath->waypoints[i].dwell, 0.0);
+    }
+    int paint = 0;
+    for (const PlainRecord& record : PlainRecords(text)) paint += record.major == "PAINT";
+    EXPECT_EQ(paint, fixture.paint);
+    const ToolpathNote* change = FindNote(*toolpath, "Tool change at line 1 ");
+    ASSERT_NE(change, nullptr);
+    EXPECT_TRUE(absl::StrContains(change->message, fixture.tool)) << change->message;
+    const ToolpathNote* note = FindNote(*toolpath, "PAINT at lines");
+    ASSERT_NE(note, nullptr);
+    EXPECT_TRUE(absl::StrContains(note->message, absl::StrCat("(", paint, " records)")));
+    EXPECT_LE(toolpath->notes.size(), 10u);
+    for (const ToolpathNote& n : toolpath->notes) EXPECT_FALSE(n.warning) << n.message;
+  }
 }
 
 }  // namespace
