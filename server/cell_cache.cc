@@ -363,9 +363,12 @@ CellCache::Summary CellCache::ReadSummary(const std::string& directory,
   return summary;
 }
 
-std::vector<CellListing> CellCache::List() {
+absl::StatusOr<std::vector<CellListing>> CellCache::List(const core::Interrupt* interrupt) {
   std::vector<CellListing> listings;
   for (const std::string& id : ListIds()) {
+    if (interrupt != nullptr) {
+      if (absl::Status s = interrupt->Check("listing the cells"); !s.ok()) return s;
+    }
     absl::StatusOr<std::string> directory = CellDirectory(id);
     if (!directory.ok()) continue;
     CellListing listing;

@@ -94,8 +94,10 @@ class CellCache {
   Result Get(const std::string& cell_id, const core::Interrupt& wait = core::Interrupt());
 
   /// The cells under the root, sorted by id, with what is known of them now. Never waits
-  /// for a load, never starts one; reads each cell.yaml that changed since the last listing.
-  std::vector<CellListing> List();
+  /// for a load, never starts one; reads each cell.yaml that changed since the last listing
+  /// (its header only: core::ReadCellHeader). `interrupt` (may be null) is checked between
+  /// cells: @returns its DeadlineExceededError / CancelledError once it fires.
+  absl::StatusOr<std::vector<CellListing>> List(const core::Interrupt* interrupt = nullptr);
 
   /// The ids of the folders under the root that have a cell.yaml, sorted.
   std::vector<std::string> ListIds() const;

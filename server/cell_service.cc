@@ -34,14 +34,18 @@ grpc::ServerUnaryReactor* CellServiceImpl::ListCells(grpc::CallbackServerContext
   return UnaryCall::Start(
       env_, context, "ListCells", std::nullopt,
       [cells, request, response](const std::shared_ptr<const core::PreparedCell>&,
-                                 const core::Interrupt&, RequestLog*) {
+                                 const core::Interrupt& interrupt, RequestLog*) {
         if (request->page_size() < 0) {
           return ToGrpcStatus(absl::InvalidArgumentError(
               absl::StrCat("page_size must be >= 0, got ", request->page_size())));
         }
         const int page_size =
             request->page_size() == 0 ? 100 : std::min(request->page_size(), 1000);
-        const std::vector<CellListing> listings = cells->List();
+        // Headers only (cell.yaml and the URDF's robot name): no cell is loaded, and the
+        // call's deadline is checked between cells.
+        absl::StatusOr<std::vector<CellListing>> listed = cells->List(&interrupt);
+        if (!listed.ok()) return ToGrpcStatus(listed.status());
+        const std::vector<CellListing>& listings = *listed;
         auto it = request->page_token().empty()
                       ? listings.begin()
                       : std::upper_bound(listings.begin(), listings.end(), request->page_token(),

@@ -13,6 +13,7 @@
 #include <signal.h>
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -63,6 +64,8 @@ constexpr char kUsage[] =
     "  --cell-cache-mb N    memory for loaded cells, least recently used unloaded first\n"
     "                       (default 2048)\n"
     "  --cell-load-s S      longest a cell's load may take (default 120)\n"
+    "  --preload all|ID[,ID...]  load these cells (all: every cell) at start; health is\n"
+    "                       NOT_SERVING until their loads have ended\n"
     "connections:\n"
     "  --max-connection-idle-s S  close a connection idle this long (default 300)\n"
     "  --max-connection-age-s S   ask a connection to close after this long (default 7200)\n"
@@ -136,6 +139,23 @@ int main(int argc, char** argv) {
       options.listen = value;
     } else if (flag == "--cells") {
       options.cells = value;
+    } else if (flag == "--preload") {
+      if (value == "all") {
+        options.preload_all = true;
+      } else {
+        std::size_t begin = 0;
+        while (begin <= value.size()) {
+          const std::size_t end = std::min(value.find(',', begin), value.size());
+          const std::string id = value.substr(begin, end - begin);
+          if (id.empty()) {
+            std::fprintf(stderr, "cellpathd: --preload: an empty cell id in '%s'\n%s",
+                         value.c_str(), kUsage);
+            return 2;
+          }
+          options.preload.push_back(id);
+          begin = end + 1;
+        }
+      }
     } else if (flag == "--mesh-worker") {
       options.mesh_worker = value;
     } else if (flag == "--tls-cert") {
@@ -216,6 +236,22 @@ int main(int argc, char** argv) {
     }
   }
 
+  std::thread preload_reporter;
+  if (options.preload_all || !options.preload.empty()) {
+    preload_reporter = std::thread([&] {
+      const cellpath::server::PreloadReport report = (*server)->WaitForPreload();
+      std::fprintf(
+          stderr,
+          "cellpathd: --preload: %d of %d cells loaded in %.2f s; %d resident, %.1f MB "
+          "as estimated (--cell-cache-mb %g)%s\n",
+          report.loaded, report.requested, report.seconds, report.resident,
+          static_cast<double>(report.memory_bytes) / (1024.0 * 1024.0), cell_cache_mb,
+          report.resident < report.loaded ? ": the budget holds fewer than were loaded" : "");
+      for (const absl::Status& error : report.errors) {
+        std::fprintf(stderr, "cellpathd: --preload: %s\n", std::string(error.message()).c_str());
+      }
+    });
+  }
   std::thread waiter([&] {
     int signal = 0;
     sigwait(&signals, &signal);
@@ -225,6 +261,7 @@ int main(int argc, char** argv) {
   });
   (*server)->Wait();
   waiter.join();
+  if (preload_reporter.joinable()) preload_reporter.join();
   std::fprintf(stderr, "cellpathd: stopped\n");
   return 0;
 }

@@ -19,6 +19,7 @@ int Milliseconds(double seconds) {
 
 absl::StatusOr<std::unique_ptr<CellpathServer>> CellpathServer::Start(
     const ServerOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
   absl::StatusOr<ServerSecurity> security = LoadServerSecurity(options.security, options.listen);
   if (!security.ok()) return security.status();
   const std::string worker =
@@ -36,6 +37,15 @@ absl::StatusOr<std::unique_ptr<CellpathServer>> CellpathServer::Start(
   absl::StatusOr<std::unique_ptr<CellCache>> cells =
       CellCache::Create(options.cells, cache_options);
   if (!cells.ok()) return cells.status();
+  if (!options.preload_all && !options.preload.empty()) {
+    const std::vector<std::string> ids = (*cells)->ListIds();
+    for (const std::string& id : options.preload) {
+      if (!std::binary_search(ids.begin(), ids.end(), id)) {
+        return absl::NotFoundError(absl::StrCat(
+            "--preload: no cell '", id, "' (a folder with a cell.yaml) under the cells root"));
+      }
+    }
+  }
   std::unique_ptr<CellpathServer> server(new CellpathServer());
   CellpathServer* self = server.get();
   server->mesh_sandbox_ = std::move(*sandbox);
@@ -94,6 +104,7 @@ absl::StatusOr<std::unique_ptr<CellpathServer>> CellpathServer::Start(
                         "the certificate: its log above says which)"
                       : ""));
   }
+  server->StartPreload(options, start);
   return server;
 }
 
@@ -106,10 +117,61 @@ CellpathServer::~CellpathServer() {
 
 void CellpathServer::SetServing(bool serving) {
   const std::lock_guard lock(health_mutex_);
+  admission_full_ = !serving;
+  UpdateHealthLocked();
+}
+
+void CellpathServer::UpdateHealthLocked() {
   if (shutting_down_ || server_ == nullptr) return;
   if (grpc::HealthCheckServiceInterface* health = server_->GetHealthCheckService()) {
-    health->SetServingStatus(serving);
+    health->SetServingStatus(!admission_full_ && preload_pending_ == 0);
   }
+}
+
+void CellpathServer::StartPreload(const ServerOptions& options,
+                                  std::chrono::steady_clock::time_point start) {
+  if (options.preload.empty() && !options.preload_all) return;
+  const std::vector<std::string> ids = options.preload_all ? cells_->ListIds() : options.preload;
+  {
+    const std::lock_guard lock(health_mutex_);
+    preload_start_ = start;
+    preload_.requested = static_cast<int>(ids.size());
+    // Each pending load holds one count; the last one below, until every Acquire is made.
+    preload_pending_ = preload_.requested + 1;
+    UpdateHealthLocked();  // NOT_SERVING while anything is pending
+  }
+  // The loads run on the cache's loader threads; a callback only counts.
+  for (const std::string& id : ids) {
+    cells_->Acquire(id, [this](CellCache::Result cell) {
+      const absl::Status status = cell.status();
+      PreloadEnded(&status);
+    });
+  }
+  PreloadEnded(nullptr);  // the count of the loop itself
+}
+
+void CellpathServer::PreloadEnded(const absl::Status* status) {
+  const std::lock_guard lock(health_mutex_);
+  if (status != nullptr && status->ok()) ++preload_.loaded;
+  if (status != nullptr && !status->ok()) preload_.errors.push_back(*status);
+  if (--preload_pending_ > 0) return;
+  preload_.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - preload_start_).count();
+  preload_.resident = cells_->loaded_count();
+  preload_.memory_bytes = cells_->memory_bytes();
+  UpdateHealthLocked();
+  preload_done_.notify_all();
+}
+
+PreloadReport CellpathServer::WaitForPreload() {
+  std::unique_lock lock(health_mutex_);
+  preload_done_.wait(lock, [this] { return preload_pending_ == 0; });
+  return preload_;
+}
+
+bool CellpathServer::preloading() const {
+  const std::lock_guard lock(health_mutex_);
+  return preload_pending_ > 0;
 }
 
 void CellpathServer::Shutdown(std::chrono::milliseconds grace) {

@@ -6,9 +6,11 @@
 
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <memory>
 #include <mutex>
 #include <string>
+#include <vector>
 
 #include <grpcpp/grpcpp.h>
 
@@ -60,6 +62,22 @@ struct ServerOptions {
   std::string mesh_worker;
   /// Its limits per mesh (memory, CPU, wall clock) and the most workers at once.
   core::MeshSandboxLimits mesh_limits;
+  /// Cells to load at start (cellpathd --preload), by id; with preload_all, every cell of
+  /// the root (as listed then). Health reports NOT_SERVING until each of their loads has
+  /// ended (loaded or failed); calls are served meanwhile, and wait for a cell still
+  /// loading as they always do.
+  std::vector<std::string> preload;
+  bool preload_all = false;
+};
+
+/// What a preload did (CellpathServer::WaitForPreload).
+struct PreloadReport {
+  int requested = 0;                 ///< cells asked for (all: the cells of the root then)
+  int loaded = 0;                    ///< loads that ended well
+  std::vector<absl::Status> errors;  ///< the others' errors (each names its cell)
+  double seconds = 0;                ///< from Start until the last load ended
+  int resident = 0;                  ///< cells loaded once all had ended (the memory budget)
+  std::size_t memory_bytes = 0;      ///< their estimated memory [bytes] (CellCache)
 };
 
 class CellpathServer {
@@ -86,11 +104,21 @@ class CellpathServer {
   void Shutdown(std::chrono::milliseconds grace);
   /// Blocks until Shutdown has finished.
   void Wait();
+  /// Blocks until the preload (ServerOptions::preload) has ended, and says what it did
+  /// (nothing requested: at once, an empty report). Health turns SERVING then, unless a
+  /// budget of admission is full.
+  PreloadReport WaitForPreload();
+  /// True while preloaded cells are still loading.
+  bool preloading() const;
 
  private:
   CellpathServer() = default;
-  // Health follows admission: NOT_SERVING while a budget is full or once shutting down.
+  // Health follows admission and the preload: NOT_SERVING while a budget is full, while
+  // preloaded cells load, or once shutting down.
   void SetServing(bool serving);
+  void UpdateHealthLocked();  // health_mutex_ held
+  void StartPreload(const ServerOptions& options, std::chrono::steady_clock::time_point start);
+  void PreloadEnded(const absl::Status* status);  // null: the count of StartPreload's loop
 
   CallEnv env_;
   std::unique_ptr<core::MeshSandbox> mesh_sandbox_;  // outlives everything that parses meshes
@@ -105,8 +133,13 @@ class CellpathServer {
   std::unique_ptr<TrajectoryServiceImpl> trajectory_service_;
   std::unique_ptr<KinematicsServiceImpl> kinematics_service_;
   std::unique_ptr<grpc::Server> server_;
-  std::mutex health_mutex_;
-  bool shutting_down_ = false;  // guarded by health_mutex_
+  mutable std::mutex health_mutex_;
+  std::condition_variable preload_done_;
+  bool shutting_down_ = false;  // guarded by health_mutex_, as the four below
+  bool admission_full_ = false;
+  int preload_pending_ = 0;
+  PreloadReport preload_;
+  std::chrono::steady_clock::time_point preload_start_;
   std::once_flag shutdown_once_;
   int port_ = 0;
 };

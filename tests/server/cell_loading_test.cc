@@ -16,6 +16,10 @@
 #include <thread>
 #include <vector>
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
@@ -298,6 +302,146 @@ TEST(CellLoadingTest, LoadedCellsStayWithinTheMemoryBudgetLeastRecentlyUsedFirst
   ASSERT_TRUE(GetCell(roomy, "paper").ok());
   ASSERT_TRUE(GetCell(roomy, "small").ok());
   EXPECT_EQ(roomy.server().cells().loaded_count(), 2);
+}
+
+// A root of 100 cells (copies of the repository's three): a listing reads their headers only
+// (no cell is loaded, whatever the cells hold), names each one's robot, and the cache's own
+// listing stops at its interrupt. The time is printed, not asserted (bench/cells_bench
+// measures it).
+TEST(CellLoadingTest, AListingOfAHundredCellsReadsHeadersOnlyAndStopsAtItsInterrupt) {
+  TempFolder folder;
+  const fs::path root = folder.path() / "cells";
+  fs::create_directories(root);
+  fs::create_directory_symlink(fs::path(CELLPATH_SOURCE_DIR) / "meshes", folder.path() / "meshes");
+  const std::array<std::string, 3> sources = {"paper", "deburring", "violations"};
+  for (const std::string& source : sources) {
+    fs::copy(testing::kSourceCells + "/" + source, root / source, fs::copy_options::recursive);
+  }
+  for (int i = 3; i < 100; ++i) {
+    char id[16];
+    std::snprintf(id, sizeof id, "cell%03d", i);
+    // violations names ../paper/robot: a copy of it finds the root's paper cell.
+    fs::copy(root / sources[i % 3], root / id, fs::copy_options::recursive);
+  }
+  TestServer server(root.string());
+  for (int pass = 0; pass < 2; ++pass) {  // headers read, then known
+    const Clock::time_point start = Clock::now();
+    grpc::Status listed;
+    const v1::ListCellsResponse list = List(server, &listed);
+    std::printf("ListCells of 100 cells (pass %d): %.1f ms\n", pass + 1, SecondsSince(start) * 1e3);
+    ASSERT_TRUE(listed.ok()) << listed.error_message();
+    ASSERT_EQ(list.cells_size(), 100);
+    for (const v1::CellSummary& c : list.cells()) {
+      EXPECT_EQ(c.load_state(), v1::CELL_LOAD_STATE_NOT_LOADED) << c.cell_id();
+      EXPECT_FALSE(c.robot_name().empty()) << c.cell_id();
+      EXPECT_TRUE(c.load_error().empty()) << c.cell_id() << ": " << c.load_error();
+    }
+    EXPECT_EQ(Find(list, "cell004")->robot_name(), Find(list, "deburring")->robot_name());
+    EXPECT_NE(Find(list, "deburring")->robot_name(), Find(list, "paper")->robot_name());
+  }
+  EXPECT_EQ(server.server().cells().load_count(), 0);
+  EXPECT_EQ(server.server().cells().loaded_count(), 0);
+
+  // The listing checks its interrupt between cells: an expired deadline stops it.
+  absl::StatusOr<std::unique_ptr<CellCache>> cache = CellCache::Create(root.string());
+  ASSERT_TRUE(cache.ok()) << cache.status();
+  const core::Interrupt expired(core::Interrupt::Clock::now() - std::chrono::seconds(1));
+  const absl::StatusOr<std::vector<CellListing>> stopped = (*cache)->List(&expired);
+  EXPECT_EQ(stopped.status().code(), absl::StatusCode::kDeadlineExceeded) << stopped.status();
+  const absl::StatusOr<std::vector<CellListing>> whole = (*cache)->List();
+  ASSERT_TRUE(whole.ok()) << whole.status();
+  EXPECT_EQ(whole->size(), 100u);
+}
+
+// A cell whose URDF is a FIFO (nobody writes): the listing must not wait on it (it blocked
+// in open() before, past the call's deadline, holding a worker).
+TEST(CellLoadingTest, AListingDoesNotBlockOnAUrdfThatIsAFifo) {
+  TempFolder folder;
+  const std::string root = testing::CopyPaperCell(folder);
+  fs::copy(fs::path(root) / "paper", fs::path(root) / "fifo", fs::copy_options::recursive);
+  const fs::path urdf = fs::path(root) / "fifo" / "robot" / "kr6_r900.urdf";
+  fs::remove(urdf);
+  ASSERT_EQ(::mkfifo(urdf.c_str(), 0600), 0);
+  TestServer server(root);
+  grpc::Status listed;
+  const v1::ListCellsResponse list = List(server, &listed, 2 * CELLPATH_SLOWDOWN);
+  // Unblock a reader stuck in open() (the bug) so that the server can stop.
+  const int unblock = ::open(urdf.c_str(), O_WRONLY | O_NONBLOCK);
+  if (unblock >= 0) ::close(unblock);
+  ASSERT_TRUE(listed.ok()) << listed.error_message();
+  ASSERT_NE(Find(list, "fifo"), nullptr);
+  EXPECT_EQ(Find(list, "fifo")->robot_name(), "");
+  EXPECT_FALSE(Find(list, "paper")->robot_name().empty());
+}
+
+// A cell a request holds stays alive and whole while the cache unloads others past its
+// budget; it is counted in the budget until it is released, then unloaded.
+TEST(CellLoadingTest, ACellHeldByARequestStaysAliveAndIsUnloadedOnceReleased) {
+  TempFolder folder;
+  const std::string root = testing::CopyPaperCell(folder);
+  testing::AddSheetCell(root, "small", 10);
+  CellCacheOptions options;
+  options.memory_budget_bytes = 1;  // room for the newest cell alone
+  absl::StatusOr<std::unique_ptr<CellCache>> cache = CellCache::Create(root, options);
+  ASSERT_TRUE(cache.ok()) << cache.status();
+  CellCache::Result held = (*cache)->Get("paper");
+  ASSERT_TRUE(held.ok()) << held.status();
+  const std::size_t paper_bytes = (*cache)->memory_bytes();
+  CellCache::Result small = (*cache)->Get("small");
+  ASSERT_TRUE(small.ok()) << small.status();
+  EXPECT_EQ((*cache)->loaded_count(), 2);  // paper is held: not unloaded under the job
+  EXPECT_GT((*cache)->memory_bytes(), paper_bytes);
+  // The held cell still answers as loaded (its world has its bodies).
+  EXPECT_EQ((*held)->cell().name, "paper");
+  EXPECT_GT((*held)->world().memory_bytes(), 0u);
+  // Another request for paper shares the held copy (no second load).
+  EXPECT_EQ((*cache)->Get("paper")->get(), held->get());
+  EXPECT_EQ((*cache)->load_count(), 2);
+  held = absl::CancelledError("released");
+  small = absl::CancelledError("released");
+  ASSERT_TRUE((*cache)->Get("small").ok());  // evicts what nobody holds, the LRU first
+  EXPECT_EQ((*cache)->loaded_count(), 1);
+  EXPECT_EQ((*cache)->load_count(), 2);
+}
+
+// --preload: health is NOT_SERVING until each listed cell's load has ended; then SERVING,
+// the cells are loaded, and a request for one loads nothing again. An unknown id is refused
+// at start, naming the flag.
+TEST(CellLoadingTest, PreloadLoadsTheCellsWhileHealthIsNotServing) {
+  TempFolder folder;
+  const std::string root = testing::CopyPaperCell(folder);
+  testing::AddSheetCell(root, "sheet", 10);
+  ServerOptions options = TestServer::Options(root);
+  options.preload = {"paper", "sheet"};  // a load takes far longer than a health check
+  TestServer server(options);
+  EXPECT_TRUE(server.server().preloading());
+  EXPECT_EQ(HealthStatus(server.channel()), 2);  // NOT_SERVING
+  const PreloadReport report = server.server().WaitForPreload();
+  EXPECT_FALSE(server.server().preloading());
+  EXPECT_EQ(report.requested, 2);
+  EXPECT_EQ(report.loaded, 2);
+  EXPECT_TRUE(report.errors.empty());
+  EXPECT_EQ(report.resident, 2);
+  EXPECT_EQ(report.memory_bytes, server.server().cells().memory_bytes());
+  EXPECT_EQ(HealthStatus(server.channel()), 1);  // SERVING
+  EXPECT_EQ(server.server().cells().load_count(), 2);
+  EXPECT_TRUE(GetCell(server, "sheet").ok());
+  EXPECT_EQ(server.server().cells().load_count(), 2);  // preloaded: no load on first use
+
+  ServerOptions all = TestServer::Options(root);
+  all.preload_all = true;
+  TestServer everything(all);
+  const PreloadReport every = everything.server().WaitForPreload();
+  EXPECT_EQ(every.requested, 2);
+  EXPECT_EQ(every.loaded, 2);
+  EXPECT_EQ(HealthStatus(everything.channel()), 1);
+
+  ServerOptions unknown = TestServer::Options(root);
+  unknown.preload = {"paper", "nosuchcell"};
+  const absl::StatusOr<std::unique_ptr<CellpathServer>> refused = CellpathServer::Start(unknown);
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kNotFound);
+  EXPECT_NE(refused.status().message().find("--preload"), std::string::npos) << refused.status();
+  EXPECT_NE(refused.status().message().find("nosuchcell"), std::string::npos) << refused.status();
 }
 
 }  // namespace
