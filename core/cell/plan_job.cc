@@ -35,8 +35,8 @@ absl::Status CheckOption(const std::optional<double>& value, const InputRange& r
 // summary, the new notes to the validator) and what lies before the block being filled is
 // released. The job holds the planner's steps, one block (kValidationBlock samples when
 // validating, one chunk otherwise), the sample after it and the samples of a chunk not yet
-// full: its memory grows with neither samples nor moves (feed adaptation's kept samples
-// aside).
+// full: its memory grows with neither samples nor moves (feed adaptation's whole plan
+// aside, which grows with the moves).
 struct PlanJob::Impl {
   Impl(const PreparedCell& cell_in, const Toolpath& toolpath_in, const PlanJobOptions& options_in,
        const Interrupt& interrupt_in)
@@ -57,10 +57,10 @@ struct PlanJob::Impl {
 
   std::unique_ptr<CollisionWorld> own_world;
   const CollisionWorld* world = nullptr;
-  std::optional<AdaptedTrajectory> adapted;  // feed adaptation: the whole plan and its samples
+  std::optional<AdaptedTrajectory> adapted;  // feed adaptation: the whole plan
   std::unique_ptr<IncrementalPlanner> planner;
   const MotionPlan* plan = nullptr;
-  std::optional<TrajectorySampler> sampler;  // unset: adapted->samples
+  std::optional<TrajectorySampler> sampler;  // of the incremental plan or the adapted one
   std::optional<TrajectoryValidator> validator;
   std::optional<SummaryBuilder> builder;
 
@@ -70,7 +70,6 @@ struct PlanJob::Impl {
   std::deque<Vector3> positions;
   int next_position = 0;
   double release = 0;  // time of the first sample of the block being filled
-  size_t next_kept = 0;
   size_t sampled = 0;  // samples taken from the sampler
   absl::Status planning;
   std::vector<JointSample> pending;  // samples not handed out yet; the block at the end
@@ -88,11 +87,6 @@ void PlanJob::Impl::QueuePositions() {
 }
 
 bool PlanJob::Impl::NextSample(JointSample* s) {
-  if (!sampler) {
-    if (next_kept == adapted->samples.size()) return false;
-    *s = adapted->samples[next_kept++];
-    return true;
-  }
   if (planner != nullptr && !sampler->done() && !(sampler->next_time() < planner->covered())) {
     planner->Release(release);
     planning = planner->PlanUntil(sampler->next_time());
@@ -175,8 +169,8 @@ absl::Status PlanJob::Impl::Start() {
   outline.input_waypoints = static_cast<int>(toolpath.waypoints.size());
 
   if (motion.adapt_feed) {
-    // Feed adaptation re-plans the whole path until the limits hold and keeps the samples
-    // it validated: its memory grows with the path.
+    // Feed adaptation re-plans the whole path until the limits hold: its memory grows with
+    // the moves (the plan), not with the samples, which are made again from the plan.
     absl::StatusOr<AdaptedTrajectory> result = PlanWithFeedAdaptation(
         context, toolpath, motion, /*max_iterations=*/12, options.max_samples, &interrupt);
     if (!result.ok()) return result.status();
@@ -184,8 +178,9 @@ absl::Status PlanJob::Impl::Start() {
     plan = &adapted->plan;
     summary.plans = adapted->iterations;
     outline.moves = plan->move_count();
-    outline.samples = adapted->samples.size();
+    outline.samples = adapted->sample_count;
     outline.duration = plan->duration();
+    sampler.emplace(*plan, motion.period);
   } else {
     absl::StatusOr<std::unique_ptr<IncrementalPlanner>> created =
         IncrementalPlanner::Create(context, toolpath, motion, &interrupt);

@@ -83,7 +83,7 @@ struct PlanJobSummary {
 /// step of waypoints ahead of the samples, releasing the stretch behind them, and it
 /// samples and validates block by block (kValidationBlock samples) while it delivers, so
 /// it holds a few planning steps, a block and a chunk, not the plan or the trajectory. Feed
-/// adaptation plans the whole path (several times) and keeps the samples it validated. A
+/// adaptation plans the whole path (several times) and holds that plan, not its samples. A
 /// non-OK status from the sink (the client went away) stops the job and is returned by
 /// RunPlanJob.
 class PlanJobSink {

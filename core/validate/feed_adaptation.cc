@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include "absl/strings/str_format.h"
+#include "core/common/interrupt.h"
 
 namespace cellpath::core {
 
@@ -33,45 +35,56 @@ absl::StatusOr<AdaptedTrajectory> PlanWithFeedAdaptation(const PlanContext& cont
   for (int iteration = 1;; ++iteration) {
     absl::StatusOr<MotionPlan> plan = PlanToolpath(context, adapted, o, interrupt);
     if (!plan.ok()) return plan.status();
-    absl::StatusOr<std::vector<JointSample>> samples =
-        SampleTrajectory(*plan, o.period, max_samples, interrupt);
-    if (!samples.ok()) return samples.status();
+    size_t count = 0;
+    if (absl::Status s = CheckSampling(*plan, o.period, max_samples, &count); !s.ok()) return s;
     result.plan = std::move(*plan);
-    result.samples = std::move(*samples);
+    result.sample_count = count;
     result.iterations = iteration;
     if (iteration == 1) {
       for (const LinearMove& m : result.plan.moves) first_speed.push_back(m.length / m.duration);
     }
     // Worst ratio to the limits per move (a blend sample counts for both of its moves).
-    // Velocity scales with the feed, acceleration with its square, jerk with its cube.
+    // Velocity scales with the feed, acceleration with its square, jerk with its cube. The
+    // samples stream through two buffers: a sample's jerk outside blends needs the next one.
     std::vector<double> ratio(result.plan.moves.size(), 0.0);
-    const std::vector<JointSample>& all = result.samples;
-    for (size_t i = 0; i < all.size(); ++i) {
-      const JointSample& s = all[i];
-      if (s.flags & kSampleUnreachable) continue;
-      Joints jerk = Joints::Zero();
-      if (s.blend >= 0) {
-        double x, x_dot, x_ddot, x_dddot;
-        result.plan.DomainTime(s.t, &x, &x_dot, &x_ddot, &x_dddot);
-        JointState state;
-        result.plan.BlendStateAt(result.plan.blends[s.blend], x, x_dot, x_ddot, x_dddot, &state,
-                                 &jerk);
-      } else if (i + 1 < all.size() && all[i + 1].blend < 0 && all[i + 1].move == s.move) {
-        jerk = (all[i + 1].joints.a - s.joints.a) / (all[i + 1].t - s.t);
+    TrajectorySampler sampler(result.plan, o.period);
+    InterruptPoller poller(interrupt, 256);
+    JointSample buffers[2];
+    JointSample* current = &buffers[0];
+    JointSample* next = &buffers[1];
+    if (absl::Status status = poller.Poll("sampling"); !status.ok()) return status;
+    bool has_current = sampler.Next(current);
+    while (has_current) {
+      if (absl::Status status = poller.Poll("sampling"); !status.ok()) return status;
+      const bool has_next = sampler.Next(next);
+      const JointSample& s = *current;
+      if (!(s.flags & kSampleUnreachable)) {
+        Joints jerk = Joints::Zero();
+        if (s.blend >= 0) {
+          double x, x_dot, x_ddot, x_dddot;
+          result.plan.DomainTime(s.t, &x, &x_dot, &x_ddot, &x_dddot);
+          JointState state;
+          result.plan.BlendStateAt(result.plan.blends[s.blend], x, x_dot, x_ddot, x_dddot, &state,
+                                   &jerk);
+        } else if (has_next && next->blend < 0 && next->move == s.move) {
+          jerk = (next->joints.a - s.joints.a) / (next->t - s.t);
+        }
+        double r = 0;
+        for (int j = 0; j < kDof; ++j) {
+          const JointLimits& l = joints[j].limits;
+          r = std::max(r, std::abs(s.joints.v[j]) / l.velocity);
+          r = std::max(r, std::sqrt(std::abs(s.joints.a[j]) / l.acceleration));
+          r = std::max(r, std::cbrt(std::abs(jerk[j]) / l.jerk));
+        }
+        ratio[s.move] = std::max(ratio[s.move], r);
+        if (s.blend >= 0) {
+          const int corner = result.plan.blends[s.blend].waypoint;  // between corner−1, corner
+          const int other = s.move == corner ? corner - 1 : corner;
+          ratio[other] = std::max(ratio[other], r);
+        }
       }
-      double r = 0;
-      for (int j = 0; j < kDof; ++j) {
-        const JointLimits& l = joints[j].limits;
-        r = std::max(r, std::abs(s.joints.v[j]) / l.velocity);
-        r = std::max(r, std::sqrt(std::abs(s.joints.a[j]) / l.acceleration));
-        r = std::max(r, std::cbrt(std::abs(jerk[j]) / l.jerk));
-      }
-      ratio[s.move] = std::max(ratio[s.move], r);
-      if (s.blend >= 0) {
-        const int corner = result.plan.blends[s.blend].waypoint;  // between moves corner−1, corner
-        const int other = s.move == corner ? corner - 1 : corner;
-        ratio[other] = std::max(ratio[other], r);
-      }
+      std::swap(current, next);
+      has_current = has_next;
     }
     bool changed = false;
     for (size_t k = 0; k < ratio.size(); ++k) {

@@ -174,8 +174,12 @@ TEST(FeedAdaptationTest, SlowsDownWhereLimitsWouldBreakAndReportsIt) {
       PlanWithFeedAdaptation(PaperCell().context, toolpath, options);
   ASSERT_TRUE(adapted.ok()) << adapted.status();
   EXPECT_GT(adapted->iterations, 1);
+  absl::StatusOr<std::vector<JointSample>> samples =
+      SampleTrajectory(adapted->plan, options.period);
+  ASSERT_TRUE(samples.ok()) << samples.status();
+  EXPECT_EQ(samples->size(), adapted->sample_count);
   absl::StatusOr<ValidationReport> report =
-      ValidateTrajectory(adapted->plan, &adapted->samples, nullptr, {});
+      ValidateTrajectory(adapted->plan, &*samples, nullptr, {});
   ASSERT_TRUE(report.ok());
   for (const Event& e : report->events) {
     if (e.severity == Severity::kError) ADD_FAILURE() << e.message;
