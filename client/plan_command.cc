@@ -14,8 +14,10 @@
 
 #include "client/commands.h"
 #include "client/flags.h"
+#include "client/joint_trajectory_reader.h"
 #include "client/plan_stream.h"
 #include "client/plot.h"
+#include "client/plot_samples.h"
 #include "client/report.h"
 #include "client/rpc.h"
 #include "client/trajectory_csv.h"
@@ -198,7 +200,7 @@ void PrintValidation(const v1::ValidationSummary& v, const std::vector<v1::Event
   }
 }
 
-PlotData MakePlotData(const PlanResult& result, std::vector<PlotSample> samples) {
+PlotData MakePlotData(const PlanResult& result, PlotSampleReducer* samples) {
   PlotData data;
   const v1::PlanHeader& h = result.header;
   data.title = h.cell_id() + " / " + h.toolpath_name();
@@ -211,7 +213,8 @@ PlotData MakePlotData(const PlanResult& result, std::vector<PlotSample> samples)
     data.commanded_points_mm.push_back({p.x_mm(), p.y_mm(), p.z_mm()});
   }
   data.tolerance_mm = h.tolerance_mm();
-  data.samples = std::move(samples);
+  data.sample_count = samples->seen();
+  data.samples = samples->Finish();
   for (const v1::Event& e : result.events) {
     data.events.push_back(
         PlotEvent{KindName(e.kind()), e.severity() == v1::SEVERITY_ERROR ? "error" : "warning",
@@ -278,9 +281,15 @@ std::string ParseRotaryAxes(const std::string& text, v1::MachineKinematics* mach
 }
 
 int ValidateTrajectoryFile(const Flags& flags, const std::string& cell_id) {
+  // The file is read a chunk at a time while the call streams it (Write waits while the
+  // server is behind), so the client holds one chunk whatever the file's length. Its header
+  // is checked before connecting; a bad row further on cancels the call.
   std::string error;
-  v1::JointSampleChunk samples;
-  if (!ReadJointTrajectoryCsv(flags.Get("--trajectory"), &samples, &error)) return Fail(error);
+  JointTrajectoryCsvReader reader;
+  if (!reader.Open(flags.Get("--trajectory"), &error)) return Fail(error);
+  constexpr int kChunk = 1000;
+  v1::ValidateTrajectoryRequest chunk;
+  if (!reader.Read(kChunk, chunk.mutable_sample_chunk(), &error)) return Fail(error);
   int connect_exit = kExitUnreachable;
   auto channel = Connect(flags, std::chrono::milliseconds(3000), &error, &connect_exit);
   if (!channel) return Fail(error, connect_exit);
@@ -291,12 +300,17 @@ int ValidateTrajectoryFile(const Flags& flags, const std::string& cell_id) {
   v1::ValidateTrajectoryRequest request;
   request.mutable_settings()->set_cell_id(cell_id);
   bool open = writer->Write(request);
-  constexpr int kChunk = 1000;
-  for (int first = 0; open && first < samples.sample_count(); first += kChunk) {
-    v1::ValidateTrajectoryRequest chunk;
-    *chunk.mutable_sample_chunk() =
-        api::SliceJointSamples(samples, first, std::min(kChunk, samples.sample_count() - first));
+  bool read = true;
+  while (open && chunk.sample_chunk().sample_count() > 0) {
     open = writer->Write(chunk);
+    if (!open) break;
+    read = reader.Read(kChunk, chunk.mutable_sample_chunk(), &error);
+    if (!read) break;
+  }
+  if (!read) {
+    context.TryCancel();
+    writer->Finish();
+    return Fail(error);
   }
   writer->WritesDone();
   const grpc::Status status = writer->Finish();
@@ -433,17 +447,17 @@ int RunPlan(int argc, char** argv, bool validate) {
   }
   call.progress = true;
 
-  // Samples go to the CSV as they arrive; the plot keeps a compact copy.
+  // Samples go to the CSV as they arrive; the plot keeps a bounded selection of them.
   const bool want_plot = flags.Has("--plot");
   std::unique_ptr<TrajectoryCsvWriter> csv;
   if (flags.Has("--out")) {
     csv = std::make_unique<TrajectoryCsvWriter>(flags.Get("--out"));
     if (!csv->ok()) return Fail("cannot write " + flags.Get("--out"));
   }
-  std::vector<PlotSample> plot_samples;
+  PlotSampleReducer plot_samples;
   call.on_samples = [&](const v1::PlanHeader&, const v1::SampleChunk& chunk) {
     if (csv) csv->Write(chunk);
-    if (want_plot) AppendPlotSamples(chunk, &plot_samples);
+    if (want_plot) plot_samples.AddChunk(chunk);
   };
 
   int connect_exit = kExitUnreachable;
@@ -470,7 +484,7 @@ int RunPlan(int argc, char** argv, bool validate) {
   }
   if (want_plot) {
     const std::string path = flags.Get("--plot");
-    const absl::Status written = WritePlot(MakePlotData(result, std::move(plot_samples)), path);
+    const absl::Status written = WritePlot(MakePlotData(result, &plot_samples), path);
     if (!written.ok()) return Fail(std::string(written.message()));
     if (!json_stdout) std::printf("wrote %s\n", path.c_str());
   }
