@@ -879,6 +879,9 @@ class Plotter {
     int errors = 0, warnings = 0;
     for (const PlotEvent& e : data_.events) (IsError(e) ? errors : warnings)++;
     std::string s = absl::StrCat(ordered_.size(), " samples");
+    if (data_.sample_count > data_.samples.size()) {
+      s = absl::StrCat(data_.sample_count, " samples (", ordered_.size(), " kept for drawing)");
+    }
     if (!ordered_.empty()) {
       absl::StrAppend(&s, " over ", Number(ordered_.back()->t_s - ordered_.front()->t_s), " s");
     }

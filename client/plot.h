@@ -13,6 +13,7 @@
 /// the number of samples. Non-finite values are skipped; no "nan" reaches the output.
 
 #include <array>
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -60,6 +61,9 @@ struct PlotData {
   std::vector<std::array<double, 3>> commanded_points_mm;
   double tolerance_mm = 0;  ///< cornering tolerance, drawn in the deviation panel (≤ 0: none)
   std::vector<PlotSample> samples;  ///< in time order (sorted here if not)
+  /// How many samples the trajectory has when `samples` is a selection of them
+  /// (client/plot_samples.h); 0: samples.size().
+  std::size_t sample_count = 0;
   std::vector<PlotEvent> events;
 };
 
