@@ -63,8 +63,7 @@ void PlotSampleReducer::Bucket::Add(const PlotSample& s, bool blend_edge) {
 
 void PlotSampleReducer::Bucket::Compact() {
   std::vector<int> remap(kept.size(), -1);
-  std::vector<PlotSample> out;
-  out.reserve(kCurves * 2 + 4);
+  std::vector<PlotSample> out;  // exactly as large as what it keeps: 4096 buckets wait
   const auto take = [&](int* index) {
     if (*index < 0) return;
     int& to = remap[static_cast<size_t>(*index)];
@@ -79,6 +78,7 @@ void PlotSampleReducer::Bucket::Compact() {
   for (int c = 0; c < kCurves; ++c) refs.push_back(&min[c]), refs.push_back(&max[c]);
   std::sort(refs.begin(), refs.end(), [](const int* a, const int* b) { return *a < *b; });
   for (int* r : refs) take(r);
+  out.shrink_to_fit();
   kept = std::move(out);
 }
 
@@ -86,6 +86,12 @@ std::size_t PlotSampleReducer::kept() const {
   std::size_t n = path_.size() + anchors_.size() + run_.size() + worst_run_.size() + 1;
   for (const Bucket& b : buckets_) n += b.kept.size();
   return n;
+}
+
+std::size_t PlotSampleReducer::memory_bytes() const {
+  std::size_t n = path_.capacity() + anchors_.capacity() + run_.capacity() + worst_run_.capacity();
+  for (const Bucket& b : buckets_) n += b.kept.capacity();
+  return n * sizeof(PlotSample) + buckets_.capacity() * sizeof(Bucket);
 }
 
 void PlotSampleReducer::MergeBuckets() {
@@ -105,6 +111,7 @@ void PlotSampleReducer::MergeBuckets() {
   }
   buckets_ = std::move(merged);
   width_ *= 2;
+  bucket_ /= 2;
 }
 
 void PlotSampleReducer::AddPath(const PlotSample& s) {
@@ -140,6 +147,9 @@ void PlotSampleReducer::Add(const PlotSample& s, std::uint32_t flags) {
   const std::size_t k =
       std::min(kTimeBuckets - 1, static_cast<std::size_t>(std::max(0.0, (s.t_s - t0_) / width_)));
   const bool edge = seen_ == 1 || s.in_blend != previous_blend_;
+  // A bucket the stream has left keeps only what is referred to.
+  if (k != bucket_ && bucket_ < buckets_.size()) buckets_[bucket_].Compact();
+  bucket_ = k;
   buckets_[k].Add(s, edge);
   AddPath(s);
   const std::uint32_t turned_on = flags & kEventFlags & ~previous_flags_;

@@ -35,8 +35,9 @@ class PlotSampleReducer {
   void AddChunk(const v1::SampleChunk& chunk);
   /// Samples added so far.
   std::size_t seen() const { return seen_; }
-  /// Samples kept now (bounded).
+  /// Samples kept now (bounded), and the memory they take [bytes] (vector capacities).
   std::size_t kept() const;
+  std::size_t memory_bytes() const;
   /// The kept samples in time order, each once; the reducer is empty afterwards.
   std::vector<PlotSample> Finish();
 
@@ -59,6 +60,7 @@ class PlotSampleReducer {
   std::size_t seen_ = 0;
   double t0_ = 0, width_ = 0;  // bucket k covers [t0 + k·width, t0 + (k+1)·width)
   std::vector<Bucket> buckets_;
+  std::size_t bucket_ = 0;  // the one the last sample went to
   std::vector<PlotSample> path_;
   double step_mm_ = 0;  // along the path
   std::vector<PlotSample> anchors_;

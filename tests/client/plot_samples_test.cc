@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <vector>
 
@@ -63,7 +64,7 @@ TEST(PlotSampleReducerTest, KeepsABoundedSelectionWithEveryColumnsExtremes) {
   // Per column and curve, the extremes of all samples.
   std::vector<double> lo(kColumns * kCurves, INFINITY), hi(kColumns * kCurves, -INFINITY);
   std::vector<double> flagged;  // times where a flag turns on
-  std::size_t most_kept = 0;
+  std::size_t most_kept = 0, most_bytes = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const PlotSample s = stream.At(i, n);
     const std::uint32_t flags = (i % 100'003 < 50) ? (1u << 6) : 0;  // collision spans
@@ -74,7 +75,10 @@ TEST(PlotSampleReducerTest, KeepsABoundedSelectionWithEveryColumnsExtremes) {
       lo[column * kCurves + c] = std::min(lo[column * kCurves + c], Curve(s, c));
       hi[column * kCurves + c] = std::max(hi[column * kCurves + c], Curve(s, c));
     }
-    if (i % 10'000 == 0) most_kept = std::max(most_kept, reducer.kept());
+    if (i % 10'000 == 0) {
+      most_kept = std::max(most_kept, reducer.kept());
+      most_bytes = std::max(most_bytes, reducer.memory_bytes());
+    }
   }
   EXPECT_EQ(reducer.seen(), n);
   const std::vector<PlotSample> kept = reducer.Finish();
@@ -82,6 +86,10 @@ TEST(PlotSampleReducerTest, KeepsABoundedSelectionWithEveryColumnsExtremes) {
   // Bounded: far fewer than the samples (the bound of plot_samples.h, about 60 MB at most).
   EXPECT_LT(most_kept, 300'000u);
   EXPECT_LT(kept.size(), n / 5);
+  // Noisy curves are the worst case (each curve's extremes in different samples): still
+  // within the bound plot_samples.h states.
+  EXPECT_LT(most_bytes, std::size_t{64} << 20) << most_bytes;
+  std::printf("kept at most %zu samples, %.1f MB\n", most_kept, most_bytes / 1048576.0);
   ASSERT_TRUE(
       std::is_sorted(kept.begin(), kept.end(),
                      [](const PlotSample& a, const PlotSample& b) { return a.t_s < b.t_s; }));
