@@ -87,8 +87,8 @@ TEST(PlotSampleReducerTest, KeepsABoundedSelectionWithEveryColumnsExtremes) {
   EXPECT_LT(most_kept, 300'000u);
   EXPECT_LT(kept.size(), n / 5);
   // Noisy curves are the worst case (each curve's extremes in different samples): still
-  // within the bound plot_samples.h states.
-  EXPECT_LT(most_bytes, std::size_t{64} << 20) << most_bytes;
+  // well within the bound plot_samples.h states (30 MB here).
+  EXPECT_LT(most_bytes, std::size_t{40} << 20) << most_bytes;
   std::printf("kept at most %zu samples, %.1f MB\n", most_kept, most_bytes / 1048576.0);
   ASSERT_TRUE(
       std::is_sorted(kept.begin(), kept.end(),
