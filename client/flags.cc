@@ -107,6 +107,8 @@ const std::vector<FieldFlag>& PlanFieldFlags() {
       {"options.toolpath_length_unit", "--unit"},
       {"options.machine.rotary_axes", "--rotary-axes"},
       {"options.machine", "--rotary-axes"},
+      {"options.apt_circle_sense", "--apt-circle-sense"},
+      {"options.abc_angles", "--abc-angles"},
       {"options.adapt_feed", "--adapt-feed"},
       {"options.as_programmed", "--as-programmed"},
       // The core's toolpath readers name their C++ option.

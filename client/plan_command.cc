@@ -34,6 +34,7 @@ constexpr char kPlanUsage[] =
     "           [--arc-tolerance MM] [--unit mm|in] [--timeout S] [--server ADDR]\n"
     "           [--rotary-axes B:table:0,1,0/C:table:0,0,1]  (posted G-code's machine axes)\n"
     "           [--abc-angles]  (G-code A B C are the paper's tool angles alpha beta gamma)\n"
+    "           [--apt-circle-sense cw|ccw]  (APT CIRCLE: cw as NX writes it, ccw as PTC Creo)\n"
     "       cellpath plan|validate --cell ID --cell-toolpath NAME [same options]\n"
     "       cellpath validate --cell ID --trajectory traj.csv [--json [FILE]] [--server ADDR]\n";
 
@@ -351,10 +352,10 @@ int ValidateTrajectoryFile(const Flags& flags, const std::string& cell_id) {
 int RunPlan(int argc, char** argv, bool validate) {
   FlagSpec spec;
   spec.values = {
-      "--rotary-axes", "--cell",   "--toolpath",   "--cell-toolpath", "--format",
-      "--out",         "--plot",   "--feed",       "--tolerance",     "--angular-tolerance",
-      "--period",      "--frame",  "--rapid-feed", "--arc-tolerance", "--unit",
-      "--timeout",     "--server", "--trajectory"};
+      "--rotary-axes", "--cell",   "--toolpath",   "--cell-toolpath",   "--format",
+      "--out",         "--plot",   "--feed",       "--tolerance",       "--angular-tolerance",
+      "--period",      "--frame",  "--rapid-feed", "--arc-tolerance",   "--unit",
+      "--timeout",     "--server", "--trajectory", "--apt-circle-sense"};
   spec.switches = {"--adapt-feed", "--as-programmed", "--abc-angles"};
   spec.optional_values = {"--json"};
   Flags flags;
@@ -443,6 +444,16 @@ int RunPlan(int argc, char** argv, bool validate) {
       options->set_toolpath_length_unit(v1::LENGTH_UNIT_IN);
     } else {
       return Fail("--unit must be mm or in, got '" + unit + "'");
+    }
+  }
+  if (flags.Has("--apt-circle-sense")) {
+    const std::string sense = flags.Get("--apt-circle-sense");
+    if (sense == "cw") {
+      options->set_apt_circle_sense(v1::APT_CIRCLE_SENSE_CLOCKWISE);
+    } else if (sense == "ccw") {
+      options->set_apt_circle_sense(v1::APT_CIRCLE_SENSE_COUNTERCLOCKWISE);
+    } else {
+      return Fail("--apt-circle-sense must be cw (NX) or ccw (PTC Creo), got '" + sense + "'");
     }
   }
   if (flags.Has("--abc-angles")) {

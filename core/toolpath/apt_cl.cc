@@ -98,6 +98,7 @@ class AptParser {
       return s;
     }
     if (header.first_line != 0) {
+      nx_line_ = header.first_line;
       AddNote(0, header.first_line, false,
               absl::StrCat("NX's listing header at lines ", header.first_line, "-",
                            header.last_line, " (Information listing created by ",
@@ -313,6 +314,7 @@ class AptParser {
     if (major == "MSYS") return Msys(text, fields);
     if (major == "CIRCLE") return CircleRecord(text, fields);
     if (major == "CYCLE") return Cycle(text, fields);
+    if (major == "TOOL PATH" && nx_line_ == 0) nx_line_ = line_;  // NX writes it, by that name
     if (major == "TOOL PATH" || major == "TLDATA" || major == "CUTTER" || major == "LOADTL" ||
         major == "LOAD" || major == "SELECT" || major == "SELCTL" || major == "TOOLNO") {
       return ToolRecord(major, text, fields);
@@ -864,7 +866,17 @@ class AptParser {
     circle.line = line_;
     circle.center = ToOutputPoint(Vector3(v[0], v[1], v[2]) * Scale());
     axis = ToOutputVector(axis);
-    circle.normal = options_.apt_circle_sense == AptCircleSense::kClockwise ? Vector3(-axis) : axis;
+    std::optional<AptCircleSense> sense = options_.apt_circle_sense;
+    if (!sense && nx_line_ != 0) sense = AptCircleSense::kClockwise;
+    if (!sense) {
+      return Error(absl::StrCat(
+          "CIRCLE: CAM systems turn about a CIRCLE's axis (i, j, k) in opposite senses (NX "
+          "clockwise, PTC Creo counterclockwise), and nothing before this record shows which "
+          "system wrote the file (NX: its listing header or a TOOL PATH record): say which "
+          "with --apt-circle-sense cw|ccw (PlanOptions.apt_circle_sense): ",
+          Quote(text)));
+    }
+    circle.normal = *sense == AptCircleSense::kClockwise ? Vector3(-axis) : axis;
     circle.radius = v[6] * Scale();
     circle.turns = turns;
     circle_ = circle;
@@ -1117,6 +1129,7 @@ class AptParser {
   InterruptPoller poller_;
   Toolpath toolpath_;
   int line_ = 0;
+  int nx_line_ = 0;  // the first line that shows NX wrote the file (its header, TOOL PATH)
   LengthUnit unit_ = LengthUnit::kMm;
   std::optional<double> feed_;  // [m/s]
   bool rapid_ = false;

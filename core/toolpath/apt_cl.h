@@ -63,8 +63,11 @@
 /// - `CIRCLE/x,y,z,i,j,k,r[,t,f,d,e][,TIMES,n]` (NX: centre, axis, radius, total tolerance,
 ///   in/out ratio, tool diameter, corner radius; the last four are not used): the next GOTO is
 ///   the end of an arc from the current position about the centre, turning clockwise about
-///   (i, j, k) as NX writes it (ToolpathReadOptions::apt_circle_sense; PTC Creo turns the
-///   other way). An end off the plane makes a helix: the in-plane radius and the height along
+///   (i, j, k) as NX writes it, counterclockwise as PTC Creo does
+///   (ToolpathReadOptions::apt_circle_sense). Unset, NX's sense holds where the file shows NX
+///   wrote it (its listing header or a TOOL PATH record before the CIRCLE); elsewhere a
+///   CIRCLE is an error naming both senses, as reading it the wrong way turns a quarter arc
+///   into three quarters. An end off the plane makes a helix: the in-plane radius and the height along
 ///   the axis change linearly with the angle turned. Without TIMES the arc turns from the
 ///   start's angle to the end's, a full circle when they are the same; `TIMES,n` (a whole
 ///   number in [0, kMaxAptClTurns]) adds n full turns before that arc: exactly n turns

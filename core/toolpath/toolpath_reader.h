@@ -114,8 +114,10 @@ struct ToolpathReadOptions {
   /// directive `(cellpath: abc=angles)` says). With neither this nor `machine` (nor the
   /// directive), a program with an A/B/C word is refused (gcode.h); both set: an error.
   bool abc_angles = false;
-  /// Sense of APT CIRCLE axes (default: as NX writes them).
-  AptCircleSense apt_circle_sense = AptCircleSense::kClockwise;
+  /// Sense of APT CIRCLE axes. Unset: NX's (clockwise) when the file shows NX wrote it (its
+  /// listing header or a TOOL PATH record before the CIRCLE); otherwise a CIRCLE is refused,
+  /// as CAM systems differ here (apt_cl.h).
+  std::optional<AptCircleSense> apt_circle_sense;
   /// APT CL data: map poses from the MCS (the CL file's coordinates, which posted programs
   /// keep) into the part's absolute frame by the MSYS record. Off by default: the workpiece
   /// frame is the MCS, as the posted G-code sees it.

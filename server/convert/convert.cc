@@ -350,6 +350,21 @@ absl::StatusOr<core::ToolpathReadOptions> ReadOptionsFromProto(const v1::PlanOpt
     }
     read.abc_angles = options.abc_angles();
   }
+  switch (options.apt_circle_sense()) {
+    case v1::APT_CIRCLE_SENSE_UNSPECIFIED:
+      break;
+    case v1::APT_CIRCLE_SENSE_CLOCKWISE:
+      read.apt_circle_sense = core::AptCircleSense::kClockwise;
+      break;
+    case v1::APT_CIRCLE_SENSE_COUNTERCLOCKWISE:
+      read.apt_circle_sense = core::AptCircleSense::kCounterclockwise;
+      break;
+    default:
+      return Invalid(absl::StrCat(Join(field, "apt_circle_sense"),
+                                  " must be CLOCKWISE or "
+                                  "COUNTERCLOCKWISE, got ",
+                                  options.apt_circle_sense()));
+  }
   return read;
 }
 

@@ -11,6 +11,12 @@
 namespace cellpath::core {
 namespace {
 
+// CIRCLE records here are NX's: the sense is said, as a file without NX's marks must.
+ToolpathReadOptions Nx(ToolpathReadOptions options = {}) {
+  if (!options.apt_circle_sense) options.apt_circle_sense = AptCircleSense::kClockwise;
+  return options;
+}
+
 struct Move {
   Vector3 p;  // [mm]
   bool rapid;
@@ -138,7 +144,7 @@ TEST(AptClCycleTest, UnreadCycleFormsAreRefused) {
            {"CYCLE/DRILL,DEPTH,5,MMPM,100,CLEAR,3\nFROM/0,0,0\n",
             "drill.cls:4: FROM inside the drilling cycle from line 3"},
        }) {
-    absl::StatusOr<Toolpath> toolpath = ParseAptCl(start + c.text, "drill.cls");
+    absl::StatusOr<Toolpath> toolpath = ParseAptCl(start + c.text, "drill.cls", Nx());
     ASSERT_FALSE(toolpath.ok()) << c.text;
     EXPECT_TRUE(absl::StrContains(toolpath.status().message(), c.message))
         << toolpath.status().message();

@@ -15,6 +15,12 @@
 namespace cellpath::core {
 namespace {
 
+// CIRCLE records here are NX's: the sense is said, as a file without NX's marks must.
+ToolpathReadOptions Nx(ToolpathReadOptions options = {}) {
+  if (!options.apt_circle_sense) options.apt_circle_sense = AptCircleSense::kClockwise;
+  return options;
+}
+
 constexpr double kPi = std::numbers::pi;
 
 struct HelixCase {
@@ -54,7 +60,7 @@ TEST_P(AptClHelixTest, PointsLieOnTheHelixAtTheirAngles) {
   text += "GOTO/" + Number(end.x()) + "," + Number(end.y()) + "," + Number(end.z()) + "\n";
   ToolpathReadOptions options;
   options.apt_circle_sense = c.sense;
-  absl::StatusOr<Toolpath> toolpath = ParseAptCl(text, "helix.cls", options);
+  absl::StatusOr<Toolpath> toolpath = ParseAptCl(text, "helix.cls", Nx(options));
   ASSERT_TRUE(toolpath.ok()) << toolpath.status();
   const std::vector<Waypoint>& w = toolpath->waypoints;
   ASSERT_GE(w.size(), 3u);
@@ -113,7 +119,7 @@ TEST(AptClHelixRoundingTest, EndRoundedNearTheStartAngleIsWholeTurns) {
     SCOPED_TRACE(end_y);
     const std::string text = std::string("UNITS/MM\nGOTO/5,0,0\nCIRCLE/0,0,0,0,0,1,5,TIMES,2\n") +
                              "GOTO/5," + end_y + ",-4\n";
-    absl::StatusOr<Toolpath> toolpath = ParseAptCl(text, "round.cls");
+    absl::StatusOr<Toolpath> toolpath = ParseAptCl(text, "round.cls", Nx());
     ASSERT_TRUE(toolpath.ok()) << toolpath.status();
     double angle = 0;
     const std::vector<Waypoint>& w = toolpath->waypoints;
@@ -124,19 +130,19 @@ TEST(AptClHelixRoundingTest, EndRoundedNearTheStartAngleIsWholeTurns) {
     EXPECT_NEAR(angle, 4 * kPi, 1e-4);
   }
   // Without TIMES the same end is a full circle, not a sliver.
-  absl::StatusOr<Toolpath> full =
-      ParseAptCl("UNITS/MM\nGOTO/5,0,0\nCIRCLE/0,0,0,0,0,1,5\nGOTO/5,-0.0001,0\n", "full.cls");
+  absl::StatusOr<Toolpath> full = ParseAptCl(
+      "UNITS/MM\nGOTO/5,0,0\nCIRCLE/0,0,0,0,0,1,5\nGOTO/5,-0.0001,0\n", "full.cls", Nx());
   ASSERT_TRUE(full.ok()) << full.status();
   EXPECT_GE(full->waypoints.size(), 50u);
   // A real short arc (0.5 degrees, 44 um of arc at r 5 mm, clockwise) stays one, with TIMES
   // and without.
   const std::string short_end = "GOTO/4.99981,-0.04363,0\n";
   absl::StatusOr<Toolpath> arc =
-      ParseAptCl("UNITS/MM\nGOTO/5,0,0\nCIRCLE/0,0,0,0,0,1,5\n" + short_end, "short.cls");
+      ParseAptCl("UNITS/MM\nGOTO/5,0,0\nCIRCLE/0,0,0,0,0,1,5\n" + short_end, "short.cls", Nx());
   ASSERT_TRUE(arc.ok()) << arc.status();
   EXPECT_EQ(arc->waypoints.size(), 2u);
-  absl::StatusOr<Toolpath> turn =
-      ParseAptCl("UNITS/MM\nGOTO/5,0,0\nCIRCLE/0,0,0,0,0,1,5,TIMES,1\n" + short_end, "short.cls");
+  absl::StatusOr<Toolpath> turn = ParseAptCl(
+      "UNITS/MM\nGOTO/5,0,0\nCIRCLE/0,0,0,0,0,1,5,TIMES,1\n" + short_end, "short.cls", Nx());
   ASSERT_TRUE(turn.ok()) << turn.status();
   double angle = 0;
   for (std::size_t i = 1; i < turn->waypoints.size(); ++i) {
@@ -160,7 +166,8 @@ TEST(AptClHelixErrorsTest, MalformedTimesIsRefusedNamingLineAndWord) {
            {"CIRCLE/0,0,0,0,0,1,5,TIMES,1e9\n", "part.cls:3: CIRCLE TIMES must be a whole number"},
            {"CIRCLE/0,0,0,0,0,1,5,TIMES,x\n", "part.cls:3: CIRCLE TIMES field 9 is not a number"},
        }) {
-    absl::StatusOr<Toolpath> toolpath = ParseAptCl(start + c.record + "GOTO/5,0,-1\n", "part.cls");
+    absl::StatusOr<Toolpath> toolpath =
+        ParseAptCl(start + c.record + "GOTO/5,0,-1\n", "part.cls", Nx());
     ASSERT_FALSE(toolpath.ok()) << c.record;
     EXPECT_TRUE(absl::StrContains(toolpath.status().message(), c.message))
         << toolpath.status().message();

@@ -11,10 +11,16 @@
 namespace cellpath::core {
 namespace {
 
+// CIRCLE records here are NX's: the sense is said, as a file without NX's marks must.
+ToolpathReadOptions Nx(ToolpathReadOptions options = {}) {
+  if (!options.apt_circle_sense) options.apt_circle_sense = AptCircleSense::kClockwise;
+  return options;
+}
+
 long AllocationsToParse(const std::string& text, const ToolpathReadOptions& options,
                         absl::StatusCode* code) {
   const long before = cellpath_allocation::allocations.load();
-  absl::StatusOr<Toolpath> toolpath = ParseAptCl(text, "big.cls", options);
+  absl::StatusOr<Toolpath> toolpath = ParseAptCl(text, "big.cls", Nx(options));
   const long after = cellpath_allocation::allocations.load();
   *code = toolpath.status().code();
   return after - before;
@@ -29,7 +35,7 @@ TEST(AptClLimitsTest, HelixBeyondTheWaypointLimitIsRefusedBeforeItsPointsAreMade
   absl::StatusCode code;
   const long allocations = AllocationsToParse(text, options, &code);
   EXPECT_EQ(code, absl::StatusCode::kResourceExhausted);
-  absl::StatusOr<Toolpath> toolpath = ParseAptCl(text, "big.cls", options);
+  absl::StatusOr<Toolpath> toolpath = ParseAptCl(text, "big.cls", Nx(options));
   EXPECT_TRUE(absl::StrContains(toolpath.status().message(),
                                 "big.cls:3: the CIRCLE needs more than the limit of 4000000"))
       << toolpath.status().message();

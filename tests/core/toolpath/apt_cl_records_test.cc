@@ -12,8 +12,14 @@
 namespace cellpath::core {
 namespace {
 
+// CIRCLE records here are NX's: the sense is said, as a file without NX's marks must.
+ToolpathReadOptions Nx(ToolpathReadOptions options = {}) {
+  if (!options.apt_circle_sense) options.apt_circle_sense = AptCircleSense::kClockwise;
+  return options;
+}
+
 absl::StatusOr<Toolpath> Parse(const std::string& text, const ToolpathReadOptions& options = {}) {
-  return ParseAptCl(text, "part.cls", options);
+  return ParseAptCl(text, "part.cls", Nx(options));
 }
 
 std::vector<const ToolpathNote*> NotesWith(const Toolpath& toolpath, absl::string_view part) {

@@ -26,6 +26,12 @@
 namespace cellpath::core {
 namespace {
 
+// CIRCLE records here are NX's: the sense is said, as a file without NX's marks must.
+ToolpathReadOptions Nx(ToolpathReadOptions options = {}) {
+  if (!options.apt_circle_sense) options.apt_circle_sense = AptCircleSense::kClockwise;
+  return options;
+}
+
 constexpr double kInch = 0.0254;
 
 ::testing::AssertionResult Contains(absl::string_view text, absl::string_view part) {
@@ -67,7 +73,7 @@ std::map<int, std::vector<double>> RecordsOf(const std::string& text, absl::stri
 Vector3 ToolAxis(const Waypoint& waypoint) { return waypoint.R * Vector3::UnitZ(); }
 
 absl::StatusOr<Toolpath> Parse(const std::string& text, const ToolpathReadOptions& options = {}) {
-  return ParseAptCl(text, "part.cls", options);
+  return ParseAptCl(text, "part.cls", Nx(options));
 }
 
 TEST(AptClTest, NxVariableAxisFileAccountsForEveryGoto) {
@@ -198,6 +204,26 @@ TEST(AptClTest, CircleSenseOptionTurnsTheOtherWay) {
   EXPECT_GT(ccw->waypoints[1].p.x(), 0);
   EXPECT_GT(ccw->waypoints[1].p.y(), 0);
   EXPECT_LT(cw->waypoints[1].p.y(), 0);
+}
+
+// A CIRCLE's sense differs between CAM systems: without the option, it is NX's only where
+// the file shows NX wrote it (a TOOL PATH record or its listing header); elsewhere refused,
+// naming both senses and the flag.
+TEST(AptClTest, ACircleWhoseSenseTheFileDoesNotShowIsRefused) {
+  const std::string arc = "UNITS/MM\nGOTO/10,0,0\nCIRCLE/0,0,0,0,0,1,10\nGOTO/0,10,0\n";
+  absl::StatusOr<Toolpath> unknown = ParseAptCl(arc, "part.cls");
+  ASSERT_FALSE(unknown.ok());
+  EXPECT_EQ(unknown.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(unknown.status().message().find("part.cls:3"), std::string::npos) << unknown.status();
+  EXPECT_NE(unknown.status().message().find("--apt-circle-sense cw|ccw"), std::string::npos);
+  absl::StatusOr<Toolpath> nx = ParseAptCl("TOOL PATH/FLOOR,TOOL,MILL_10\n" + arc, "part.cls");
+  ASSERT_TRUE(nx.ok()) << nx.status();
+  absl::StatusOr<Toolpath> said = ParseAptCl(arc, "part.cls", Nx());
+  ASSERT_TRUE(said.ok()) << said.status();
+  ASSERT_EQ(nx->waypoints.size(), said->waypoints.size());
+  EXPECT_LT((nx->waypoints[1].p - said->waypoints[1].p).norm(), 1e-12);
+  // A TOOL PATH after the CIRCLE does not count: the sense must be known when it is read.
+  EXPECT_FALSE(ParseAptCl(arc + "TOOL PATH/FLOOR,TOOL,MILL_10\n", "part.cls").ok());
 }
 
 TEST(AptClTest, FullCircleHelixAndAxisTurn) {
@@ -470,7 +496,7 @@ class AptClErrorTest : public ::testing::TestWithParam<ErrorCase> {};
 
 TEST_P(AptClErrorTest, FailsWithCodeAndMessage) {
   const ErrorCase& c = GetParam();
-  absl::StatusOr<Toolpath> toolpath = ParseAptCl(c.text, "bad.cls");
+  absl::StatusOr<Toolpath> toolpath = ParseAptCl(c.text, "bad.cls", Nx());
   ASSERT_FALSE(toolpath.ok());
   EXPECT_EQ(toolpath.status().code(), c.code) << toolpath.status();
   EXPECT_TRUE(Contains(toolpath.status().message(), c.message));
@@ -588,7 +614,7 @@ TEST(AptClTest, OversizeTextIsResourceExhaustedQuickly) {
   const auto begin = std::chrono::steady_clock::now();
   std::string text(100u << 20, '\n');  // 100 MiB
   text.replace(0, kStart.size(), kStart);
-  absl::StatusOr<Toolpath> toolpath = ParseAptCl(text, "big.cls");
+  absl::StatusOr<Toolpath> toolpath = ParseAptCl(text, "big.cls", Nx());
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
   ASSERT_FALSE(toolpath.ok());
@@ -599,7 +625,7 @@ TEST(AptClTest, OversizeTextIsResourceExhaustedQuickly) {
 
 TEST(AptClTest, TooManyLinesIsResourceExhausted) {
   const std::string text = kStart + std::string(kMaxAptClLines, '\n');
-  absl::StatusOr<Toolpath> toolpath = ParseAptCl(text, "many.cls");
+  absl::StatusOr<Toolpath> toolpath = ParseAptCl(text, "many.cls", Nx());
   ASSERT_FALSE(toolpath.ok());
   EXPECT_EQ(toolpath.status().code(), absl::StatusCode::kResourceExhausted);
   EXPECT_TRUE(Contains(toolpath.status().message(), "many.cls:4000001: more than the limit"));
@@ -608,7 +634,7 @@ TEST(AptClTest, TooManyLinesIsResourceExhausted) {
 TEST(AptClTest, OverlongContinuedRecordIsAnError) {
   std::string text = kStart + "GOTO/1,";
   for (int i = 0; i < 10; ++i) text += std::string(2000, '1') + "$\n";
-  absl::StatusOr<Toolpath> toolpath = ParseAptCl(text + "2,3\n", "long.cls");
+  absl::StatusOr<Toolpath> toolpath = ParseAptCl(text + "2,3\n", "long.cls", Nx());
   ASSERT_FALSE(toolpath.ok());
   EXPECT_TRUE(Contains(toolpath.status().message(), "long.cls:3: record is longer than the limit"));
 }
