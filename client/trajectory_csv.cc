@@ -185,27 +185,4 @@ bool ReadJointTrajectoryCsv(const std::string& path, v1::JointSampleChunk* sampl
   return true;
 }
 
-void AppendPlotSamples(const v1::SampleChunk& chunk, std::vector<PlotSample>* samples) {
-  for (int i = 0; i < chunk.sample_count(); ++i) {
-    PlotSample p;
-    p.t_s = chunk.times_s(i);
-    for (int j = 0; j < kPlotJoints; ++j) {
-      p.joint_positions_deg[j] = chunk.joint_positions_deg(6 * i + j);
-      p.joint_velocities_deg_per_s[j] = chunk.joint_velocities_deg_per_s(6 * i + j);
-      p.joint_accelerations_deg_per_s2[j] = chunk.joint_accelerations_deg_per_s2(6 * i + j);
-    }
-    p.x_mm = chunk.tcp_positions_mm(3 * i);
-    p.y_mm = chunk.tcp_positions_mm(3 * i + 1);
-    p.z_mm = chunk.tcp_positions_mm(3 * i + 2);
-    p.feed_mm_per_s = chunk.feeds_mm_per_s(i);
-    if (chunk.programmed_feeds_mm_per_s_size() == chunk.sample_count()) {
-      p.programmed_feed_mm_per_s = chunk.programmed_feeds_mm_per_s(i);
-    }
-    p.deviation_mm = chunk.deviations_mm(i);
-    p.move = chunk.moves(i);
-    p.in_blend = chunk.corner_indices(i) >= 0;
-    samples->push_back(p);
-  }
-}
-
 }  // namespace cellpath::client

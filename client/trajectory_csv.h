@@ -45,7 +45,4 @@ class TrajectoryCsvWriter {
 bool ReadJointTrajectoryCsv(const std::string& path, v1::JointSampleChunk* samples,
                             std::string* error);
 
-/// Appends the chunk's samples in the plot's form; `chunk` passes SampleChunkError.
-void AppendPlotSamples(const v1::SampleChunk& chunk, std::vector<PlotSample>* samples);
-
 }  // namespace cellpath::client
