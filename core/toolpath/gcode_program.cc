@@ -81,7 +81,6 @@ class Program {
   Program(absl::string_view text, const std::string& source, const ToolpathReadOptions& options)
       : text_(text),
         source_(source),
-        options_(options),
         poller_(options.interrupt, 256),
         interpreter_(source, options) {}
 
@@ -591,7 +590,6 @@ class Program {
 
   absl::string_view text_;
   const std::string& source_;
-  const ToolpathReadOptions& options_;
   InterruptPoller poller_;
   Interpreter interpreter_;
   Parameters parameters_;
