@@ -113,7 +113,11 @@ absl::StatusOr<bool> WaypointCleaner::NextCleaned(PlanWaypoint* out, const Waypo
   const Waypoint& w = toolpath.waypoints[static_cast<size_t>(i)];
   Vector3 p;
   Matrix3 R;
-  if (absl::Status s = Place(i, &p, &R); !s.ok()) return s;
+  if (placed_ == i) {
+    p = placed_p_, R = placed_R_;  // placed as the last call's look-ahead
+  } else if (absl::Status s = Place(i, &p, &R); !s.ok()) {
+    return s;
+  }
   out->p = p;
   out->R = R;
   out->source_line = w.source_line;
@@ -146,7 +150,10 @@ absl::StatusOr<bool> WaypointCleaner::NextCleaned(PlanWaypoint* out, const Waypo
     Vector3 p_r;
     Matrix3 R_r;
     if (absl::Status s = Place(next_, &p_r, &R_r); !s.ok()) return s;
-    if (!((p_r - p).norm() < 1e-9 && RotationAngle(R_r, R) < 1e-9)) break;
+    if (!((p_r - p).norm() < 1e-9 && RotationAngle(R_r, R) < 1e-9)) {
+      placed_ = next_, placed_p_ = p_r, placed_R_ = R_r;  // the next call's waypoint
+      break;
+    }
     ++dropped_;
     if (notes != nullptr) {
       notes->push_back({PlanNoteKind::kDroppedPose, next_, r.source_line, -1, 0.0,

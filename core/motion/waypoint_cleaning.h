@@ -73,6 +73,11 @@ class WaypointCleaner {
   int next_ = 0;
   int kept_ = 0;
   int dropped_ = 0;
+  // The input waypoint the look-ahead for repeats placed last (−1: none), so that it is
+  // checked and placed once.
+  int placed_ = -1;
+  Vector3 placed_p_ = Vector3::Zero();
+  Matrix3 placed_R_ = Matrix3::Identity();
   size_t next_note_ = 0;
   // Waypoint::axes_from_start: the tip at PlanContext::q_home in the toolpath frame, and
   // whether its note was made.

@@ -12,6 +12,7 @@
 #include <string>
 
 #include <gtest/gtest.h>
+#include "tests/common/cli_run.h"
 
 #include "client/regress.h"
 #include "tests/common/cellpathd_process.h"
@@ -39,24 +40,12 @@ const auto* const kServerEnvironment = ::testing::AddGlobalTestEnvironment(new S
 
 const std::string& ServerAddress() { return ServerEnvironment::address(); }
 
-struct Result {
-  int exit_code = -1;
-  std::string output;
-};
+using Result = cellpath::testing::CliResult;
 
 // Runs `cellpath <arguments> --server <the test server>` (no --server for a bare command).
 Result RunCli(const std::string& arguments, bool with_server = true) {
-  const std::string command = std::string(CELLPATH_CLI) + " " + arguments +
-                              (with_server ? " --server " + ServerAddress() : "") + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  Result r;
-  if (pipe == nullptr) return r;
-  char buffer[4096];
-  size_t n;
-  while ((n = fread(buffer, 1, sizeof buffer, pipe)) > 0) r.output.append(buffer, n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return cellpath::testing::RunCommand(std::string(CELLPATH_CLI) + " " + arguments +
+                                       (with_server ? " --server " + ServerAddress() : ""));
 }
 
 const std::string kCell = std::string(CELLPATH_SOURCE_DIR) + "/cells/paper";

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include "tests/common/cli_run.h"
 
 #include "client/flags.h"
 #include "client/plot.h"
@@ -67,22 +68,10 @@ bool Contains(const std::string& text, const std::string& part) {
   return text.find(part) != std::string::npos;
 }
 
-struct Result {
-  int exit_code = -1;
-  std::string output;
-};
+using Result = cellpath::testing::CliResult;
 
 Result RunCli(const std::string& arguments) {
-  const std::string command = std::string(CELLPATH_CLI) + " " + arguments + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  Result r;
-  if (pipe == nullptr) return r;
-  char buffer[4096];
-  size_t n;
-  while ((n = fread(buffer, 1, sizeof buffer, pipe)) > 0) r.output.append(buffer, n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return cellpath::testing::RunCommand(std::string(CELLPATH_CLI) + " " + arguments);
 }
 
 // `cellpath args...` as a child process (stdout and stderr to `output`), for the tests that

@@ -17,6 +17,7 @@
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
 #include <unistd.h>
+#include "tests/common/box_mesh.h"
 
 #include "core/robot/robot_model.h"
 #include "core/scene/collision_world.h"
@@ -24,18 +25,7 @@
 namespace cellpath::core {
 namespace {
 
-TriangleMesh Box(const Vector3& size) {
-  TriangleMesh mesh;
-  const Vector3 h = 0.5 * size;
-  for (int i = 0; i < 8; ++i) {
-    mesh.vertices.emplace_back(i & 1 ? h.x() : -h.x(), i & 2 ? h.y() : -h.y(),
-                               i & 4 ? h.z() : -h.z());
-  }
-  mesh.triangles = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
-                    {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
-  mesh.source = "test box";
-  return mesh;
-}
+TriangleMesh Box(const Vector3& size) { return testing::BoxMesh(size); }
 
 Isometry3 Pose(const Vector3& p, double rz, double ry) {
   Isometry3 X = Isometry3::Identity();
