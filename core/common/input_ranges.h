@@ -112,6 +112,11 @@ inline constexpr InputRange kJointSampleAccelerationRange{-1e6, 1e6};
 /// Controller period [s] (MotionOptions::period, cell.yaml motion.period_s, the request's
 /// period_s): from 0.1 ms (the fastest servo interfaces) to 1 s.
 inline constexpr InputRange kPeriodRange{1e-4, 1.0};
+
+/// A dwell [s] (G-code G4 P and a canned cycle's P, Waypoint::dwell, the dwells at one
+/// waypoint added up): at most a day; longer is a unit mistake (ms read as s). APT DELAY has
+/// a tighter limit of its own (core/toolpath/apt_cl.h).
+inline constexpr InputRange kDwellRange{0.0, 86400.0};
 /// Sample times of a trajectory [s] (ValidateTrajectory's t_s): ±1e7 s (115 days).
 inline constexpr InputRange kSampleTimeRange{-1e7, 1e7};
 /// Smallest step between two sample times [s]: 1 ns. Below it the finite differences that

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "core/common/input_ranges.h"
 #include "core/motion/dense_stretch.h"
 #include "core/motion/linear_move.h"
 #include "core/motion/motion_options.h"
@@ -22,8 +23,8 @@
 
 namespace cellpath::core {
 
-/// The longest dwell at one waypoint [s] (a day): a longer one is an input error.
-inline constexpr double kMaxDwell = 86400.0;
+/// The longest dwell at one waypoint [s] (kDwellRange): a longer one is an input error.
+inline constexpr double kMaxDwell = kDwellRange.max;
 
 class WaypointCleaner {
  public:

@@ -18,7 +18,7 @@ using internal::kDegToRad;
 using internal::Quote;
 
 // Longest dwell accepted [s] (a day): longer is a unit mistake (Fanuc's P in ms read as s).
-constexpr double kMaxDwell = 86400;
+constexpr double kMaxDwell = kDwellRange.max;
 // G73's chip-breaking retract and G83's clearance above the previous peck (LinuxCNC: 0.010 in
 // or 0.254 mm, whatever the program's unit).
 constexpr double kPeckClearance = 0.254e-3;
