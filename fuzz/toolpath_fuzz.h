@@ -3,6 +3,7 @@
 /// input but its last byte, with the read options that byte picks (ReadOptionsFromByte), then
 /// the invariants every parsed toolpath keeps (toolpath.h, toolpath_reader.h).
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -47,12 +48,18 @@ inline core::ToolpathReadOptions ReadOptionsFromByte(std::uint8_t byte) {
   }
   constexpr double kArcTolerances[4] = {0.01e-3, 0.1e-3, 1e-3, 0.001e-3};
   options.arc_tolerance = kArcTolerances[(byte >> 6) & 3];
+  // A few lines of loop or arc make as many waypoints as a 4-million-line file; below these
+  // limits every input runs in well under libFuzzer's 10 s in the sanitizer build, and the
+  // limits themselves are reached and checked (ResourceExhausted) rather than timed out.
+  options.max_waypoints = 20'000;
+  options.max_gcode_blocks = 100'000;
   return options;
 }
 
 /// Parses `data` as `format`; on success checks that there are waypoints, each with a finite
-/// tip, a rotation R (so a unit tool axis R·e_z), finite positive feeds, a finite γ, and a
-/// source line ≥ 1 that never goes back (arc points share their block's line).
+/// tip, a rotation R (so a unit tool axis R·e_z), finite positive feeds, a finite γ, a source
+/// line within the text (loops and calls go back to earlier lines), at most
+/// options.max_waypoints waypoints, and notes that name a waypoint and a line of the text.
 inline void FuzzToolpath(const std::uint8_t* data, std::size_t size, core::ToolpathFormat format) {
   if (size == 0) return;
   const core::ToolpathReadOptions options =
@@ -67,7 +74,8 @@ inline void FuzzToolpath(const std::uint8_t* data, std::size_t size, core::Toolp
   FUZZ_CHECK(!toolpath->feed || Positive(*toolpath->feed));
   FUZZ_CHECK(!toolpath->tolerance || Positive(*toolpath->tolerance));
   FUZZ_CHECK(!toolpath->angular_tolerance || Positive(*toolpath->angular_tolerance));
-  int previous_line = 1;
+  const int lines = static_cast<int>(std::count(text.begin(), text.end(), '\n')) + 1;
+  FUZZ_CHECK(toolpath->waypoints.size() <= options.max_waypoints);
   for (const core::Waypoint& waypoint : toolpath->waypoints) {
     FUZZ_CHECK(waypoint.p.allFinite());
     FUZZ_CHECK(IsRotation(waypoint.R));
@@ -75,8 +83,15 @@ inline void FuzzToolpath(const std::uint8_t* data, std::size_t size, core::Toolp
     FUZZ_CHECK(!waypoint.gamma || Finite(*waypoint.gamma));
     FUZZ_CHECK(!waypoint.feed || Positive(*waypoint.feed));
     FUZZ_CHECK(!waypoint.angular_feed || Positive(*waypoint.angular_feed));
-    FUZZ_CHECK(waypoint.source_line >= previous_line);
-    previous_line = waypoint.source_line;
+    FUZZ_CHECK(waypoint.source_line >= 1 && waypoint.source_line <= lines);
+  }
+  int previous_note = 0;  // notes are sorted by their waypoint
+  for (const core::ToolpathNote& note : toolpath->notes) {
+    FUZZ_CHECK(note.waypoint >= previous_note &&
+               note.waypoint < static_cast<int>(toolpath->waypoints.size()));
+    previous_note = note.waypoint;
+    FUZZ_CHECK(note.source_line >= 0 && note.source_line <= lines);
+    FUZZ_CHECK(!note.message.empty());
   }
 }
 

@@ -80,7 +80,9 @@ constexpr std::array<Refusal, 15> kRefusedRecords = {{
 class AptParser {
  public:
   AptParser(const std::string& source, const ToolpathReadOptions& options)
-      : options_(options), poller_(options.interrupt, 256) {
+      : options_(options),
+        max_waypoints_(std::min(options.max_waypoints, kMaxAptClWaypoints)),
+        poller_(options.interrupt, 256) {
     toolpath_.source = source;
     toolpath_.frame = "workpiece";
   }
@@ -691,10 +693,9 @@ class AptParser {
   }
 
   absl::Status AddWaypoint(const Vector3& p, const Vector3& axis, int line) {
-    if (toolpath_.waypoints.size() >= kMaxAptClWaypoints) {
-      return absl::ResourceExhaustedError(absl::StrCat(toolpath_.source, ":", line,
-                                                       ": more than the limit of ",
-                                                       kMaxAptClWaypoints, " waypoints"));
+    if (toolpath_.waypoints.size() >= max_waypoints_) {
+      return absl::ResourceExhaustedError(absl::StrCat(
+          toolpath_.source, ":", line, ": more than the limit of ", max_waypoints_, " waypoints"));
     }
     if (!p.allFinite() || !axis.allFinite()) {
       return absl::InvalidArgumentError(absl::StrCat(
@@ -782,10 +783,10 @@ class AptParser {
     if (options_.arc_tolerance < radius) {
       step = std::min(step, 2.0 * std::acos(1.0 - options_.arc_tolerance / radius));
     }
-    if (sweep / step > static_cast<double>(kMaxAptClWaypoints - toolpath_.waypoints.size())) {
+    if (sweep / step > static_cast<double>(max_waypoints_ - toolpath_.waypoints.size())) {
       return absl::ResourceExhaustedError(absl::StrCat(
           toolpath_.source, ":", circle.line, ": the CIRCLE needs more than the limit of ",
-          kMaxAptClWaypoints, " waypoints at arc_tolerance ", options_.arc_tolerance, " m"));
+          max_waypoints_, " waypoints at arc_tolerance ", options_.arc_tolerance, " m"));
     }
     std::vector<internal::ArcPoint> points;
     double theta = 0;
@@ -795,11 +796,11 @@ class AptParser {
       const bool last = theta + piece >= sweep;
       const Vector3 piece_end = last ? end : helix_at(theta + piece);
       const internal::Arc part{piece_start, piece_end, circle.center, circle.normal, piece};
-      const std::size_t room = kMaxAptClWaypoints - toolpath_.waypoints.size();
+      const std::size_t room = max_waypoints_ - toolpath_.waypoints.size();
       if (!internal::InterpolateArc(part, options_.arc_tolerance, room, &points)) {
         return absl::ResourceExhaustedError(absl::StrCat(
             toolpath_.source, ":", circle.line, ": the CIRCLE needs more than the limit of ",
-            kMaxAptClWaypoints, " waypoints at arc_tolerance ", options_.arc_tolerance, " m"));
+            max_waypoints_, " waypoints at arc_tolerance ", options_.arc_tolerance, " m"));
       }
       for (const internal::ArcPoint& point : points) {
         const double fraction = (theta + point.fraction * piece) / sweep;
@@ -1126,6 +1127,7 @@ class AptParser {
   }
 
   const ToolpathReadOptions& options_;
+  const std::size_t max_waypoints_;  // options_.max_waypoints, at most kMaxAptClWaypoints
   InterruptPoller poller_;
   Toolpath toolpath_;
   int line_ = 0;

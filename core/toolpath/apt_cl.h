@@ -67,8 +67,8 @@
 ///   (ToolpathReadOptions::apt_circle_sense). Unset, NX's sense holds where the file shows NX
 ///   wrote it (its listing header or a TOOL PATH record before the CIRCLE); elsewhere a
 ///   CIRCLE is an error naming both senses, as reading it the wrong way turns a quarter arc
-///   into three quarters. An end off the plane makes a helix: the in-plane radius and the height along
-///   the axis change linearly with the angle turned. Without TIMES the arc turns from the
+///   into three quarters. An end off the plane makes a helix: the in-plane radius and the height
+///   along the axis change linearly with the angle turned. Without TIMES the arc turns from the
 ///   start's angle to the end's, a full circle when they are the same; `TIMES,n` (a whole
 ///   number in [0, kMaxAptClTurns]) adds n full turns before that arc: exactly n turns
 ///   when the end is at the start's angle (n of at least 1; TIMES,0 reads as no TIMES), so
@@ -173,6 +173,7 @@ inline constexpr std::size_t kMaxAptClLineBytes = 4096;
 inline constexpr std::size_t kMaxAptClRecordBytes = 16384;
 /// Largest number of waypoints a file may make (CIRCLE points included).
 inline constexpr std::size_t kMaxAptClWaypoints = 4'000'000;
+static_assert(ToolpathReadOptions{}.max_waypoints == kMaxAptClWaypoints);
 /// Longest DELAY accepted [s].
 inline constexpr double kMaxAptClDwell = 3600;
 /// Most full turns a CIRCLE's TIMES may ask for.

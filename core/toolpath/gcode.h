@@ -61,9 +61,9 @@
 ///   it must be known), G92.1, G92.2, G92.3, G52 (the offset itself) are applied.
 /// - The first moves before X, Y and Z are all known make waypoints with
 ///   Waypoint::axes_from_start set for the unknown axes (the planner fills them from the
-///   cell's start pose, with a note); a G91 move of such an axis is an error. G28/G30/G53 keep their meaning:
-///   no waypoint, the axes named are unknown afterwards, and moves until they are known
-///   again are positioning moves without a waypoint.
+///   cell's start pose, with a note); a G91 move of such an axis is an error. G28/G30/G53 keep
+///   their meaning: no waypoint, the axes named are unknown afterwards, and moves until they are
+///   known again are positioning moves without a waypoint.
 /// - Tool centre point: G43.4 / G234 / M429 on; G43 / G49 / M428 off (M428/M429: LinuxCNC
 ///   switchkins kinstype 0/1 of its 5-axis sim configurations, identity first; a note says
 ///   so); G43.5 and M430 are refused. Other M codes (spindle, coolant, user M100–M199,
@@ -113,6 +113,8 @@ inline constexpr std::size_t kMaxGcodeWaypoints = 4'000'000;
 /// Largest number of blocks a program may execute (loops and calls counted each time): a
 /// `while [1]` ends in ResourceExhaustedError naming the loop's line.
 inline constexpr std::uint64_t kMaxGcodeBlocks = 20'000'000;
+static_assert(ToolpathReadOptions{}.max_waypoints == kMaxGcodeWaypoints &&
+              ToolpathReadOptions{}.max_gcode_blocks == kMaxGcodeBlocks);
 /// Deepest nesting of calls (o… call, M98).
 inline constexpr std::size_t kMaxGcodeCallDepth = 64;
 

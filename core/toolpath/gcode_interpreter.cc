@@ -164,7 +164,7 @@ struct Interpreter::Single {
 };
 
 Interpreter::Interpreter(const std::string& source, const ToolpathReadOptions& options)
-    : options_(options) {
+    : options_(options), max_waypoints_(std::min(options.max_waypoints, kMaxGcodeWaypoints)) {
   toolpath_.source = source;
   toolpath_.frame = "workpiece";
 }
@@ -503,8 +503,9 @@ absl::Status Interpreter::Execute(const Block& block, BlockResult* result) {
   }
   // 2. T, tool change (before the block's motion, as RS274NGC orders a block).
   if (const Word* t = s('T')) {
-    if (t->value < 0 || t->value != std::floor(t->value)) {
-      return Error(absl::StrCat("tool number must be a whole number >= 0: ", Quote(t->text)));
+    if (!(t->value >= 0 && t->value <= 1e9) || t->value != std::floor(t->value)) {
+      return Error(
+          absl::StrCat("tool number must be a whole number in [0, 1e9]: ", Quote(t->text)));
     }
     tool_ = t->value;
     tool_comment_.clear();
@@ -598,8 +599,9 @@ absl::Status Interpreter::Execute(const Block& block, BlockResult* result) {
   }
   if (result->call) {
     const Word* p = s('P');
-    if (p == nullptr || p->value != std::floor(p->value) || p->value < 0) {
-      return Error("M98 needs P, the number of the O subprogram to call");
+    if (p == nullptr || p->value != std::floor(p->value) || p->value < 0 || p->value > 99999999) {
+      return Error(
+          "M98 needs P, the number of the O subprogram to call (a whole number up to 99999999)");
     }
     result->program = static_cast<int>(p->value);
     if (const Word* l = s('L')) {
@@ -1021,10 +1023,9 @@ absl::Status Interpreter::AddWaypoint(const Vector3& p, const Matrix3& R,
                                       const std::optional<double>& gamma, bool rapid,
                                       uint8_t from_start, std::optional<double> feed,
                                       std::optional<double> angular_feed, StopKind stop) {
-  if (toolpath_.waypoints.size() >= kMaxGcodeWaypoints) {
-    return absl::ResourceExhaustedError(absl::StrCat(toolpath_.source, ":", line_,
-                                                     ": more than the limit of ",
-                                                     kMaxGcodeWaypoints, " waypoints"));
+  if (toolpath_.waypoints.size() >= max_waypoints_) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        toolpath_.source, ":", line_, ": more than the limit of ", max_waypoints_, " waypoints"));
   }
   Waypoint& waypoint = toolpath_.waypoints.emplace_back();
   waypoint.p = p;
@@ -1202,11 +1203,11 @@ absl::Status Interpreter::ArcMove(const Single& s, bool has_rotary) {
   u1[n] = 0;
   arc.sweep = internal::ArcSweep(u0, u1, normal);
   std::vector<internal::ArcPoint> points;
-  const std::size_t room = kMaxGcodeWaypoints - toolpath_.waypoints.size();
+  const std::size_t room = max_waypoints_ - toolpath_.waypoints.size();
   if (!internal::InterpolateArc(arc, options_.arc_tolerance, room, &points)) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        toolpath_.source, ":", line_, ": the arc needs more than the limit of ", kMaxGcodeWaypoints,
-        " waypoints at arc_tolerance ", options_.arc_tolerance, " m"));
+    return absl::ResourceExhaustedError(
+        absl::StrCat(toolpath_.source, ":", line_, ": the arc needs more than the limit of ",
+                     max_waypoints_, " waypoints at arc_tolerance ", options_.arc_tolerance, " m"));
   }
   Matrix3 R;
   std::optional<double> gamma;

@@ -85,6 +85,7 @@ class Interpreter {
   }
 
   const ToolpathReadOptions& options_;
+  const std::size_t max_waypoints_;  // options_.max_waypoints, at most kMaxGcodeWaypoints
   Toolpath toolpath_;
   int line_ = 0;
   const std::string* context_ = nullptr;

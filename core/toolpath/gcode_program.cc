@@ -82,6 +82,7 @@ class Program {
       : text_(text),
         source_(source),
         poller_(options.interrupt, 256),
+        max_blocks_(std::min(options.max_gcode_blocks, kMaxGcodeBlocks)),
         interpreter_(source, options) {}
 
   absl::StatusOr<Toolpath> Run() {
@@ -506,7 +507,7 @@ class Program {
         if (absl::Status s = interpreter_.Execute(block, &result); !s.ok()) return s;  // directives
         continue;
       }
-      if (++blocks > kMaxGcodeBlocks) {
+      if (++blocks > max_blocks_) {
         const Frame& frame = frames_.back();
         std::string where;
         if (!frame.loops.empty()) {
@@ -517,9 +518,9 @@ class Program {
           where = absl::StrCat("; the calls of ", frame.name, " from line ", frame.call_line,
                                " do not end?");
         }
-        return absl::ResourceExhaustedError(
-            absl::StrCat(source_, ":", cursor_.line_number(), ": more than the limit of ",
-                         kMaxGcodeBlocks, " blocks executed", where));
+        return absl::ResourceExhaustedError(absl::StrCat(source_, ":", cursor_.line_number(),
+                                                         ": more than the limit of ", max_blocks_,
+                                                         " blocks executed", where));
       }
       for (const Assignment& a : block.assignments) {
         if (a.number > 0) {
@@ -591,6 +592,7 @@ class Program {
   absl::string_view text_;
   const std::string& source_;
   InterruptPoller poller_;
+  std::uint64_t max_blocks_;  // options.max_gcode_blocks, at most kMaxGcodeBlocks
   Interpreter interpreter_;
   Parameters parameters_;
   std::vector<OLine> olines_;

@@ -3,6 +3,8 @@
 /// and APT CL data. The server and the command line call these; the per-format readers
 /// (pose_csv.h, gcode.h, apt_cl.h) document each syntax.
 
+#include <cstddef>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -125,6 +127,14 @@ struct ToolpathReadOptions {
   /// The request's deadline and cancellation (may be null; must outlive the call), checked
   /// every 256 lines and records: DeadlineExceededError / CancelledError once it fires.
   const Interrupt* interrupt = nullptr;
+  /// Work limits of the G-code and APT CL readers, ResourceExhaustedError above them: the most
+  /// waypoints a file may make (arc points, loops and canned cycles included) and the most
+  /// blocks a G-code program may execute (loops and calls counted each time). The defaults are
+  /// the readers' own limits (kMaxGcodeWaypoints, kMaxAptClWaypoints, kMaxGcodeBlocks) and
+  /// larger values count as those; a caller lowers them to bound what one small file may cost
+  /// (the fuzz targets do: a 30-byte loop may otherwise make 4 million waypoints).
+  std::size_t max_waypoints = 4'000'000;
+  std::uint64_t max_gcode_blocks = 20'000'000;
 };
 
 /// Parses toolpath text of the given format; `source` names it in messages

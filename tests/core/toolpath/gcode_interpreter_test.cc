@@ -247,6 +247,10 @@ INSTANTIATE_TEST_SUITE_P(
                     "part.ngc:2: parameter #<undefined> is read before the program sets it in "
                     "'X#<undefined>' (in o<s>, called at line 5)"},
         RefusalCase{"M99InMain", kAt0 + "M99\n", kInvalid, "part.ngc:2: M99 in the main program"},
+        RefusalCase{"M98ProgramNumberBeyondRange", kAt0 + "M98 P" + std::string(120, '4') + "\n",
+                    kInvalid, "part.ngc:2: M98 needs P, the number of the O subprogram"},
+        RefusalCase{"ToolNumberBeyondRange", kAt0 + "T[10 ** 300] M6\n", kInvalid,
+                    "part.ngc:2: tool number must be a whole number in [0, 1e9]: 'T[10 ** 300]'"},
         RefusalCase{"M98WithoutProgram", kAt0 + "M98 P21000\n", kInvalid,
                     "M98 P21000 calls O21000, which the file does not hold"},
         RefusalCase{"CycleWithoutR", kAt0 + "F100 G81 X1 Z-1\n", kInvalid,
@@ -373,6 +377,40 @@ TEST(GcodeInterpreterTest, MachineWithToolAxesIntoThePartIsWarned) {
   // M429 switches tool centre point control on as G43.4 does; M428 off.
   EXPECT_TRUE(Parse("M429\nG0 X0 Y0 Z10 A10\n", options).ok());
   EXPECT_FALSE(Parse("M429\nM428\nG0 X0 Y0 Z10 A10\n", options).ok());
+}
+
+// A caller's lower limits hold for each way of making waypoints and running blocks, and are
+// named in the refusal.
+TEST(GcodeInterpreterTest, LowerWorkLimitsAreHeldAndNamed) {
+  ToolpathReadOptions options;
+  options.max_waypoints = 50;
+  const std::string loop = kAt0 + "o1 repeat [100]\nG1 X1 F100\nG1 X2\no1 endrepeat\n";
+  const std::string arc = kAt0 + "F100 G2 X0 Y0 I10 J0\n";  // a full circle at 0.01 µm
+  const std::string cycle = kAt0 + "F100 G83 X1 Z-50 R1 Q0.1\n";
+  for (const std::string& program : {loop, arc, cycle}) {
+    absl::StatusOr<Toolpath> toolpath = Parse(program, options);
+    ASSERT_FALSE(toolpath.ok()) << program;
+    EXPECT_EQ(toolpath.status().code(), absl::StatusCode::kResourceExhausted);
+    EXPECT_TRUE(absl::StrContains(toolpath.status().message(), "limit of 50 waypoints"))
+        << toolpath.status().message();
+    ASSERT_TRUE(Parse(program).ok()) << program;  // the reader's own limits
+  }
+  ToolpathReadOptions at_limit;
+  at_limit.max_waypoints = Parse(loop)->waypoints.size();
+  EXPECT_TRUE(Parse(loop, at_limit).ok());
+  --at_limit.max_waypoints;
+  EXPECT_FALSE(Parse(loop, at_limit).ok());
+
+  ToolpathReadOptions blocks;
+  blocks.max_gcode_blocks = 1000;
+  const std::string counted = kAt0 + "#1 = 0\no1 while [#1 LT 2000]\n#1 = [#1 + 1]\no1 endwhile\n";
+  absl::StatusOr<Toolpath> toolpath = Parse(counted, blocks);
+  ASSERT_FALSE(toolpath.ok());
+  EXPECT_TRUE(absl::StrContains(toolpath.status().message(),
+                                "more than the limit of 1000 blocks executed; the loop o1 while "
+                                "at line 3 does not end?"))
+      << toolpath.status().message();
+  EXPECT_TRUE(Parse(counted).ok());
 }
 
 TEST(GcodeInterpreterTest, EndlessLoopStopsOnInterrupt) {
