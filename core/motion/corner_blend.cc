@@ -129,8 +129,7 @@ void CornerBlender::Measure(int k, const CornerBlend& blend, double* deviation,
   *angular_deviation = 2.0 * std::asin(std::min(1.0, 0.5 * *angular_deviation));
 }
 
-absl::Status CornerBlender::Blend(int k, CornerBlend* out, bool* made,
-                                  std::vector<PlanNote>* notes) const {
+CornerFrame CornerBlender::Frame(int k) const {
   const LinearMove& before = plan_.move(k - 1);
   const LinearMove& after = plan_.move(k);
   const PlanWaypoint& w = plan_.waypoint(k);
@@ -142,29 +141,72 @@ absl::Status CornerBlender::Blend(int k, CornerBlend* out, bool* made,
   Twist V1, V2, A;
   before.Motion(1.0, tau_dot / before.duration, 0, &p, &R, &V1, &A);
   after.Motion(0.0, tau_dot / after.duration, 0, &p, &R, &V2, &A);
-  const double dv = (V2.head<3>() - V1.head<3>()).norm();
-  const double dw = (V2.tail<3>() - V1.tail<3>()).norm();
-  if (dv < 1e-12 && dw < 1e-12) return absl::OkStatus();  // smooth already: no corner
+  CornerFrame frame;
+  frame.dv = (V2.head<3>() - V1.head<3>()).norm();
+  frame.dw = (V2.tail<3>() - V1.tail<3>()).norm();
+  frame.smooth = frame.dv < 1e-12 && frame.dw < 1e-12;
+  // A joined chord (dense_stretch.h) used part of the tolerance already: the blend
+  // measures against the chords and gets the rest.
+  frame.joined = std::max(before.joined_deviation, after.joined_deviation);
+  frame.joined_angle = std::max(before.joined_angular_deviation, after.joined_angular_deviation);
+  frame.duration_eq17 = std::min(
+      CornerDurationForTolerance(frame.dv, plan_.options.tolerance - frame.joined),
+      CornerDurationForTolerance(frame.dw, plan_.options.angular_tolerance - frame.joined_angle));
+  // Room: a move between two corners gives each half of its time; the first and last
+  // moves give all of theirs (the path's ends are inside the ramps, where speed is low).
+  const int n_moves = plan_.move_count();
+  frame.room_before = (w.time - plan_.waypoint(k - 1).time) * (k == 1 ? 1.0 : 0.5);
+  frame.room_after = (plan_.waypoint(k + 1).time - w.time) * (k + 1 == n_moves ? 1.0 : 0.5);
+  return frame;
+}
+
+bool CornerBlender::PathStateAt(int k, double t, int anchor_waypoint, JointState* state) const {
+  double u_failed = 0;
+  return walker_.StateAt(k, t, anchor_waypoint, state, &u_failed);
+}
+
+void CornerBlender::BlendBetween(int k, const CornerFrame& frame, const BlendEnd& start,
+                                 const BlendEnd& end, CornerBlend* out) const {
+  CornerBlend& blend = *out;
+  blend = CornerBlend{};
+  blend.waypoint = k;
+  blend.t_center = plan_.waypoint(k).time;
+  blend.tolerance = plan_.options.tolerance;
+  blend.angular_tolerance = plan_.options.angular_tolerance;
+  blend.duration_eq17 = frame.duration_eq17;
+  blend.begin = start.time;
+  blend.finish = end.time;
+  blend.duration = end.time - start.time;
+  blend.start = start.state;
+  blend.end = end.state;
+  blend.knot_start = start.knot;
+  blend.knot_end = end.knot;
+  AxisState<kDof> a{start.state.q, start.state.v, start.state.a};
+  AxisState<kDof> b{end.state.q, end.state.v, end.state.a};
+  blend.profile = ThreeSegmentProfile<kDof>(a, b, blend.duration);
+  Measure(k, blend, &blend.deviation, &blend.angular_deviation);
+  blend.deviation += frame.joined;
+  blend.angular_deviation += frame.joined_angle;
+  blend.within_tolerance =
+      blend.deviation <= blend.tolerance && blend.angular_deviation <= blend.angular_tolerance;
+  blend.estimate = MidCornerDeviation(frame.dv, blend.duration);
+}
+
+absl::Status CornerBlender::Blend(int k, CornerBlend* out, bool* made,
+                                  std::vector<PlanNote>* notes) const {
+  const PlanWaypoint& w = plan_.waypoint(k);
+  const CornerFrame frame = Frame(k);
+  if (frame.smooth) return absl::OkStatus();  // smooth already: no corner
 
   CornerBlend blend;
   blend.waypoint = k;
   blend.t_center = w.time;
   blend.tolerance = plan_.options.tolerance;
   blend.angular_tolerance = plan_.options.angular_tolerance;
-  // A joined chord (dense_stretch.h) used part of the tolerance already: the blend
-  // measures against the chords and gets the rest.
-  const double joined = std::max(before.joined_deviation, after.joined_deviation);
-  const double joined_angle =
-      std::max(before.joined_angular_deviation, after.joined_angular_deviation);
-  blend.duration_eq17 =
-      std::min(CornerDurationForTolerance(dv, blend.tolerance - joined),
-               CornerDurationForTolerance(dw, blend.angular_tolerance - joined_angle));
-  // Room: a move between two corners gives each half of its time; the first and last
-  // moves give all of theirs (the path's ends are inside the ramps, where speed is low).
-  const int n_moves = plan_.move_count();
-  const double room_before = (w.time - plan_.waypoint(k - 1).time) * (k == 1 ? 1.0 : 0.5);
-  const double room_after = (plan_.waypoint(k + 1).time - w.time) * (k + 1 == n_moves ? 1.0 : 0.5);
-  double T_C = std::min(blend.duration_eq17, 2.0 * std::min(room_before, room_after));
+  const double joined = frame.joined;
+  const double joined_angle = frame.joined_angle;
+  blend.duration_eq17 = frame.duration_eq17;
+  double T_C = std::min(blend.duration_eq17, 2.0 * std::min(frame.room_before, frame.room_after));
   // Outline's check of the time resolution keeps T_C > 0 with distinct ends; a blend of no
   // duration would divide by zero.
   if (!(T_C > 0 && std::isfinite(T_C) && blend.t_center - 0.5 * T_C < blend.t_center &&
@@ -177,6 +219,8 @@ absl::Status CornerBlender::Blend(int k, CornerBlend* out, bool* made,
 
   for (int iteration = 0;; ++iteration) {
     blend.duration = T_C;
+    blend.begin = blend.t_center - 0.5 * T_C;
+    blend.finish = blend.t_center + 0.5 * T_C;
     // An unreachable pose inside a move the walk passed (between two of its steps) is a
     // violation like any other: the move is noted unreachable, the corner left unblended
     // (the samples there are flagged unreachable), and the rest is planned.
@@ -215,7 +259,7 @@ absl::Status CornerBlender::Blend(int k, CornerBlend* out, bool* made,
     T_C *= std::clamp(0.97 / ratio, 0.2, 0.97);
     ++blend.shrink_steps;
   }
-  blend.estimate = MidCornerDeviation(dv, blend.duration);
+  blend.estimate = MidCornerDeviation(frame.dv, blend.duration);
   *out = blend;
   *made = true;
   return absl::OkStatus();

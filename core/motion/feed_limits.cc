@@ -1,6 +1,7 @@
 #include "core/motion/feed_limits.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -18,7 +19,8 @@ constexpr double kRefineFraction = 0.25;
 constexpr int kMaxDepth = 6;
 // q''' of a linear step is the difference of q'' at its ends: widened by this factor.
 constexpr double kJerkMargin = 1.5;
-// A blend's tip speed between the three points of a third where it is evaluated.
+// A blend's tip speed is evaluated at kTipSpeedPoints + 1 points of each third.
+constexpr int kTipSpeedPoints = 4;
 constexpr double kTipSpeedMargin = 1.002;
 
 }  // namespace
@@ -241,15 +243,26 @@ void FeedLimitBuilder::AppendBlend(const MotionPlan& plan, const CornerBlend& bl
     // with a margin for what lies between (the speed is smooth over a third).
     double feed_cap = 1.0;
     if (feed > 0 && tip > 0) {
-      Joints q_mid, v_mid, a_mid;
-      blend.profile.Evaluate(third * (i + 0.5), &q_mid, &v_mid, &a_mid);
-      double speed = 0;
-      for (const auto& [qq, vv] :
-           {std::pair{q, v0}, std::pair{q_mid, v_mid}, std::pair{q_end, v1}}) {
-        const Jacobian J = robot.TcpJacobian(qq, context_.X_FT);
-        speed = std::max(speed, (J.topRows<3>() * vv).norm());
+      // The speed at kTipSpeedPoints + 1 even points, its largest value plus what a peak
+      // between two of them may hide: h²/8 of the speed's second derivative, estimated (with
+      // a factor 2) from the second differences; and a margin.
+      std::array<double, kTipSpeedPoints + 1> s{};
+      double speed = 0, bend = 0;
+      for (int m = 0; m <= kTipSpeedPoints; ++m) {
+        Joints q_m = q, v_m = v0, a_m;
+        if (m == kTipSpeedPoints) {
+          q_m = q_end;
+          v_m = v1;
+        } else if (m > 0) {
+          blend.profile.Evaluate(third * (i + static_cast<double>(m) / kTipSpeedPoints), &q_m, &v_m,
+                                 &a_m);
+        }
+        const Jacobian J = robot.TcpJacobian(q_m, context_.X_FT);
+        s[m] = (J.topRows<3>() * v_m).norm();
+        speed = std::max(speed, s[m]);
+        if (m > 1) bend = std::max(bend, std::abs(s[m] - 2.0 * s[m - 1] + s[m - 2]));
       }
-      speed *= kTipSpeedMargin;
+      speed = (speed + 0.25 * bend) * kTipSpeedMargin;
       if (speed > feed) feed_cap = feed / speed;
     }
     const double x = i == 2 ? blend.t_end() : blend.t_start() + third * (i + 1);

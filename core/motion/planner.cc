@@ -15,9 +15,11 @@
 #include "absl/strings/str_format.h"
 #include "core/common/input_ranges.h"
 #include "core/motion/corner_blend.h"
+#include "core/motion/dense_curve.h"
 #include "core/motion/feed_limits.h"
 #include "core/motion/ik_walk.h"
 #include "core/motion/planner_internal.h"
+#include "core/motion/reversal_rest.h"
 #include "core/motion/waypoint_cleaning.h"
 
 namespace cellpath::core {
@@ -197,7 +199,11 @@ class Planner {
         const int walk_to =
             end_ == n ? n : std::max(walker_.walked(), end_ - BranchWalker::kLookaheadMoves - 1);
         if (absl::Status s = walker_.WalkAnchors(walk_to); !s.ok()) return s;
-        if (absl::Status s = BlendCorners(std::min(walker_.walked() - 1, n - 1)); !s.ok()) return s;
+        // A corner needs its two moves walked; with the schedule, the dense curve's knot
+        // after it needs the move after those too (dense_curve.h).
+        const int walked = walker_.walked();
+        const int blend_to = walked == n ? n - 1 : walked - (plan_.scheduled ? 2 : 1);
+        if (absl::Status s = BlendCorners(std::min(blend_to, n - 1)); !s.ok()) return s;
       }
       if (!plan_.scheduled) {
         if (geometry_done()) break;
@@ -322,6 +328,7 @@ class Planner {
         out->status = s;
         return;
       }
+      if (made[k - slot0] != 0) continue;  // made by the dense curve's knots
       if (!plan_.moves[L(k - 1)].reachable || !plan_.moves[L(k)].reachable) continue;
       // A stop is not blended: the tool comes to rest there.
       if (plan_.waypoints[L(k)].stop != StopKind::kNone) continue;
@@ -351,6 +358,26 @@ class Planner {
     std::atomic<bool> stop{false};
     CornerBlend* slots = plan_.blends.data() + base;
     const CornerBlender blender(plan_, walker_, toolpath_->source);
+    if (plan_.scheduled) {
+      // The dense curve's knots, in path order (each decision needs the one before it).
+      for (int k = first; k < last; ++k) {
+        if (absl::Status s = Check(); !s.ok()) return s;
+        // Rests at reversals (reversal_rest.h), corner k's and the next one's, which the knot
+        // in move k needs: a rest is decided once, from the corner's own moves.
+        for (int c = k; c <= std::min(k + 1, plan_.move_count() - 1); ++c) {
+          if (c <= rests_decided_) continue;
+          PlanWaypoint& w = plan_.waypoints[L(c)];
+          const Rest rest =
+              w.stop == StopKind::kNone ? RestAt(blender, c, link_started_) : Rest::kNone;
+          if (rest != Rest::kNone) w.stop = StopKind::kExactStop;
+          link_started_ = rest == Rest::kLinkStart;
+          rests_decided_ = c;
+        }
+        bool by_knot = false;
+        curve_.Decide(blender, k, plan_.move_count(), &slots[k - first], &by_knot);
+        made[static_cast<size_t>(k - first)] = by_knot ? 1 : 0;
+      }
+    }
     const auto run = [&](int t) {
       CornerOutput& out = outputs[static_cast<size_t>(t)];
       BlendRange(blender, first + corners * t / threads, first + corners * (t + 1) / threads, first,
@@ -469,6 +496,9 @@ class Planner {
   double tau_ = 0;                          // τ at the last waypoint appended
   int end_ = 0;                             // waypoints [0, end_) appended
   int blended_ = 1;                         // corners [1, blended_) blended
+  DenseCurve curve_;                        // the knots decided so far (with the schedule)
+  int rests_decided_ = 0;                   // corners [1, rests_decided_] decided
+  bool link_started_ = false;               // corner rests_decided_ rested as a link's start
 };
 
 }  // namespace

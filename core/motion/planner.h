@@ -11,7 +11,10 @@
 ///     configuration changes become notes.
 ///  3. corner_blend.h: each corner blended in joint space (the paper's 3-segment
 ///     constant-jerk profile over T_C from Eq. 17), its deviation measured by FK and held
-///     within the tolerance.
+///     within the tolerance. With the feed schedule, first, in path order: reversal_rest.h,
+///     reversals that would crawl through their blends become exact stops; dense_curve.h,
+///     squeezed corners are blended knot to knot into one C2 curve where the tolerance
+///     allows it (these corners then need the move after them walked too).
 ///  4. feed_limits.h, feed_schedule.h: the feed schedule, a look-ahead time warp of the
 ///     nominal path that holds every joint's velocity, acceleration and jerk limit, the
 ///     programmed feed as its ceiling; its slow-downs become kFeedReduced notes naming the
@@ -23,7 +26,8 @@
 /// the whole path (its ramps on the fastest move, its length on the total time). Pass 2 runs
 /// the steps a stretch at a time: it appends waypoints and moves, walks the anchors whose
 /// lookahead is appended, blends the corners whose moves are walked and extends the schedule
-/// to the last corner blended. PlanToolpath's one stretch is the whole path; an
+/// to the last corner blended (the rests and knots are decided in path order first, the rest
+/// of the corners in parallel). PlanToolpath's one stretch is the whole path; an
 /// IncrementalPlanner's are 1,024 waypoints, made as far as its samples need, so a long
 /// program is planned, sampled and streamed without its plan in memory. Each corner depends
 /// on its two moves only, so the corners of a stretch are blended on

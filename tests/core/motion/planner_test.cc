@@ -53,6 +53,10 @@ void ExpectSameBlend(const CornerBlend& a, const CornerBlend& b) {
   EXPECT_EQ(a.waypoint, b.waypoint);
   EXPECT_EQ(a.t_center, b.t_center);
   EXPECT_EQ(a.duration, b.duration);
+  EXPECT_EQ(a.t_start(), b.t_start());
+  EXPECT_EQ(a.t_end(), b.t_end());
+  EXPECT_EQ(a.knot_start, b.knot_start);
+  EXPECT_EQ(a.knot_end, b.knot_end);
   EXPECT_EQ(a.deviation, b.deviation);
   EXPECT_EQ(a.angular_deviation, b.angular_deviation);
   EXPECT_EQ(a.start.q, b.start.q);
@@ -442,7 +446,9 @@ TEST(PlannerTest, PlanDoesNotDependOnThePlanningThreads) {
     plans.push_back(std::move(*plan));
   }
   const MotionPlan& one = plans.front();
-  ASSERT_GT(one.blends.size(), 300u);
+  // 380 corners, 20 of them the rows' reversals (which rest: reversal_rest.h), some beside
+  // the unreachable stretch.
+  ASSERT_GT(one.blends.size(), 250u);
   ASSERT_FALSE(one.notes.empty());
   for (const MotionPlan& p : plans) {
     ASSERT_EQ(p.blends.size(), one.blends.size());
@@ -466,6 +472,18 @@ Toolpath LongZigZag(int count) {
     const double x = 560 + 2.0 * (i % 20), y = 10 + 0.5 * ((i / 20) % 60);
     if (i % 1500 >= 700 && i % 1500 < 703) {
       toolpath.waypoints.push_back(PaperWaypoint(3000, 0, 700, 0, 0, 0, i + 1));
+    } else if (i % 1500 >= 100 && i % 1500 < 500) {
+      // A dense helix in 0.1 mm chords, 3 mm radius: a dense curve (dense_curve.h).
+      const double theta = 0.1 / 3.0 * (i % 1500);
+      toolpath.waypoints.push_back(PaperWaypoint(580 + 3 * std::cos(theta),
+                                                 25 + 3 * std::sin(theta), 704 + 0.002 * (i % 1500),
+                                                 5, -30, 10, i + 1));
+    } else if (i % 1500 >= 900 && i % 1500 < 1300) {
+      // Rows of 2 mm chords, back and forth, with 0.06 mm step-over links: rests
+      // (reversal_rest.h).
+      const int j = i % 1500 - 900, row = j / 20, c = j % 20;
+      toolpath.waypoints.push_back(PaperWaypoint(560 + 2.0 * (row % 2 == 0 ? c : 19 - c),
+                                                 10 + 0.06 * row, 704, 5, -30, 10, i + 1));
     } else {
       toolpath.waypoints.push_back(PaperWaypoint(x, y, 704 + (i % 3), 5, -30 + (i % 7), 10, i + 1));
     }
@@ -481,6 +499,7 @@ void ExpectSameWaypoint(const PlanWaypoint& a, const PlanWaypoint& b) {
   EXPECT_EQ(a.tau, b.tau);
   EXPECT_EQ(a.time, b.time);
   EXPECT_EQ(a.reachable, b.reachable);
+  EXPECT_EQ(a.stop, b.stop);
   if (a.reachable) {
     EXPECT_EQ(a.anchor.q, b.anchor.q);
   }
@@ -493,6 +512,13 @@ TEST(IncrementalPlannerTest, KeepsABoundedStretchOfTheWholePlanBitForBit) {
   const MotionOptions options = PaperCell().cell->motion;
   absl::StatusOr<MotionPlan> whole = PlanToolpath(PaperCell().context, toolpath, options);
   ASSERT_TRUE(whole.ok()) << whole.status();
+  // The path has dense curves made of knots and reversals that rest, whose decisions run
+  // along the path: the stretches of the incremental planner must not change them.
+  int knots = 0, rests = 0;
+  for (const CornerBlend& b : whole->blends) knots += b.knot_end;
+  for (const PlanWaypoint& w : whole->waypoints) rests += w.stop == StopKind::kExactStop;
+  EXPECT_GE(knots, 50);
+  EXPECT_GE(rests, 10);
   absl::StatusOr<std::unique_ptr<IncrementalPlanner>> made =
       IncrementalPlanner::Create(PaperCell().context, toolpath, options);
   ASSERT_TRUE(made.ok()) << made.status();
