@@ -206,7 +206,7 @@ absl::Status CornerBlender::Blend(int k, CornerBlend* out, bool* made,
   const double joined = frame.joined;
   const double joined_angle = frame.joined_angle;
   blend.duration_eq17 = frame.duration_eq17;
-  double T_C = std::min(blend.duration_eq17, 2.0 * std::min(frame.room_before, frame.room_after));
+  double T_C = frame.duration();
   // Outline's check of the time resolution keeps T_C > 0 with distinct ends; a blend of no
   // duration would divide by zero.
   if (!(T_C > 0 && std::isfinite(T_C) && blend.t_center - 0.5 * T_C < blend.t_center &&

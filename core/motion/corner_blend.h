@@ -81,8 +81,12 @@ struct CornerFrame {
   double room_before = 0, room_after = 0;  ///< [s] of the moves before and after it
   double joined = 0, joined_angle = 0;     ///< [m], [rad] used by joined chords
   bool smooth = false;                     ///< no corner: the velocity does not change
-  /// Eq. 17's blend needs more than its room on both sides: squeezed between its neighbours.
-  bool squeezed() const { return duration_eq17 >= 2.0 * std::min(room_before, room_after); }
+  /// The longest blend centred on the corner that its moves give room for [s].
+  double room() const { return 2.0 * std::min(room_before, room_after); }
+  /// T_C before any shrinking for the tolerance: Eq. 17's within the room [s].
+  double duration() const { return std::min(duration_eq17, room()); }
+  /// Eq. 17's blend needs more than its room: squeezed between its neighbours.
+  bool squeezed() const { return duration_eq17 >= room(); }
 };
 
 /// Blends the corners of a plan whose moves are walked. Reads the plan only: one blender

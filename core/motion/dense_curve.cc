@@ -83,7 +83,6 @@ void DenseCurve::Decide(const CornerBlender& blender, int k, int move_count, Cor
     previous_knot_ = true;
     previous_ = knot;
     pending_ = blend_next;
-    ++knots_;
     return;
   }
   if (previous_knot_) {

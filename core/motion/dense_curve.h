@@ -35,8 +35,6 @@ class DenseCurve {
   /// blended the paper's way (CornerBlender::Blend). Needs moves k − 1 … k + 1 walked (moves
   /// up to k + 1 reachable for a knot). `blender` reads the plan only.
   void Decide(const CornerBlender& blender, int k, int move_count, CornerBlend* corner, bool* made);
-  /// Knots made smooth so far.
-  int knots() const { return knots_; }
 
  private:
   bool Candidate(const CornerBlender& blender, int k, int move_count, CornerFrame* frame_k,
@@ -45,7 +43,6 @@ class DenseCurve {
   bool previous_knot_ = false;  // the knot in move k − 1 is smooth
   BlendEnd previous_;           // its state
   CornerBlend pending_;         // corner k from it to the unblended path
-  int knots_ = 0;
 };
 
 }  // namespace cellpath::core

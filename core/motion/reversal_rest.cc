@@ -20,8 +20,7 @@ bool TurnsBack(const Vector3& in, const Vector3& out) {
 double BlendFeed(const CornerBlender& blender, int k) {
   const MotionPlan& plan = blender.plan();
   const CornerFrame frame = blender.Frame(k);
-  const double T =
-      std::min(frame.duration_eq17, 2.0 * std::min(frame.room_before, frame.room_after));
+  const double T = frame.duration();
   if (!(T > 0)) return 1.0;
   const double t = plan.waypoint(k).time;
   JointState in, out;

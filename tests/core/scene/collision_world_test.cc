@@ -21,6 +21,7 @@
 #include <unistd.h>
 #include "tests/common/allocation_counter.h"
 #include "tests/common/box_mesh.h"
+#include "tests/common/voxel_block.h"
 
 #include "core/robot/robot_model.h"
 #include "core/scene/collision_world.h"
@@ -353,25 +354,11 @@ TEST_F(CollisionWorldTest, MotionFiftyMillimetresClearIsMostlySkippedByBound) {
   EXPECT_TRUE(result.findings.empty());
 }
 
-std::string TempPath(const std::string& stem, const std::string& extension) {
-  return (std::filesystem::temp_directory_path() /
-          (stem + "_" + std::to_string(::getpid()) + extension))
-      .string();
-}
-
 TEST_F(CollisionWorldTest, OctomapIsHitByALink) {
-  octomap::OcTree tree(0.01);
-  // A small occupied block of 4×4×4 voxels around (0.6, 0.1, 0.4), in the OctoMap frame.
-  for (int i = 0; i < 4; ++i) {
-    for (int j = 0; j < 4; ++j) {
-      for (int k = 0; k < 4; ++k) {
-        tree.updateNode(
-            octomap::point3d(0.585f + 0.01f * i, 0.085f + 0.01f * j, 0.385f + 0.01f * k), true);
-      }
-    }
-  }
-  const std::string bt = TempPath("collision_world_test", ".bt");
-  const std::string ot = TempPath("collision_world_test", ".ot");
+  // The 4×4×4 voxel block around (0.6, 0.1, 0.4) in the OctoMap frame.
+  octomap::OcTree tree = testing::VoxelBlock();
+  const std::string bt = testing::TempPath("collision_world_test", ".bt");
+  const std::string ot = testing::TempPath("collision_world_test", ".ot");
   ASSERT_TRUE(tree.writeBinary(bt));
   ASSERT_TRUE(tree.write(ot));
 

@@ -18,6 +18,7 @@
 #include <octomap/OcTree.h>
 #include <unistd.h>
 #include "tests/common/box_mesh.h"
+#include "tests/common/voxel_block.h"
 
 #include "core/robot/robot_model.h"
 #include "core/scene/collision_world.h"
@@ -217,19 +218,9 @@ TEST_F(WitnessFrameTest, MotionFindingsHaveWorldWitnessesAtEveryStage) {
 // A link box sweeping towards a block of OctoMap voxels (the octree–mesh queries of FCL):
 // the link's witness lies on the link, the environment's on the block, the distance apart.
 TEST_F(WitnessFrameTest, OctomapFindingsHaveWorldWitnesses) {
-  octomap::OcTree tree(0.01);
-  // 4×4×4 voxels filling x 0.58–0.62, y 0.08–0.12, z 0.38–0.42 in the OctoMap frame.
-  for (int i = 0; i < 4; ++i) {
-    for (int j = 0; j < 4; ++j) {
-      for (int k = 0; k < 4; ++k) {
-        tree.updateNode(
-            octomap::point3d(0.585f + 0.01f * i, 0.085f + 0.01f * j, 0.385f + 0.01f * k), true);
-      }
-    }
-  }
-  const std::string bt = (std::filesystem::temp_directory_path() /
-                          ("witness_frame_test_" + std::to_string(getpid()) + ".bt"))
-                             .string();
+  // The 4×4×4 voxel block around (0.6, 0.1, 0.4) in the OctoMap frame.
+  octomap::OcTree tree = testing::VoxelBlock();
+  const std::string bt = testing::TempPath("witness_frame_test", ".bt");
   ASSERT_TRUE(tree.writeBinary(bt));
   SceneDescription scene;
   scene.always_colliding_samples = 0;
@@ -277,18 +268,9 @@ TEST_F(WitnessFrameTest, OctomapFindingsHaveWorldWitnesses) {
 // A link box pressed about 1 mm into a block of OctoMap voxels: FCL's distance query reports
 // the penetration without nearest points; the contact's witness is still on both bodies.
 TEST_F(WitnessFrameTest, OctomapContactHasAWitnessOnBothBodies) {
-  octomap::OcTree tree(0.01);
-  for (int i = 0; i < 4; ++i) {
-    for (int j = 0; j < 4; ++j) {
-      for (int k = 0; k < 4; ++k) {
-        tree.updateNode(
-            octomap::point3d(0.585f + 0.01f * i, 0.085f + 0.01f * j, 0.385f + 0.01f * k), true);
-      }
-    }
-  }
-  const std::string bt = (std::filesystem::temp_directory_path() /
-                          ("witness_contact_test_" + std::to_string(getpid()) + ".bt"))
-                             .string();
+  // The 4×4×4 voxel block around (0.6, 0.1, 0.4) in the OctoMap frame.
+  octomap::OcTree tree = testing::VoxelBlock();
+  const std::string bt = testing::TempPath("witness_contact_test", ".bt");
   ASSERT_TRUE(tree.writeBinary(bt));
   SceneDescription scene;
   scene.always_colliding_samples = 0;

@@ -115,12 +115,18 @@ TEST(ValidationTest, PathThroughTheWristSingularityIsNamed) {
   }
 }
 
-TEST(ValidationTest, UnreachablePoseIsAnErrorEventWithItsLine) {
+// Three poses, the middle one (line 3) 3 m away: out of the paper robot's reach.
+Toolpath FarToolpath() {
   Toolpath toolpath;
   toolpath.source = "far.csv";
   toolpath.waypoints = {PaperWaypoint(570, 20, 705, 5, -25, 0, 2),
                         PaperWaypoint(3000, 20, 705, 5, -25, 0, 3),
                         PaperWaypoint(590, 40, 705, 5, -25, 0, 4)};
+  return toolpath;
+}
+
+TEST(ValidationTest, UnreachablePoseIsAnErrorEventWithItsLine) {
+  const Toolpath toolpath = FarToolpath();
   const Planned v = PlanAndValidate(toolpath, PaperCell().cell->motion);
   ASSERT_GT(Count(v.report, EventKind::kUnreachable), 0);
   EXPECT_FALSE(v.report.summary.pass);
@@ -135,11 +141,7 @@ TEST(ValidationTest, UnreachablePoseIsAnErrorEventWithItsLine) {
 // the reachable samples' max deviation (their count and their own worst deviation), computed
 // here from the samples themselves.
 TEST(ValidationTest, UnreachableSamplesDeviationIsStatedApart) {
-  Toolpath toolpath;
-  toolpath.source = "far.csv";
-  toolpath.waypoints = {PaperWaypoint(570, 20, 705, 5, -25, 0, 2),
-                        PaperWaypoint(3000, 20, 705, 5, -25, 0, 3),
-                        PaperWaypoint(590, 40, 705, 5, -25, 0, 4)};
+  const Toolpath toolpath = FarToolpath();
   const Planned v = PlanAndValidate(toolpath, PaperCell().cell->motion);
   int unreachable = 0;
   double reachable_max = 0, unreachable_max = 0;
