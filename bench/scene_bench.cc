@@ -158,11 +158,15 @@ Case MakeCase(bool wrist, double clearance, double margin) {
   return c;
 }
 
+// state.range(0), range(1): the clearance horizons of the cell pairs and of the robot's own
+// pairs [mm] (25, 0: the default; 0, 0: the check alone).
 void RunMotion(benchmark::State& state, const Case& c) {
   CollisionChecker checker(*c.world);
   MotionCheckResult result;
+  const ClearanceHorizons horizons{1e-3 * static_cast<double>(state.range(0)),
+                                   1e-3 * static_cast<double>(state.range(1))};
   for (auto _ : state) {
-    checker.CheckMotion(c.states, &MotionState, &c.motion, c.margin, &result);
+    checker.CheckMotion(c.states, &MotionState, &c.motion, c.margin, &result, nullptr, horizons);
     // Not DoNotOptimize(result.closest.distance): with this GCC and Google Benchmark its
     // "+m,r" constraint on a double member corrupted the value; a memory clobber suffices.
     benchmark::ClobberMemory();
@@ -184,14 +188,24 @@ void BM_CheckMotionClear50mm(benchmark::State& state) {
   static const Case c = MakeCase(/*wrist=*/true, 0.060, 0.010);
   RunMotion(state, c);
 }
-BENCHMARK(BM_CheckMotionClear50mm)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CheckMotionClear50mm)
+    ->ArgNames({"cell_mm", "self_mm"})
+    ->Args({0, 0})
+    ->Args({25, 0})
+    ->Args({50, 50})
+    ->Unit(benchmark::kMillisecond);
 
 // The holder 2 mm above the workpiece all along (constant tool height), margin 1 mm.
 void BM_CheckMotionWithin2mm(benchmark::State& state) {
   static const Case c = MakeCase(/*wrist=*/false, 0.002, 0.001);
   RunMotion(state, c);
 }
-BENCHMARK(BM_CheckMotionWithin2mm)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CheckMotionWithin2mm)
+    ->ArgNames({"cell_mm", "self_mm"})
+    ->Args({0, 0})
+    ->Args({25, 0})
+    ->Args({50, 50})
+    ->Unit(benchmark::kMillisecond);
 
 // One state, everything exact within 50 mm (no bounds carried between states).
 void BM_CheckState(benchmark::State& state) {

@@ -175,17 +175,18 @@ void PrintValidation(const v1::ValidationSummary& v, const std::vector<v1::Event
     std::printf("max deviation     %.4f mm, tool axis %.4f deg\n", v.max_deviation_mm(),
                 v.max_angular_deviation_deg());
   }
-  // Within the margin the distance is exact; beyond it the checker proved the margin with
-  // distance bounds and measured only some pairs exactly (the closest of those is shown).
-  if (v.has_min_clearance_mm() && v.min_clearance_mm() <= v.clearance_margin_mm()) {
-    std::printf("min clearance     %.3f mm (%s - %s)\n", v.min_clearance_mm(),
-                v.clearance_body_a().c_str(), v.clearance_body_b().c_str());
-  } else if (v.has_min_clearance_mm()) {
-    std::printf("min clearance     > %.3f mm margin (closest measured %.3f mm, %s - %s)\n",
-                v.clearance_margin_mm(), v.min_clearance_mm(), v.clearance_body_a().c_str(),
-                v.clearance_body_b().c_str());
-  } else {
-    std::printf("min clearance     > %.3f mm everywhere\n", v.clearance_margin_mm());
+  // Each group exact within its horizon; beyond it only the bound is known.
+  for (const auto& [c, what] : {std::pair{&v.clearance(), "min clearance     "},
+                                std::pair{&v.self_clearance(), "robot's own pairs "}}) {
+    if (!c->has_at_least_mm()) {
+      std::printf("%snot checked\n", what);
+    } else if (c->exact() && c->has_min_mm()) {
+      std::printf("%s%.3f mm (%s - %s) at the samples\n", what, c->min_mm(), c->body_a().c_str(),
+                  c->body_b().c_str());
+    } else {
+      std::printf("%s>= %.3f mm at the samples (measured exactly only within %.3f mm)\n", what,
+                  c->at_least_mm(), std::max(c->horizon_mm(), v.clearance_margin_mm()));
+    }
   }
   if (v.joint_ratios_size() > 0) {
     std::printf("joint   position  velocity  accel    jerk   (worst ratio to limit)\n");

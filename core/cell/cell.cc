@@ -907,6 +907,7 @@ ValidationOptions ToValidationOptions(const ValidationSettings& v) {
   options.elbow_singularity = v.elbow_singularity;
   options.min_singular_value = v.min_singular_value;
   options.clearance = v.clearance;
+  options.clearance_horizons = v.clearance_horizons;
   return options;
 }
 

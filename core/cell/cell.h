@@ -138,6 +138,8 @@ struct ValidationSettings {
   /// [rad] per chain joint: robot.joints.<name>.position_margin_deg, else position_margin.
   std::array<double, kDof> joint_position_margins{};
   double clearance = 0.005;  ///< [m] clearance margin between bodies
+  /// [m] the minimum clearance is exact within these (ValidationOptions::clearance_horizons).
+  ClearanceHorizons clearance_horizons;
 };
 
 /// The validator's options from a cell's validation settings (the same thresholds, SI).

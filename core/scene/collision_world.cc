@@ -31,12 +31,6 @@ namespace cellpath::core {
 
 namespace {
 
-// States on each side of a candidate closest pair's smallest value that are measured
-// exactly at the end of CheckMotion (for the reported minimum clearance).
-constexpr ptrdiff_t kClosestWindow = 5;
-// At most this many candidate pairs are measured for the reported minimum clearance.
-constexpr int kClosestCandidates = 3;
-
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 // Bisection stops below this time step [s] or this pair displacement bound [m] and reports a
 // contact there: the bound cannot prove the gap and the remaining motion is µm-level.
@@ -51,6 +45,16 @@ constexpr double kQuerySlackSteps = 4.0;
 constexpr double kRelativeError = 0.25;
 // Clearances below the margin are measured within this [m] (then exactly near contact).
 constexpr double kDistanceTolerance = 1e-4;
+// The minimum clearance over the states is measured to this fraction of itself (and to
+// kDistanceTolerance): a pair is skipped at a state when its bound proves it no closer
+// than the smallest distance so far within that.
+constexpr double kClearanceResolution = 0.01;
+// What a distance d measured to that resolution says of the true one: at least this.
+double ClearanceLowerBound(double d) {
+  return std::min(d / (1 + kClearanceResolution), d - kDistanceTolerance);
+}
+// Largest clearance horizon [m]: the caps of the queries stay finite.
+constexpr double kMaxHorizon = 10.0;
 
 using Geometry = fcl::CollisionGeometryd;
 using Mesh = fcl::BVHModel<fcl::OBBRSSd>;
@@ -117,6 +121,9 @@ struct CollisionWorld::Impl {
     // path length of joint i [rad]: only joints between the two frames move one relative
     // to the other, and the later body's points are at most r_i from axis i.
     std::array<double, kDof> coefficient{};
+    // Both bodies move with the robot (links, tool): the robot's own pair, whose clearance
+    // is a group of its own (MotionCheckResult::self_clearance).
+    bool self = false;
   };
 
   const RobotModel* robot = nullptr;
@@ -491,6 +498,7 @@ absl::StatusOr<std::unique_ptr<CollisionWorld>> CollisionWorld::Create(
       Impl::Pair pair;
       pair.a = a;
       pair.b = b;
+      pair.self = impl->bodies[a].moving && impl->bodies[b].moving;
       const int oa = ChainOrdinal(impl->bodies[a].frame), ob = ChainOrdinal(impl->bodies[b].frame);
       const Impl::Body& later = oa >= ob ? impl->bodies[a] : impl->bodies[b];
       for (int i = std::min(oa, ob) + 1; i <= std::max(oa, ob); ++i) {
@@ -568,9 +576,9 @@ struct CollisionChecker::Impl {
     }
     X_W_sub = X_W;
     lower_bound.resize(world.pairs.size());
-    pair_minimum.resize(world.pairs.size());
     closest_order.reserve(world.pairs.size());
-    for (fcl::DistanceRequestd* request : {&bound_request, &tolerance_request, &exact_request}) {
+    for (fcl::DistanceRequestd* request :
+         {&bound_request, &clearance_request, &tolerance_request, &exact_request}) {
       request->enable_nearest_points = true;
       request->enable_signed_distance = false;
     }
@@ -578,6 +586,8 @@ struct CollisionChecker::Impl {
     // c·(1 + rel_err) ≥ d (d the best so far): one condition is made always true.
     bound_request.rel_err = kRelativeError;
     bound_request.abs_err = kInfinity;
+    clearance_request.rel_err = kClearanceResolution;
+    clearance_request.abs_err = kInfinity;
     tolerance_request.rel_err = kInfinity;
     tolerance_request.abs_err = kDistanceTolerance;
   }
@@ -629,16 +639,19 @@ struct CollisionChecker::Impl {
   // A lower bound of the pair's distance at poses X [m]. FCL prunes everything at or beyond
   // `cap` (the bound is then about cap). Staged with FCL's error bounds (a pruned bounding-
   // volume pair is at least d/(1 + rel_err) and at least d − abs_err away): a query with
-  // kRelativeError answers pairs that are clearly beyond `margin`; otherwise one within
-  // kDistanceTolerance; when that is ≤ kDistanceTolerance (a contact is possible) or in the
-  // band just above the margin, an exact one (`exact_only` goes there at once). *measured
+  // kRelativeError answers pairs that are clearly beyond `margin` and `measure_below` (a
+  // negative value asks for nothing more); one beyond the margin only is measured to
+  // kClearanceResolution (for the closest pair); otherwise one within kDistanceTolerance; when that
+  // is ≤ kDistanceTolerance (a contact is possible) or in the band just above the margin, an
+  // exact one (`exact_only` goes there at once). *measured
   // tells whether *contact holds a measured pair of witness points (world) and its distance,
   // at most kDistanceTolerance above the true distance and exact near contact; 0 is contact.
   // FCL 0.7 gives 0 for intersecting mesh triangles and a negative value from GJK for an
   // octree box penetrating a triangle; both count as 0. A throw inside FCL counts as a
   // contact (conservative).
   double Measure(const CollisionWorld::Impl::Pair& pair, const std::vector<Isometry3>& X,
-                 double cap, double margin, bool exact_only, Contact* contact, bool* measured) {
+                 double cap, double margin, bool exact_only, Contact* contact, bool* measured,
+                 double measure_below = -1) {
     fcl::DistanceResultd result(cap);
     contact->body_a = pair.a;
     contact->body_b = pair.b;
@@ -679,9 +692,18 @@ struct CollisionChecker::Impl {
         return 0;
       }
       const double bound = d / (1 + kRelativeError);
-      if (bound > margin) {
+      if (bound > margin && bound > measure_below) {
         *measured = false;
         return bound;
+      }
+      if (bound > margin) {
+        // Beyond the margin but perhaps the closest pair: measured to its resolution.
+        const bool relative = kClearanceResolution * bound > kDistanceTolerance;
+        if (!run(relative ? clearance_request : tolerance_request)) return failed();
+        if (result.min_distance >= cap) return pruned();
+        d = std::max(result.min_distance, 0.0);
+        finish(d);
+        return relative ? d / (1 + kClearanceResolution) : d - kDistanceTolerance;
       }
       if (!run(tolerance_request)) return failed();
       if (result.min_distance >= cap) return pruned();
@@ -743,41 +765,37 @@ struct CollisionChecker::Impl {
     motion->findings.push_back(MotionCheckResult::Finding{t, contact});
   }
 
-  // Keeps, per pair, the smallest value seen (an exact distance or a lower bound) and when.
-  void ConsiderClosest(double t, const Joints& q, double d, bool exact, const Contact& c,
-                       int pair) {
-    PairMinimum& m = pair_minimum[pair];
-    if (d < m.value || (d == m.value && exact && !m.exact)) {
-      m.value = d;
-      m.exact = exact;
-      m.t = t;
-      m.q = q;
-      if (exact) m.contact = c;
-    }
+  // A measured distance of pair p at a state: the smallest so far of its group is the
+  // group's closest pair (see CheckMotion).
+  void ConsiderClosest(int p, const Contact& c) {
+    Contact& closest = groups[GroupOf(p)].closest;
+    if (c.distance < closest.distance) closest = c;
   }
-  // A lower bound that skipped a pair at state (t, q) (no query).
-  void ConsiderBound(double t, const Joints& q, double bound, int pair) {
-    PairMinimum& m = pair_minimum[pair];
-    if (bound < m.value) {
-      m.value = bound;
-      m.exact = false;
-      m.t = t;
-      m.q = q;
-    }
-  }
+  int GroupOf(int p) const { return world.pairs[static_cast<size_t>(p)].self ? 1 : 0; }
 
-  // Measure() of pair p at state (t, q) with poses X, counted, with the closest pair and (when
-  // `margin` ≥ 0) the findings below the margin updated. Returns the lower bound.
-  double MeasureAt(int p, double t, const Joints& q, const std::vector<Isometry3>& X, double cap,
-                   double margin, bool exact_only) {
+  // Measure() of pair p at a state (time t) with poses X, counted, with the findings below
+  // the margin updated and, at checked states (`state`), the closest pair. Returns the lower
+  // bound.
+  double MeasureAt(int p, double t, const std::vector<Isometry3>& X, double cap, double margin,
+                   bool exact_only, bool state) {
     Contact contact;
     bool measured = false;
-    const double bound =
-        Measure(world.pairs[p], X, cap, std::max(margin, 0.0), exact_only, &contact, &measured);
+    const double bound = Measure(world.pairs[p], X, cap, std::max(margin, 0.0), exact_only,
+                                 &contact, &measured, state ? measure_below(GroupOf(p)) : -1.0);
     ++motion->exact_queries;
-    ConsiderClosest(t, q, measured ? contact.distance : bound, measured, contact, p);
+    if (measured && state) ConsiderClosest(p, contact);
     if (measured && (contact.distance < margin || contact.distance <= 0)) AddFinding(t, contact);
     return bound;
+  }
+
+  // Pairs of group g that may be closer than this at a state are measured there: the
+  // group's smallest distance so far within kClearanceResolution and kDistanceTolerance,
+  // once it is below the group's horizon; the horizon before (negative: only the margin
+  // counts).
+  double measure_below(int g) const {
+    const Group& group = groups[static_cast<size_t>(g)];
+    if (!(group.closest.distance < group.horizon)) return group.horizon;
+    return ClearanceLowerBound(group.closest.distance);
   }
 
   // Proves the pair apart on [t0, t1] (distances d0, d1 at the ends, qm the state at the
@@ -789,7 +807,7 @@ struct CollisionChecker::Impl {
     ++motion->subdivisions;
     Poses(qm, &X_W_sub, nullptr);
     // Margin 0 here: between states only contacts are findings.
-    const double dm = MeasureAt(p, tm, qm, X_W_sub, kInfinity, 0.0, false);
+    const double dm = MeasureAt(p, tm, X_W_sub, kInfinity, 0.0, false, false);
     if (dm <= 0) return true;
     const double quarter = 0.25 * (t1 - t0);
     const Joints q_left = StateAt(t0 + quarter, q0, t0, q1, t1);
@@ -812,7 +830,6 @@ struct CollisionChecker::Impl {
         ++motion->exact_queries;
         contact.distance = 0;
         AddFinding(t, contact);
-        ConsiderClosest(t, q, 0, true, contact, p);
         return true;
       }
       const bool found = half == 0 ? Subdivide(p, t0, q0, d0, tm, qm, dm, q_left)
@@ -827,7 +844,7 @@ struct CollisionChecker::Impl {
   std::vector<Isometry3> X_W, X_W_sub;
   std::vector<Vector3> center_W;
   std::vector<double> lower_bound;
-  fcl::DistanceRequestd bound_request, tolerance_request, exact_request;
+  fcl::DistanceRequestd bound_request, clearance_request, tolerance_request, exact_request;
   fcl::CollisionRequestd collision_request{1, true};  // one contact, with its point
   fcl::CollisionResultd collision_result;
 
@@ -835,15 +852,14 @@ struct CollisionChecker::Impl {
   MotionCheckResult* motion = nullptr;
   StateFunction state_at = nullptr;
   const void* context = nullptr;
-  struct PairMinimum {
-    double value = kInfinity;
-    bool exact = false;
-    double t = 0;
-    Joints q = Joints::Zero();
-    Contact contact;
+  // The clearance groups of this call: [0] pairs with a body of the cell, [1] the robot's
+  // own pairs.
+  struct Group {
+    double horizon = -1;  // [m] (negative: none)
+    Contact closest;      // the closest pair measured at the states so far
   };
-  std::vector<PairMinimum> pair_minimum;
-  std::vector<int> closest_order;  // scratch of the closest-pair search
+  std::array<Group, 2> groups;
+  std::vector<int> closest_order;  // scratch: the pairs of the first state, nearest first
 };
 
 CollisionChecker::CollisionChecker(const CollisionWorld& world)
@@ -869,40 +885,63 @@ void CollisionChecker::CheckState(const Joints& q, double margin, std::vector<Co
 
 void CollisionChecker::CheckMotion(const std::vector<CheckedState>& states, StateFunction state_at,
                                    const void* context, double margin, MotionCheckResult* result,
-                                   const Interrupt* interrupt) {
+                                   const Interrupt* interrupt, const ClearanceHorizons& horizons) {
   Impl& m = *impl_;
   result->findings.clear();
   result->closest = Contact{};
   result->closest.distance = kInfinity;
+  for (ClearanceMinimum* c : {&result->clearance, &result->self_clearance}) *c = ClearanceMinimum{};
   result->exact_queries = result->skipped_by_bound = result->subdivisions = 0;
   if (states.empty() || m.world.pairs.empty()) return;
   m.motion = result;
   m.state_at = state_at;
   m.context = context;
-  m.pair_minimum.assign(m.world.pairs.size(), Impl::PairMinimum{});
+  const double floor_margin = std::max(margin, 0.0);
+  // Nothing is measured beyond kMaxHorizon; a horizon at or below the margin adds nothing.
+  const double horizon[2] = {horizons.cell, horizons.self};
+  for (int g = 0; g < 2; ++g) {
+    m.groups[g].horizon = horizon[g] > floor_margin ? std::min(horizon[g], kMaxHorizon) : -1.0;
+    m.groups[g].closest = Contact{};
+    m.groups[g].closest.distance = kInfinity;
+  }
 
   const size_t pair_count = m.world.pairs.size();
-  const double floor_margin = std::max(margin, 0.0);
+  // A pair is skipped at a state only when its bound proves it beyond the margin and beyond
+  // its group's closest distance so far (within the resolution), or the group's horizon
+  // while nothing was measured within it: every pair at every state is then measured where
+  // it could be its group's closest, or proven no closer. So the closest pair found is the
+  // group's minimum over the states (to kClearanceResolution), or every pair of the group
+  // is proven beyond the horizon.
+  const auto floor = [&](int p) { return std::max(floor_margin, m.measure_below(m.GroupOf(p))); };
 
-  // First state: every pair once.
+  // First state: every pair once, nearest bound first (so that the closest distances, which
+  // cap the queries after them, drop early).
   m.Poses(states[0].q, &m.X_W, &m.center_W);
+  std::vector<int>& order = m.closest_order;
+  order.resize(pair_count);
   for (size_t p = 0; p < pair_count; ++p) {
-    const auto& pair = m.world.pairs[p];
-    const double cap = floor_margin + kQuerySlack;
-    const double cheap = m.CheapBound(pair);
+    order[p] = static_cast<int>(p);
+    m.lower_bound[p] = m.CheapBound(m.world.pairs[p]);
+  }
+  std::sort(order.begin(), order.end(),
+            [&](int a, int b) { return m.lower_bound[a] < m.lower_bound[b]; });
+  for (const int p : order) {
+    const double cap = floor(p) + kQuerySlack;
+    const double cheap = m.lower_bound[p];
     if (cheap > cap) {
-      m.lower_bound[p] = cheap;
-      m.ConsiderBound(states[0].t, states[0].q, cheap, static_cast<int>(p));
       ++result->skipped_by_bound;
       continue;
     }
-    m.lower_bound[p] =
-        m.MeasureAt(static_cast<int>(p), states[0].t, states[0].q, m.X_W, cap, margin, false);
+    m.lower_bound[p] = m.MeasureAt(p, states[0].t, m.X_W, cap, margin, !std::isfinite(cap), true);
   }
 
   InterruptPoller poller(interrupt, 16);
+  bool interrupted = false;
   for (size_t k = 1; k < states.size(); ++k) {
-    if (!poller.Poll("collision check").ok()) return;
+    if (!poller.Poll("collision check").ok()) {
+      interrupted = true;
+      break;
+    }
     const CheckedState& s0 = states[k - 1];
     const CheckedState& s1 = states[k];
     const Joints qm = m.StateAt(0.5 * (s0.t + s1.t), s0.q, s0.t, s1.q, s1.t);
@@ -913,9 +952,9 @@ void CollisionChecker::CheckMotion(const std::vector<CheckedState>& states, Stat
       const double displacement = Impl::Displacement(pair, length);
       const double previous = m.lower_bound[p];
       const double predicted = previous - displacement;
-      if (predicted > floor_margin && predicted > 0) {
+      const double skip_above = floor(static_cast<int>(p));
+      if (predicted > skip_above && predicted > 0) {
         m.lower_bound[p] = predicted;
-        m.ConsiderBound(s1.t, s1.q, predicted, static_cast<int>(p));
         ++result->skipped_by_bound;
         continue;
       }
@@ -924,14 +963,13 @@ void CollisionChecker::CheckMotion(const std::vector<CheckedState>& states, Stat
         posed = true;
       }
       const double cheap = m.CheapBound(pair);
-      if (cheap > floor_margin && cheap > 0 && previous + cheap > displacement) {
+      if (cheap > skip_above && cheap > 0 && previous + cheap > displacement) {
         m.lower_bound[p] = std::max(predicted, cheap);
-        m.ConsiderBound(s1.t, s1.q, m.lower_bound[p], static_cast<int>(p));
         ++result->skipped_by_bound;
         continue;
       }
-      const double cap = floor_margin + std::max(kQuerySlack, kQuerySlackSteps * displacement);
-      const double d = m.MeasureAt(static_cast<int>(p), s1.t, s1.q, m.X_W, cap, margin, false);
+      const double cap = skip_above + std::max(kQuerySlack, kQuerySlackSteps * displacement);
+      const double d = m.MeasureAt(static_cast<int>(p), s1.t, m.X_W, cap, margin, false, true);
       m.lower_bound[p] = d;
       // A contact at either end is reported already; otherwise prove the interval.
       if (d > 0 && previous > 0 && previous + d <= displacement) {
@@ -940,59 +978,32 @@ void CollisionChecker::CheckMotion(const std::vector<CheckedState>& states, Stat
     }
   }
 
-  // The closest pair. Below the margin the findings are exact; above it the check saw lower
-  // bounds (the margin was proven without measuring). Take up to kClosestCandidates pairs by
-  // their smallest value, measure each exactly where that value was seen and at the states
-  // around it, and stop early when the next pair's bound cannot beat the best distance
-  // found. Above the margin the result is thus the smallest exact distance measured near
-  // each candidate's closest approach: an upper estimate of the true minimum.
-  std::vector<int>& order = m.closest_order;
-  order.clear();
-  for (size_t p = 0; p < pair_count; ++p) {
-    if (std::isfinite(m.pair_minimum[p].value)) order.push_back(static_cast<int>(p));
-  }
-  std::sort(order.begin(), order.end(),
-            [&](int a, int b) { return m.pair_minimum[a].value < m.pair_minimum[b].value; });
-  Contact best;
-  best.distance = kInfinity;
-  int candidates = 0;
-  for (const int p : order) {
-    const Impl::PairMinimum& seen = m.pair_minimum[p];
-    if (seen.value >= best.distance) break;
-    if (seen.exact && seen.value <= 0) {
-      best = seen.contact;
-      break;
-    }
-    if (seen.exact && seen.contact.distance < best.distance) best = seen.contact;
-    // Capped at the best distance so far: FCL prunes what cannot beat it (cheap).
-    auto measure = [&](const Joints& q) {
-      m.Poses(q, &m.X_W_sub, nullptr);
-      Contact contact;
-      bool measured = false;
-      m.Measure(m.world.pairs[p], m.X_W_sub, best.distance, 0.0, true, &contact, &measured);
-      ++result->exact_queries;
-      if (measured && contact.distance < best.distance) best = contact;
-      return measured ? contact.distance : kInfinity;
-    };
-    // Where its smallest value was seen (a state or a subdivision point), and the states
-    // around it.
-    measure(seen.q);
-    const auto at =
-        std::lower_bound(states.begin(), states.end(), seen.t,
-                         [](const CheckedState& state, double t) { return state.t < t; });
-    const ptrdiff_t n = static_cast<ptrdiff_t>(states.size());
-    const ptrdiff_t center = std::min<ptrdiff_t>(at - states.begin(), n - 1);
-    for (ptrdiff_t k = std::max<ptrdiff_t>(0, center - kClosestWindow);
-         k <= std::min<ptrdiff_t>(n - 1, center + kClosestWindow); ++k) {
-      measure(states[k].q);
-    }
-    if (++candidates == kClosestCandidates) break;
-  }
-  if (std::isfinite(best.distance)) result->closest = best;
+  // Each group's closest pair over the states, and a contact between them if one was found.
   for (const MotionCheckResult::Finding& f : result->findings) {
-    if (f.contact.distance < result->closest.distance || result->closest.body_a < 0) {
-      result->closest = f.contact;
+    if (f.contact.distance > 0) continue;
+    const auto pair = std::find_if(m.world.pairs.begin(), m.world.pairs.end(), [&](const auto& q) {
+      return q.a == f.contact.body_a && q.b == f.contact.body_b;
+    });
+    const int g = pair != m.world.pairs.end() && pair->self ? 1 : 0;
+    if (m.groups[g].closest.distance > 0) m.groups[g].closest = f.contact;
+  }
+  ClearanceMinimum* out[2] = {&result->clearance, &result->self_clearance};
+  for (int g = 0; g < 2; ++g) {
+    const Impl::Group& group = m.groups[g];
+    ClearanceMinimum& c = *out[g];
+    c.closest = group.closest;
+    if (group.closest.distance < result->closest.distance) result->closest = group.closest;
+    if (interrupted) continue;
+    if (group.closest.distance <= 0) {
+      c.exact = true;
+      c.at_least = 0;
+    } else if (group.closest.distance < group.horizon) {
+      c.exact = true;
+      c.at_least = ClearanceLowerBound(group.closest.distance);
+    } else {
+      c.at_least = std::max(floor_margin, group.horizon);
     }
+    c.at_least = std::min(c.at_least, group.closest.distance);
   }
 }
 

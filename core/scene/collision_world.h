@@ -10,6 +10,7 @@
 /// where that bound does not clear the last distance, so a thin obstacle passed between two
 /// samples is found. The same bound lets it skip exact distance queries while a pair is far.
 
+#include <limits>
 #include <memory>
 #include <string>
 #include <utility>
@@ -132,6 +133,37 @@ class CollisionWorld {
   std::unique_ptr<Impl> impl_;
 };
 
+/// Within this distance [m] the minimum clearance to the cell is measured exactly by
+/// default (ClearanceHorizons); beyond it it is reported as a bound.
+inline constexpr double kDefaultClearanceHorizon = 0.025;
+
+/// How far [m] a motion check measures the minimum clearance exactly, per group of pairs:
+/// `cell` for pairs with a body of the cell (workpiece, fixtures, environment), `self` for
+/// the robot's own pairs (link–link, link–tool), whose exact queries on two detailed meshes
+/// cost far more (by default only within the margin, where they are findings anyway).
+/// A horizon at or below the margin asks for nothing beyond the margin.
+struct ClearanceHorizons {
+  double cell = kDefaultClearanceHorizon;
+  double self = 0;
+};
+
+/// The minimum clearance of a group of pairs over the checked states.
+struct ClearanceMinimum {
+  /// The closest pair measured at the states, or a contact found between them (distance
+  /// 0); distance infinity when none was measured. Exact when `exact`: it was within the
+  /// horizon, and every pair of the group at every state was measured where it could be
+  /// closer or proven farther by its bounds, so it is the minimum over the states to 1%
+  /// and 0.1 mm (a measured distance between its witness points). Otherwise an estimate
+  /// from above at best: only at_least is known. Between the states the distance can be
+  /// smaller (only contacts are guaranteed there).
+  Contact closest;
+  bool exact = false;
+  /// Every pair of the group is at least this far apart at every state [m]: within 1% of
+  /// closest when exact, else the horizon (or the margin). Infinity when nothing was
+  /// checked, 0 with a contact.
+  double at_least = std::numeric_limits<double>::infinity();
+};
+
 /// A state of the trajectory to check: time [s] and joint positions [rad].
 struct CheckedState {
   double t = 0;
@@ -150,12 +182,12 @@ struct MotionCheckResult {
     Contact contact;
   };
   std::vector<Finding> findings;
-  /// The closest pair and its distance. Exact when it is within the margin (then it is a
-  /// finding). Above the margin exact distances were not computed where bounds proved the
-  /// margin: it is then the smallest exact distance measured near the closest approach of a
-  /// few candidate pairs, an estimate from above (it may name another pair than the truly
-  /// closest one, which is still beyond the margin).
+  /// The closest pair measured at the checked states, or a contact found between them
+  /// (distance 0); distance infinity when nothing was measured. The closer of the groups'.
   Contact closest;
+  /// The minimum clearance of the pairs with a body of the cell (workpiece, fixtures,
+  /// environment) and of the robot's own pairs (links and tool), each within its horizon.
+  ClearanceMinimum clearance, self_clearance;
   size_t exact_queries = 0, skipped_by_bound = 0, subdivisions = 0;
 };
 
@@ -178,10 +210,13 @@ class CollisionChecker {
   /// (down to 1e-5 s or 1 µm of motion, where a possible contact is reported as one); the
   /// clearance margin is checked at the states. Replaces *result. Returns early, with a
   /// partial result, once `interrupt` (may be null; checked every 16 states) fires: the
-  /// caller asks interrupt->Check() after the call.
+  /// caller asks interrupt->Check() after the call. `horizons`: within these the minimum
+  /// clearance of each group is measured exactly (MotionCheckResult::clearance), at the
+  /// cost of proving pairs beyond their group's closest distance (at most the horizon)
+  /// instead of beyond the margin.
   void CheckMotion(const std::vector<CheckedState>& states, StateFunction state_at,
                    const void* context, double margin, MotionCheckResult* result,
-                   const Interrupt* interrupt = nullptr);
+                   const Interrupt* interrupt = nullptr, const ClearanceHorizons& horizons = {});
 
  private:
   struct Impl;

@@ -472,7 +472,8 @@ struct TrajectoryValidator::Impl {
   std::unique_ptr<CollisionChecker> checker;
   std::vector<CheckedState> states;
   MotionCheckResult run;
-  Contact closest;  // over every run; body_a −1 until one is found
+  Contact closest;                             // over every run; body_a −1 until one is found
+  std::array<ClearanceMinimum, 2> clearances;  // over every run: cell pairs, the robot's own
   ValidationSummary summary;
   size_t next_index = 0;  // samples validated so far
   // Time of the first sample, and of the next sample to validate (after the last block: of
@@ -660,7 +661,7 @@ absl::Status TrajectoryValidator::Impl::Sweep(std::span<JointSample> block, Join
   auto check_run = [&] {
     if (states.empty()) return;
     checker->CheckMotion(states, plan != nullptr ? &StateAtTime : nullptr, &motion_context,
-                         options.clearance, &run, interrupt);
+                         options.clearance, &run, interrupt, options.clearance_horizons);
     summary.exact_collision_queries += run.exact_queries;
     summary.skipped_by_bound += run.skipped_by_bound;
     summary.subdivisions += run.subdivisions;
@@ -668,6 +669,18 @@ absl::Status TrajectoryValidator::Impl::Sweep(std::span<JointSample> block, Join
     if (run.closest.body_a >= 0 &&
         (closest.body_a < 0 || run.closest.distance < closest.distance)) {
       closest = run.closest;
+    }
+    for (int g = 0; g < 2; ++g) {
+      const ClearanceMinimum& r = g == 0 ? run.clearance : run.self_clearance;
+      ClearanceMinimum& all = clearances[g];
+      // The smallest of the runs is exact when it is exact in its run: every other run
+      // proved its pairs beyond it (within the resolution) or beyond the horizon.
+      if (r.closest.body_a >= 0 &&
+          (all.closest.body_a < 0 || r.closest.distance < all.closest.distance)) {
+        all.closest = r.closest;
+        all.exact = r.exact;
+      }
+      all.at_least = std::min(all.at_least, r.at_least);
     }
     states.clear();
   };
@@ -778,6 +791,18 @@ ValidationSummary TrajectoryValidator::Finish(std::vector<Event>* events) {
     summary.min_clearance = m.closest.distance;
     summary.clearance_body_a = m.world->bodies()[m.closest.body_a].name;
     summary.clearance_body_b = m.world->bodies()[m.closest.body_b].name;
+  }
+  for (int g = 0; g < 2; ++g) {
+    const ClearanceMinimum& c = m.clearances[g];
+    ClearanceSummary& out = g == 0 ? summary.clearance : summary.self_clearance;
+    out.horizon = g == 0 ? m.options.clearance_horizons.cell : m.options.clearance_horizons.self;
+    if (m.world == nullptr) continue;
+    out.at_least = c.at_least;
+    if (c.closest.body_a < 0) continue;
+    out.distance = c.closest.distance;
+    out.exact = c.exact;
+    out.body_a = m.world->bodies()[c.closest.body_a].name;
+    out.body_b = m.world->bodies()[c.closest.body_b].name;
   }
   summary.pass = summary.errors == 0;
   return summary;

@@ -8,6 +8,7 @@
 
 #include <array>
 #include <cstddef>
+#include <limits>
 #include <memory>
 #include <span>
 #include <string>
@@ -66,6 +67,24 @@ struct ValidationOptions {
   double elbow_singularity = 5 * 0.017453292519943295;  ///< [rad]
   double min_singular_value = 0.01;  ///< of J with angular rows × 1 m (dimensionless)
   double clearance = 0.005;          ///< [m] clearance margin
+  /// [m] the minimum clearance is measured exactly within these, stated as a bound beyond
+  /// (ValidationSummary::clearance and self_clearance; see ClearanceHorizons).
+  ClearanceHorizons clearance_horizons;
+};
+
+/// The minimum clearance of a group of pairs over the validated samples.
+struct ClearanceSummary {
+  /// The closest pair measured at the samples and its distance [m], 0 for a contact (also
+  /// between samples); infinity when none was measured. Exact when `exact` (to 1% and
+  /// 0.1 mm, the same for a plan and for its samples validated as a trajectory); otherwise
+  /// only at_least is known.
+  double distance = std::numeric_limits<double>::infinity();
+  std::string body_a, body_b;
+  bool exact = false;
+  /// Every pair of the group is at least this far apart at every sample [m] (infinity:
+  /// nothing checked).
+  double at_least = std::numeric_limits<double>::infinity();
+  double horizon = 0;  ///< [m] within which it is measured exactly
 };
 
 struct ValidationSummary {
@@ -79,11 +98,13 @@ struct ValidationSummary {
   int unreachable_samples = 0;
   double max_unreachable_deviation = 0;
   double max_angular_deviation = 0;  ///< tool-axis deviation in blends [rad]
-  /// Smallest distance between checked bodies and its bodies (infinity without collision
-  /// checks): exact within the clearance margin, an estimate from above beyond it (see
-  /// MotionCheckResult::closest).
+  /// The closest pair measured (either group's) and its distance, or 0 for a contact;
+  /// infinity without collision checks. Exact only as `clearance` and `self_clearance` say.
   double min_clearance = 0;
   std::string clearance_body_a, clearance_body_b;
+  /// The minimum clearance of the pairs with a body of the cell (workpiece, fixtures,
+  /// environment), and of the robot's own pairs (link–link, link–tool).
+  ClearanceSummary clearance, self_clearance;
   /// Worst ratio to each joint's limit: position as the fraction of the half range used
   /// (|q − mid| / half range; > 1 is outside), velocity, acceleration, jerk.
   std::array<double, kDof> position_ratio{}, velocity_ratio{}, acceleration_ratio{}, jerk_ratio{};

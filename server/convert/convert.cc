@@ -667,6 +667,19 @@ void ToProto(const core::ValidationSummary& summary, const core::PreparedCell& c
     out->set_clearance_body_b(summary.clearance_body_b);
   }
   out->set_clearance_margin_mm(cell.cell().validation.clearance * kMmPerM);
+  for (const auto& [group, to] :
+       {std::pair{&summary.clearance, out->mutable_clearance()},
+        std::pair{&summary.self_clearance, out->mutable_self_clearance()}}) {
+    if (!std::isfinite(group->at_least)) continue;  // nothing checked
+    if (std::isfinite(group->distance)) {
+      to->set_min_mm(group->distance * kMmPerM);
+      to->set_body_a(group->body_a);
+      to->set_body_b(group->body_b);
+    }
+    to->set_exact(group->exact);
+    to->set_at_least_mm(group->at_least * kMmPerM);
+    to->set_horizon_mm(group->horizon * kMmPerM);
+  }
   const auto& joints = cell.cell().robot.joints();
   for (size_t j = 0; j < joints.size(); ++j) {
     v1::JointRatios* r = out->add_joint_ratios();

@@ -309,7 +309,26 @@ TEST_F(CollisionWorldTest, ThinPlateOffThePathIsProvenClearBySubdivision) {
                       &result);
   EXPECT_TRUE(result.findings.empty());
   EXPECT_GE(result.subdivisions, 1u);
-  EXPECT_NEAR(result.closest.distance, 0.005, 1e-6);
+  // The clearance is a minimum over the states: at both ends the cube is about 40 mm from
+  // the plate, beyond the default horizon, so only the bound is known; with a horizon past
+  // it the ends' distance is measured (the 5 mm between them is not a state).
+  EXPECT_FALSE(result.clearance.exact);
+  EXPECT_EQ(result.clearance.at_least, kDefaultClearanceHorizon);
+  checker.CheckMotion({{sweep.t0, sweep.q0}, {sweep.t1, sweep.q1}}, &LinearState, &sweep, 0.001,
+                      &result, nullptr, {0.1, 0});
+  EXPECT_TRUE(result.findings.empty());
+  ASSERT_TRUE(result.clearance.exact);
+  double at_ends = 1;  // by an exact query at each end
+  for (const Joints& q : {sweep.q0, sweep.q1}) {
+    std::vector<Contact> contacts;
+    checker.CheckState(q, 0.1, &contacts);
+    ASSERT_EQ(contacts.size(), 1u);
+    at_ends = std::min(at_ends, contacts[0].distance);
+  }
+  EXPECT_GT(at_ends, 0.03);
+  EXPECT_LE(result.clearance.closest.distance, at_ends * 1.01 + 1e-4);
+  EXPECT_GE(result.clearance.closest.distance, at_ends - 1e-9);
+  EXPECT_LE(result.clearance.at_least, at_ends);
 }
 
 // 40 mm cube 55 mm above a wide workpiece, swung slowly by joint 1: distance stays 55 mm.
@@ -333,23 +352,31 @@ TEST_F(CollisionWorldTest, MotionFiftyMillimetresClearIsMostlySkippedByBound) {
     states.push_back({t, LinearState(&sweep, t)});
   }
   MotionCheckResult result;
-  checker.CheckMotion(states, &LinearState, &sweep, 0.01, &result);
+  // The check alone (no clearance horizon beyond the margin).
+  const ClearanceHorizons margin_only{0, 0};
+  checker.CheckMotion(states, &LinearState, &sweep, 0.01, &result, nullptr, margin_only);
   EXPECT_TRUE(result.findings.empty());
   EXPECT_EQ(result.subdivisions, 0u);
   const size_t checks = states.size() * world->checked_pairs().size();
-  // Every pair at every state is either queried or skipped; at the end the closest pair is
-  // measured again at up to 2·25 + 1 states around its minimum (plus one when that minimum
-  // was only a bound).
-  EXPECT_GE(result.exact_queries + result.skipped_by_bound, checks);
-  EXPECT_LE(result.exact_queries + result.skipped_by_bound, checks + 52);
+  // Every pair at every state is either queried or skipped.
+  EXPECT_EQ(result.exact_queries + result.skipped_by_bound, checks);
   EXPECT_GT(result.skipped_by_bound, 8 * checks / 10)
       << "exact " << result.exact_queries << " of " << checks;
-  EXPECT_NEAR(result.closest.distance, 0.055, 1e-9);
-  EXPECT_NEAR(std::abs(result.closest.p_a.z() - result.closest.p_b.z()), 0.055, 1e-9);
+  EXPECT_FALSE(result.clearance.exact);
+  EXPECT_EQ(result.clearance.at_least, 0.01);
+  // With a horizon past 55 mm the minimum is measured, to 1%.
+  checker.CheckMotion(states, &LinearState, &sweep, 0.01, &result, nullptr, {0.1, 0});
+  ASSERT_TRUE(result.clearance.exact);
+  EXPECT_NEAR(result.clearance.closest.distance, 0.055, 0.01 * 0.055);
+  EXPECT_GE(result.clearance.closest.distance, 0.055 - 1e-9);
+  EXPECT_NEAR(std::abs(result.clearance.closest.p_a.z() - result.clearance.closest.p_b.z()),
+              result.clearance.closest.distance, 1e-9);
+  EXPECT_LE(result.clearance.at_least, 0.055);
 
   // After warm-up a check with nothing to report allocates nothing.
+  checker.CheckMotion(states, &LinearState, &sweep, 0.01, &result, nullptr, margin_only);
   const long before = allocations.load();
-  checker.CheckMotion(states, &LinearState, &sweep, 0.01, &result);
+  checker.CheckMotion(states, &LinearState, &sweep, 0.01, &result, nullptr, margin_only);
   EXPECT_EQ(allocations.load(), before);
   EXPECT_TRUE(result.findings.empty());
 }

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
+#include <limits>
 #include <memory>
 #include <random>
 #include <string>
@@ -127,8 +129,9 @@ TEST(JointTrajectoryTest, VelocityViolationsNameTheSameJointsMovesAndLines) {
 
 // cells/violations with its collision world and the thin_plate toolpath (the cutter clips a
 // 1 mm plate between two samples), as both tests below use it.
+// A toolpath of cells/violations with the cell's world (thin_plate.csv by default).
 struct ThinPlate {
-  ThinPlate() {
+  explicit ThinPlate(const std::string& name = "thin_plate.csv") {
     const std::string dir = std::string(CELLPATH_SOURCE_DIR) + "/cells/violations";
     absl::StatusOr<Cell> loaded = LoadCell(dir);
     EXPECT_TRUE(loaded.ok()) << loaded.status();
@@ -146,7 +149,7 @@ struct ThinPlate {
     EXPECT_TRUE(created.ok()) << created.status();
     if (!created.ok()) return;
     world = std::move(*created);
-    absl::StatusOr<Toolpath> read = ReadPoseCsv(dir + "/toolpaths/thin_plate.csv");
+    absl::StatusOr<Toolpath> read = ReadPoseCsv(dir + "/toolpaths/" + name);
     EXPECT_TRUE(read.ok()) << read.status();
     if (!read.ok()) return;
     toolpath = std::move(*read);
@@ -191,6 +194,103 @@ TEST(JointTrajectoryTest, CollisionBetweenSamplesIsFoundWithLinearJointMotion) {
   };
   ASSERT_FALSE(collisions(p.report).empty());
   EXPECT_EQ(collisions(*r), collisions(p.report));
+}
+
+// The closest pair of a group (cell pairs or the robot's own) over the samples, by an
+// independent search: CheckState at every sample measures every pair within its margin.
+struct BruteClearance {
+  double distance = std::numeric_limits<double>::infinity();
+  std::string pair;
+};
+BruteClearance BruteForce(const CollisionWorld& world, const std::vector<JointSample>& samples,
+                          bool self, double within) {
+  CollisionChecker checker(world);
+  std::vector<Contact> contacts;
+  BruteClearance best;
+  for (const JointSample& s : samples) {
+    if (s.flags & kSampleUnreachable) continue;
+    checker.CheckState(s.joints.q, within, &contacts);
+    for (const Contact& contact : contacts) {
+      const BodyInfo& a = world.bodies()[contact.body_a];
+      const BodyInfo& b = world.bodies()[contact.body_b];
+      if ((a.frame >= 0 && b.frame >= 0) != self || !(contact.distance < best.distance)) continue;
+      best.distance = std::max(contact.distance, 0.0);
+      best.pair = a.name + "|" + b.name;
+    }
+  }
+  return best;
+}
+
+TEST(JointTrajectoryTest, TheMinimumClearanceIsTheSameExactOneForAPlanAndItsSamples) {
+  // The planned validation sweeps the plan between samples, the trajectory validation the
+  // joints linearly: their bounds and the queries they make differ, but each group's
+  // minimum clearance at the samples is exact in both (to 1% and 0.1 mm), so they agree,
+  // and an independent search over every sample and pair finds the same minimum.
+  const auto resolution = [](double d) { return 0.01 * d + 1e-4; };
+  for (const char* name : {"clean_tight_clearance.csv", "feed_held.csv"}) {
+    SCOPED_TRACE(name);
+    ThinPlate c(name);
+    ASSERT_TRUE(c.ok());
+    ValidationOptions validation = ToValidationOptions(c.cell->validation);
+    validation.clearance_horizons = {0.1, 0.05};  // what these paths come close to
+    const Planned p =
+        PlanSampleValidate(c.context, c.toolpath, c.options, c.world.get(), validation);
+    JointTrajectory trajectory = FromPlanned(p, true);
+    absl::StatusOr<ValidationReport> r =
+        ValidateJointTrajectory(c.context, &trajectory, c.world.get(), validation);
+    ASSERT_TRUE(r.ok()) << r.status();
+    for (const bool self : {false, true}) {
+      SCOPED_TRACE(self ? "the robot's own pairs" : "cell pairs");
+      const ClearanceSummary& planned =
+          self ? p.report.summary.self_clearance : p.report.summary.clearance;
+      const ClearanceSummary& sampled = self ? r->summary.self_clearance : r->summary.clearance;
+      ASSERT_TRUE(planned.exact);
+      ASSERT_TRUE(sampled.exact);
+      ASSERT_GT(planned.distance, 0.0);
+      EXPECT_NEAR(planned.distance, sampled.distance, resolution(planned.distance));
+      EXPECT_LE(planned.at_least, planned.distance);
+      EXPECT_GE(planned.at_least, planned.distance - resolution(planned.distance));
+      const BruteClearance brute =
+          BruteForce(*c.world, p.samples, self, planned.distance * 1.02 + 1e-3);
+      for (const ClearanceSummary* reported : {&planned, &sampled}) {
+        EXPECT_LE(brute.distance, reported->distance + 1e-12) << brute.pair;
+        EXPECT_GE(brute.distance, reported->distance - resolution(reported->distance))
+            << brute.pair << " against " << reported->body_a << "|" << reported->body_b;
+      }
+    }
+  }
+}
+
+TEST(JointTrajectoryTest, BeyondTheHorizonTheClearanceIsABoundThatHolds) {
+  ThinPlate c("feed_held.csv");
+  ASSERT_TRUE(c.ok());
+  ValidationOptions validation = ToValidationOptions(c.cell->validation);
+  validation.clearance_horizons = {0.1, 0.05};
+  const Planned exact =
+      PlanSampleValidate(c.context, c.toolpath, c.options, c.world.get(), validation);
+  const ClearanceSummary measured[2] = {exact.report.summary.clearance,
+                                        exact.report.summary.self_clearance};
+  ASSERT_TRUE(measured[0].exact && measured[1].exact);
+  // Horizons between the margin and the true minimum: only the bounds are known, and they
+  // hold.
+  validation.clearance_horizons.cell = 0.5 * (measured[0].distance + validation.clearance);
+  validation.clearance_horizons.self = 0.5 * (measured[1].distance + validation.clearance);
+  const Planned bound =
+      PlanSampleValidate(c.context, c.toolpath, c.options, c.world.get(), validation);
+  const ClearanceSummary bounded[2] = {bound.report.summary.clearance,
+                                       bound.report.summary.self_clearance};
+  for (int g = 0; g < 2; ++g) {
+    SCOPED_TRACE(g);
+    EXPECT_FALSE(bounded[g].exact);
+    EXPECT_EQ(bounded[g].at_least,
+              g == 0 ? validation.clearance_horizons.cell : validation.clearance_horizons.self);
+    EXPECT_GE(measured[g].distance, bounded[g].at_least);
+  }
+  // The default: the cell pairs within 25 mm, the robot's own within the margin only.
+  const Planned by_default = PlanSampleValidate(c.context, c.toolpath, c.options, c.world.get(),
+                                                ToValidationOptions(c.cell->validation));
+  EXPECT_FALSE(by_default.report.summary.self_clearance.exact);
+  EXPECT_EQ(by_default.report.summary.self_clearance.at_least, c.cell->validation.clearance);
 }
 
 // q̇ from q (or q̈ from q̇) over a whole vector, written out independently of the validator:
