@@ -61,8 +61,13 @@ void CheckCell(const cellpath::core::Cell& cell, const fs::path& folder) {
     FUZZ_CHECK(Absolute(part.mesh) && Positive(part.length_unit) && IsRigid(part.X_FP));
   }
   if (!cell.workpiece.name.empty()) {
-    FUZZ_CHECK(Absolute(cell.workpiece.mesh) && Positive(cell.workpiece.length_unit));
-    FUZZ_CHECK(IsRigid(cell.workpiece.X_WP));
+    const cellpath::core::Workpiece& w = cell.workpiece;
+    FUZZ_CHECK(IsRigid(w.X_WP) && Positive(w.length_unit));
+    FUZZ_CHECK(w.shape != FixtureShape::kMesh || Absolute(w.mesh));
+    FUZZ_CHECK(w.shape != FixtureShape::kBox ||
+               (Positive(w.size.x()) && Positive(w.size.y()) && Positive(w.size.z())));
+    FUZZ_CHECK(w.shape != FixtureShape::kCylinder || (Positive(w.radius) && Positive(w.length)));
+    FUZZ_CHECK(w.shape != FixtureShape::kSphere || Positive(w.radius));
   }
   for (const cellpath::core::Fixture& fixture : cell.fixtures) {
     FUZZ_CHECK(IsRigid(fixture.X_WF));

@@ -18,6 +18,7 @@
 #include "absl/status/status.h"
 #include "absl/strings/escaping.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "core/cell/cell_internal.h"
 #include "core/common/input_ranges.h"
@@ -101,6 +102,7 @@ class CellLoader {
       cell_->validation.joint_position_margins[i] =
           joint_position_margins_[i].value_or(cell_->validation.position_margin);
     }
+    if (absl::Status s = CheckDynamicLimits(); !s.ok()) return s;
     if (const YAML::Node motion = root["motion"]) {
       if (absl::Status s = LoadMotion(motion); !s.ok()) return s;
     }
@@ -203,6 +205,22 @@ class CellLoader {
     const YAML::Node node = map[key];
     if (!node) return absl::OkStatus();
     return String(node, path, out);
+  }
+
+  // true or false (as YAML 1.2 writes them).
+  static absl::Status Bool(const YAML::Node& node, const std::string& path, bool* out) {
+    if (node.IsScalar() && node.Tag() != "!") {
+      const std::string& text = node.Scalar();
+      if (text == "true" || text == "True" || text == "TRUE") {
+        *out = true;
+        return absl::OkStatus();
+      }
+      if (text == "false" || text == "False" || text == "FALSE") {
+        *out = false;
+        return absl::OkStatus();
+      }
+    }
+    return Error(node, path, absl::StrCat("must be true or false, got ", TypeName(node)));
   }
 
   // A finite number written as a plain (unquoted) decimal or scientific scalar.
@@ -322,9 +340,9 @@ class CellLoader {
 
   absl::Status LoadRobot(const YAML::Node& robot) {
     if (absl::Status s = ExpectMap(robot, "robot"); !s.ok()) return s;
-    if (absl::Status s =
-            CheckKeys(robot, "robot",
-                      {"urdf", "packages", "base_link", "flange_link", "placement", "joints"});
+    if (absl::Status s = CheckKeys(robot, "robot",
+                                   {"urdf", "packages", "base_link", "flange_link", "placement",
+                                    "joints", "estimated_limits"});
         !s.ok()) {
       return s;
     }
@@ -359,6 +377,66 @@ class CellLoader {
     }
     if (const YAML::Node joints = robot["joints"]) {
       if (absl::Status s = LoadJoints(joints); !s.ok()) return s;
+    }
+    if (const YAML::Node estimated = robot["estimated_limits"]) {
+      if (absl::Status s = String(estimated, "robot.estimated_limits", &estimated_limits_);
+          !s.ok()) {
+        return s;
+      }
+      if (estimated_limits_.empty()) {
+        return Error(estimated, "robot.estimated_limits",
+                     "must say how the limits were estimated, got an empty string");
+      }
+    }
+    return absl::OkStatus();
+  }
+
+  // After robot.joints and validation: the joints without acceleration or jerk limits are a
+  // warning naming them and the defaults used, or with validation.require_limits an error
+  // naming them and the missing keys; robot.estimated_limits is a warning too.
+  absl::Status CheckDynamicLimits() {
+    std::vector<std::string> no_acceleration, no_jerk;
+    for (int i = 0; i < kDof; ++i) {
+      const std::string& name = cell_->robot.joints()[i].name;
+      if (!acceleration_given_[i]) no_acceleration.push_back(name);
+      if (!jerk_given_[i]) no_jerk.push_back(name);
+    }
+    if (!no_acceleration.empty() || !no_jerk.empty()) {
+      std::vector<std::string> missing;
+      if (!no_acceleration.empty()) {
+        missing.push_back(
+            absl::StrCat("no acceleration_deg_per_s2 for ", absl::StrJoin(no_acceleration, ", ")));
+      }
+      if (!no_jerk.empty()) {
+        missing.push_back(absl::StrCat("no jerk_deg_per_s3 for ", absl::StrJoin(no_jerk, ", ")));
+      }
+      const std::string what = absl::StrJoin(missing, " and ");
+      if (cell_->validation.require_limits) {
+        return Error(require_limits_, "validation.require_limits",
+                     absl::StrCat("is set, but robot.joints gives ", what));
+      }
+      const RobotModelOptions defaults;
+      std::vector<std::string> used;
+      if (!no_acceleration.empty()) {
+        used.push_back(absl::StrFormat("%.0f deg/s^2 (%g rad/s^2)",
+                                       defaults.default_acceleration / kDegToRad,
+                                       defaults.default_acceleration));
+      }
+      if (!no_jerk.empty()) {
+        used.push_back(absl::StrFormat("%.0f deg/s^3 (%g rad/s^3)",
+                                       defaults.default_jerk / kDegToRad, defaults.default_jerk));
+      }
+      cell_->warnings.push_back(absl::StrCat(
+          "default joint limits: robot.joints gives ", what, "; the defaults ",
+          absl::StrJoin(used, " and "),
+          " are used, which are not the robot's (set validation.require_limits to refuse such "
+          "a cell)"));
+    }
+    if (!estimated_limits_.empty()) {
+      cell_->warnings.push_back(
+          absl::StrCat("estimated joint limits: the accelerations and jerks of robot.joints are "
+                       "estimates, not the robot maker's data (robot.estimated_limits: ",
+                       estimated_limits_, ")"));
     }
     return absl::OkStatus();
   }
@@ -436,6 +514,7 @@ class CellLoader {
           return s;
         }
         acceleration *= kDegToRad;
+        acceleration_given_[index] = true;
       }
       if (const YAML::Node n = limits["jerk_deg_per_s3"]) {
         if (absl::Status s =
@@ -444,6 +523,7 @@ class CellLoader {
           return s;
         }
         jerk *= kDegToRad;
+        jerk_given_[index] = true;
       }
       cell_->robot.SetDynamicLimits(index, acceleration, jerk);
     }
@@ -506,9 +586,103 @@ class CellLoader {
     return absl::OkStatus();
   }
 
+  // Where a body's shape goes (a workpiece's or a fixture's fields).
+  struct ShapeFields {
+    FixtureShape* shape;
+    std::string* mesh;
+    Vector3* size;
+    double* radius;
+    double* length;
+  };
+
+  // Exactly one of mesh:, box: {size_mm}, cylinder: {radius_mm, length_mm} or
+  // sphere: {radius_mm} of `entry` (at `path`); length_unit only with a mesh. Primitive sizes
+  // in [0.001, 200000] mm, stored in metres.
+  absl::Status Shape(const YAML::Node& entry, const std::string& path, const ShapeFields& out) {
+    int shapes = 0;
+    for (const char* key : {"mesh", "box", "cylinder", "sphere"}) shapes += entry[key] ? 1 : 0;
+    if (shapes != 1) {
+      return Error(entry, path,
+                   absl::StrCat("must have exactly one of 'mesh', 'box', 'cylinder', 'sphere', "
+                                "got ",
+                                shapes));
+    }
+    if (entry["length_unit"] && !entry["mesh"]) {
+      return Error(entry["length_unit"], Join(path, "length_unit"), "applies only to a mesh");
+    }
+    if (const YAML::Node mesh = entry["mesh"]) {
+      *out.shape = FixtureShape::kMesh;
+      if (absl::Status s = ExistingFile(mesh, path + ".mesh", out.mesh); !s.ok()) return s;
+    } else if (const YAML::Node box = entry["box"]) {
+      *out.shape = FixtureShape::kBox;
+      const std::string box_path = path + ".box";
+      if (absl::Status s = ExpectMap(box, box_path); !s.ok()) return s;
+      if (absl::Status s = CheckKeys(box, box_path, {"size_mm"}); !s.ok()) return s;
+      const YAML::Node size = box["size_mm"];
+      if (!size) {
+        return Error(box, "", absl::StrCat("missing required key '", box_path, ".size_mm'"));
+      }
+      if (absl::Status s = Vector(size, box_path + ".size_mm", out.size); !s.ok()) return s;
+      for (int k = 0; k < 3; ++k) {
+        if (!((*out.size)[k] > 0)) {
+          return Error(size, box_path + ".size_mm",
+                       absl::StrCat("must be > 0 in x, y and z, got ", (*out.size)[k], " in ",
+                                    std::string(1, "xyz"[k])));
+        }
+        if (std::string v = RangeViolation((*out.size)[k], kPrimitiveSizeRange, kUnitMm);
+            !v.empty()) {
+          return Error(size[k], absl::StrCat(box_path, ".size_mm[", k, "]"), v);
+        }
+      }
+      *out.size *= kMmToM;
+    } else if (const YAML::Node cylinder = entry["cylinder"]) {
+      *out.shape = FixtureShape::kCylinder;
+      const std::string cylinder_path = path + ".cylinder";
+      if (absl::Status s = ExpectMap(cylinder, cylinder_path); !s.ok()) return s;
+      if (absl::Status s = CheckKeys(cylinder, cylinder_path, {"radius_mm", "length_mm"});
+          !s.ok()) {
+        return s;
+      }
+      for (const auto& [key, target] :
+           {std::pair{"radius_mm", out.radius}, std::pair{"length_mm", out.length}}) {
+        const YAML::Node n = cylinder[key];
+        if (!n) {
+          return Error(cylinder, "",
+                       absl::StrCat("missing required key '", cylinder_path, ".", key, "'"));
+        }
+        if (absl::Status s =
+                InRange(n, Join(cylinder_path, key), kPrimitiveSizeRange, kUnitMm, target);
+            !s.ok()) {
+          return s;
+        }
+        *target *= kMmToM;
+      }
+    } else {
+      const YAML::Node sphere = entry["sphere"];
+      *out.shape = FixtureShape::kSphere;
+      const std::string sphere_path = path + ".sphere";
+      if (absl::Status s = ExpectMap(sphere, sphere_path); !s.ok()) return s;
+      if (absl::Status s = CheckKeys(sphere, sphere_path, {"radius_mm"}); !s.ok()) return s;
+      const YAML::Node n = sphere["radius_mm"];
+      if (!n) {
+        return Error(sphere, "",
+                     absl::StrCat("missing required key '", sphere_path, ".radius_mm'"));
+      }
+      if (absl::Status s =
+              InRange(n, sphere_path + ".radius_mm", kPrimitiveSizeRange, kUnitMm, out.radius);
+          !s.ok()) {
+        return s;
+      }
+      *out.radius *= kMmToM;
+    }
+    return absl::OkStatus();
+  }
+
   absl::Status LoadWorkpiece(const YAML::Node& node) {
     if (absl::Status s = ExpectMap(node, "workpiece"); !s.ok()) return s;
-    if (absl::Status s = CheckKeys(node, "workpiece", {"name", "mesh", "length_unit", "placement"});
+    if (absl::Status s =
+            CheckKeys(node, "workpiece",
+                      {"name", "mesh", "length_unit", "box", "cylinder", "sphere", "placement"});
         !s.ok()) {
       return s;
     }
@@ -517,9 +691,11 @@ class CellLoader {
       return s;
     }
     if (out.name.empty()) return Error(node["name"], "workpiece.name", "must not be empty");
-    const YAML::Node mesh = node["mesh"];
-    if (!mesh) return Error(node, "", "missing required key 'workpiece.mesh'");
-    if (absl::Status s = ExistingFile(mesh, "workpiece.mesh", &out.mesh); !s.ok()) return s;
+    if (absl::Status s =
+            Shape(node, "workpiece", {&out.shape, &out.mesh, &out.size, &out.radius, &out.length});
+        !s.ok()) {
+      return s;
+    }
     return MeshUnitAndPlacement(node, "workpiece", &out.length_unit, &out.length_unit_given,
                                 &out.X_WP);
   }
@@ -548,82 +724,11 @@ class CellLoader {
         return Error(entry["name"], path + ".name",
                      absl::StrCat("is not unique: ", Quote(fixture.name)));
       }
-      int shapes = 0;
-      for (const char* key : {"mesh", "box", "cylinder", "sphere"}) shapes += entry[key] ? 1 : 0;
-      if (shapes != 1) {
-        return Error(entry, path,
-                     absl::StrCat("must have exactly one of 'mesh', 'box', 'cylinder', 'sphere', "
-                                  "got ",
-                                  shapes));
-      }
-      if (entry["length_unit"] && !entry["mesh"]) {
-        return Error(entry["length_unit"], Join(path, "length_unit"),
-                     "applies only to a mesh fixture");
-      }
-      if (const YAML::Node mesh = entry["mesh"]) {
-        fixture.shape = FixtureShape::kMesh;
-        if (absl::Status s = ExistingFile(mesh, path + ".mesh", &fixture.mesh); !s.ok()) return s;
-      } else if (const YAML::Node box = entry["box"]) {
-        fixture.shape = FixtureShape::kBox;
-        const std::string box_path = path + ".box";
-        if (absl::Status s = ExpectMap(box, box_path); !s.ok()) return s;
-        if (absl::Status s = CheckKeys(box, box_path, {"size_mm"}); !s.ok()) return s;
-        const YAML::Node size = box["size_mm"];
-        if (!size) {
-          return Error(box, "", absl::StrCat("missing required key '", box_path, ".size_mm'"));
-        }
-        if (absl::Status s = Vector(size, box_path + ".size_mm", &fixture.size); !s.ok()) return s;
-        for (int k = 0; k < 3; ++k) {
-          if (!(fixture.size[k] > 0)) {
-            return Error(size, box_path + ".size_mm",
-                         absl::StrCat("must be > 0 in x, y and z, got ", fixture.size[k], " in ",
-                                      std::string(1, "xyz"[k])));
-          }
-          if (std::string v = RangeViolation(fixture.size[k], kPrimitiveSizeRange, kUnitMm);
-              !v.empty()) {
-            return Error(size[k], absl::StrCat(box_path, ".size_mm[", k, "]"), v);
-          }
-        }
-        fixture.size *= kMmToM;
-      } else if (const YAML::Node cylinder = entry["cylinder"]) {
-        fixture.shape = FixtureShape::kCylinder;
-        const std::string cylinder_path = path + ".cylinder";
-        if (absl::Status s = ExpectMap(cylinder, cylinder_path); !s.ok()) return s;
-        if (absl::Status s = CheckKeys(cylinder, cylinder_path, {"radius_mm", "length_mm"});
-            !s.ok()) {
-          return s;
-        }
-        for (const auto& [key, target] :
-             {std::pair{"radius_mm", &fixture.radius}, std::pair{"length_mm", &fixture.length}}) {
-          const YAML::Node n = cylinder[key];
-          if (!n) {
-            return Error(cylinder, "",
-                         absl::StrCat("missing required key '", cylinder_path, ".", key, "'"));
-          }
-          if (absl::Status s =
-                  InRange(n, Join(cylinder_path, key), kPrimitiveSizeRange, kUnitMm, target);
-              !s.ok()) {
-            return s;
-          }
-          *target *= kMmToM;
-        }
-      } else {
-        const YAML::Node sphere = entry["sphere"];
-        fixture.shape = FixtureShape::kSphere;
-        const std::string sphere_path = path + ".sphere";
-        if (absl::Status s = ExpectMap(sphere, sphere_path); !s.ok()) return s;
-        if (absl::Status s = CheckKeys(sphere, sphere_path, {"radius_mm"}); !s.ok()) return s;
-        const YAML::Node n = sphere["radius_mm"];
-        if (!n) {
-          return Error(sphere, "",
-                       absl::StrCat("missing required key '", sphere_path, ".radius_mm'"));
-        }
-        if (absl::Status s = InRange(n, sphere_path + ".radius_mm", kPrimitiveSizeRange, kUnitMm,
-                                     &fixture.radius);
-            !s.ok()) {
-          return s;
-        }
-        fixture.radius *= kMmToM;
+      if (absl::Status s = Shape(
+              entry, path,
+              {&fixture.shape, &fixture.mesh, &fixture.size, &fixture.radius, &fixture.length});
+          !s.ok()) {
+        return s;
       }
       if (absl::Status s = MeshUnitAndPlacement(entry, path, &fixture.length_unit,
                                                 &fixture.length_unit_given, &fixture.X_WF);
@@ -678,9 +783,15 @@ class CellLoader {
     if (absl::Status s =
             CheckKeys(node, "validation",
                       {"wrist_singularity_deg", "shoulder_singularity_mm", "elbow_singularity_deg",
-                       "min_singular_value", "position_margin_deg"});
+                       "min_singular_value", "position_margin_deg", "require_limits"});
         !s.ok()) {
       return s;
+    }
+    if (const YAML::Node n = node["require_limits"]) {
+      if (absl::Status s = Bool(n, "validation.require_limits", &v.require_limits); !s.ok()) {
+        return s;
+      }
+      require_limits_ = n;
     }
     for (const Field& field : fields) {
       const YAML::Node n = node[field.key];
@@ -801,6 +912,9 @@ class CellLoader {
   Cell* cell_;
   std::vector<std::string>* files_read_;
   std::array<std::optional<double>, kDof> joint_position_margins_;  // [rad] where given
+  std::array<bool, kDof> acceleration_given_{}, jerk_given_{};      // in robot.joints
+  std::string estimated_limits_;                                    // robot.estimated_limits
+  YAML::Node require_limits_;  // validation.require_limits, for its line
 };
 
 }  // namespace

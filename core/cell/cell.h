@@ -17,14 +17,16 @@
 ///   placement?: {xyz_mm?: [0, 0, 0], rpy_deg?: [0, 0, 0]}   # X_WB, default identity
 ///   joints?:                           # per URDF joint name, each key optional (> 0, ≥ 0)
 ///     joint_a1: {acceleration_deg_per_s2: 1400, jerk_deg_per_s3: 14000, position_margin_deg: 2}
+///   estimated_limits?: text            # the joints' accelerations and jerks are estimates: how
 /// tool?:                               # absent: no tool (Tool::name empty, X_FT identity)
 ///   name: spindle
 ///   tcp: {xyz_mm?: [0, 0, 200], rpy_deg?: [180, 0, 0]}      # X_FT on the flange
 ///   parts?:                            # role: holder | cutter
 ///     - {name: holder, mesh: package://cellpath_meshes/tools/h.stl, role: holder,
 ///        length_unit?: m, placement?: {xyz_mm?, rpy_deg?}}   # X_FP on the flange
-/// workpiece?:                          # body "workpiece", static in the world
+/// workpiece?:                          # body "workpiece", static in the world; one shape of:
 ///   {name: blank, mesh: workpieces/blank.stl, length_unit?: mm, placement?: {xyz_mm?, rpy_deg?}}
+///   {name: blank, box: {size_mm: [x, y, z]}, placement?: ...}   # or cylinder:, sphere: as below
 /// fixtures?:                           # bodies "fixture/<name>", static in the world; each
 ///   - {name: vise, mesh: fixtures/vise.stl, length_unit?: m, placement?: ...}  # one shape of:
 ///   - {name: table, box: {size_mm: [x, y, z]}, placement?: ...}       # centred at placement
@@ -34,7 +36,8 @@
 /// allowed_collisions?: [[link_1, fixture/vise], [tool/cutter, fixture/vise]]
 /// clearance_mm?: 5                     # clearance margin, ≥ 0
 /// validation?: {wrist_singularity_deg?: 5, shoulder_singularity_mm?: 50,
-///               elbow_singularity_deg?: 5, min_singular_value?: 0.01, position_margin_deg?: 0}
+///               elbow_singularity_deg?: 5, min_singular_value?: 0.01, position_margin_deg?: 0,
+///               require_limits?: false}
 /// motion?: {feed_mm_per_s?, tolerance_mm?, angular_tolerance_deg?, angular_feed_deg_per_s?,
 ///           path_acceleration_mm_per_s2?, path_jerk_mm_per_s3?,
 ///           angular_acceleration_deg_per_s2?, angular_jerk_deg_per_s3?, period_s?}
@@ -43,8 +46,13 @@
 /// rpy_deg is URDF roll-pitch-yaw, R = Rz(yaw)·Ry(pitch)·Rx(roll). length_unit is mm, m or in
 /// (default m) and applies to the mesh file; given explicitly it also overrides a COLLADA
 /// file's own <unit>. Tool part meshes are in the flange frame (after their placement).
-/// Unset motion keys keep the MotionOptions defaults, unset joint keys the RobotModelOptions
-/// defaults. Body names, used by allowed_collisions and the collision scene (BuildScene):
+/// Unset motion keys keep the MotionOptions defaults. A chain joint without
+/// acceleration_deg_per_s2 or jerk_deg_per_s3 gets the RobotModelOptions default (573 deg/s^2,
+/// 5730 deg/s^3) and the cell one warning (Cell::warnings) naming every such joint and the
+/// values used; with validation.require_limits: true such a cell is refused instead, naming
+/// the joints and the missing keys. robot.estimated_limits (a sentence saying how the values
+/// were estimated) makes a warning too: the limits are given, but they are not the maker's
+/// data. Body names, used by allowed_collisions and the collision scene (BuildScene):
 /// robot links by link name (`<link>/<i>`, i = 0, 1, …, when a link has several <collision>
 /// elements; the bare link name then stands for all of them), `tool/<part>`, `workpiece`,
 /// `fixture/<name>`, and `environment` for the OctoMap. The validation values are in
@@ -91,16 +99,21 @@ struct Tool {
   std::vector<ToolPart> parts;
 };
 
-/// The stock being machined: a mesh placed in the world.
+/// The shape of a static body (workpiece, fixture): a mesh file or a primitive.
+enum class FixtureShape { kMesh, kBox, kCylinder, kSphere };
+
+/// The stock being machined: a mesh or a primitive (centred at its placement) in the world.
 struct Workpiece {
   std::string name;  ///< empty: the cell has no workpiece
-  std::string mesh;  ///< absolute path of the mesh file
+  FixtureShape shape = FixtureShape::kMesh;
+  std::string mesh;  ///< kMesh: absolute path of the mesh file
   double length_unit = kMetre;
   bool length_unit_given = false;
-  Isometry3 X_WP = Isometry3::Identity();  ///< the mesh frame in the world
+  Vector3 size = Vector3::Zero();          ///< kBox: full side lengths [m]
+  double radius = 0;                       ///< kCylinder, kSphere [m]
+  double length = 0;                       ///< kCylinder, along its z axis [m]
+  Isometry3 X_WP = Isometry3::Identity();  ///< the mesh (or primitive) frame in the world
 };
-
-enum class FixtureShape { kMesh, kBox, kCylinder, kSphere };
 
 /// A static body in the world: a mesh or a primitive centred at its placement.
 struct Fixture {
@@ -138,6 +151,9 @@ struct ValidationSettings {
   /// [rad] per chain joint: robot.joints.<name>.position_margin_deg, else position_margin.
   std::array<double, kDof> joint_position_margins{};
   double clearance = 0.005;  ///< [m] clearance margin between bodies
+  /// validation.require_limits: a chain joint without acceleration or jerk limits in
+  /// robot.joints is a load error rather than a warning.
+  bool require_limits = false;
 };
 
 /// The validator's options from a cell's validation settings (the same thresholds, SI).
@@ -165,6 +181,11 @@ struct Cell {
   MotionOptions motion;  ///< the cell's planner defaults
   std::vector<CellToolpath> toolpaths;
   std::map<std::string, std::string> packages;  ///< package name → absolute folder
+  /// What the user must know about the cell, one English sentence each, said wherever the
+  /// cell is summarized (GetCell, the plan and validation reports): joints whose
+  /// acceleration or jerk limits are defaults (one warning naming them all and the values
+  /// used), limits that are estimates (robot.estimated_limits). Empty: none.
+  std::vector<std::string> warnings;
 };
 
 class MeshSandbox;
@@ -195,9 +216,11 @@ inline constexpr std::size_t kMaxCellFileBytes = std::size_t{1} << 20;
 /// @returns NotFoundError for a missing folder, cell.yaml, URDF, package folder, mesh or
 ///          toolpath file; InvalidArgumentError for bad YAML, unknown or missing keys, wrong
 ///          types, non-finite, denormal or out-of-range values (naming the range), an unknown
-///          length_unit, a fixture with no or several shapes, an OctoMap that is not .bt/.ot,
-///          joint or body names not in the cell, duplicate names, and the robot loader's errors
-///          (with their own code) for a bad URDF; ResourceExhaustedError above kMaxCellFileBytes.
+///          length_unit, a workpiece or fixture with no or several shapes, a joint without
+///          acceleration or jerk limits when validation.require_limits is set, an OctoMap that is
+///          not .bt/.ot, joint or body names not in the cell, duplicate names, and the robot
+///          loader's errors (with their own code) for a bad URDF; ResourceExhaustedError above
+///          kMaxCellFileBytes.
 absl::StatusOr<Cell> LoadCell(const std::string& directory);
 /// As LoadCell, reporting the files it read or looked for in options.files_read.
 absl::StatusOr<Cell> LoadCell(const std::string& directory, const CellLoadOptions& options);

@@ -210,11 +210,25 @@ absl::StatusOr<SceneDescription> BuildScene(const Cell& cell, const CellLoadOpti
     body.kind = BodyKind::kWorkpiece;
     body.frame = kWorldFrame;
     body.X_FB = workpiece.X_WP;
-    absl::StatusOr<TriangleMesh> mesh =
-        reader.Load(cell, body.name, workpiece.mesh,
-                    FileOptions(workpiece.length_unit, workpiece.length_unit_given));
-    if (!mesh.ok()) return mesh.status();
-    body.mesh = *std::move(mesh);
+    switch (workpiece.shape) {
+      case FixtureShape::kMesh: {
+        absl::StatusOr<TriangleMesh> mesh =
+            reader.Load(cell, body.name, workpiece.mesh,
+                        FileOptions(workpiece.length_unit, workpiece.length_unit_given));
+        if (!mesh.ok()) return mesh.status();
+        body.mesh = *std::move(mesh);
+        break;
+      }
+      case FixtureShape::kBox:
+        body.mesh = MakeBox(workpiece.size);
+        break;
+      case FixtureShape::kCylinder:
+        body.mesh = MakeCylinder(workpiece.radius, workpiece.length);
+        break;
+      case FixtureShape::kSphere:
+        body.mesh = MakeSphere(workpiece.radius);
+        break;
+    }
     scene.bodies.push_back(std::move(body));
   }
 

@@ -510,6 +510,127 @@ TEST_F(CellFolderTest, CellWithoutToolMotionOrToolpaths) {
   EXPECT_EQ(cell->robot.flange_link(), "tool0");
 }
 
+// Issue 13, item 3: a joint without acceleration or jerk limits gets the RobotModelOptions
+// defaults, and the cell one warning naming every such joint and the values used.
+TEST_F(CellFolderTest, DefaultJointLimitsAreOneWarningNamingTheJointsAndValues) {
+  // The good cell gives both limits for joint_a1 only.
+  absl::StatusOr<Cell> cell = LoadText(GoodText());
+  ASSERT_TRUE(cell.ok()) << cell.status();
+  ASSERT_EQ(cell->warnings.size(), 1u);
+  const std::string& warning = cell->warnings[0];
+  EXPECT_TRUE(Contains(warning,
+                       "robot.joints gives no acceleration_deg_per_s2 for joint_a2, joint_a3, "
+                       "joint_a4, joint_a5, joint_a6 and no jerk_deg_per_s3 for joint_a2, "
+                       "joint_a3, joint_a4, joint_a5, joint_a6"));
+  EXPECT_TRUE(Contains(warning, "573 deg/s^2 (10 rad/s^2)"));
+  EXPECT_TRUE(Contains(warning, "5730 deg/s^3 (100 rad/s^3)"));
+  EXPECT_TRUE(Contains(warning, "validation.require_limits"));
+  EXPECT_FALSE(Contains(warning, "joint_a1"));
+
+  // A joint with one of the two keys is named for the other only.
+  std::string text = GoodText();
+  const std::string a1 = "joint_a1: {acceleration_deg_per_s2: 100, jerk_deg_per_s3: 1000, ";
+  ASSERT_NE(text.find(a1), std::string::npos);
+  text.replace(text.find(a1), a1.size(), "joint_a1: {acceleration_deg_per_s2: 100, ");
+  cell = LoadText(text);
+  ASSERT_TRUE(cell.ok()) << cell.status();
+  ASSERT_EQ(cell->warnings.size(), 1u);
+  EXPECT_TRUE(Contains(cell->warnings[0],
+                       "no acceleration_deg_per_s2 for joint_a2, joint_a3, "
+                       "joint_a4, joint_a5, joint_a6 and no jerk_deg_per_s3 "
+                       "for joint_a1, joint_a2,"));
+
+  // All limits given: no warning.
+  text = GoodText();
+  std::string joints;
+  for (int i = 2; i <= kDof; ++i) {
+    joints += "    joint_a" + std::to_string(i) +
+              ": {acceleration_deg_per_s2: 100, jerk_deg_per_s3: 1000}\n";
+  }
+  const std::string after_a1 = "position_margin_deg: 2}\n";
+  text.insert(text.find(after_a1) + after_a1.size(), joints);
+  cell = LoadText(text);
+  ASSERT_TRUE(cell.ok()) << cell.status();
+  EXPECT_TRUE(cell->warnings.empty()) << cell->warnings[0];
+  for (int i = 0; i < kDof; ++i) {
+    EXPECT_NEAR(cell->robot.joints()[i].limits.acceleration, 100 * kDeg, 1e-12);
+    EXPECT_NEAR(cell->robot.joints()[i].limits.jerk, 1000 * kDeg, 1e-12);
+  }
+  // With validation.require_limits, the same cell loads as it is.
+  text.replace(text.find("validation:\n"), 12, "validation:\n  require_limits: true\n");
+  cell = LoadText(text);
+  ASSERT_TRUE(cell.ok()) << cell.status();
+  EXPECT_TRUE(cell->validation.require_limits);
+  EXPECT_TRUE(cell->warnings.empty());
+}
+
+TEST_F(CellFolderTest, RequireLimitsRefusesACellWithDefaultLimitsNamingJointsAndKeys) {
+  std::string text = GoodText();
+  text.replace(text.find("validation:\n"), 12, "validation:\n  require_limits: true\n");
+  absl::StatusOr<Cell> cell = LoadText(text);
+  ASSERT_FALSE(cell.ok());
+  EXPECT_EQ(cell.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_TRUE(Contains(cell.status().message(),
+                       "cell.yaml:39: validation.require_limits is set, but robot.joints gives no "
+                       "acceleration_deg_per_s2 for joint_a2, joint_a3, joint_a4, joint_a5, "
+                       "joint_a6 and no jerk_deg_per_s3 for joint_a2, joint_a3, joint_a4, "
+                       "joint_a5, joint_a6"));
+  // require_limits: false is the default: a warning.
+  text = GoodText();
+  text.replace(text.find("validation:\n"), 12, "validation:\n  require_limits: false\n");
+  cell = LoadText(text);
+  ASSERT_TRUE(cell.ok()) << cell.status();
+  EXPECT_FALSE(cell->validation.require_limits);
+  EXPECT_EQ(cell->warnings.size(), 1u);
+  // A value that is not a boolean names the field.
+  text = GoodText();
+  text.replace(text.find("validation:\n"), 12, "validation:\n  require_limits: yes please\n");
+  cell = LoadText(text);
+  ASSERT_FALSE(cell.ok());
+  EXPECT_TRUE(Contains(cell.status().message(),
+                       "cell.yaml:39: validation.require_limits must be true or false, got the "
+                       "value 'yes please'"));
+  // A bare cell: every joint named.
+  cell = LoadText("name: bare\nrobot:\n  urdf: " + PaperDir() +
+                  "/robot/kr6_r900.urdf\nvalidation: {require_limits: true}\n");
+  ASSERT_FALSE(cell.ok());
+  EXPECT_TRUE(Contains(cell.status().message(),
+                       "cell.yaml:4: validation.require_limits is set, but robot.joints gives no "
+                       "acceleration_deg_per_s2 for joint_a1, joint_a2, joint_a3, joint_a4, "
+                       "joint_a5, joint_a6 and no jerk_deg_per_s3 for joint_a1,"));
+}
+
+TEST_F(CellFolderTest, EstimatedLimitsAreAWarningSayingHow) {
+  std::string text = GoodText();
+  text.replace(text.find("  joints:\n"), 10,
+               "  estimated_limits: 0.1 s from rest to the rated speed\n  joints:\n");
+  absl::StatusOr<Cell> cell = LoadText(text);
+  ASSERT_TRUE(cell.ok()) << cell.status();
+  ASSERT_EQ(cell->warnings.size(), 2u);  // and the defaults of joints 2-6
+  EXPECT_TRUE(Contains(cell->warnings[0], "default joint limits"));
+  EXPECT_TRUE(Contains(cell->warnings[1],
+                       "estimated joint limits: the accelerations and jerks of robot.joints are "
+                       "estimates, not the robot maker's data (robot.estimated_limits: 0.1 s "
+                       "from rest to the rated speed)"));
+  text.replace(text.find("0.1 s from rest to the rated speed"), 34, "''");
+  cell = LoadText(text);
+  ASSERT_FALSE(cell.ok());
+  EXPECT_TRUE(Contains(cell.status().message(), "cell.yaml:11: robot.estimated_limits must say"));
+}
+
+// The cells of cells/ give every limit: no default-limit warning. Their accelerations and
+// jerks are estimates (their cell.yaml says how), which is said.
+TEST(CellTest, TheShippedCellsGiveEveryLimitAndSayTheyAreEstimates) {
+  for (const char* name : {"paper", "violations", "deburring"}) {
+    SCOPED_TRACE(name);
+    absl::StatusOr<Cell> cell = LoadCell(SourceDir() + "/cells/" + name);
+    ASSERT_TRUE(cell.ok()) << cell.status();
+    ASSERT_EQ(cell->warnings.size(), 1u);
+    EXPECT_TRUE(Contains(cell->warnings[0], "estimated joint limits"));
+    EXPECT_FALSE(Contains(cell->warnings[0], "default"));
+  }
+}
+
 TEST_F(CellFolderTest, MissingFolderAndFile) {
   absl::StatusOr<Cell> cell = LoadCell((directory_ / "absent").string());
   ASSERT_FALSE(cell.ok());
@@ -783,7 +904,9 @@ INSTANTIATE_TEST_SUITE_P(
                       "'package://cellpath_meshes/workpieces/none.stl'"},
         CellErrorCase{"WorkpieceWithoutMesh",
                       "  mesh: package://cellpath_meshes/workpieces/paper_blank.stl\n", "",
-                      kInvalid, "missing required key 'workpiece.mesh'"},
+                      kInvalid,
+                      "cell.yaml:25: workpiece must have exactly one of 'mesh', 'box', "
+                      "'cylinder', 'sphere', got 0"},
         CellErrorCase{"FixtureMeshMissing", "fixtures/paper_vise.stl", "fixtures/none.stl",
                       kNotFound,
                       "cell.yaml:30: fixtures[0].mesh file not found: "
@@ -819,7 +942,7 @@ INSTANTIATE_TEST_SUITE_P(
                       "cell.yaml:33: fixtures[3].name is not unique: 'vise'"},
         CellErrorCase{"LengthUnitOnPrimitive",
                       "{name: table, box:", "{name: table, length_unit: mm, box:", kInvalid,
-                      "cell.yaml:31: fixtures[1].length_unit applies only to a mesh fixture"},
+                      "cell.yaml:31: fixtures[1].length_unit applies only to a mesh"},
         CellErrorCase{"AllowedPairUnknownBody", "[link_1, fixture/post]",
                       "[link_1, fixture/nothing]", kInvalid,
                       "cell.yaml:35: allowed_collisions[0] ['link_1', 'fixture/nothing'] names an "
