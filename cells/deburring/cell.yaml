@@ -26,6 +26,8 @@ robot:
   # Accelerations and jerks are estimates, not Stäubli data (the manual does not list them):
   # as for the paper cell, 0.1 s from rest to the nominal speed of each axis (acceleration =
   # velocity / 0.1 s) and jerk ramps of 0.02 s (jerk = acceleration / 0.02 s).
+  # Said in every report: these limits are estimates, not the maker's data.
+  estimated_limits: "the Staubli manual does not list them: 0.1 s from rest to the nominal speed of each axis (acceleration = velocity / 0.1 s), jerk ramps of 0.02 s (jerk = acceleration / 0.02 s)"
   joints:
     joint_1: {acceleration_deg_per_s2: 4350, jerk_deg_per_s3: 217500}
     joint_2: {acceleration_deg_per_s2: 3850, jerk_deg_per_s3: 192500}

@@ -25,6 +25,8 @@ robot:
   # ramps of 0.02 s (jerk = acceleration / 0.02 s), in line with what a KR AGILUS reaches. The
   # paper's Table 3 at 80 mm/s and 0.5 mm peaks at 642, 270, 750, 2694, 1731, 1167 deg/s² on
   # A1-A6, inside these.
+  # Said in every report: these limits are estimates, not the maker's data.
+  estimated_limits: "KUKA does not publish them: 0.1 s from rest to the rated speed of each axis (acceleration = velocity / 0.1 s), jerk ramps of 0.02 s (jerk = acceleration / 0.02 s)"
   joints:
     joint_a1: {acceleration_deg_per_s2: 3600, jerk_deg_per_s3: 180000}
     joint_a2: {acceleration_deg_per_s2: 3000, jerk_deg_per_s3: 150000}

@@ -14,6 +14,8 @@ robot:
   placement:
     xyz_mm: [0, 0, 0]
     rpy_deg: [0, 0, 0]
+  # Said in every report: these limits are estimates, not the maker's data.
+  estimated_limits: "as the paper cell: 0.1 s from rest to the rated speed of each axis, jerk ramps of 0.02 s"
   joints:
     # A1 warns 10 deg before its +-170 deg limits (the position_limit case).
     joint_a1: {acceleration_deg_per_s2: 3600, jerk_deg_per_s3: 180000, position_margin_deg: 10}
