@@ -16,6 +16,9 @@ const std::set<std::string>& ConnectionValueFlags() {
   return flags;
 }
 constexpr char kConnectionSwitch[] = "--tls";
+constexpr char kTokenRefusal[] =
+    "--token is not a flag: a token on the command line shows in ps; put it in a file for "
+    "--token-file FILE or in the CELLPATH_TOKEN environment variable";
 
 }  // namespace
 
@@ -40,10 +43,7 @@ std::string ParseFlags(int argc, char** argv, int first, const FlagSpec& spec, F
       arg = arg.substr(0, equals);
     }
     if (flags->Has(arg)) return "flag " + arg + " given twice";
-    if (arg == "--token") {
-      return "--token is not a flag: a token on the command line shows in ps; put it in a file "
-             "for --token-file FILE or in the CELLPATH_TOKEN environment variable";
-    }
+    if (arg == "--token") return kTokenRefusal;
     if (spec.switches.count(arg) > 0 || arg == kConnectionSwitch) {
       if (inline_value) return "flag " + arg + " takes no value";
       flags->switches.insert(arg);
@@ -67,6 +67,47 @@ std::string ParseFlags(int argc, char** argv, int first, const FlagSpec& spec, F
       return "unknown flag " + arg;
     }
   }
+  return "";
+}
+
+std::string MoveGlobalFlagsAfterCommand(int argc, char** argv, std::vector<std::string>* args,
+                                        bool* help) {
+  args->clear();
+  *help = false;
+  if (argc < 1) return "";
+  args->push_back(argv[0]);
+  std::vector<std::string> moved;
+  int i = 1;
+  for (; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--help" || arg == "-h") {
+      *help = true;
+      continue;
+    }
+    if (arg.rfind("-", 0) != 0) break;  // the command
+    const size_t equals = arg.find('=');
+    const std::string name = arg.substr(0, equals);
+    if (ConnectionValueFlags().count(name) > 0) {
+      moved.push_back(arg);
+      if (equals == std::string::npos) {
+        if (i + 1 >= argc) return "flag " + name + " needs a value";
+        moved.push_back(argv[++i]);
+      }
+    } else if (name == "--token") {
+      return kTokenRefusal;
+    } else if (name == kConnectionSwitch || name == "--json") {
+      // As typed: the command's parser refuses --tls=x, and --json where it has none.
+      moved.push_back(arg);
+    } else {
+      return "unknown flag " + name +
+             " before the command (there: --server, --tls, --tls-ca, --tls-cert, --tls-key, "
+             "--tls-server-name, --token-file, --json)";
+    }
+  }
+  if (i >= argc) return "";
+  args->push_back(argv[i++]);
+  args->insert(args->end(), moved.begin(), moved.end());
+  for (; i < argc; ++i) args->push_back(argv[i]);
   return "";
 }
 

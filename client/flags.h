@@ -35,6 +35,18 @@ struct Flags {
 /// message naming the flag, or empty (`--token` is refused: a token belongs in a file).
 std::string ParseFlags(int argc, char** argv, int first, const FlagSpec& spec, Flags* flags);
 
+/// The command line with the global flags given before the command moved to just after it,
+/// where every command's ParseFlags reads them with the same meaning: `cellpath --server ADDR
+/// cells` is `cellpath cells --server ADDR`. Global flags are the connection flags of rpc.h
+/// (kConnectionUsage: --server, --tls, --tls-ca, --tls-cert, --tls-key, --tls-server-name,
+/// --token-file, as `--name value` or `--name=value`) and --json (alone, or --json=FILE:
+/// before the command a bare --json takes no value). *args gets argv[0], the command, the
+/// moved flags, then the rest in order; *help is set for --help or -h before the command.
+/// Returns an error message naming an unknown flag before the command or a flag there
+/// without its value, or empty (also when there is no command: *args then has argv[0] only).
+std::string MoveGlobalFlagsAfterCommand(int argc, char** argv, std::vector<std::string>* args,
+                                        bool* help);
+
 /// A flag's value as a number > 0 (or ≥ 0 when allow_zero). Returns an error message naming
 /// the flag and the value, or empty; *value unset when the flag is absent.
 std::string PositiveNumber(const Flags& flags, const std::string& name, bool allow_zero,

@@ -8,24 +8,27 @@
 //   cellpath regress DIR [--bless]                 replay the cell fixtures under DIR
 //
 // Every command takes --server ADDR (default 127.0.0.1:50051) and the TLS and token flags of
-// rpc.h (kConnectionUsage). Exit codes: 0 pass, 1 violations, 2 bad input (one message naming
-// the file, line and field; also a failed TLS handshake and UNAUTHENTICATED, with what to
-// pass), 3 no server, 4 not finished (a busy server, a cancellation by the server, an internal
-// error: a retry may succeed), 5 the deadline passed (--timeout or the server's time limit),
-// 130 stopped by SIGINT (Ctrl-C). After 4, 5 and 130 the files written (--out, --json) say
-// that they are incomplete and why.
+// rpc.h (kConnectionUsage), before or after the command name (--json too). Exit codes: 0 pass, 1
+// violations, 2 bad input (one message naming the file, line and field; also a failed TLS handshake
+// and UNAUTHENTICATED, with what to pass), 3 no server, 4 not finished (a busy server, a
+// cancellation by the server, an internal error: a retry may succeed), 5 the deadline passed
+// (--timeout or the server's time limit), 130 stopped by SIGINT (Ctrl-C). After 4, 5 and 130 the
+// files written (--out, --json) say that they are incomplete and why.
 
-#include <cstring>
 #include <iostream>
 #include <string>
+#include <vector>
 
 #include "client/commands.h"
+#include "client/flags.h"
 #include "client/rpc.h"
 
 namespace {
 
 constexpr char kUsage[] =
-    "usage: cellpath <command> [options]   (--server ADDR, default 127.0.0.1:50051)\n"
+    "usage: cellpath [global flags] <command> [options]   (global flags, before or after the\n"
+    "       command: the connection flags below and --json; --server ADDR, default\n"
+    "       127.0.0.1:50051)\n"
     "  cells [CELL_ID] [--json]                    cells the server knows, or one in detail\n"
     "  plan --cell ID --toolpath FILE [...]        plan and sample a toolpath\n"
     "  validate --cell ID --toolpath FILE [...]    plan, sample and validate a toolpath\n"
@@ -40,12 +43,25 @@ constexpr char kUsage[] =
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int main(int original_argc, char** original_argv) {
   using namespace cellpath::client;
-  if (argc < 2 || std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0) {
-    std::cerr << kUsage << kConnectionUsage;
-    return argc < 2 ? kExitBadInput : kExitPass;
+  // Global flags before the command mean what they mean after it.
+  std::vector<std::string> args;
+  bool help = false;
+  if (std::string error = MoveGlobalFlagsAfterCommand(original_argc, original_argv, &args, &help);
+      !error.empty()) {
+    std::cerr << kUsage;
+    return Fail(error);
   }
+  if (args.size() < 2 || help) {
+    std::cerr << kUsage << kConnectionUsage;
+    return help ? kExitPass : kExitBadInput;
+  }
+  std::vector<char*> pointers;
+  for (std::string& arg : args) pointers.push_back(arg.data());
+  pointers.push_back(nullptr);
+  const int argc = static_cast<int>(args.size());
+  char** argv = pointers.data();
   const std::string command = argv[1];
   if (command == "cells") return RunCells(argc, argv);
   if (command == "plan") return RunPlan(argc, argv, false);

@@ -231,6 +231,9 @@ PlotData MakePlotData(const PlanResult& result, PlotSampleReducer* samples) {
         PlotEvent{KindName(e.kind()), e.severity() == v1::SEVERITY_ERROR ? "error" : "warning",
                   e.t_start_s(), e.t_end_s(), e.move(), e.source_line(), e.message()});
   }
+  for (const v1::PlanNote& note : result.summary.notes()) {
+    if (note.warning()) data.warnings.push_back(note.message());
+  }
   return data;
 }
 
@@ -334,6 +337,9 @@ int ValidateTrajectoryFile(const Flags& flags, const std::string& cell_id) {
     std::printf("cell              %s\n", response.cell_id().c_str());
     std::printf("trajectory        %s (%lld samples)\n", flags.Get("--trajectory").c_str(),
                 static_cast<long long>(response.sample_count()));
+    for (const std::string& warning : response.cell_warnings()) {
+      std::printf("warning: cell: %s\n", warning.c_str());
+    }
     PrintValidation(response.summary(), {response.events().begin(), response.events().end()});
     if (response.omitted_event_count() > 0) {
       std::printf("(%d more events not listed)\n", response.omitted_event_count());

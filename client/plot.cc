@@ -1441,6 +1441,20 @@ std::string RenderSvg(const PlotData& data) {
   return absl::StrCat("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n", RenderSvgElement(data));
 }
 
+namespace {
+
+// The report's warnings (the cell's default or estimated limits, the program's), one
+// paragraph each above the plot.
+std::string WarningsHtml(const PlotData& data) {
+  std::string out;
+  for (const std::string& warning : data.warnings) {
+    absl::StrAppend(&out, "<p class=\"warning\">warning: ", Escape(warning, 2000), "</p>\n");
+  }
+  return out;
+}
+
+}  // namespace
+
 std::string RenderHtml(const PlotData& data) {
   const std::string title = Escape(data.title.empty() ? "cellpath trajectory" : data.title);
   return absl::StrCat(
@@ -1450,8 +1464,10 @@ std::string RenderHtml(const PlotData& data) {
       "th,td{border:1px solid #ccc;padding:2px 6px;text-align:left;vertical-align:top}\n"
       "td.n{text-align:right;font-variant-numeric:tabular-nums}\n"
       "tr.error td:first-child{color:#d62728}\ntr.warning td:first-child{color:#ff7f0e}\n"
-      "</style>\n</head>\n<body>\n<div>\n",
-      RenderSvgElement(data), "</div>\n", EventsTable(data), "</body>\n</html>\n");
+      "p.warning{color:#b35900}\n"
+      "</style>\n</head>\n<body>\n",
+      WarningsHtml(data), "<div>\n", RenderSvgElement(data), "</div>\n", EventsTable(data),
+      "</body>\n</html>\n");
 }
 
 absl::Status WritePlot(const PlotData& data, const std::string& path) {

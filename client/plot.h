@@ -65,6 +65,9 @@ struct PlotData {
   /// (client/plot_samples.h); 0: samples.size().
   std::size_t sample_count = 0;
   std::vector<PlotEvent> events;
+  /// Sentences the HTML page shows above the plot as warnings (the plan's warning notes: the
+  /// cell's default or estimated joint limits, the program's guesses).
+  std::vector<std::string> warnings;
 };
 
 /// The plot as a standalone SVG document (UTF-8, with the XML declaration).

@@ -49,14 +49,28 @@ void PrintCell(const v1::Cell& cell) {
                 l.upper_deg(), l.velocity_deg_per_s(), l.acceleration_deg_per_s2(),
                 l.jerk_deg_per_s3());
   }
+  for (const std::string& warning : cell.warnings()) std::printf("warning: %s\n", warning.c_str());
   if (cell.has_tool()) {
     std::printf("tool              %s (%d parts)\n", cell.tool().name().c_str(),
                 cell.tool().parts_size());
     PrintPose("  tcp on flange", cell.tool().tcp_pose());
   }
   if (cell.has_workpiece()) {
-    std::printf("workpiece         %s (%s, %d triangles)\n", cell.workpiece().name().c_str(),
-                cell.workpiece().mesh_file_name().c_str(), cell.workpiece().triangle_count());
+    const v1::Workpiece& w = cell.workpiece();
+    std::string shape = w.mesh_file_name();
+    char size[128] = "";
+    if (w.shape() == v1::FIXTURE_SHAPE_BOX) {
+      std::snprintf(size, sizeof size, "box %g x %g x %g mm", w.box_size().x_mm(),
+                    w.box_size().y_mm(), w.box_size().z_mm());
+    } else if (w.shape() == v1::FIXTURE_SHAPE_CYLINDER) {
+      std::snprintf(size, sizeof size, "cylinder r %g mm, length %g mm", w.radius_mm(),
+                    w.length_mm());
+    } else if (w.shape() == v1::FIXTURE_SHAPE_SPHERE) {
+      std::snprintf(size, sizeof size, "sphere r %g mm", w.radius_mm());
+    }
+    if (size[0] != '\0') shape = size;
+    std::printf("workpiece         %s (%s, %d triangles)\n", w.name().c_str(), shape.c_str(),
+                w.triangle_count());
     PrintPose("  placement", cell.workpiece().pose());
   }
   for (const v1::Fixture& f : cell.fixtures()) {

@@ -165,6 +165,7 @@ absl::Status ValidateTrajectoryCall::Complete() {
   }
   response_->set_omitted_event_count(static_cast<int32_t>(omitted_events_));
   convert::ToProto(*summary, *cell_, cell_->UncheckedPairs(), response_->mutable_summary());
+  for (const std::string& warning : cell_->cell().warnings) response_->add_cell_warnings(warning);
   FinishOnce(grpc::Status::OK);
   return absl::OkStatus();
 }

@@ -844,8 +844,27 @@ void ToProto(const core::PreparedCell& prepared, const std::string& cell_id, v1:
   v1::Workpiece* workpiece = out->mutable_workpiece();
   workpiece->set_name(cell.workpiece.name);
   if (!cell.workpiece.name.empty()) {
-    ToProto(cell.workpiece.X_WP, v1::FRAME_WORLD, workpiece->mutable_pose());
-    workpiece->set_mesh_file_name(FileName(cell.workpiece.mesh));
+    const core::Workpiece& w = cell.workpiece;
+    ToProto(w.X_WP, v1::FRAME_WORLD, workpiece->mutable_pose());
+    switch (w.shape) {
+      case core::FixtureShape::kMesh:
+        workpiece->set_shape(v1::FIXTURE_SHAPE_MESH);
+        workpiece->set_mesh_file_name(FileName(w.mesh));
+        break;
+      case core::FixtureShape::kBox:
+        workpiece->set_shape(v1::FIXTURE_SHAPE_BOX);
+        ToProto(w.size, workpiece->mutable_box_size());
+        break;
+      case core::FixtureShape::kCylinder:
+        workpiece->set_shape(v1::FIXTURE_SHAPE_CYLINDER);
+        workpiece->set_radius_mm(w.radius * kMmPerM);
+        workpiece->set_length_mm(w.length * kMmPerM);
+        break;
+      case core::FixtureShape::kSphere:
+        workpiece->set_shape(v1::FIXTURE_SHAPE_SPHERE);
+        workpiece->set_radius_mm(w.radius * kMmPerM);
+        break;
+    }
     int32_t triangles = 0;
     BodyBounds(prepared, "workpiece", workpiece->mutable_bounds(), &triangles);
     workpiece->set_triangle_count(triangles);
@@ -900,6 +919,7 @@ void ToProto(const core::PreparedCell& prepared, const std::string& cell_id, v1:
   validation->set_elbow_singularity_deg(cell.validation.elbow_singularity * kDegPerRad);
   validation->set_min_singular_value(cell.validation.min_singular_value);
   validation->set_clearance_mm(cell.validation.clearance * kMmPerM);
+  validation->set_require_limits(cell.validation.require_limits);
 
   v1::MotionDefaults* motion = out->mutable_motion();
   const core::MotionOptions& m = cell.motion;
@@ -923,6 +943,7 @@ void ToProto(const core::PreparedCell& prepared, const std::string& cell_id, v1:
     toolpath->set_description(t.description);
   }
   for (const core::BodyInfo& body : prepared.world().bodies()) out->add_body_names(body.name);
+  for (const std::string& warning : cell.warnings) out->add_warnings(warning);
 }
 
 void ToProto(const core::PreparedCell& cell, const std::string& cell_id,
@@ -970,6 +991,14 @@ void ToProto(const core::PreparedCell& cell, const core::PlanJobSummary& summary
     note->set_kind(v1::PLAN_NOTE_KIND_INFO);
     note->set_waypoint(-1);
     note->set_message(absl::StrCat("numeric IK: ", cell.ik().numeric_reason()));
+  }
+  // The cell's warnings (default or estimated joint limits), once per plan.
+  for (const std::string& warning : cell.cell().warnings) {
+    v1::PlanNote* note = out->add_notes();
+    note->set_kind(v1::PLAN_NOTE_KIND_INFO);
+    note->set_waypoint(-1);
+    note->set_warning(true);
+    note->set_message(absl::StrCat("cell: ", warning));
   }
   for (const core::PlanNote& note : summary.notes) ToProto(note, out->add_notes());
 }

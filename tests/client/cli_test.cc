@@ -335,6 +335,70 @@ TEST(CliTest, CellsListsTheCellsAndShowsOne) {
   EXPECT_NE(json.output.find("\"cell_id\": \"paper\""), std::string::npos) << json.output;
 }
 
+// Issue 13, item 6: the global flags (connection flags, --json) mean the same before the
+// command as after it; an unknown flag before the command is refused naming it.
+TEST(CliTest, GlobalFlagsWorkBeforeOrAfterTheCommand) {
+  const std::string cli = std::string(CELLPATH_CLI);
+  const std::string server = ServerAddress();
+  using cellpath::testing::RunCommand;
+  const Result after = RunCommand(cli + " cells paper --server " + server);
+  ASSERT_EQ(after.exit_code, 0) << after.output;
+  for (const std::string& before : {cli + " --server " + server + " cells paper",
+                                    cli + " --server=" + server + " cells paper"}) {
+    SCOPED_TRACE(before);
+    const Result r = RunCommand(before);
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    EXPECT_EQ(r.output, after.output);
+  }
+  // Every command, --json too.
+  const Result list = RunCommand(cli + " --server " + server + " cells");
+  EXPECT_EQ(list.exit_code, 0) << list.output;
+  EXPECT_NE(list.output.find("deburring"), std::string::npos) << list.output;
+  const Result json = RunCommand(cli + " --json --server " + server + " cells paper");
+  EXPECT_EQ(json.exit_code, 0) << json.output;
+  EXPECT_NE(json.output.find("\"cell_id\": \"paper\""), std::string::npos) << json.output;
+  const Result plan =
+      RunCommand(cli + " --server " + server + " --json plan --cell paper --cell-toolpath table1");
+  EXPECT_EQ(plan.exit_code, 0) << plan.output;
+  EXPECT_EQ(plan.output.rfind("{", 0), 0u) << plan.output.substr(0, 200);
+  const Result ik = RunCommand(cli + " --server " + server +
+                               " ik --cell paper --pose 550,10,700,5,-25,10 --frame workpiece");
+  EXPECT_EQ(ik.exit_code, 0) << ik.output;
+  // Where the server is not, before the command as after it: exit 3 naming the address.
+  const Result none = RunCommand(cli + " --server 127.0.0.1:1 cells");
+  EXPECT_EQ(none.exit_code, 3) << none.output;
+  EXPECT_NE(none.output.find("127.0.0.1:1"), std::string::npos) << none.output;
+  // The same flag before and after the command is given twice.
+  const Result twice = RunCommand(cli + " --server " + server + " cells --server " + server);
+  EXPECT_EQ(twice.exit_code, 2) << twice.output;
+  EXPECT_NE(twice.output.find("flag --server given twice"), std::string::npos) << twice.output;
+  // Unknown flags before the command, a value missing, a flag the command does not take.
+  const Result unknown = RunCommand(cli + " --frobnicate cells --server " + server);
+  EXPECT_EQ(unknown.exit_code, 2) << unknown.output;
+  EXPECT_NE(unknown.output.find("unknown flag --frobnicate before the command"), std::string::npos)
+      << unknown.output;
+  const Result command_flag = RunCommand(cli + " --cell paper plan --server " + server);
+  EXPECT_EQ(command_flag.exit_code, 2) << command_flag.output;
+  EXPECT_NE(command_flag.output.find("unknown flag --cell before the command"), std::string::npos)
+      << command_flag.output;
+  const Result no_value = RunCommand(cli + " --server");
+  EXPECT_EQ(no_value.exit_code, 2) << no_value.output;
+  EXPECT_NE(no_value.output.find("flag --server needs a value"), std::string::npos)
+      << no_value.output;
+  const Result regress_json = RunCommand(cli + " --json regress /nonexistent --server " + server);
+  EXPECT_EQ(regress_json.exit_code, 2) << regress_json.output;
+  EXPECT_NE(regress_json.output.find("unknown flag --json"), std::string::npos)
+      << regress_json.output;
+  // A token on the command line stays refused, before the command too.
+  const Result token = RunCommand(cli + " --token abc cells --server " + server);
+  EXPECT_EQ(token.exit_code, 2) << token.output;
+  EXPECT_NE(token.output.find("--token-file"), std::string::npos) << token.output;
+  // Help before the command.
+  const Result help = RunCommand(cli + " --server " + server + " --help");
+  EXPECT_EQ(help.exit_code, 0) << help.output;
+  EXPECT_NE(help.output.find("usage: cellpath"), std::string::npos) << help.output;
+}
+
 TEST(CliTest, IkListsEverySolutionWithItsConfiguration) {
   // The first pose of Table 3: four solutions inside the KR6's limits (one arm branch, two
   // wrists, and the 2π copy of A6 of each).
@@ -518,6 +582,29 @@ TEST(CliSecurityTest, TlsCaAndTokenFileReachATlsServerThatWantsAToken) {
   const Result named =
       RunSecure("cells paper" + tls + " --tls-server-name localhost --token-file " + TokenFile());
   EXPECT_EQ(named.exit_code, 0) << named.output;
+}
+
+// The TLS and token flags before the command (issue 13, item 6).
+TEST(CliSecurityTest, TlsAndTokenFlagsBeforeTheCommand) {
+  const cellpath::testing::TestCertificates& certificates = cellpath::testing::Certificates();
+  ASSERT_TRUE(certificates.ok);
+  const std::string cli = std::string(CELLPATH_CLI);
+  const Result cell = cellpath::testing::RunCommand(
+      cli + " --server " + SecureServer(false).address() + " --tls-ca " + certificates.ca +
+      " --token-file=" + TokenFile() + " cells paper");
+  EXPECT_EQ(cell.exit_code, 0) << cell.output;
+  EXPECT_NE(cell.output.find("kuka_kr6_r900"), std::string::npos) << cell.output;
+  // Without the CA (before the command) the handshake fails as it does after it.
+  const Result plaintext =
+      cellpath::testing::RunCommand(cli + " --token-file " + TokenFile() + " --server " +
+                                    SecureServer(false).address() + " cells paper");
+  EXPECT_EQ(plaintext.exit_code, 2) << plaintext.output;
+  EXPECT_NE(plaintext.output.find("--tls-ca FILE"), std::string::npos) << plaintext.output;
+  const Result client_certificate = cellpath::testing::RunCommand(
+      cli + " --tls-cert " + certificates.client_cert + " --tls-key " + certificates.client_key +
+      " --tls-ca " + certificates.ca + " --server " + SecureServer(true).address() +
+      " cells paper");
+  EXPECT_EQ(client_certificate.exit_code, 0) << client_certificate.output;
 }
 
 TEST(CliSecurityTest, AMissingOrWrongTokenIsExitTwoSayingWhatToPass) {
