@@ -30,6 +30,9 @@ constexpr double kPi = std::numbers::pi;
 // Position range given to continuous joints: two turns each way, so that the IK's 2π copies
 // stay finite (and fit IkSolutions) while a path may still wind a joint twice around.
 constexpr double kContinuousLimit = 4.0 * kPi;
+// Largest |multiplier| of a <mimic> accepted: real levers and fingers use ±1 or a ratio near
+// it; a larger one is a typo (and would make the collision bounds loose).
+constexpr double kMaxMimicMultiplier = 100.0;
 
 // Collects urdfdom's error messages (it reports through console_bridge, not through its
 // return value) so that a parse failure can say why.
@@ -540,7 +543,14 @@ absl::StatusOr<RobotModel> RobotModelBuilder::Build(const urdf::ModelInterface& 
     // The leaves below the base with the most movable joints on their path.
     std::vector<std::string> candidates;
     int best = -1;
-    std::vector<std::pair<urdf::LinkConstSharedPtr, int>> stack = {{base, 0}};
+    // Searched below the top of the base's fixed-joint ancestors, so that a base on a side
+    // branch finds the flange beside it.
+    urdf::LinkConstSharedPtr top = base;
+    while (top->getParent() != nullptr && parent_joint(*top) != nullptr &&
+           parent_joint(*top)->type == urdf::Joint::FIXED) {
+      top = top->getParent();
+    }
+    std::vector<std::pair<urdf::LinkConstSharedPtr, int>> stack = {{top, 0}};
     while (!stack.empty()) {
       auto [link, movable] = stack.back();
       stack.pop_back();
@@ -581,25 +591,53 @@ absl::StatusOr<RobotModel> RobotModelBuilder::Build(const urdf::ModelInterface& 
         absl::StrCat(where, " has no link named '", flange_name, "' (flange_link)"));
   }
 
-  // The joints from the base down to the flange.
+  // The way from the base to the flange: up from the base through fixed joints to the
+  // lowest link that is an ancestor of the flange (the base itself when the flange is below
+  // it), then down through the chain.
+  std::set<std::string> above_flange;  // the flange and its ancestors
+  for (urdf::LinkConstSharedPtr link = flange; link != nullptr; link = link->getParent()) {
+    above_flange.insert(link->name);
+  }
+  Isometry3 X_TB = Isometry3::Identity();  // the base in the turning link T (below)
+  urdf::LinkConstSharedPtr turn = base;
+  while (above_flange.count(turn->name) == 0) {
+    const urdf::Joint* joint = parent_joint(*turn);
+    urdf::LinkConstSharedPtr parent = turn->getParent();
+    if (joint == nullptr || parent == nullptr) {
+      return absl::InvalidArgumentError(absl::StrCat(where, ": flange link '", flange_name,
+                                                     "' is not connected to base link '", base_name,
+                                                     "'"));
+    }
+    if (joint->type != urdf::Joint::FIXED) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          where, ": base link '", base_name, "' reaches flange link '", flange_name,
+          "' only through ", TypeName(*joint), " joint '", joint->name, "' above the base; the ",
+          "flange must be reached from the base by going up through fixed joints only, then ",
+          "down through the chain's joints"));
+    }
+    X_TB = ToIsometry(joint->parent_to_joint_origin_transform) * X_TB;
+    turn = parent;
+  }
   std::vector<const urdf::Joint*> chain;
   {
     urdf::LinkConstSharedPtr link = flange;
-    while (link->name != base_name) {
+    while (link->name != turn->name) {
       const urdf::Joint* joint = parent_joint(*link);
-      urdf::LinkConstSharedPtr parent = link->getParent();
-      if (joint == nullptr || parent == nullptr) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            where, ": flange link '", flange_name, "' is not below base link '", base_name, "'"));
-      }
       chain.push_back(joint);
-      link = parent;
+      link = link->getParent();
     }
     std::reverse(chain.begin(), chain.end());
   }
 
   std::vector<std::string> revolute_names;
   for (const urdf::Joint* joint : chain) {
+    if (IsMimic(*joint) && joint->type != urdf::Joint::FIXED) {
+      return absl::UnimplementedError(absl::StrCat(
+          where, ": joint '", joint->name, "' between '", base_name, "' and '", flange_name,
+          "' is a mimic of '", joint->mimic->joint_name,
+          "'; mimic joints inside the base-to-flange chain are not supported (the chain's ",
+          "kinematics and IK assume 6 independent joints)"));
+    }
     if (IsOtherMovable(*joint)) {
       return absl::UnimplementedError(absl::StrCat(
           where, ": joint '", joint->name, "' between '", base_name, "' and '", flange_name,
@@ -618,14 +656,44 @@ absl::StatusOr<RobotModel> RobotModelBuilder::Build(const urdf::ModelInterface& 
                      absl::StrJoin(revolute_names, ", "), "); exactly 6 are required"));
   }
 
+  // Position limits of a revolute joint (chain or mimic) into *lower, *upper.
+  const auto position_limits = [&](const urdf::Joint& joint, double* lower,
+                                   double* upper) -> absl::Status {
+    // urdfdom refuses a revolute joint without <limit>.
+    *lower = joint.limits ? joint.limits->lower : 0.0;
+    *upper = joint.limits ? joint.limits->upper : 0.0;
+    if (!(*lower < *upper) || !std::isfinite(*lower) || !std::isfinite(*upper)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(where, ": joint '", joint.name, "' has lower limit ", *lower,
+                       " rad not below upper limit ", *upper, " rad"));
+    }
+    for (const auto& [value, what] : {std::pair{*lower, "lower"}, std::pair{*upper, "upper"}}) {
+      if (std::string v = RangeViolation(value, kJointPositionLimitRange, kUnitRad); !v.empty()) {
+        return absl::InvalidArgumentError(
+            absl::StrCat(where, ": joint '", joint.name, "' <limit ", what, "> ", v));
+      }
+    }
+    return absl::OkStatus();
+  };
+  const auto normalized_axis = [&](const urdf::Joint& joint, Vector3* out) -> absl::Status {
+    const Vector3 axis(joint.axis.x, joint.axis.y, joint.axis.z);
+    const double norm = axis.norm();
+    if (!(norm > 1e-12) || !std::isfinite(norm)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(where, ": joint '", joint.name, "' has a zero rotation axis"));
+    }
+    *out = axis / norm;
+    return absl::OkStatus();
+  };
+
   RobotModel robot;
   robot.name_ = model.getName();
   robot.base_link_ = base_name;
   robot.flange_link_ = flange_name;
-  Isometry3 X_accumulated = Isometry3::Identity();
+  // The chain starts at the turning link T, which is fixed to the base: X_BT first.
+  Isometry3 X_accumulated = X_TB.inverse(Eigen::Isometry);
   int index = 0;
-  // Which chain frame each chain link rides on (−1: the base).
-  std::map<std::string, int> chain_frame_of_link = {{base_name, -1}};
+  std::map<std::string, int> chain_index_of_joint;
   for (const urdf::Joint* joint : chain) {
     X_accumulated = X_accumulated * ToIsometry(joint->parent_to_joint_origin_transform);
     if (IsRevolute(*joint)) {
@@ -634,35 +702,13 @@ absl::StatusOr<RobotModel> RobotModelBuilder::Build(const urdf::ModelInterface& 
       out.child_link = joint->child_link_name;
       out.X_PJ = X_accumulated;
       X_accumulated = Isometry3::Identity();
-      const Vector3 axis(joint->axis.x, joint->axis.y, joint->axis.z);
-      const double norm = axis.norm();
-      if (!(norm > 1e-12) || !std::isfinite(norm)) {
-        return absl::InvalidArgumentError(
-            absl::StrCat(where, ": joint '", joint->name, "' has a zero rotation axis"));
-      }
-      out.axis = axis / norm;
+      if (absl::Status s = normalized_axis(*joint, &out.axis); !s.ok()) return s;
       JointLimits& limits = out.limits;
       if (joint->type == urdf::Joint::CONTINUOUS) {
         limits.lower = -kContinuousLimit;
         limits.upper = kContinuousLimit;
-      } else {
-        // urdfdom refuses a revolute joint without <limit>.
-        limits.lower = joint->limits ? joint->limits->lower : 0.0;
-        limits.upper = joint->limits ? joint->limits->upper : 0.0;
-        if (!(limits.lower < limits.upper) || !std::isfinite(limits.lower) ||
-            !std::isfinite(limits.upper)) {
-          return absl::InvalidArgumentError(
-              absl::StrCat(where, ": joint '", joint->name, "' has lower limit ", limits.lower,
-                           " rad not below upper limit ", limits.upper, " rad"));
-        }
-        for (const auto& [value, what] :
-             {std::pair{limits.lower, "lower"}, std::pair{limits.upper, "upper"}}) {
-          if (std::string v = RangeViolation(value, kJointPositionLimitRange, kUnitRad);
-              !v.empty()) {
-            return absl::InvalidArgumentError(
-                absl::StrCat(where, ": joint '", joint->name, "' <limit ", what, "> ", v));
-          }
-        }
+      } else if (absl::Status s = position_limits(*joint, &limits.lower, &limits.upper); !s.ok()) {
+        return s;
       }
       const double velocity = joint->limits ? joint->limits->velocity : 0.0;
       if (!(velocity > 0) || !std::isfinite(velocity)) {
@@ -677,17 +723,74 @@ absl::StatusOr<RobotModel> RobotModelBuilder::Build(const urdf::ModelInterface& 
       limits.velocity = velocity;
       limits.acceleration = options.default_acceleration;
       limits.jerk = options.default_jerk;
-      chain_frame_of_link[joint->child_link_name] = index;
+      chain_index_of_joint[joint->name] = index;
       ++index;
-    } else {
-      chain_frame_of_link[joint->child_link_name] = index - 1;
     }
   }
   robot.X_6F_ = X_accumulated;
   robot.Precompute();
 
-  // Every link's pose at q = 0 in the root, then in the chain frame it rides on.
+  // The links that carry the base (the base and its ancestors): a mimic joint may not move
+  // them.
+  std::set<std::string> carries_base;
+  for (urdf::LinkConstSharedPtr link = base; link != nullptr; link = link->getParent()) {
+    carries_base.insert(link->name);
+  }
+  // A mimic joint's master, resolved to a chain joint through chains of mimics, with the
+  // multiplier and offset composed. Returns the chain index via *master.
+  const auto resolve_mimic = [&](const urdf::Joint& joint, int* master, double* multiplier,
+                                 double* offset) -> absl::Status {
+    *multiplier = 1;
+    *offset = 0;
+    const urdf::Joint* current = &joint;
+    std::set<std::string> seen;
+    while (true) {
+      const urdf::JointMimic& mimic = *current->mimic;
+      if (!std::isfinite(mimic.multiplier) || std::abs(mimic.multiplier) > kMaxMimicMultiplier) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            where, ": joint '", current->name, "' <mimic multiplier> must be within [-",
+            kMaxMimicMultiplier, ", ", kMaxMimicMultiplier, "], got ", mimic.multiplier));
+      }
+      if (std::string v = RangeViolation(mimic.offset, kJointPositionLimitRange, kUnitRad);
+          !v.empty()) {
+        return absl::InvalidArgumentError(
+            absl::StrCat(where, ": joint '", current->name, "' <mimic offset> ", v));
+      }
+      // q_current = m·q_next + o, and what came before is multiplier·q_current + offset.
+      *offset += *multiplier * mimic.offset;
+      *multiplier *= mimic.multiplier;
+      seen.insert(current->name);
+      const auto chain_found = chain_index_of_joint.find(mimic.joint_name);
+      if (chain_found != chain_index_of_joint.end()) {
+        *master = chain_found->second;
+        return absl::OkStatus();
+      }
+      urdf::JointConstSharedPtr next = model.getJoint(mimic.joint_name);
+      if (next == nullptr) {
+        return absl::InvalidArgumentError(absl::StrCat(where, ": mimic joint '", current->name,
+                                                       "' mimics joint '", mimic.joint_name,
+                                                       "', which the URDF does not have"));
+      }
+      if (seen.count(next->name) != 0) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            where, ": mimic joints '", current->name, "' and '", next->name,
+            "' mimic each other in a cycle; a mimic joint must end at one of the 6 chain joints"));
+      }
+      if (!IsMimic(*next) || next->type == urdf::Joint::FIXED) {
+        return absl::InvalidArgumentError(
+            absl::StrCat(where, ": mimic joint '", current->name, "' mimics joint '", next->name,
+                         "', which is neither one of the 6 chain joints (",
+                         absl::StrJoin(revolute_names, ", "), ") nor a mimic of one"));
+      }
+      current = next.get();
+    }
+  };
+
+  // Every link's pose with all joints at 0, in the root; the moving frame each link rides on
+  // and that frame's pose at 0 in the root.
   std::map<std::string, Isometry3> X_root_link;
+  std::map<std::string, int> frame_of_link;
+  std::vector<Isometry3> X_root_frame;          // [0]: base, [f + 1]: moving frame f
   std::vector<urdf::LinkConstSharedPtr> order;  // depth-first from the root
   {
     std::vector<urdf::LinkConstSharedPtr> stack = {root};
@@ -705,24 +808,67 @@ absl::StatusOr<RobotModel> RobotModelBuilder::Build(const urdf::ModelInterface& 
       }
     }
   }
-  std::array<Isometry3, kDof + 1> X_root_frame;  // [0]: base, [i + 1]: frame after joint i
-  X_root_frame[0] = X_root_link[base_name];
+  X_root_frame.push_back(X_root_link[base_name]);
   for (int i = 0; i < kDof; ++i) {
-    X_root_frame[i + 1] = X_root_frame[i] * robot.joints_[i].X_PJ;
+    X_root_frame.push_back(X_root_frame[i] * robot.joints_[i].X_PJ);
   }
   for (const urdf::LinkConstSharedPtr& link : order) {
+    const urdf::Joint* joint = parent_joint(*link);
+    urdf::LinkConstSharedPtr parent = link->getParent();
     int frame = -1;
-    for (urdf::LinkConstSharedPtr up = link; up != nullptr; up = up->getParent()) {
-      auto found = chain_frame_of_link.find(up->name);
-      if (found != chain_frame_of_link.end()) {
-        frame = found->second;
-        break;
+    if (joint == nullptr || parent == nullptr) {
+      frame = -1;  // the root
+    } else if (const auto found = chain_index_of_joint.find(joint->name);
+               found != chain_index_of_joint.end()) {
+      frame = found->second;
+    } else if (IsMimic(*joint) && joint->type != urdf::Joint::FIXED) {
+      if (joint->type != urdf::Joint::REVOLUTE && joint->type != urdf::Joint::CONTINUOUS) {
+        return absl::UnimplementedError(absl::StrCat(
+            where, ": mimic joint '", joint->name, "' is ", TypeName(*joint),
+            "; only revolute and continuous mimic joints are supported (make it fixed to keep ",
+            "its link at the joint's zero position)"));
       }
+      if (carries_base.count(link->name) != 0) {
+        return absl::InvalidArgumentError(
+            absl::StrCat(where, ": mimic joint '", joint->name, "' carries base link '", base_name,
+                         "'; a mimic joint must be off the way from the base to the flange"));
+      }
+      MimicJoint mimic;
+      mimic.name = joint->name;
+      mimic.child_link = link->name;
+      if (absl::Status s = resolve_mimic(*joint, &mimic.master, &mimic.multiplier, &mimic.offset);
+          !s.ok()) {
+        return s;
+      }
+      mimic.master_name = robot.joints_[mimic.master].name;
+      mimic.parent_frame = frame_of_link.at(parent->name);
+      if (absl::Status s = normalized_axis(*joint, &mimic.axis); !s.ok()) return s;
+      mimic.has_position_limits = joint->type == urdf::Joint::REVOLUTE;
+      if (mimic.has_position_limits) {
+        if (absl::Status s = position_limits(*joint, &mimic.lower, &mimic.upper); !s.ok()) {
+          return s;
+        }
+      }
+      // The joint frame at angle 0, in the root and in its parent frame.
+      const Isometry3& X_root_parent = X_root_frame[static_cast<size_t>(mimic.parent_frame + 1)];
+      mimic.X_PJ = X_root_parent.inverse(Eigen::Isometry) * X_root_link[link->name];
+      frame = kDof + static_cast<int>(robot.mimic_joints_.size());
+      X_root_frame.push_back(X_root_link[link->name]);
+      robot.mimic_joints_.push_back(std::move(mimic));
+    } else {
+      frame = frame_of_link.at(parent->name);
     }
+    frame_of_link[link->name] = frame;
+  }
+  // The turning link, the base and the links between are above every chain joint and below
+  // no mimic joint (refused above): all of them ride on the base (frame −1).
+  for (const urdf::LinkConstSharedPtr& link : order) {
+    const int frame = frame_of_link.at(link->name);
     LinkAttachment attachment;
     attachment.name = link->name;
     attachment.frame = frame;
-    attachment.X_FL = X_root_frame[frame + 1].inverse(Eigen::Isometry) * X_root_link[link->name];
+    attachment.X_FL = X_root_frame[static_cast<size_t>(frame + 1)].inverse(Eigen::Isometry) *
+                      X_root_link[link->name];
     if (absl::Status status = CollectCollisions(*link, where, &attachment.collisions);
         !status.ok()) {
       return status;
@@ -942,12 +1088,63 @@ Jacobian RobotModel::TcpJacobian(const Joints& q, const Isometry3& X_FT) const {
   return J;
 }
 
+void RobotModel::LinkFrames(const Joints& q, std::span<Isometry3> X_B) const {
+  assert(X_B.size() >= static_cast<size_t>(frame_count()));
+  std::array<Matrix3, kDof> R;
+  std::array<Vector3, kDof> p;
+  InternalFrames(q, &R, &p);
+  const size_t chain = std::min<size_t>(kDof, X_B.size());
+  for (size_t i = 0; i < chain; ++i) {
+    Isometry3& X = X_B[i];
+    X.matrix().row(3) << 0, 0, 0, 1;
+    X.linear() = R[i] * align_[i].transpose();
+    X.translation() = p[i];
+  }
+  const size_t frames = std::min<size_t>(static_cast<size_t>(frame_count()), X_B.size());
+  for (size_t f = kDof; f < frames; ++f) {
+    const MimicJoint& m = mimic_joints_[f - kDof];
+    const Eigen::AngleAxisd turn(m.multiplier * q[m.master] + m.offset, m.axis);
+    Isometry3& X = X_B[f];
+    X.matrix().row(3) << 0, 0, 0, 1;
+    if (m.parent_frame < 0) {
+      X.linear() = m.X_PJ.linear() * turn.toRotationMatrix();
+      X.translation() = m.X_PJ.translation();
+    } else {
+      const Isometry3& X_BP = X_B[static_cast<size_t>(m.parent_frame)];
+      X.linear() = X_BP.linear() * (m.X_PJ.linear() * turn.toRotationMatrix());
+      X.translation() = X_BP.translation() + X_BP.linear() * m.X_PJ.translation();
+    }
+  }
+}
+
+int RobotModel::ParentFrame(int frame) const {
+  assert(frame >= 0 && frame < frame_count());
+  if (frame < kDof) return frame - 1;
+  return mimic_joints_[static_cast<size_t>(frame - kDof)].parent_frame;
+}
+
+const std::string& RobotModel::FrameJointName(int frame) const {
+  assert(frame >= 0 && frame < frame_count());
+  if (frame < kDof) return joints_[static_cast<size_t>(frame)].name;
+  return mimic_joints_[static_cast<size_t>(frame - kDof)].name;
+}
+
+int RobotModel::MimicOutsideLimits(const Joints& q, double margin) const {
+  for (size_t k = 0; k < mimic_joints_.size(); ++k) {
+    const MimicJoint& m = mimic_joints_[k];
+    if (!m.has_position_limits) continue;
+    const double angle = m.multiplier * q[m.master] + m.offset;
+    if (!(angle >= m.lower - margin && angle <= m.upper + margin)) return static_cast<int>(k);
+  }
+  return -1;
+}
+
 bool RobotModel::WithinLimits(const Joints& q, double margin) const {
   for (int i = 0; i < kDof; ++i) {
     const JointLimits& limits = joints_[i].limits;
     if (!(q[i] >= limits.lower - margin && q[i] <= limits.upper + margin)) return false;
   }
-  return true;
+  return MimicOutsideLimits(q, margin) < 0;
 }
 
 }  // namespace cellpath::core

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstddef>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -54,6 +55,30 @@ struct ChainJoint {
   JointLimits limits;
 };
 
+/// A revolute or continuous joint off the base→flange chain that URDF drives by `<mimic
+/// joint="J" multiplier="m" offset="o"/>`: its angle is m·q[master] + o, where `master` is
+/// one of the 6 chain joints (a mimic of a mimic is resolved to the chain joint, its
+/// multiplier and offset composed). It carries a moving frame of its own, RobotModel frame
+/// index kDof + its index in mimic_joints(): a gripper finger, the lever of a parallelogram.
+struct MimicJoint {
+  std::string name;         ///< URDF joint name
+  std::string child_link;   ///< the link this joint moves
+  std::string master_name;  ///< the chain joint it follows (after resolving mimic chains)
+  int master = 0;           ///< index of that chain joint, 0..5
+  double multiplier = 1;
+  double offset = 0;  ///< [rad]
+  /// The frame the joint rides on: −1 the base, 0..5 the chain frames, kDof + k an earlier
+  /// mimic joint's frame.
+  int parent_frame = -1;
+  /// Pose of the joint frame in its parent frame (fixed joints before it folded in).
+  Isometry3 X_PJ = Isometry3::Identity();
+  Vector3 axis = Vector3::UnitZ();  ///< unit rotation axis in the joint frame
+  /// `<limit lower upper>` of the mimic angle m·q[master] + o [rad]; false for a continuous
+  /// joint (no position limit).
+  bool has_position_limits = true;
+  double lower = 0, upper = 0;
+};
+
 /// One URDF `<collision>` element of a link, as data: the geometry is not loaded here (mesh
 /// files are read by the scene module). Visual geometry is not kept.
 struct CollisionGeometry {
@@ -72,8 +97,9 @@ struct CollisionGeometry {
 /// geometry.
 struct LinkAttachment {
   std::string name;
-  /// Index of the chain joint whose child frame carries the link: −1 for the base, 0..5
-  /// for the frames after joint 1..6.
+  /// The moving frame that carries the link: −1 for the base (and everything the chain's
+  /// joints do not move), 0..5 for the frames after joint 1..6, kDof + k for the frame of
+  /// mimic_joints()[k] (see RobotModel::LinkFrames).
   int frame = -1;
   Isometry3 X_FL = Isometry3::Identity();  ///< pose of the link in that frame
   /// The link's `<collision>` elements in URDF order (empty when it has none).
@@ -96,9 +122,27 @@ class RobotModel {
   /// name the file and the joint or link: not 6 revolute joints between base and flange,
   /// prismatic joints, missing limits, unknown links.
   ///
-  /// Fixed joints fold into X_PJ of the next movable joint and into X_6F. Mimic joints are
-  /// treated as fixed at 0 (their offset is ignored) and do not count among the 6; joints off
-  /// the chain are likewise taken at 0 when placing links(). Continuous joints get position
+  /// Fixed joints fold into X_PJ of the next movable joint and into X_6F.
+  ///
+  /// The base link: any link from which the flange is reached by going up the tree through
+  /// fixed joints only, then down through the chain's joints (the URDF root, or a link on a
+  /// side branch such as FANUC's `base`, fixed 450 mm above `base_link` beside `link_1`). A
+  /// movable joint on the way up is an InvalidArgumentError naming it. Links that the chain's
+  /// joints do not move (the base's fixed-joint relatives, anything above the top of its
+  /// fixed-joint ancestors) ride on the base frame, with the joints between taken at 0.
+  ///
+  /// Mimic joints: a revolute or continuous joint off the chain with `<mimic joint="J"
+  /// multiplier="m" offset="o"/>` turns by m·q_J + o, J one of the 6 chain joints or a mimic
+  /// of one (chains of mimics resolved, multipliers and offsets composed). It gets a moving
+  /// frame of its own (mimic_joints(), LinkFrames; links below it and fixed to them ride on
+  /// it) and its `<limit lower upper>` bounds m·q_J + o (WithinLimits). Refused: a mimic joint
+  /// inside the base→flange chain (UnimplementedError: the chain's FK and IK assume 6
+  /// independent joints), a prismatic, floating or planar mimic joint (UnimplementedError), a
+  /// mimic joint that carries the base (InvalidArgumentError), a mimic of an unknown joint,
+  /// of a joint that is neither a chain joint nor a mimic of one, or a cycle of mimics
+  /// (InvalidArgumentError naming both), a multiplier outside [−100, 100] or an offset
+  /// outside kJointPositionLimitRange. Other movable joints off the chain (no mimic) are taken
+  /// at 0 when placing links(). Continuous joints get position
   /// limits [−4π, 4π] (two turns each way), so that IK's 2π copies stay finite. Every joint
   /// needs `<limit velocity>` > 0. Axes are normalized; a zero axis is an error.
   /// NotFoundError: unreadable file, unknown base or flange link. InvalidArgumentError: XML
@@ -125,6 +169,21 @@ class RobotModel {
   const std::string& base_link() const { return base_link_; }
   const std::string& flange_link() const { return flange_link_; }
   const std::array<ChainJoint, kDof>& joints() const { return joints_; }
+  /// The mimic joints off the chain, parents before children (each one's parent_frame is
+  /// −1, a chain frame or an earlier mimic joint's frame).
+  const std::vector<MimicJoint>& mimic_joints() const { return mimic_joints_; }
+  /// Number of moving frames: the 6 chain frames and one per mimic joint.
+  int frame_count() const { return kDof + static_cast<int>(mimic_joints_.size()); }
+  /// The parent of moving frame `frame` (0 ≤ frame < frame_count()): frame − 1 for a chain
+  /// frame (−1, the base, for the first), parent_frame for a mimic frame.
+  int ParentFrame(int frame) const;
+  /// The URDF name of the joint that turns moving frame `frame`.
+  const std::string& FrameJointName(int frame) const;
+  /// The angle of mimic joint k at q: multiplier·q[master] + offset [rad].
+  double MimicPosition(int k, const Joints& q) const {
+    const MimicJoint& m = mimic_joints_[static_cast<size_t>(k)];
+    return m.multiplier * q[m.master] + m.offset;
+  }
   /// Every link of the URDF with the frame it rides on (links beside the chain included).
   const std::vector<LinkAttachment>& links() const { return links_; }
   /// Pose of the flange in the frame after joint 6 (fixed joints after it folded in).
@@ -140,6 +199,12 @@ class RobotModel {
   /// The poses in the base frame of the 6 frames after each joint (X_B1 … X_B6).
   void JointFrames(const Joints& q, std::array<Isometry3, kDof>* X_B) const;
 
+  /// The poses in the base frame of every moving frame: X_B[0..5] as JointFrames, then
+  /// X_B[kDof + k] of mimic joint k. X_B.size() must be at least frame_count() (a debug
+  /// build asserts; a shorter span gets only what fits). Allocation-free: it runs per
+  /// sample for collision checking.
+  void LinkFrames(const Joints& q, std::span<Isometry3> X_B) const;
+
   /// The TCP X_BT = X_BF(q)·X_FT, the geometric Jacobian J of the TCP point (base frame,
   /// linear rows first), and the bias J̇(q, q̇)·q̇ so that the TCP acceleration is
   /// J·q̈ + J̇·q̇. Allocation-free.
@@ -149,8 +214,13 @@ class RobotModel {
   /// The geometric Jacobian of the TCP X_FT (base frame, linear rows first).
   Jacobian TcpJacobian(const Joints& q, const Isometry3& X_FT) const;
 
-  /// True when every joint of q is inside [lower − margin, upper + margin].
+  /// True when every chain joint of q is inside [lower − margin, upper + margin], and so is
+  /// the angle of every mimic joint with position limits (m·q[master] + o). IK solutions
+  /// should pass this (with margin 0 or a small tolerance).
   bool WithinLimits(const Joints& q, double margin = 0.0) const;
+  /// The first mimic joint (index k into mimic_joints()) whose angle at q is outside
+  /// [lower − margin, upper + margin], or −1.
+  int MimicOutsideLimits(const Joints& q, double margin = 0.0) const;
 
  private:
   friend class InverseKinematics;
@@ -173,6 +243,7 @@ class RobotModel {
   std::string name_, base_link_, flange_link_;
   std::array<ChainJoint, kDof> joints_;
   std::vector<LinkAttachment> links_;
+  std::vector<MimicJoint> mimic_joints_;
   Isometry3 X_6F_ = Isometry3::Identity();
   std::array<Step, kDof> step_;
   Step flange_step_;

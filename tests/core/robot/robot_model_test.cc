@@ -459,34 +459,7 @@ TEST(RobotModelTest, MissingFileIsNotFound) {
   EXPECT_NE(robot.status().message().find("/nonexistent/robot.urdf"), std::string::npos);
 }
 
-TEST(RobotModelTest, MimicJointIsTreatedAsFixed) {
-  RobotSpec spec = testing::Kr6Spec();
-  // A gripper finger on tool0 mimicking joint_a6 is off the chain; a mimic joint inside the
-  // chain would be folded as fixed at 0, so the flange stays tool0's branch here.
-  spec.links.push_back("finger");
-  JointSpec finger;
-  finger.name = "finger_joint";
-  finger.type = "revolute";
-  finger.parent = "link_6";
-  finger.child = "finger";
-  finger.lower = -1;
-  finger.upper = 1;
-  finger.velocity = 1;
-  finger.xyz = {0.05, 0, 0};
-  spec.joints.push_back(finger);
-  std::string xml = testing::ToUrdf(spec);
-  const std::string anchor = "<child link=\"finger\"/>";
-  xml.insert(xml.find(anchor) + anchor.size(), "<mimic joint=\"joint_a6\"/>");
-  auto robot = RobotModel::FromUrdfString(xml, "mimic.urdf");
-  ASSERT_TRUE(robot.ok()) << robot.status();
-  EXPECT_EQ(robot->flange_link(), "tool0");
-  for (const LinkAttachment& link : robot->links()) {
-    if (link.name == "finger") {
-      EXPECT_EQ(link.frame, 5);
-      EXPECT_LT((link.X_FL.translation() - Vector3(0.05, 0, 0)).norm(), 1e-15);
-    }
-  }
-}
+// Mimic joints: tests/core/robot/kinematic_tree_test.cc.
 
 // ---- issue 10: what the URDF hides -----------------------------------------------------
 
