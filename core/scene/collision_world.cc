@@ -55,8 +55,26 @@ constexpr double kDistanceTolerance = 1e-4;
 using Geometry = fcl::CollisionGeometryd;
 using Mesh = fcl::BVHModel<fcl::OBBRSSd>;
 
-// Frames as an ordinal along the chain: static (world, base) → −1, frame i → i.
-int ChainOrdinal(int frame) { return frame < 0 ? -1 : frame; }
+// Static frames (world, base) are one frame, −1, for the pair rules and the bounds.
+int MovingFrame(int frame) { return frame < 0 ? -1 : frame; }
+
+// Adjacent frames (see checked_pairs() in collision_world.h): the same frame, a frame and its
+// parent in the robot's tree of moving frames, or a mimic joint's frame and the frame after
+// its master joint (a lever and the link its master turns, which the closed chain joins).
+bool AdjacentFrames(const RobotModel& robot, int a, int b) {
+  a = MovingFrame(a);
+  b = MovingFrame(b);
+  if (a == b) return true;
+  for (int k = 0; k < 2; ++k) {
+    const int child = k == 0 ? a : b, other = k == 0 ? b : a;
+    if (child < 0) continue;
+    if (robot.ParentFrame(child) == other) return true;
+    if (child >= kDof && robot.mimic_joints()[static_cast<size_t>(child - kDof)].master == other) {
+      return true;
+    }
+  }
+  return false;
+}
 
 bool IsToolKind(BodyKind kind) {
   return kind == BodyKind::kToolHolder || kind == BodyKind::kToolCutter;
@@ -69,7 +87,7 @@ int KindRank(BodyKind kind) {
 }
 
 // The pair rules of CollisionWorld (see checked_pairs() in collision_world.h).
-bool PairChecked(const BodyInfo& a, const BodyInfo& b) {
+bool PairChecked(const RobotModel& robot, const BodyInfo& a, const BodyInfo& b) {
   const bool swap = KindRank(a.kind) > KindRank(b.kind);
   const BodyInfo& first = swap ? b : a;
   const BodyInfo& second = swap ? a : b;
@@ -77,8 +95,8 @@ bool PairChecked(const BodyInfo& a, const BodyInfo& b) {
   if (first_rank == 2) return false;                      // static against static
   if (first_rank == 1 && second_rank == 1) return false;  // parts of one tool assembly
   if (second_rank < 2) {
-    // Link–link or link–tool: not on the same or adjacent frames along the chain.
-    return std::abs(ChainOrdinal(first.frame) - ChainOrdinal(second.frame)) > 1;
+    // Link–link or link–tool: not on the same or adjacent frames.
+    return !AdjacentFrames(robot, first.frame, second.frame);
   }
   // A link or a tool part against a static body; cutting the workpiece is legal.
   return !(first.kind == BodyKind::kToolCutter && second.kind == BodyKind::kWorkpiece);
@@ -100,22 +118,26 @@ double AabbAabbDistance(const Vector3& lo_a, const Vector3& hi_a, const Vector3&
 struct CollisionWorld::Impl {
   struct Body {
     int frame = kWorldFrame;
-    bool moving = false;  // rides on a joint frame (0..5)
+    bool moving = false;  // rides on a moving frame of the robot (0..frame_count − 1)
     Isometry3 X_FB = Isometry3::Identity();
     Isometry3 X_WB_static = Isometry3::Identity();  // world pose of static bodies
     std::shared_ptr<Geometry> geometry;
     Vector3 center_F = Vector3::Zero();  // bounding-sphere centre in its frame [m]
     double radius = 0;                   // bounding-sphere radius [m]
     Vector3 lo_W = Vector3::Zero(), hi_W = Vector3::Zero();  // static: world AABB [m]
-    // r_i: bound of the distance of any body point from joint i's axis, any q [m].
-    std::array<double, kDof> axis_reach{};
+    // reach[f]: bound of the distance of any body point from the axis of the joint that
+    // turns moving frame f (chain frames 0..5, then mimic frames), any q [m]; 0 for frames
+    // that do not carry the body. Empty for static bodies.
+    std::vector<double> reach;
     size_t memory_bytes = 0;  // of its tree (shared with the worlds that reuse it)
   };
   struct Pair {
     int a = -1, b = -1;
     // The relative displacement of the pair along a path is ≤ Σ_i coefficient_i·ℓ_i, ℓ_i the
-    // path length of joint i [rad]: only joints between the two frames move one relative
-    // to the other, and the later body's points are at most r_i from axis i.
+    // path length of chain joint i [rad]. In the frame where the two bodies' paths of moving
+    // frames meet (their lowest common frame), each body's points move by at most the sum,
+    // over the frames between that one and its own, of |multiplier|·ℓ_master·reach: a chain
+    // frame turns with its joint (multiplier 1), a mimic frame with |m|·ℓ of its master.
     std::array<double, kDof> coefficient{};
   };
 
@@ -194,6 +216,16 @@ absl::Status ValidateMesh(const BodyDescription& body, int index) {
   return absl::OkStatus();
 }
 
+// The pose of moving frame `frame` in its parent frame at angle 0, and its joint's axis.
+const Isometry3& FrameJointPose(const RobotModel& robot, int frame) {
+  if (frame < kDof) return robot.joints()[static_cast<size_t>(frame)].X_PJ;
+  return robot.mimic_joints()[static_cast<size_t>(frame - kDof)].X_PJ;
+}
+Vector3 FrameAxis(const RobotModel& robot, int frame) {
+  if (frame < kDof) return robot.joints()[static_cast<size_t>(frame)].axis.normalized();
+  return robot.mimic_joints()[static_cast<size_t>(frame - kDof)].axis.normalized();
+}
+
 // Bounding sphere, axis reach and (static) world AABB of body points given in its frame F.
 void ComputeBounds(const RobotModel& robot, const std::vector<Vector3>& points_F,
                    WorldImpl::Body* body) {
@@ -205,22 +237,24 @@ void ComputeBounds(const RobotModel& robot, const std::vector<Vector3>& points_F
   body->center_F = 0.5 * (lo + hi);
   double radius = 0, origin_radius = 0, axis_radius = 0;
   const int frame = body->frame;
-  const Vector3 axis = frame >= 0 ? robot.joints()[frame].axis.normalized() : Vector3::UnitZ();
+  const Vector3 axis = frame >= 0 ? FrameAxis(robot, frame) : Vector3::UnitZ();
   for (const Vector3& p : points_F) {
     radius = std::max(radius, (p - body->center_F).norm());
     origin_radius = std::max(origin_radius, p.norm());
     axis_radius = std::max(axis_radius, (p - p.dot(axis) * axis).norm());
   }
   body->radius = radius;
-  body->axis_reach.fill(0.0);
+  body->reach.clear();
   if (frame >= 0) {
-    // Joint i's axis passes through the origin of frame i; frame j's origin is |t_j| from
-    // frame j−1's (t_j the translation of X_PJ of joint j), whatever q is.
+    // The axis of the joint that turns frame g passes through the origin of g; a frame's
+    // origin is |t| from its parent's (t the translation of its joint's X_PJ), whatever q
+    // is: the points are within origin_radius + Σ|t| of the origin of every frame above.
+    body->reach.assign(static_cast<size_t>(robot.frame_count()), 0.0);
+    body->reach[static_cast<size_t>(frame)] = axis_radius;
     double chain = 0;
-    body->axis_reach[frame] = axis_radius;
-    for (int i = frame - 1; i >= 0; --i) {
-      chain += robot.joints()[i + 1].X_PJ.translation().norm();
-      body->axis_reach[i] = chain + origin_radius;
+    for (int f = frame; robot.ParentFrame(f) >= 0; f = robot.ParentFrame(f)) {
+      chain += FrameJointPose(robot, f).translation().norm();
+      body->reach[static_cast<size_t>(robot.ParentFrame(f))] = chain + origin_radius;
     }
   } else {
     Vector3 lo_W = Vector3::Constant(kInfinity), hi_W = Vector3::Constant(-kInfinity);
@@ -233,6 +267,34 @@ void ComputeBounds(const RobotModel& robot, const std::vector<Vector3>& points_F
     body->lo_W = lo_W;
     body->hi_W = hi_W;
   }
+}
+
+// The pair's displacement coefficients per chain joint (Impl::Pair::coefficient).
+std::array<double, kDof> PairCoefficients(const RobotModel& robot, const WorldImpl::Body& a,
+                                          const WorldImpl::Body& b) {
+  std::array<double, kDof> coefficient{};
+  // The frames above a (a itself included), then the first of b's that is one of them.
+  const auto above = [&](int frame, int ancestor) {
+    for (int f = frame; f >= 0; f = robot.ParentFrame(f)) {
+      if (f == ancestor) return true;
+    }
+    return ancestor < 0;
+  };
+  int common = MovingFrame(b.frame);
+  while (common >= 0 && !above(MovingFrame(a.frame), common)) common = robot.ParentFrame(common);
+  for (const WorldImpl::Body* body : {&a, &b}) {
+    for (int f = MovingFrame(body->frame); f >= 0 && f != common; f = robot.ParentFrame(f)) {
+      int master = f;
+      double multiplier = 1;
+      if (f >= kDof) {
+        const MimicJoint& m = robot.mimic_joints()[static_cast<size_t>(f - kDof)];
+        master = m.master;
+        multiplier = std::abs(m.multiplier);
+      }
+      coefficient[static_cast<size_t>(master)] += multiplier * body->reach[static_cast<size_t>(f)];
+    }
+  }
+  return coefficient;
 }
 
 // OctoMap's library prints progress ("Reading binary octree type …") to std::cerr; keep the
@@ -340,10 +402,11 @@ absl::StatusOr<std::unique_ptr<CollisionWorld>> CollisionWorld::Create(
           absl::StrCat("bodies[", i, "] name '", description.name, "' is used twice"));
     }
     if (description.frame != kWorldFrame && description.frame != kBaseFrame &&
-        (description.frame < 0 || description.frame >= kDof)) {
+        (description.frame < 0 || description.frame >= robot.frame_count())) {
       return absl::InvalidArgumentError(absl::StrCat(
           "bodies[", i, "] '", description.name, "' frame must be kWorldFrame (", kWorldFrame,
-          "), kBaseFrame (", kBaseFrame, ") or 0..5, got ", description.frame));
+          "), kBaseFrame (", kBaseFrame, ") or a moving frame of the robot, 0..",
+          robot.frame_count() - 1, ", got ", description.frame));
     }
     if (absl::Status status = ValidateMesh(description, i); !status.ok()) return status;
 
@@ -484,18 +547,14 @@ absl::StatusOr<std::unique_ptr<CollisionWorld>> CollisionWorld::Create(
   const int n = static_cast<int>(impl->bodies.size());
   for (int a = 0; a < n; ++a) {
     for (int b = a + 1; b < n; ++b) {
-      if (!PairChecked(impl->infos[a], impl->infos[b])) continue;
+      if (!PairChecked(robot, impl->infos[a], impl->infos[b])) continue;
       if (std::find(allowed.begin(), allowed.end(), std::make_pair(a, b)) != allowed.end()) {
         continue;
       }
       Impl::Pair pair;
       pair.a = a;
       pair.b = b;
-      const int oa = ChainOrdinal(impl->bodies[a].frame), ob = ChainOrdinal(impl->bodies[b].frame);
-      const Impl::Body& later = oa >= ob ? impl->bodies[a] : impl->bodies[b];
-      for (int i = std::min(oa, ob) + 1; i <= std::max(oa, ob); ++i) {
-        pair.coefficient[i] = later.axis_reach[i];
-      }
+      pair.coefficient = PairCoefficients(robot, impl->bodies[a], impl->bodies[b]);
       impl->pairs.push_back(pair);
       impl->checked_pairs.emplace_back(a, b);
     }
@@ -560,6 +619,7 @@ absl::Status CollisionWorld::RemoveAlwaysColliding(const SceneDescription& scene
 struct CollisionChecker::Impl {
   explicit Impl(const CollisionWorld::Impl& w) : world(w) {
     const size_t n = world.bodies.size();
+    X_Bj.resize(static_cast<size_t>(world.robot->frame_count()));
     X_W.resize(n);
     center_W.resize(n);
     for (size_t b = 0; b < n; ++b) {
@@ -584,7 +644,7 @@ struct CollisionChecker::Impl {
 
   // World poses of every moving body at q into *X (static entries are left as they are).
   void Poses(const Joints& q, std::vector<Isometry3>* X, std::vector<Vector3>* centers) {
-    world.robot->JointFrames(q, &X_Bj);
+    world.robot->LinkFrames(q, X_Bj);
     for (size_t b = 0; b < world.bodies.size(); ++b) {
       const CollisionWorld::Impl::Body& body = world.bodies[b];
       if (!body.moving) continue;
@@ -823,7 +883,7 @@ struct CollisionChecker::Impl {
   }
 
   const CollisionWorld::Impl& world;
-  std::array<Isometry3, kDof> X_Bj;
+  std::vector<Isometry3> X_Bj;  // every moving frame of the robot (LinkFrames)
   std::vector<Isometry3> X_W, X_W_sub;
   std::vector<Vector3> center_W;
   std::vector<double> lower_bound;

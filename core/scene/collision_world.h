@@ -6,7 +6,8 @@
 /// behind pimpl: no FCL type appears in this header.
 ///
 /// Nothing slips between samples: CheckMotion bounds how far any point of a body can move
-/// between two states (joint path length × the body's reach from each axis) and subdivides
+/// between two states (joint path length × the body's reach from each axis, a mimic joint's
+/// axis counted with |multiplier| × its master's path length) and subdivides
 /// where that bound does not clear the last distance, so a thin obstacle passed between two
 /// samples is found. The same bound lets it skip exact distance queries while a pair is far.
 
@@ -32,8 +33,9 @@ enum class BodyKind {
   kEnvironment,  ///< the scanned environment (OctoMap)
 };
 
-/// The frame a body rides on: kWorldFrame (static), kBaseFrame (robot base), or 0..5 for
-/// the frame after joint 1..6 (RobotModel::JointFrames).
+/// The frame a body rides on: kWorldFrame (static), kBaseFrame (robot base), 0..5 for the
+/// frame after joint 1..6, or kDof + k for the frame of the robot's mimic joint k
+/// (RobotModel::LinkFrames, LinkAttachment::frame).
 inline constexpr int kWorldFrame = -2;
 inline constexpr int kBaseFrame = -1;
 
@@ -83,10 +85,11 @@ class CollisionWorld {
   /// Builds BVH models once. Errors name the body (empty mesh, non-finite vertices) or the
   /// OctoMap file (missing, unreadable). `robot` must outlive the world.
   /// InvalidArgumentError: empty or duplicate name, frame outside {kWorldFrame, kBaseFrame,
-  /// 0..5}, empty mesh, non-finite vertex or pose, triangle index out of range, OctoMap file
-  /// that is not a .bt/.ot occupancy tree or has no occupied voxel. NotFoundError: missing
-  /// OctoMap file, allowed_pairs naming an unknown body. The OctoMap becomes one kEnvironment
-  /// body named "environment" on kWorldFrame (BodyInfo::triangles = occupied leaves).
+  /// 0..robot.frame_count() − 1}, empty mesh, non-finite vertex or pose, triangle index out of
+  /// range, OctoMap file that is not a .bt/.ot occupancy tree or has no occupied voxel.
+  /// NotFoundError: missing OctoMap file, allowed_pairs naming an unknown body. The OctoMap becomes
+  /// one kEnvironment body named "environment" on kWorldFrame (BodyInfo::triangles = occupied
+  /// leaves).
   ///
   /// `reuse` (may be null): a world of the same robot whose trees may be shared. A mesh body
   /// of `scene` that equals one of `reuse` exactly (name, frame, pose, every vertex and
@@ -108,8 +111,13 @@ class CollisionWorld {
   /// Index of the body with that name, or −1.
   int FindBody(const std::string& name) const;
   /// The pairs that are checked (kinds and allowed pairs applied), as body indices a < b.
-  /// Frames count along the chain as world/base → −1, frame i → i; two frames are adjacent
-  /// when they differ by at most one. Checked: robot link–link on non-adjacent frames;
+  /// World and base count as one static frame, −1. Two frames are adjacent when they are the
+  /// same, when one is the parent of the other in the robot's tree of moving frames (chain
+  /// frame i's parent is i − 1, frame 0's the base; a mimic joint's frame's parent is the
+  /// frame its joint rides on), or when one is a mimic joint's frame and the other the frame
+  /// after its master joint (a parallelogram lever touches the link its master turns: the
+  /// closed chain URDF cannot express joins them). Checked: robot link–link on non-adjacent
+  /// frames;
   /// links, holders and cutters against workpiece, fixtures and environment (except cutter–
   /// workpiece: that is cutting); holder/cutter against links on non-adjacent frames (a tool
   /// on frame 5 is mounted on link 6 and sits next to link 5, so links on frames 4 and 5 are
