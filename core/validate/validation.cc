@@ -26,8 +26,9 @@ static_assert(sizeof(kEventKindNames) / sizeof(kEventKindNames[0]) == kEventKind
 
 void Describe(const RobotModel& robot, Event* e) {
   if (!e->message.empty()) return;
-  const auto& joints = robot.joints();
-  const std::string joint = e->joint >= 0 ? joints[e->joint].name : "";
+  // Chain joints 0..5, then mimic joints kDof + k (RobotModel::FrameJointName).
+  const std::string joint =
+      e->joint >= 0 && e->joint < robot.frame_count() ? robot.FrameJointName(e->joint) : "";
   const std::string line = e->source_line > 0 ? absl::StrFormat(" (line %d)", e->source_line) : "";
   const std::string where =
       e->move >= 0
@@ -556,6 +557,19 @@ void TrajectoryValidator::Impl::Sample(size_t i, JointSample& s, const JointSamp
     if (jerk > l.jerk * (1 + 1e-9)) {
       events.Violation(i, s, EventKind::kJerkLimit, Severity::kError, j, -1, -1, jerk, l.jerk,
                        false);
+      s.flags |= kSampleJointLimit;
+    }
+  }
+  // Mimic joints' position limits on m·q_master + o, as events of joint kDof + k.
+  const std::vector<MimicJoint>& mimics = robot.mimic_joints();
+  for (size_t k = 0; k < mimics.size(); ++k) {
+    const MimicJoint& mimic = mimics[k];
+    if (!mimic.has_position_limits) continue;
+    const double q = robot.MimicPosition(static_cast<int>(k), s.joints.q);
+    if (q < mimic.lower - 1e-9 || q > mimic.upper + 1e-9) {
+      events.Violation(i, s, EventKind::kPositionLimit, Severity::kError,
+                       kDof + static_cast<int>(k), -1, -1, q,
+                       q < mimic.lower ? mimic.lower : mimic.upper, q < mimic.lower);
       s.flags |= kSampleJointLimit;
     }
   }

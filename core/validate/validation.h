@@ -50,7 +50,7 @@ struct Event {
   double t_start = 0, t_end = 0;  ///< [s]
   int move = 0;                   ///< index in the input toolpath of the move's target waypoint
   int source_line = 0;            ///< its line in the toolpath file (0: unknown)
-  int joint = -1;                 ///< 0-based joint index for joint events, −1 otherwise
+  int joint = -1;                 ///< joint events: 0..5 chain, kDof + k mimic joint k; else −1
   std::string body_a, body_b;     ///< for collision and clearance
   double value = 0;               ///< worst value (SI: rad, rad/s, m, …; distances for bodies)
   double limit = 0;               ///< the limit it is compared with (same unit)

@@ -629,8 +629,9 @@ void ToProto(const core::Event& event, const core::RobotModel& robot, v1::Event*
   out->set_source_line(event.source_line);
   out->set_t_start_s(event.t_start);
   out->set_t_end_s(event.t_end);
-  if (event.joint >= 0 && event.joint < core::kDof) {
-    out->set_joint_name(robot.joints()[static_cast<size_t>(event.joint)].name);
+  if (event.joint >= 0 && event.joint < robot.frame_count()) {
+    // 1..6 the chain joints, 7.. the mimic joints (in URDF tree order).
+    out->set_joint_name(robot.FrameJointName(event.joint));
     out->set_joint_number(event.joint + 1);
   }
   out->set_body_a(event.body_a);
