@@ -3,7 +3,10 @@
 // placed by an independent FK written from the URDF numbers below (not by RobotModel).
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <memory>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -12,6 +15,7 @@
 
 #include "core/robot/robot_model.h"
 #include "core/scene/collision_world.h"
+#include "core/scene/mesh.h"
 
 namespace cellpath::core {
 namespace {
@@ -265,6 +269,95 @@ TEST_F(MimicCollisionTest, BodiesOnFramesTheRobotDoesNotHaveAreRefused) {
   EXPECT_NE(world.status().message().find("'ghost' frame must be"), std::string::npos)
       << world.status();
   EXPECT_NE(world.status().message().find("0..6, got 7"), std::string::npos) << world.status();
+}
+
+// The shared ABB IRB 2400 (tests skip without it) with a parallelogram lever added as in the
+// variants that drive their levers by mimic joints: `lever` on link_1 at joint 2's axis, 0.2 m
+// to the side, turning with joint 3. Its link meshes are the shared STLs (absolute paths);
+// the base is `base`, the URDF's side branch fixed to base_link.
+TEST(MimicIrb2400Test, ALeverOnTheSharedIrb2400CollidesWhereAnIndependentFkPutsIt) {
+  const std::string root =
+      std::string(CELLPATH_SHARED_DIR) + "/fixtures/robots/abb_irb2400_support";
+  const std::string path = root + "/urdf/irb2400.urdf";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "fixture absent: " << path;
+  std::ifstream file(path);
+  std::stringstream text;
+  text << file.rdbuf();
+  std::string xml = text.str();
+  const std::string package = "package://abb_irb2400_support/";
+  for (size_t at = xml.find(package); at != std::string::npos; at = xml.find(package, at)) {
+    xml.replace(at, package.size(), root + "/");
+  }
+  const std::string lever = R"(
+  <link name="lever"><collision><origin xyz="-0.1 0 0"/>
+    <geometry><box size="0.25 0.05 0.05"/></geometry></collision></link>
+  <joint name="lever_joint" type="revolute"><parent link="link_1"/><child link="lever"/>
+    <origin xyz="0.1 -0.2 0.615"/><axis xyz="0 1 0"/>
+    <limit lower="-1.5" upper="1.5" effort="0" velocity="2.618"/>
+    <mimic joint="joint_3"/></joint>
+</robot>)";
+  xml.replace(xml.rfind("</robot>"), std::string("</robot>").size(), lever);
+  RobotModelOptions options;
+  options.base_link = "base";
+  auto robot = RobotModel::FromUrdfString(xml, "irb2400_levers.urdf", options);
+  ASSERT_TRUE(robot.ok()) << robot.status();
+  EXPECT_EQ(robot->flange_link(), "tool0");
+  ASSERT_EQ(robot->mimic_joints().size(), 1u);
+
+  // Independent FK from the URDF numbers: base → Rz(q1) → T(0.1, −0.2, 0.615)·Ry(q3).
+  const auto lever_point = [](const Joints& q, const Vector3& p) -> Vector3 {
+    return Eigen::AngleAxisd(q[0], Vector3::UnitZ()) *
+           (Vector3(0.1, -0.2, 0.615) + Eigen::AngleAxisd(q[2], Vector3::UnitY()) * p);
+  };
+  Joints q_a = Joints::Zero(), q_b = Joints::Zero();
+  q_a << 0.4, 0.3, 0.9, 0, 0.5, 0;
+  q_b << 0.4, 0.3, -0.6, 0, 0.5, 0;
+  SceneDescription scene;
+  scene.always_colliding_samples = 0;
+  for (const LinkAttachment& link : robot->links()) {
+    for (size_t i = 0; i < link.collisions.size(); ++i) {
+      const CollisionGeometry& geometry = link.collisions[i];
+      BodyDescription body;
+      body.name = link.name + "/" + std::to_string(i);
+      body.kind = BodyKind::kRobotLink;
+      body.frame = link.frame;
+      body.X_FB = link.X_FL * geometry.X_LG;
+      if (geometry.type == CollisionGeometry::Type::kMesh) {
+        absl::StatusOr<TriangleMesh> mesh = LoadMesh(geometry.filename);
+        ASSERT_TRUE(mesh.ok()) << mesh.status();
+        body.mesh = *std::move(mesh);
+      } else {
+        body.mesh = testing::BoxMesh(geometry.size);
+      }
+      scene.bodies.push_back(std::move(body));
+    }
+  }
+  scene.bodies.push_back(
+      Probe("probe", At(lever_point(q_a, Vector3(-0.2, 0, 0))), Vector3::Constant(0.07)));
+  auto world = CollisionWorld::Create(*robot, scene);
+  ASSERT_TRUE(world.ok()) << world.status();
+  const int lever_body = (*world)->FindBody("lever/0"), probe = (*world)->FindBody("probe");
+  const auto touches = [&](const std::vector<Contact>& contacts) {
+    for (const Contact& c : contacts) {
+      if ((c.body_a == lever_body && c.body_b == probe) ||
+          (c.body_a == probe && c.body_b == lever_body)) {
+        return true;
+      }
+    }
+    return false;
+  };
+  CollisionChecker checker(**world);
+  std::vector<Contact> contacts;
+  checker.CheckState(q_a, 0.0, &contacts);
+  EXPECT_TRUE(touches(contacts));
+  checker.CheckState(q_b, 0.0, &contacts);
+  EXPECT_FALSE(touches(contacts));
+  // Frozen at q3 = 0, the lever would be 0.2·|(cos 0.9 − 1, sin 0.9)| = 0.19 m from there.
+  Joints q_frozen = q_a;
+  q_frozen[2] = 0;
+  EXPECT_GT(
+      (lever_point(q_a, Vector3(-0.2, 0, 0)) - lever_point(q_frozen, Vector3(-0.2, 0, 0))).norm(),
+      0.1);
 }
 
 }  // namespace
