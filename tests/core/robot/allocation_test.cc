@@ -51,5 +51,44 @@ TEST(KinematicsAllocationTest, SolversAndKinematicsAllocateNothing) {
   }
 }
 
+// LinkFrames runs per sample for collision checking: the chain and mimic frames of an arm
+// with a lever (mimic of joint 3) and a mimic of the lever, written without allocating.
+TEST(KinematicsAllocationTest, LinkFramesOfMimicLeversAllocateNothing) {
+  testing::RobotSpec spec = testing::Kr6Spec();
+  spec.links.insert(spec.links.end(), {"lever", "lever_2"});
+  testing::JointSpec lever;
+  lever.name = "lever_joint";
+  lever.type = "revolute";
+  lever.parent = "link_1";
+  lever.child = "lever";
+  lever.axis = {0, 1, 0};
+  lever.lower = -2;
+  lever.upper = 2;
+  lever.velocity = 1;
+  spec.joints.push_back(lever);
+  lever.name = "lever_2_joint";
+  lever.parent = "lever";
+  lever.child = "lever_2";
+  lever.xyz = {0.2, 0, 0};
+  spec.joints.push_back(lever);
+  std::string xml = testing::ToUrdf(spec);
+  for (const auto& [child, mimic] : {std::pair{"lever", "joint_a3"}, {"lever_2", "lever_joint"}}) {
+    const std::string anchor = std::string("<child link=\"") + child + "\"/>";
+    xml.insert(xml.find(anchor) + anchor.size(),
+               std::string("<mimic joint=\"") + mimic + "\" multiplier=\"-1\"/>");
+  }
+  auto robot = RobotModel::FromUrdfString(xml, "levers.urdf");
+  ASSERT_TRUE(robot.ok()) << robot.status();
+  ASSERT_EQ(robot->frame_count(), kDof + 2);
+  std::array<Isometry3, kDof + 2> frames;
+  const Joints q = (Joints() << 0.3, -0.6, 0.4, 0.5, 0.7, -0.2).finished();
+  const long before = allocations.load();
+  robot->LinkFrames(q, frames);
+  const bool within = robot->WithinLimits(q);
+  EXPECT_EQ(allocations.load() - before, 0);
+  EXPECT_TRUE(within);
+  EXPECT_FALSE(frames[kDof + 1].isApprox(frames[kDof]));
+}
+
 }  // namespace
 }  // namespace cellpath::core

@@ -10,8 +10,10 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <new>
+#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -453,6 +455,57 @@ TEST_F(CollisionWorldTest, MissingOctomapIsAnErrorNamingTheFile) {
   ASSERT_FALSE(world.ok());
   EXPECT_EQ(world.status().code(), absl::StatusCode::kNotFound);
   EXPECT_NE(world.status().message().find("scan_of_cell.bt"), std::string::npos) << world.status();
+}
+
+// A body on a mimic frame (a lever on link_1 turning with joint 3): CheckState and
+// CheckMotion place it per state without allocating after warm-up.
+TEST(CollisionWorldMimicTest, MimicFrameBodiesAllocateNothingPerState) {
+  const std::string lever = R"(
+  <link name="lever"/>
+  <joint name="lever_joint" type="revolute"><parent link="link_1"/><child link="lever"/>
+    <origin xyz="0.025 0.15 0"/><axis xyz="0 1 0"/>
+    <limit lower="-3" upper="3" effort="0" velocity="2"/>
+    <mimic joint="joint_a3" multiplier="-1"/></joint>
+</robot>)";
+  std::ifstream file(std::string(CELLPATH_SOURCE_DIR) + "/cells/paper/robot/kr6_r900.urdf");
+  std::stringstream text;
+  text << file.rdbuf();
+  std::string xml = text.str();
+  ASSERT_NE(xml.rfind("</robot>"), std::string::npos);
+  xml.replace(xml.rfind("</robot>"), 8, lever);
+  auto robot = RobotModel::FromUrdfString(xml, "kr6_lever.urdf");
+  ASSERT_TRUE(robot.ok()) << robot.status();
+  ASSERT_EQ(robot->frame_count(), kDof + 1);
+  SceneDescription scene;
+  scene.bodies.push_back(Body("lever", BodyKind::kRobotLink, kDof, Translation(-0.15, 0, 0),
+                              Vector3(0.3, 0.04, 0.04)));
+  scene.bodies.push_back(
+      Body("link_5", BodyKind::kRobotLink, 4, Isometry3::Identity(), Vector3::Constant(0.04)));
+  scene.bodies.push_back(Body("workpiece", BodyKind::kWorkpiece, kWorldFrame,
+                              Translation(0.0, 0.0, -0.5), Vector3(2.0, 2.0, 0.2)));
+  auto world = CollisionWorld::Create(*robot, scene);
+  ASSERT_TRUE(world.ok()) << world.status();
+  CollisionChecker checker(**world);
+  SweepContext sweep{Joints::Zero(), Joints::Zero(), 0, 0.4};
+  sweep.q0[2] = -0.5;
+  sweep.q1[2] = 0.5;
+  std::vector<CheckedState> states;
+  for (int k = 0; k <= 100; ++k) {
+    const double t = 0.004 * k;
+    states.push_back({t, LinearState(&sweep, t)});
+  }
+  MotionCheckResult result;
+  std::vector<Contact> contacts;
+  contacts.reserve(16);
+  checker.CheckMotion(states, &LinearState, &sweep, 0.01, &result);
+  checker.CheckState(states[50].q, 0.01, &contacts);
+  EXPECT_TRUE(result.findings.empty());
+  const long before = allocations.load();
+  checker.CheckMotion(states, &LinearState, &sweep, 0.01, &result);
+  checker.CheckState(states[70].q, 0.01, &contacts);
+  EXPECT_EQ(allocations.load(), before);
+  EXPECT_TRUE(result.findings.empty());
+  EXPECT_TRUE(contacts.empty());
 }
 
 }  // namespace
