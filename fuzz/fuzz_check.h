@@ -60,7 +60,7 @@ inline void CheckRobotModel(const core::RobotModel& robot) {
   }
   FUZZ_CHECK(IsRigid(robot.X_6F()));
   for (const core::LinkAttachment& link : robot.links()) {
-    FUZZ_CHECK(link.frame >= -1 && link.frame < core::kDof);
+    FUZZ_CHECK(link.frame >= -1 && link.frame < robot.frame_count());
     FUZZ_CHECK(link.X_FL.matrix().allFinite());
     for (const core::CollisionGeometry& geometry : link.collisions) {
       FUZZ_CHECK(geometry.X_LG.matrix().allFinite());
@@ -81,6 +81,17 @@ inline void CheckRobotModel(const core::RobotModel& robot) {
           break;
       }
     }
+  }
+  for (int k = 0; k < static_cast<int>(robot.mimic_joints().size()); ++k) {
+    const core::MimicJoint& mimic = robot.mimic_joints()[static_cast<size_t>(k)];
+    FUZZ_CHECK(mimic.master >= 0 && mimic.master < core::kDof);
+    // Parents before children: a mimic frame hangs from the base, a chain frame or an earlier
+    // mimic frame.
+    FUZZ_CHECK(mimic.parent_frame >= -1 && mimic.parent_frame < core::kDof + k);
+    FUZZ_CHECK(Finite(mimic.multiplier) && Finite(mimic.offset));
+    FUZZ_CHECK(mimic.axis.allFinite() && std::abs(mimic.axis.norm() - 1) < 1e-12);
+    FUZZ_CHECK(IsRigid(mimic.X_PJ));
+    FUZZ_CHECK(!mimic.has_position_limits || mimic.lower < mimic.upper);
   }
   FUZZ_CHECK(robot.ForwardKinematics(core::Joints::Zero()).matrix().allFinite());
 }

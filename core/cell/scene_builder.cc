@@ -182,7 +182,7 @@ absl::StatusOr<SceneDescription> BuildScene(const Cell& cell, const CellLoadOpti
       BodyDescription body;
       body.name = LinkBodyName(link, i);
       body.kind = BodyKind::kRobotLink;
-      body.frame = link.frame;  // −1 (the base) is kBaseFrame
+      body.frame = link.frame;  // −1 (the base) is kBaseFrame; 6.. a mimic joint's frame
       body.X_FB = link.X_FL * geometry.X_LG;
       absl::StatusOr<TriangleMesh> mesh = LinkMesh(reader, cell, body.name, geometry);
       if (!mesh.ok()) return mesh.status();

@@ -1,7 +1,8 @@
 #pragma once
 /// A 6-axis serial robot loaded from URDF: the chain from the base link to the flange,
-/// forward kinematics and the geometric Jacobian. Loaded once, read-only afterwards, shared
-/// between threads (pinocchio's Model); per-call scratch lives in the caller.
+/// forward kinematics and the geometric Jacobian, and the tree around the chain (links off it,
+/// mimic joints that move with a chain joint; LinkFrames). Loaded once, read-only afterwards,
+/// shared between threads (pinocchio's Model); per-call scratch lives in the caller.
 
 #include <array>
 #include <cstddef>

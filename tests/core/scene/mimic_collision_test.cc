@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <random>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -243,6 +244,54 @@ TEST_F(MimicCollisionTest, LeverSweepingThroughAThinPlateBetweenStatesIsFound) {
   }
   EXPECT_TRUE(found);
   EXPECT_GE(result.subdivisions, 1u);
+}
+
+// The motion guarantee with a mimic lever, seeded: for random short motions (joint 3 and 1
+// moving, so the lever turns on a turning link) past thin plates, whenever dense sampling
+// sees the lever touch a plate between two states that do not, CheckMotion finds it.
+TEST_F(MimicCollisionTest, MotionCheckNeverMissesWhatDenseSamplingOfTheLeverSees) {
+  std::mt19937 engine(1303);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  int between = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    Joints q0 = Joints::Zero(), q1 = Joints::Zero();
+    q0[0] = 0.3 * unit(engine);
+    q0[2] = 0.8 * unit(engine);
+    q1[0] = q0[0] + 0.1 * unit(engine);
+    q1[2] = q0[2] + 0.6 * unit(engine);
+    // A 2 mm plate across the lever's path at the middle of the motion, shifted and tilted.
+    const Joints qm = 0.5 * (q0 + q1);
+    Isometry3 X_plate = At(LeverPoint(qm, Vector3(-0.2 - 0.08 * unit(engine), 0, 0)) +
+                           0.01 * Vector3(unit(engine), unit(engine), unit(engine)));
+    X_plate.linear() = (Eigen::AngleAxisd(qm[0], Vector3::UnitZ()) *
+                        Eigen::AngleAxisd(0.3 - qm[2] + 0.3 * unit(engine), Vector3::UnitY()))
+                           .toRotationMatrix();
+    SceneDescription scene = RobotScene();
+    scene.bodies.push_back(Probe("plate", X_plate, Vector3(0.08, 0.08, 0.002)));
+    auto world = Create(scene);
+    ASSERT_NE(world, nullptr);
+    CollisionChecker checker(*world);
+    std::vector<Contact> contacts;
+    const auto touches = [&](const Joints& q) {
+      checker.CheckState(q, 0.0, &contacts);
+      return Touches(*world, contacts, "lever", "plate");
+    };
+    if (touches(q0) || touches(q1)) continue;
+    bool dense = false;
+    for (int k = 1; k < 400 && !dense; ++k) dense = touches(q0 + (k / 400.0) * (q1 - q0));
+    if (!dense) continue;
+    ++between;
+    MotionCheckResult result;
+    checker.CheckMotion({{0.0, q0}, {1.0, q1}}, nullptr, nullptr, 0.0, &result);
+    bool found = false;
+    for (const MotionCheckResult::Finding& f : result.findings) {
+      const int lever = world->FindBody("lever"), plate = world->FindBody("plate");
+      found = found || (f.contact.body_a == lever && f.contact.body_b == plate) ||
+              (f.contact.body_a == plate && f.contact.body_b == lever);
+    }
+    EXPECT_TRUE(found) << "trial " << trial << ": " << q0.transpose() << " -> " << q1.transpose();
+  }
+  EXPECT_GE(between, 10);  // the property was exercised
 }
 
 TEST_F(MimicCollisionTest, LeverIsAdjacentToItsParentAndToTheLinkItsMasterTurns) {
