@@ -779,11 +779,15 @@ class CellLoader {
         {"elbow_singularity_deg", kSingularityAngleRange, kUnitDeg, &v.elbow_singularity},
         {"min_singular_value", kSingularValueRange, kUnitNone, &v.min_singular_value},
         {"position_margin_deg", kPositionMarginRange, kUnitDeg, &v.position_margin},
+        {"clearance_horizon_mm", kClearanceHorizonRange, kUnitMm, &v.clearance_horizons.cell},
+        {"self_clearance_horizon_mm", kClearanceHorizonRange, kUnitMm,
+         &v.clearance_horizons.self},
     };
     if (absl::Status s =
             CheckKeys(node, "validation",
                       {"wrist_singularity_deg", "shoulder_singularity_mm", "elbow_singularity_deg",
-                       "min_singular_value", "position_margin_deg", "require_limits"});
+                       "min_singular_value", "position_margin_deg", "require_limits",
+                       "clearance_horizon_mm", "self_clearance_horizon_mm"});
         !s.ok()) {
       return s;
     }

@@ -37,7 +37,8 @@
 /// clearance_mm?: 5                     # clearance margin, ≥ 0
 /// validation?: {wrist_singularity_deg?: 5, shoulder_singularity_mm?: 50,
 ///               elbow_singularity_deg?: 5, min_singular_value?: 0.01, position_margin_deg?: 0,
-///               require_limits?: false}
+///               require_limits?: false, clearance_horizon_mm?: 25,
+///               self_clearance_horizon_mm?: 0}
 /// motion?: {feed_mm_per_s?, tolerance_mm?, angular_tolerance_deg?, angular_feed_deg_per_s?,
 ///           path_acceleration_mm_per_s2?, path_jerk_mm_per_s3?,
 ///           angular_acceleration_deg_per_s2?, angular_jerk_deg_per_s3?, period_s?}
@@ -57,7 +58,10 @@
 /// elements; the bare link name then stands for all of them), `tool/<part>`, `workpiece`,
 /// `fixture/<name>`, and `environment` for the OctoMap. The validation values are in
 /// degrees, mm, and dimensionless (min_singular_value: of J with its angular rows times 1 m),
-/// all ≥ 0; a joint's position_margin_deg overrides validation.position_margin_deg.
+/// all ≥ 0; a joint's position_margin_deg overrides validation.position_margin_deg. Within
+/// clearance_horizon_mm (pairs with a body of the cell) and self_clearance_horizon_mm (the
+/// robot's own pairs; 0: within clearance_mm only) the minimum clearance of a validation is
+/// measured exactly, beyond them it is reported as a bound (ClearanceHorizons).
 /// Every number is finite, not denormal, and within its range (core/common/input_ranges.h):
 /// xyz_mm within ±100000, rpy_deg within ±36000, box sizes and radii and lengths in
 /// [0.001, 200000] mm, the motion values in the ranges of MotionOptions, joint accelerations

@@ -154,6 +154,9 @@ inline constexpr InputRange kSingularValueRange{0.0, 100.0};
 inline constexpr InputRange kPositionMarginRange{0.0, std::numbers::pi};
 /// Clearance margin between bodies [m] (clearance_mm): 0 to 1 m.
 inline constexpr InputRange kClearanceRange{0.0, 1.0};
+/// Clearance horizons [m] (validation.clearance_horizon_mm, self_clearance_horizon_mm): 0 to
+/// 10 m (ClearanceHorizons; within them the minimum clearance is measured exactly).
+inline constexpr InputRange kClearanceHorizonRange{0.0, 10.0};
 
 // ---- checking --------------------------------------------------------------------------
 

@@ -227,12 +227,20 @@ TEST(JointTrajectoryTest, TheMinimumClearanceIsTheSameExactOneForAPlanAndItsSamp
   // minimum clearance at the samples is exact in both (to 1% and 0.1 mm), so they agree,
   // and an independent search over every sample and pair finds the same minimum.
   const auto resolution = [](double d) { return 0.01 * d + 1e-4; };
-  for (const char* name : {"clean_tight_clearance.csv", "feed_held.csv"}) {
+  // The cutter 6 mm above the table (the robot's own pairs by default: within the margin);
+  // the wrist's links 27.5 mm apart and the holder 60 mm from the block.
+  struct Case {
+    const char* name;
+    ClearanceHorizons horizons;
+  };
+  for (const Case& test : {Case{"clean_tight_clearance.csv", {0.03, 0}},
+                           Case{"feed_held.csv", {0.1, 0.05}}}) {
+    const char* name = test.name;
     SCOPED_TRACE(name);
     ThinPlate c(name);
     ASSERT_TRUE(c.ok());
     ValidationOptions validation = ToValidationOptions(c.cell->validation);
-    validation.clearance_horizons = {0.1, 0.05};  // what these paths come close to
+    validation.clearance_horizons = test.horizons;
     const Planned p =
         PlanSampleValidate(c.context, c.toolpath, c.options, c.world.get(), validation);
     JointTrajectory trajectory = FromPlanned(p, true);
@@ -241,6 +249,7 @@ TEST(JointTrajectoryTest, TheMinimumClearanceIsTheSameExactOneForAPlanAndItsSamp
     ASSERT_TRUE(r.ok()) << r.status();
     for (const bool self : {false, true}) {
       SCOPED_TRACE(self ? "the robot's own pairs" : "cell pairs");
+      if (self && !(test.horizons.self > validation.clearance)) continue;
       const ClearanceSummary& planned =
           self ? p.report.summary.self_clearance : p.report.summary.clearance;
       const ClearanceSummary& sampled = self ? r->summary.self_clearance : r->summary.clearance;
