@@ -23,13 +23,13 @@ constexpr double kDeg = std::numbers::pi / 180.0;
 
 struct Fixture {
   std::unique_ptr<Cell> cell;
-  std::unique_ptr<InverseKinematics> ik;
+  std::unique_ptr<IkSolver> ik;
   PlanContext context;
   Fixture() {
     absl::StatusOr<Cell> c = LoadCell(std::string(CELLPATH_SOURCE_DIR) + "/cells/paper");
     if (!c.ok()) return;
     cell = std::make_unique<Cell>(std::move(*c));
-    ik = std::make_unique<InverseKinematics>(cell->robot);
+    ik = MakeIkSolver(cell->robot);
     context = {&cell->robot, ik.get(), cell->tool.X_FT};
   }
 };

@@ -27,7 +27,7 @@ inline constexpr double kCaseDeg = std::numbers::pi / 180.0;
 /// A loaded cell with its solver.
 struct CaseCell {
   std::unique_ptr<core::Cell> cell;
-  std::unique_ptr<core::InverseKinematics> ik;
+  std::unique_ptr<core::IkSolver> ik;
   core::PlanContext context;  ///< X_BP: the cell's workpiece frame in the base frame
 };
 
@@ -89,7 +89,7 @@ inline std::unique_ptr<CaseCell> LoadCaseCell(const std::string& directory, bool
   }
   auto c = std::make_unique<CaseCell>();
   c->cell = std::make_unique<core::Cell>(std::move(*cell));
-  c->ik = std::make_unique<core::InverseKinematics>(c->cell->robot);
+  c->ik = core::MakeIkSolver(c->cell->robot);
   c->context.robot = &c->cell->robot;
   c->context.ik = c->ik.get();
   c->context.X_FT = c->cell->tool.X_FT;

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "core/robot/inverse_kinematics.h"
+#include "core/robot/ik_solver.h"
 #include "core/robot/robot_model.h"
 
 namespace cellpath::core {
@@ -106,7 +106,7 @@ constexpr int kSamples = 4096;
 
 struct Setup {
   std::unique_ptr<RobotModel> robot;
-  std::unique_ptr<InverseKinematics> ik;
+  std::unique_ptr<IkSolver> ik;
   std::vector<Joints> random_q;     // uniform within limits
   std::vector<Isometry3> random_x;  // their flange poses
   std::vector<Joints> path_q;       // a closed smooth joint path, ≤ 1.5 mrad per sample
@@ -117,7 +117,7 @@ std::unique_ptr<Setup> MakeSetup(absl::StatusOr<RobotModel> loaded) {
   if (!loaded.ok()) return nullptr;
   auto setup = std::make_unique<Setup>();
   setup->robot = std::make_unique<RobotModel>(*std::move(loaded));
-  setup->ik = std::make_unique<InverseKinematics>(*setup->robot);
+  setup->ik = MakeIkSolver(*setup->robot);
   const RobotModel& robot = *setup->robot;
   std::mt19937 engine(7);
   for (int n = 0; n < kSamples; ++n) {

@@ -90,7 +90,8 @@ void BM_Table3Reference(benchmark::State& state) {
     state.SkipWithError("cells/paper or table3.csv did not load");
     return;
   }
-  core::InverseKinematics ik(cell->robot);
+  const std::unique_ptr<core::IkSolver> ik_owner = core::MakeIkSolver(cell->robot);
+  const core::IkSolver& ik = *ik_owner;
   const core::PlanContext context{&cell->robot, &ik, cell->tool.X_FT};
   core::MotionOptions options = cell->motion;
   if (toolpath->tolerance) options.tolerance = *toolpath->tolerance;

@@ -21,7 +21,7 @@ namespace {
 
 struct Fixture {
   std::unique_ptr<Cell> cell;
-  std::unique_ptr<InverseKinematics> ik;
+  std::unique_ptr<IkSolver> ik;
   std::unique_ptr<CollisionWorld> world;
   PlanContext context;
   std::string error;
@@ -32,7 +32,7 @@ struct Fixture {
       return;
     }
     cell = std::make_unique<Cell>(std::move(*c));
-    ik = std::make_unique<InverseKinematics>(cell->robot);
+    ik = MakeIkSolver(cell->robot);
     context.robot = &cell->robot;
     context.ik = ik.get();
     context.X_FT = cell->tool.X_FT;

@@ -32,15 +32,38 @@ void PrintPose(const char* label, const v1::Pose& pose) {
               p.y_mm(), p.z_mm(), q.w(), q.x(), q.y(), q.z(), v1::Frame_Name(pose.frame()).c_str());
 }
 
+// The solver family as the CLI names it.
+const char* SolverName(v1::SolverKind kind) {
+  switch (kind) {
+    case v1::SOLVER_KIND_ANALYTIC:
+      return "analytic OPW";
+    case v1::SOLVER_KIND_THREE_PARALLEL:
+      return "analytic three-parallel";
+    case v1::SOLVER_KIND_NUMERIC:
+      return "numeric";
+    default:
+      return "unknown";
+  }
+}
+
+// Why the server chose the family (a server before solver_reason existed sends only
+// numeric_reason).
+template <typename Message>
+std::string SolverReason(const Message& message) {
+  const std::string& reason =
+      message.solver_reason().empty() ? message.numeric_reason() : message.solver_reason();
+  if (message.configurations_defined()) return reason;
+  return reason + (reason.empty() ? "" : "; ") + "no configurations";
+}
+
 void PrintCell(const v1::Cell& cell) {
   std::printf("cell              %s (%s)\n", cell.cell_id().c_str(), cell.name().c_str());
   if (!cell.description().empty())
     std::printf("                  %s\n", cell.description().c_str());
   const v1::Robot& robot = cell.robot();
-  std::printf("robot             %s (%s -> %s), %s IK%s%s\n", robot.name().c_str(),
+  std::printf("robot             %s (%s -> %s), %s IK: %s\n", robot.name().c_str(),
               robot.base_link().c_str(), robot.flange_link().c_str(),
-              robot.solver_kind() == v1::SOLVER_KIND_ANALYTIC ? "analytic" : "numeric",
-              robot.numeric_reason().empty() ? "" : ": ", robot.numeric_reason().c_str());
+              SolverName(robot.solver_kind()), SolverReason(robot).c_str());
   std::printf("  %-10s %10s %10s %12s %14s %14s\n", "joint", "lower", "upper", "vel [deg/s]",
               "acc [deg/s^2]", "jerk [deg/s^3]");
   for (const v1::Joint& j : robot.joints()) {
@@ -216,19 +239,28 @@ int RunIk(int argc, char** argv) {
     std::printf("%s\n", MessageJson(response).c_str());
     return kExitPass;
   }
-  std::printf("%d solutions (%s solver%s%s)\n", response.solutions_size(),
-              response.solver_kind() == v1::SOLVER_KIND_ANALYTIC ? "analytic" : "numeric",
-              response.numeric_reason().empty() ? "" : ": ", response.numeric_reason().c_str());
+  std::printf("%d solutions (%s solver: %s)\n", response.solutions_size(),
+              SolverName(response.solver_kind()), SolverReason(response).c_str());
   if (response.solutions_size() == 0) return kExitPass;
+  const bool configurations = response.configurations_defined();
+  if (!configurations) std::printf("  (no configurations: the numeric solver defines none)\n");
   std::printf("  %3s %9s %9s %9s %9s %9s %9s  %8s %5s %5s  %s\n", "#", "j1 [deg]", "j2", "j3", "j4",
               "j5", "j6", "shoulder", "elbow", "wrist", "limits");
   int n = 0;
   for (const v1::IkSolution& s : response.solutions()) {
     std::printf("  %3d", ++n);
     for (double q : s.joint_positions_deg()) std::printf(" %9.3f", q);
-    std::printf("  %8s %5s %5s  %s\n", s.configuration().shoulder() > 0 ? "front" : "back",
-                s.configuration().elbow() > 0 ? "up" : "down",
-                s.configuration().wrist() > 0 ? "+" : "-",
+    const v1::Configuration& c = s.configuration();
+    std::printf("  %8s %5s %5s  %s\n",
+                !configurations    ? "-"
+                : c.shoulder() > 0 ? "front"
+                                   : "back",
+                !configurations ? "-"
+                : c.elbow() > 0 ? "up"
+                                : "down",
+                !configurations ? "-"
+                : c.wrist() > 0 ? "+"
+                                : "-",
                 !s.within_limits()   ? "outside"
                 : s.within_margins() ? "ok"
                                      : "in margin");

@@ -47,9 +47,11 @@ grpc::ServerUnaryReactor* KinematicsServiceImpl::SolveInverseKinematics(
         for (const core::TcpSolution& s : *solutions) {
           convert::ToProto(s, response->add_solutions());
         }
-        response->set_solver_kind(cell->ik().analytic() ? v1::SOLVER_KIND_ANALYTIC
-                                                        : v1::SOLVER_KIND_NUMERIC);
-        response->set_numeric_reason(cell->ik().numeric_reason());
+        const core::IkSolver& ik = cell->ik();
+        response->set_solver_kind(convert::ToProto(ik.family()));
+        if (!ik.analytic()) response->set_numeric_reason(ik.reason());
+        response->set_solver_reason(ik.reason());
+        response->set_configurations_defined(ik.has_configurations());
         return grpc::Status::OK;
       });
 }

@@ -52,7 +52,7 @@ absl::StatusOr<std::unique_ptr<const PreparedCell>> PreparedCell::Load(
   std::unique_ptr<PreparedCell> prepared(new PreparedCell());
   prepared->cell_ = std::move(*cell);
   // The solver and the world refer to cell_.robot, which stays where it is from here on.
-  prepared->ik_ = std::make_unique<InverseKinematics>(prepared->cell_.robot);
+  prepared->ik_ = MakeIkSolver(prepared->cell_.robot);
   absl::StatusOr<SceneDescription> scene = BuildScene(prepared->cell_, options);
   if (!scene.ok()) return scene.status();
   prepared->scene_ = std::move(*scene);

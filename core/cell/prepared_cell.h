@@ -13,7 +13,7 @@
 #include "absl/status/statusor.h"
 #include "core/cell/cell.h"
 #include "core/motion/planner.h"
-#include "core/robot/inverse_kinematics.h"
+#include "core/robot/ik_solver.h"
 #include "core/scene/collision_world.h"
 #include "core/validate/validation.h"
 
@@ -43,7 +43,7 @@ class PreparedCell {
   PreparedCell& operator=(const PreparedCell&) = delete;
 
   const Cell& cell() const { return cell_; }
-  const InverseKinematics& ik() const { return *ik_; }
+  const IkSolver& ik() const { return *ik_; }
   const SceneDescription& scene() const { return scene_; }
   const CollisionWorld& world() const { return *world_; }
   /// Absolute paths of cell.yaml and every file it names (URDF, robot, tool, workpiece and
@@ -77,7 +77,7 @@ class PreparedCell {
   PreparedCell() = default;
 
   Cell cell_;
-  std::unique_ptr<InverseKinematics> ik_;
+  std::unique_ptr<IkSolver> ik_;
   SceneDescription scene_;
   std::unique_ptr<CollisionWorld> world_;
   std::vector<std::string> files_;

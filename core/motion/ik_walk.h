@@ -29,7 +29,7 @@
 #include "core/common/interrupt.h"
 #include "core/motion/linear_move.h"
 #include "core/motion/planner.h"
-#include "core/robot/inverse_kinematics.h"
+#include "core/robot/ik_solver.h"
 
 namespace cellpath::core {
 

@@ -47,7 +47,7 @@
 #include "core/motion/jerk_profile.h"
 #include "core/motion/linear_move.h"
 #include "core/motion/motion_options.h"
-#include "core/robot/inverse_kinematics.h"
+#include "core/robot/ik_solver.h"
 #include "core/toolpath/toolpath.h"
 
 namespace cellpath::core {
@@ -55,7 +55,7 @@ namespace cellpath::core {
 /// The robot, its solver and the tool a plan is made for. All must outlive the plan.
 struct PlanContext {
   const RobotModel* robot = nullptr;
-  const InverseKinematics* ik = nullptr;
+  const IkSolver* ik = nullptr;
   Isometry3 X_FT = Isometry3::Identity();  ///< TCP on the flange
   /// The toolpath frame in the robot base frame (identity: poses are in the base frame).
   Isometry3 X_BP = Isometry3::Identity();

@@ -13,6 +13,9 @@
 #include "core/geometry/pose.h"
 
 namespace cellpath::core {
+namespace ik_internal {
+struct IkChainAccess;
+}
 
 inline constexpr int kDof = 6;
 
@@ -153,7 +156,7 @@ class RobotModel {
   bool WithinLimits(const Joints& q, double margin = 0.0) const;
 
  private:
-  friend class InverseKinematics;
+  friend struct ik_internal::IkChainAccess;
   friend struct RobotModelBuilder;
 
   // A constant rigid step of the internal chain (rotation, then translation in the parent).

@@ -561,7 +561,9 @@ void TrajectoryValidator::Impl::Sample(size_t i, JointSample& s, const JointSamp
   }
   const SingularityMeasures m = Measure(robot, context.X_FT, s.joints.q);
   bool named = false;
-  if (context.ik->analytic()) {
+  // The named measures are the OPW geometry's (wrist centre on axes 4 and 5); other families get
+  // the Jacobian's smallest singular value only.
+  if (context.ik->family() == IkFamily::kOpw) {
     if (m.wrist < options.wrist_singularity) {
       events.Violation(i, s, EventKind::kWristSingularity, Severity::kError, -1, -1, -1, m.wrist,
                        options.wrist_singularity, true);

@@ -615,6 +615,18 @@ void ToProto(const core::Isometry3& X, v1::Frame frame, v1::Pose* out) {
   ToProto(core::Matrix3(X.linear()), out->mutable_orientation());
 }
 
+v1::SolverKind ToProto(core::IkFamily family) {
+  switch (family) {
+    case core::IkFamily::kOpw:
+      return v1::SOLVER_KIND_ANALYTIC;
+    case core::IkFamily::kThreeParallel:
+      return v1::SOLVER_KIND_THREE_PARALLEL;
+    case core::IkFamily::kNumeric:
+      return v1::SOLVER_KIND_NUMERIC;
+  }
+  return v1::SOLVER_KIND_UNSPECIFIED;
+}
+
 void ToProto(const core::Configuration& configuration, v1::Configuration* out) {
   out->set_shoulder(configuration.shoulder);
   out->set_elbow(configuration.elbow);
@@ -824,9 +836,11 @@ void ToProto(const core::PreparedCell& prepared, const std::string& cell_id, v1:
   robot->set_base_link(cell.robot.base_link());
   robot->set_flange_link(cell.robot.flange_link());
   ToProto(prepared, robot->mutable_joints());
-  robot->set_solver_kind(prepared.ik().analytic() ? v1::SOLVER_KIND_ANALYTIC
-                                                  : v1::SOLVER_KIND_NUMERIC);
-  robot->set_numeric_reason(prepared.ik().numeric_reason());
+  const core::IkSolver& ik = prepared.ik();
+  robot->set_solver_kind(ToProto(ik.family()));
+  if (ik.family() == core::IkFamily::kNumeric) robot->set_numeric_reason(ik.reason());
+  robot->set_solver_reason(ik.reason());
+  robot->set_configurations_defined(ik.has_configurations());
   ToProto(cell.X_WB, v1::FRAME_WORLD, out->mutable_base_pose());
 
   v1::Tool* tool = out->mutable_tool();
@@ -969,7 +983,7 @@ void ToProto(const core::PreparedCell& cell, const core::PlanJobSummary& summary
     v1::PlanNote* note = out->add_notes();
     note->set_kind(v1::PLAN_NOTE_KIND_INFO);
     note->set_waypoint(-1);
-    note->set_message(absl::StrCat("numeric IK: ", cell.ik().numeric_reason()));
+    note->set_message(absl::StrCat("IK ", cell.ik().reason()));
   }
   for (const core::PlanNote& note : summary.notes) ToProto(note, out->add_notes());
 }

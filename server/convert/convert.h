@@ -105,6 +105,9 @@ void ToProto(const core::Vector3& p, v1::Position* out);  // m → mm
 void ToProto(const core::Matrix3& R, v1::Quaternion* out);
 void ToProto(const core::Isometry3& X, v1::Frame frame, v1::Pose* out);
 void ToProto(const core::Configuration& configuration, v1::Configuration* out);
+/// The API's name of an IK family: kOpw → SOLVER_KIND_ANALYTIC (its historical name),
+/// kThreeParallel → SOLVER_KIND_THREE_PARALLEL, kNumeric → SOLVER_KIND_NUMERIC.
+v1::SolverKind ToProto(core::IkFamily family);
 void ToProto(const core::Event& event, const core::RobotModel& robot, v1::Event* out);
 void ToProto(const core::ValidationSummary& summary, const core::PreparedCell& cell,
              const std::vector<std::pair<std::string, std::string>>& unchecked_pairs,

@@ -30,7 +30,7 @@ constexpr double kDeg = 180.0 / std::numbers::pi;
 // What `cellpath validate --cell DIR --toolpath FILE` computes, in process.
 struct InProcess {
   std::unique_ptr<core::Cell> cell;
-  std::unique_ptr<core::InverseKinematics> ik;
+  std::unique_ptr<core::IkSolver> ik;
   core::MotionPlan plan;
   std::vector<core::JointSample> samples;
   core::ValidationReport report;
@@ -50,7 +50,7 @@ std::unique_ptr<InProcess> RunInProcess(const std::string& cell_dir, const std::
   if (toolpath->angular_tolerance) options.angular_tolerance = *toolpath->angular_tolerance;
   if (toolpath->as_programmed) options.as_programmed = *toolpath->as_programmed;
   if (feed_mm_per_s) options.feed_override = *feed_mm_per_s * 1e-3;
-  run->ik = std::make_unique<core::InverseKinematics>(run->cell->robot);
+  run->ik = core::MakeIkSolver(run->cell->robot);
   core::PlanContext context;
   context.robot = &run->cell->robot;
   context.ik = run->ik.get();

@@ -17,7 +17,7 @@
 
 #include <gtest/gtest.h>
 #include "absl/strings/match.h"
-#include "core/robot/inverse_kinematics.h"
+#include "core/robot/ik_solver.h"
 #include "core/toolpath/pose_csv.h"
 
 namespace cellpath::core {
@@ -180,8 +180,8 @@ double LimitMargin(const RobotModel& robot, const Joints& q) {
 }
 
 // The solution with the largest limit margin among those away from the wrist singularity.
-bool BestSolution(const Cell& cell, const InverseKinematics& ik, const Isometry3& X_BF,
-                  double min_wrist, IkSolution* best, double* best_margin) {
+bool BestSolution(const Cell& cell, const IkSolver& ik, const Isometry3& X_BF, double min_wrist,
+                  IkSolution* best, double* best_margin) {
   IkSolutions solutions;
   ik.SolveAll(X_BF, &solutions);
   *best_margin = -std::numeric_limits<double>::infinity();
@@ -228,7 +228,8 @@ const std::vector<PaperPose>& PaperPoses() {
 // |q5| ≥ 47.0 deg, elbow ≥ 67.9 deg from stretched, wrist centre ≥ 0.39 m from axis 1.
 TEST(CellTest, PaperPosesAreReachableWithMargin) {
   const Cell& cell = PaperCell();
-  const InverseKinematics ik(cell.robot);
+  const std::unique_ptr<IkSolver> ik_owner = MakeIkSolver(cell.robot);
+  const IkSolver& ik = *ik_owner;
   for (const PaperPose& pose : PaperPoses()) {
     SCOPED_TRACE(::testing::Message() << pose.x << ", " << pose.y << ", " << pose.z << ", "
                                       << pose.alpha << ", " << pose.beta << ", " << pose.gamma);
@@ -244,7 +245,8 @@ TEST(CellTest, PaperPosesAreReachableWithMargin) {
 // up, wrist q5 > 0 branch), in degrees.
 TEST(CellTest, PaperPosesMatchAnIndependentInverseKinematics) {
   const Cell& cell = PaperCell();
-  const InverseKinematics ik(cell.robot);
+  const std::unique_ptr<IkSolver> ik_owner = MakeIkSolver(cell.robot);
+  const IkSolver& ik = *ik_owner;
   struct Golden {
     PaperPose pose;
     double q_deg[kDof];
@@ -277,7 +279,8 @@ TEST(CellTest, PaperPosesMatchAnIndependentInverseKinematics) {
 // 20000 such poses found ≥ 33.5° to every limit and |q5| ≥ 37.7°).
 TEST(CellTest, RandomPosesAroundThePaperPosesAreReachable) {
   const Cell& cell = PaperCell();
-  const InverseKinematics ik(cell.robot);
+  const std::unique_ptr<IkSolver> ik_owner = MakeIkSolver(cell.robot);
+  const IkSolver& ik = *ik_owner;
   std::mt19937 random(7);
   auto uniform = [&](double lo, double hi) {
     return std::uniform_real_distribution<double>(lo, hi)(random);

@@ -21,7 +21,7 @@
 #include "core/cell/cell.h"
 #include "core/motion/planner.h"
 #include "core/motion/sampler.h"
-#include "core/robot/inverse_kinematics.h"
+#include "core/robot/ik_solver.h"
 #include "core/scene/collision_world.h"
 #include "core/toolpath/pose_csv.h"
 #include "core/toolpath/toolpath_reader.h"
@@ -36,7 +36,7 @@ const std::string kCellDir = std::string(CELLPATH_SOURCE_DIR) + "/cells/deburrin
 // The cell, its IK solver and its collision world, loaded once.
 struct LoadedCell {
   Cell cell;
-  std::unique_ptr<InverseKinematics> ik;
+  std::unique_ptr<IkSolver> ik;
   SceneDescription scene;
   std::unique_ptr<CollisionWorld> world;
   std::string error;
@@ -51,7 +51,7 @@ const LoadedCell& Deburring() {
       return l;
     }
     l->cell = std::move(*cell);
-    l->ik = std::make_unique<InverseKinematics>(l->cell.robot);
+    l->ik = MakeIkSolver(l->cell.robot);
     absl::StatusOr<SceneDescription> scene = BuildScene(l->cell);
     if (!scene.ok()) {
       l->error = scene.status().ToString();
@@ -192,8 +192,8 @@ TEST(DeburringCellTest, LoadsTheCell) {
 TEST(DeburringCellTest, InverseKinematicsIsAnalytic) {
   const LoadedCell& l = Deburring();
   ASSERT_TRUE(l.error.empty()) << l.error;
-  EXPECT_TRUE(l.ik->analytic()) << l.ik->numeric_reason();
-  EXPECT_EQ(l.ik->numeric_reason(), "");
+  EXPECT_TRUE(l.ik->analytic()) << l.ik->reason();
+  EXPECT_EQ(l.ik->family(), IkFamily::kOpw);
 }
 
 // Flange poses computed by hand from the data sheet: axis 2 at 375 mm, upper arm 290 mm,

@@ -9,7 +9,7 @@
 
 #include <gtest/gtest.h>
 #include "core/cell/cell.h"
-#include "core/robot/inverse_kinematics.h"
+#include "core/robot/ik_solver.h"
 #include "core/scene/collision_world.h"
 
 namespace cellpath::core {
@@ -36,7 +36,8 @@ TEST(SceneCollisionTest, PaperTable3PosesAreCollisionFree) {
   // as always colliding.
   EXPECT_TRUE((*world)->always_colliding_pairs().empty());
   CollisionChecker checker(**world);
-  const InverseKinematics ik(cell.robot);
+  const std::unique_ptr<IkSolver> ik_owner = MakeIkSolver(cell.robot);
+  const IkSolver& ik = *ik_owner;
   const TablePose poses[] = {
       {550.0, 10.0, 700.0, 5, -25, 10},  {590.0, 10.0, 704.0, 5, -45, 10},
       {590.0, 26.0, 708.0, 15, -45, 15}, {582.0, 42.0, 708.0, 25, -40, 15},

@@ -1,6 +1,6 @@
 // The planner on robots other than the paper cell's: the ABB IRB 2400 of ../shared/fixtures
-// (rotated tool0, joint 6 over a full turn) and a UR5-like arm that has no analytic solver
-// (numeric IK on every sample). Each plans a square with corners and a tool tilt around a
+// (rotated tool0, joint 6 over a full turn) and a UR5-like arm, with its three-parallel
+// analytic solver and with the numeric solver forced (numeric IK on every sample). Each plans a square with corners and a tool tilt around a
 // comfortable pose, and the guarantee is checked by dense FK here.
 
 #include <filesystem>
@@ -17,8 +17,10 @@ namespace {
 
 using testing::Deg;
 
-void PlanSquareAround(const RobotModel& robot, const Joints& q_comfort) {
-  const InverseKinematics ik(robot);
+void PlanSquareAround(const RobotModel& robot, const Joints& q_comfort, bool numeric = false) {
+  const std::unique_ptr<IkSolver> ik_owner =
+      numeric ? MakeNumericIkSolver(robot) : MakeIkSolver(robot);
+  const IkSolver& ik = *ik_owner;
   PlanContext context;
   context.robot = &robot;
   context.ik = &ik;
@@ -46,7 +48,7 @@ void PlanSquareAround(const RobotModel& robot, const Joints& q_comfort) {
   options.tolerance = 0.2e-3;
   options.angular_tolerance = Deg(0.5);
   absl::StatusOr<MotionPlan> plan = PlanToolpath(context, toolpath, options);
-  ASSERT_TRUE(plan.ok()) << plan.status() << " (" << ik.numeric_reason() << ")";
+  ASSERT_TRUE(plan.ok()) << plan.status() << " (" << ik.reason() << ")";
   ASSERT_EQ(plan->blends.size(), 3u);
   absl::StatusOr<std::vector<JointSample>> samples = SampleTrajectory(*plan, 0.002);
   ASSERT_TRUE(samples.ok());
@@ -79,20 +81,21 @@ TEST(OtherRobotsTest, Irb2400FromSharedFixtures) {
   }
   absl::StatusOr<RobotModel> robot = RobotModel::FromUrdfFile(testing::IrbPath());
   ASSERT_TRUE(robot.ok()) << robot.status();
-  ASSERT_TRUE(InverseKinematics(*robot).analytic());
+  ASSERT_TRUE(MakeIkSolver(*robot)->analytic());
   Joints q;
   q << Deg(10), Deg(20), Deg(10), Deg(30), Deg(-50), Deg(170);  // joint 6 near a turn
   PlanSquareAround(*robot, q);
 }
 
-TEST(OtherRobotsTest, NumericIkRobot) {
+TEST(OtherRobotsTest, Ur5LikeRobotThreeParallelAndNumeric) {
   absl::StatusOr<RobotModel> robot =
       RobotModel::FromUrdfString(testing::ToUrdf(testing::Ur5Spec()), "ur5_like.urdf");
   ASSERT_TRUE(robot.ok()) << robot.status();
-  ASSERT_FALSE(InverseKinematics(*robot).analytic());
+  ASSERT_EQ(MakeIkSolver(*robot)->family(), IkFamily::kThreeParallel);
   Joints q;
   q << Deg(20), Deg(-70), Deg(80), Deg(-100), Deg(-90), Deg(30);
   PlanSquareAround(*robot, q);
+  PlanSquareAround(*robot, q, true);
 }
 
 }  // namespace

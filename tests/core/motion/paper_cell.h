@@ -18,7 +18,7 @@ inline constexpr double kDeg = std::numbers::pi / 180.0;
 
 struct LoadedCell {
   std::unique_ptr<Cell> cell;
-  std::unique_ptr<InverseKinematics> ik;
+  std::unique_ptr<IkSolver> ik;
   PlanContext context;
 };
 
@@ -31,7 +31,7 @@ inline const LoadedCell& PaperCell() {
       return l;
     }
     l->cell = std::make_unique<Cell>(std::move(*cell));
-    l->ik = std::make_unique<InverseKinematics>(l->cell->robot);
+    l->ik = MakeIkSolver(l->cell->robot);
     l->context.robot = &l->cell->robot;
     l->context.ik = l->ik.get();
     l->context.X_FT = l->cell->tool.X_FT;

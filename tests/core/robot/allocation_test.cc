@@ -7,9 +7,10 @@
 #include <memory>
 #include <new>
 #include <string>
+#include <utility>
 
 #include <gtest/gtest.h>
-#include "core/robot/inverse_kinematics.h"
+#include "core/robot/ik_solver.h"
 #include "tests/common/allocation_counter.h"
 #include "tests/core/robot/test_robots.h"
 
@@ -24,11 +25,19 @@ TEST(KinematicsAllocationTest, SolversAndKinematicsAllocateNothing) {
     auto probe = std::make_unique<std::string>(64, 'x');  // the counter is live
     EXPECT_GT(allocations.load(), start);
   }
-  for (const testing::RobotSpec& spec : {testing::Kr6Spec(), testing::Ur5Spec()}) {
+  // OPW, three-parallel, and the numeric solver on the UR arm.
+  for (const auto& [spec, numeric] :
+       {std::pair{testing::Kr6Spec(), false}, std::pair{testing::Ur5Spec(), false},
+        std::pair{testing::Ur5Spec(), true}}) {
     auto loaded = RobotModel::FromUrdfString(testing::ToUrdf(spec), spec.name);
     ASSERT_TRUE(loaded.ok()) << loaded.status();
     const RobotModel robot = *std::move(loaded);
-    const InverseKinematics ik(robot);
+    const std::unique_ptr<IkSolver> ik_owner =
+        numeric ? MakeNumericIkSolver(robot) : MakeIkSolver(robot);
+    const IkSolver& ik = *ik_owner;
+    EXPECT_EQ(ik.family(), numeric                   ? IkFamily::kNumeric
+                           : spec.name == "kr6_like" ? IkFamily::kOpw
+                                                     : IkFamily::kThreeParallel);
     const Joints q = (Joints() << 0.3, -0.6, 0.4, 0.5, 0.7, -0.2).finished();
     const Joints v = Joints::Constant(0.4);
     auto solutions = std::make_unique<IkSolutions>();

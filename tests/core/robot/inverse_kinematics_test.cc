@@ -1,4 +1,4 @@
-#include "core/robot/inverse_kinematics.h"
+#include "core/robot/ik_solver.h"
 
 #include <cmath>
 #include <cstdio>
@@ -54,26 +54,28 @@ TEST(InverseKinematicsTest, RecognizesOpwArms) {
   auto kr6 = Load(testing::Kr6Spec());
   auto rotated = Load(testing::RotatedKr6Spec());
   ASSERT_TRUE(kr6 && rotated);
-  const InverseKinematics ik(*kr6);
-  EXPECT_TRUE(ik.analytic()) << ik.numeric_reason();
-  EXPECT_TRUE(ik.numeric_reason().empty());
-  const InverseKinematics ik_rotated(*rotated);
-  EXPECT_TRUE(ik_rotated.analytic()) << ik_rotated.numeric_reason();
+  const std::unique_ptr<IkSolver> ik_owner = MakeIkSolver(*kr6);
+  const IkSolver& ik = *ik_owner;
+  EXPECT_TRUE(ik.analytic()) << ik.reason();
+  EXPECT_EQ(ik.family(), IkFamily::kOpw);
+  const std::unique_ptr<IkSolver> ik_rotated_owner = MakeIkSolver(*rotated);
+  const IkSolver& ik_rotated = *ik_rotated_owner;
+  EXPECT_TRUE(ik_rotated.analytic()) << ik_rotated.reason();
   auto irb = LoadIrb();
   if (irb) {
-    const InverseKinematics ik_irb(*irb);
-    EXPECT_TRUE(ik_irb.analytic()) << ik_irb.numeric_reason();
+    const std::unique_ptr<IkSolver> ik_irb_owner = MakeIkSolver(*irb);
+    const IkSolver& ik_irb = *ik_irb_owner;
+    EXPECT_TRUE(ik_irb.analytic()) << ik_irb.reason();
   }
 }
 
-TEST(InverseKinematicsTest, Ur5IsNumericAndSaysWhy) {
+TEST(InverseKinematicsTest, Ur5IsThreeParallel) {
   auto ur5 = Load(testing::Ur5Spec());
   ASSERT_TRUE(ur5);
-  const InverseKinematics ik(*ur5);
-  EXPECT_FALSE(ik.analytic());
-  EXPECT_NE(ik.numeric_reason().find("axes 4, 5, 6 do not intersect: axis 6 passes 0.09465 m"),
-            std::string::npos)
-      << ik.numeric_reason();
+  const std::unique_ptr<IkSolver> ik = MakeIkSolver(*ur5);
+  EXPECT_EQ(ik->family(), IkFamily::kThreeParallel) << ik->reason();
+  EXPECT_TRUE(ik->analytic());
+  EXPECT_TRUE(ik->has_configurations());
 }
 
 TEST(InverseKinematicsTest, ReportsNonParallelElbowAxis) {
@@ -81,10 +83,10 @@ TEST(InverseKinematicsTest, ReportsNonParallelElbowAxis) {
   spec.joints[2].axis = {0, 1, 1e-6};  // axis 3 tilted by 1 µrad: beyond the 1e-9 tolerance
   auto robot = Load(spec);
   ASSERT_TRUE(robot);
-  const InverseKinematics ik(*robot);
+  const std::unique_ptr<IkSolver> ik_owner = MakeIkSolver(*robot);
+  const IkSolver& ik = *ik_owner;
   EXPECT_FALSE(ik.analytic());
-  EXPECT_NE(ik.numeric_reason().find("axes 2 and 3 are not parallel"), std::string::npos)
-      << ik.numeric_reason();
+  EXPECT_NE(ik.reason().find("axes 2 and 3 are not parallel"), std::string::npos) << ik.reason();
 }
 
 struct RoundTripStats {
@@ -99,8 +101,9 @@ struct RoundTripStats {
 // and the limits, and the original q is among them (to 1e-7) with the same configuration
 // flags, unless the arm is near a singularity.
 RoundTripStats RoundTrip(const RobotModel& robot, int count, uint32_t seed) {
-  const InverseKinematics ik(robot);
-  EXPECT_TRUE(ik.analytic()) << ik.numeric_reason();
+  const std::unique_ptr<IkSolver> ik_owner = MakeIkSolver(robot);
+  const IkSolver& ik = *ik_owner;
+  EXPECT_TRUE(ik.analytic()) << ik.reason();
   std::mt19937 engine(seed);
   RoundTripStats stats;
   IkSolutions solutions;
@@ -183,7 +186,8 @@ TEST(InverseKinematicsTest, ForwardThenInverseRecoversPoseIrb2400) {
 TEST(InverseKinematicsTest, SolveAllReturnsEightBranchesWithTwoPiCopies) {
   auto robot = LoadIrb();
   if (!robot) GTEST_SKIP() << "fixture absent: " << testing::IrbPath();
-  const InverseKinematics ik(*robot);
+  const std::unique_ptr<IkSolver> ik_owner = MakeIkSolver(*robot);
+  const IkSolver& ik = *ik_owner;
   // A pose whose q6 = 0.5 has copies 0.5 ± 2π inside ±6.9813.
   const Joints q = (Joints() << 0.2, 0.3, -0.2, 0.4, 0.6, 0.5).finished();
   IkSolutions solutions;
@@ -201,7 +205,8 @@ TEST(InverseKinematicsTest, SolveAllReturnsEightBranchesWithTwoPiCopies) {
 TEST(InverseKinematicsTest, WristSingularityKeepsQ4AtZero) {
   auto robot = Load(testing::Kr6Spec());
   ASSERT_TRUE(robot);
-  const InverseKinematics ik(*robot);
+  const std::unique_ptr<IkSolver> ik_owner = MakeIkSolver(*robot);
+  const IkSolver& ik = *ik_owner;
   const Joints q = (Joints() << 0.3, -0.8, 0.6, 0.7, 0.0, -0.4).finished();
   const Isometry3 X = robot->ForwardKinematics(q);
   IkSolutions solutions;
@@ -224,7 +229,8 @@ TEST(InverseKinematicsTest, WristSingularityKeepsQ4AtZero) {
 TEST(InverseKinematicsTest, StretchedElbowHasNoNan) {
   auto robot = Load(testing::Kr6Spec());
   ASSERT_TRUE(robot);
-  const InverseKinematics ik(*robot);
+  const std::unique_ptr<IkSolver> ik_owner = MakeIkSolver(*robot);
+  const IkSolver& ik = *ik_owner;
   // Forearm (0.42, 0.035) turned onto the upper arm's line: q3 = atan2(0.035, 0.42).
   const Joints q = (Joints() << 0.3, -0.5, std::atan2(0.035, 0.42), 0.4, 0.7, -0.2).finished();
   const Isometry3 X = robot->ForwardKinematics(q);
@@ -245,7 +251,8 @@ TEST(InverseKinematicsTest, StretchedElbowHasNoNan) {
 TEST(InverseKinematicsTest, WristCentreOnAxisOneKeepsQ1) {
   auto robot = LoadIrb();
   if (!robot) GTEST_SKIP() << "fixture absent: " << testing::IrbPath();
-  const InverseKinematics ik(*robot);
+  const std::unique_ptr<IkSolver> ik_owner = MakeIkSolver(*robot);
+  const IkSolver& ik = *ik_owner;
   // The IRB 2400's wrist centre is the origin of the frame after joint 5; with q1 = 0 it
   // stays in the xz plane (b = 0). Bisect q2 until it lies on axis 1 (x = 0).
   Joints q = (Joints() << 0.0, 0.0, 0.5, 0.3, 0.6, -0.4).finished();
@@ -287,7 +294,8 @@ TEST(InverseKinematicsTest, WristCentreOnAxisOneKeepsQ1) {
 TEST(InverseKinematicsTest, UnreachablePoseHasNoSolution) {
   auto robot = Load(testing::Kr6Spec());
   ASSERT_TRUE(robot);
-  const InverseKinematics ik(*robot);
+  const std::unique_ptr<IkSolver> ik_owner = MakeIkSolver(*robot);
+  const IkSolver& ik = *ik_owner;
   Isometry3 X = robot->ForwardKinematics(Joints::Zero());
   X.translation() = Vector3(3.0, 0.5, 0.4);
   IkSolutions solutions;
@@ -314,9 +322,8 @@ struct PathResult {
   std::string first_deviation;  // the first sample off the path by more than 1e-7, if any
 };
 
-PathResult FollowPath(const RobotModel& robot, const InverseKinematics& ik,
-                      const std::vector<Joints>& path, bool use_seed,
-                      const std::function<bool(int)>& exact) {
+PathResult FollowPath(const RobotModel& robot, const IkSolver& ik, const std::vector<Joints>& path,
+                      bool use_seed, const std::function<bool(int)>& exact) {
   PathResult result;
   Joints previous = path.front();
   Joints previous_velocity = Joints::Zero();
@@ -379,9 +386,8 @@ std::vector<Joints> SmoothPath(const RobotModel& robot, int samples, uint32_t se
 
 // A smooth path that stays in one shoulder/elbow configuration (crossing the stretched elbow
 // or axis 1 is ambiguous for a nearest-to-previous rule: the mirrored branch is as close).
-std::vector<Joints> SmoothPathInOneArmConfiguration(const RobotModel& robot,
-                                                    const InverseKinematics& ik, int samples,
-                                                    uint32_t* seed) {
+std::vector<Joints> SmoothPathInOneArmConfiguration(const RobotModel& robot, const IkSolver& ik,
+                                                    int samples, uint32_t* seed) {
   for (int attempt = 0; attempt < 100; ++attempt) {
     std::vector<Joints> path = SmoothPath(robot, samples, (*seed)++);
     const Configuration first = ik.ConfigurationOf(path.front());
@@ -404,7 +410,8 @@ TEST(InverseKinematicsTest, SolveNearestFollowsSmoothPath) {
   uint32_t seed = 40;
   for (const auto& robot : robots) {
     if (!robot) continue;
-    const InverseKinematics ik(*robot);
+    const std::unique_ptr<IkSolver> ik_owner = MakeIkSolver(*robot);
+    const IkSolver& ik = *ik_owner;
     for (int trial = 0; trial < 5; ++trial) {
       const std::vector<Joints> path = SmoothPathInOneArmConfiguration(*robot, ik, 20000, &seed);
       const PathResult result = FollowPath(*robot, ik, path, false, [](int) { return true; });
@@ -419,7 +426,8 @@ TEST(InverseKinematicsTest, SolveNearestFollowsSmoothPath) {
 TEST(InverseKinematicsTest, SolveNearestPassesWristSingularityContinuously) {
   auto robot = Load(testing::Kr6Spec());
   ASSERT_TRUE(robot);
-  const InverseKinematics ik(*robot);
+  const std::unique_ptr<IkSolver> ik_owner = MakeIkSolver(*robot);
+  const IkSolver& ik = *ik_owner;
   // q5 crosses 0 linearly and hits it exactly at sample 1000; q4 and q6 keep turning.
   std::vector<Joints> path;
   for (int n = 0; n <= 2000; ++n) {
@@ -444,7 +452,8 @@ TEST(InverseKinematicsTest, SolveNearestCrossesPiOnWideJointWithoutJump) {
   robots.push_back(LoadIrb());
   for (const auto& robot : robots) {
     if (!robot) continue;
-    const InverseKinematics ik(*robot);
+    const std::unique_ptr<IkSolver> ik_owner = MakeIkSolver(*robot);
+    const IkSolver& ik = *ik_owner;
     std::vector<Joints> path;
     for (int n = 0; n <= 3000; ++n) {
       const double t = n / 3000.0;
@@ -466,7 +475,8 @@ TEST(InverseKinematicsTest, ContinuousJointWindsAndHasFourCopies) {
   spec.joints[5].type = "continuous";
   auto robot = Load(spec);
   ASSERT_TRUE(robot);
-  const InverseKinematics ik(*robot);
+  const std::unique_ptr<IkSolver> ik_owner = MakeIkSolver(*robot);
+  const IkSolver& ik = *ik_owner;
   ASSERT_TRUE(ik.analytic());
   // Winding q6 through 2.25 turns (from −2 to 12.14 rad, inside ±4π) follows without a jump.
   std::vector<Joints> path;
@@ -501,7 +511,8 @@ TEST(InverseKinematicsTest, SolveAllListsEveryCopyOfSeveralWideJoints) {
   spec.joints[5].lower = -3.1 * kPi, spec.joints[5].upper = 3.1 * kPi;
   auto robot = Load(spec);
   ASSERT_TRUE(robot);
-  const InverseKinematics ik(*robot);
+  const std::unique_ptr<IkSolver> ik_owner = MakeIkSolver(*robot);
+  const IkSolver& ik = *ik_owner;
   ASSERT_TRUE(ik.analytic());
   std::mt19937 engine(61);
   const auto& joints = robot->joints();
@@ -548,7 +559,8 @@ TEST(InverseKinematicsTest, SolveAllListsEveryCopyOfSeveralWideJoints) {
 TEST(InverseKinematicsTest, NumericSolverConvergesFromNearbySeeds) {
   auto robot = Load(testing::Ur5Spec());
   ASSERT_TRUE(robot);
-  const InverseKinematics ik(*robot);
+  const std::unique_ptr<IkSolver> ik_owner = MakeNumericIkSolver(*robot);
+  const IkSolver& ik = *ik_owner;
   ASSERT_FALSE(ik.analytic());
   std::mt19937 engine(50);
   std::uniform_real_distribution<double> offset(-0.05, 0.05);
@@ -578,7 +590,8 @@ TEST(InverseKinematicsTest, NumericSolverConvergesFromNearbySeeds) {
 TEST(InverseKinematicsTest, NumericSolverFollowsPath) {
   auto robot = Load(testing::Ur5Spec());
   ASSERT_TRUE(robot);
-  const InverseKinematics ik(*robot);
+  const std::unique_ptr<IkSolver> ik_owner = MakeNumericIkSolver(*robot);
+  const IkSolver& ik = *ik_owner;
   for (uint32_t seed : {60u, 61u}) {
     const std::vector<Joints> path = SmoothPath(*robot, 5000, seed);
     const PathResult result = FollowPath(*robot, ik, path, true, [](int) { return true; });
@@ -590,7 +603,8 @@ TEST(InverseKinematicsTest, NumericSolverFollowsPath) {
 TEST(InverseKinematicsTest, NumericSolverReportsUnreachable) {
   auto robot = Load(testing::Ur5Spec());
   ASSERT_TRUE(robot);
-  const InverseKinematics ik(*robot);
+  const std::unique_ptr<IkSolver> ik_owner = MakeNumericIkSolver(*robot);
+  const IkSolver& ik = *ik_owner;
   Isometry3 X = robot->ForwardKinematics(Joints::Constant(0.3));
   X.translation() = Vector3(2.5, 1.0, 0.3);
   IkSolution solution;
@@ -605,7 +619,8 @@ TEST(InverseKinematicsTest, NumericSolverReportsUnreachable) {
 TEST(InverseKinematicsTest, NumericSolveAllFindsDistinctSolutions) {
   auto robot = Load(testing::Ur5Spec());
   ASSERT_TRUE(robot);
-  const InverseKinematics ik(*robot);
+  const std::unique_ptr<IkSolver> ik_owner = MakeNumericIkSolver(*robot);
+  const IkSolver& ik = *ik_owner;
   std::mt19937 engine(70);
   int found_original = 0;
   const int trials = 20;
@@ -616,7 +631,17 @@ TEST(InverseKinematicsTest, NumericSolveAllFindsDistinctSolutions) {
     IkSolutions solutions;
     ik.SolveAll(X, &solutions);
     ASSERT_GT(solutions.count, 0);
-    EXPECT_LE(solutions.count, 8);  // a 6R arm has at most 16, the UR geometry 8
+    int distinct = 0;  // modulo 2π: a 6R arm has at most 16, the UR geometry 8
+    for (int s = 0; s < solutions.count; ++s) {
+      bool copy = false;
+      for (int t = 0; t < s && !copy; ++t) {
+        Joints d = solutions.solutions[t].q - solutions.solutions[s].q;
+        for (int i = 0; i < kDof; ++i) d[i] = std::remainder(d[i], 2 * kPi);
+        copy = d.cwiseAbs().maxCoeff() < 1e-6;
+      }
+      distinct += copy ? 0 : 1;
+    }
+    EXPECT_LE(distinct, 8);
     bool found = false;
     for (int s = 0; s < solutions.count; ++s) {
       const Joints& qs = solutions.solutions[s].q;

@@ -238,6 +238,81 @@ inline RobotSpec Ur5Spec() {
   return r;
 }
 
+// A UR5e from its published DH parameters (Universal Robots, "DH parameters for calculations
+// of kinematics and dynamics": d1 0.1625, a2 −0.425, a3 −0.3922, d4 0.1333, d5 0.0997,
+// d6 0.0996; α = π/2, 0, 0, π/2, −π/2, 0), written as URDF: joint i turns about z of the frame
+// Tz(d_{i−1})·Tx(a_{i−1})·Rx(α_{i−1}) of the one before (standard DH), the flange tool0 after
+// joint 6's. Joint ranges ±2π, so every joint has 2π copies.
+inline RobotSpec Ur5eDhSpec() {
+  RobotSpec r;
+  r.name = "ur5e_dh";
+  r.links = {"base_link", "link_1", "link_2", "link_3", "link_4", "link_5", "link_6", "tool0"};
+  const double d[6] = {0.1625, 0, 0, 0.1333, 0.0997, 0.0996};
+  const double a[6] = {0, -0.425, -0.3922, 0, 0, 0};
+  const double alpha[6] = {kPi / 2, 0, 0, kPi / 2, -kPi / 2, 0};
+  for (int i = 0; i < 6; ++i) {
+    JointSpec j;
+    j.name = "joint_" + std::to_string(i + 1);
+    j.type = "revolute";
+    j.parent = r.links[i];
+    j.child = r.links[i + 1];
+    if (i > 0) {
+      j.xyz = {a[i - 1], 0, d[i - 1]};
+      j.rpy = {alpha[i - 1], 0, 0};
+    }
+    j.axis = {0, 0, 1};
+    j.lower = -2 * kPi;
+    j.upper = 2 * kPi;
+    j.velocity = 3.14;
+    r.joints.push_back(j);
+  }
+  JointSpec tool;
+  tool.name = "flange";
+  tool.type = "fixed";
+  tool.parent = "link_6";
+  tool.child = "tool0";
+  tool.xyz = {a[5], 0, d[5]};
+  tool.rpy = {alpha[5], 0, 0};
+  r.joints.push_back(tool);
+  return r;
+}
+
+// The URDF rpy of a rotation R = Rz(yaw)·Ry(pitch)·Rx(roll).
+inline Vector3 Rpy(const Matrix3& R) {
+  const Vector3 ypr = R.eulerAngles(2, 1, 0);
+  return {ypr[2], ypr[1], ypr[0]};
+}
+
+// The same arm written differently (same motion up to the sign of flipped joints): joint i's
+// frame is rotated by a random rotation Q_i (origin·Q_i, axis Q_iᵀ·axis, the next origin
+// Q_iᵀ·origin), and the joints in `negate` turn about their negative axis.
+inline RobotSpec RewrittenSpec(RobotSpec r, uint32_t seed, const std::vector<int>& negate) {
+  r.name += "_rewritten";
+  std::mt19937 engine(seed);
+  std::normal_distribution<double> normal;
+  std::vector<JointSpec*> movable;
+  for (JointSpec& j : r.joints) {
+    if (j.type == "revolute") movable.push_back(&j);
+  }
+  for (size_t i = 0; i < movable.size(); ++i) {
+    JointSpec& j = *movable[i];
+    const Eigen::Quaterniond random(normal(engine), normal(engine), normal(engine), normal(engine));
+    const Matrix3 Q = random.normalized().toRotationMatrix();
+    const Isometry3 X = Origin(j);
+    j.rpy = Rpy(X.linear() * Q);
+    j.axis = Q.transpose() * j.axis;
+    // Every joint whose parent is this joint's child gets Qᵀ in front of its origin.
+    for (JointSpec& next : r.joints) {
+      if (next.parent != j.child) continue;
+      const Isometry3 Y = Origin(next);
+      next.xyz = Q.transpose() * Y.translation();
+      next.rpy = Rpy(Q.transpose() * Y.linear());
+    }
+  }
+  for (int i : negate) movable[i]->axis = -movable[i]->axis;
+  return r;
+}
+
 /// A uniformly random joint vector within the robot's limits.
 inline Joints RandomJoints(const RobotModel& robot, std::mt19937* engine) {
   Joints q;

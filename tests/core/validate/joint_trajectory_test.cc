@@ -134,7 +134,7 @@ struct ThinPlate {
     EXPECT_TRUE(loaded.ok()) << loaded.status();
     if (!loaded.ok()) return;
     cell = std::make_unique<Cell>(std::move(*loaded));
-    ik = std::make_unique<InverseKinematics>(cell->robot);
+    ik = MakeIkSolver(cell->robot);
     context.robot = &cell->robot;
     context.ik = ik.get();
     context.X_FT = cell->tool.X_FT;
@@ -156,7 +156,7 @@ struct ThinPlate {
   bool ok() const { return world != nullptr && !toolpath.waypoints.empty(); }
 
   std::unique_ptr<Cell> cell;
-  std::unique_ptr<InverseKinematics> ik;
+  std::unique_ptr<IkSolver> ik;
   PlanContext context;
   std::unique_ptr<CollisionWorld> world;
   Toolpath toolpath;

@@ -19,7 +19,7 @@
 #include "core/cell/cell.h"
 #include "core/motion/planner.h"
 #include "core/motion/sampler.h"
-#include "core/robot/inverse_kinematics.h"
+#include "core/robot/ik_solver.h"
 #include "core/scene/collision_world.h"
 #include "core/toolpath/pose_csv.h"
 #include "core/validate/validation.h"
@@ -151,7 +151,7 @@ Json LoadExpected(const std::string& name) {
 // The cell, its IK solver and its collision world, shared by every case.
 struct Fixture {
   Cell cell;
-  std::unique_ptr<InverseKinematics> ik;
+  std::unique_ptr<IkSolver> ik;
   SceneDescription scene;
   std::unique_ptr<CollisionWorld> world;
   std::string error;
@@ -166,7 +166,7 @@ const Fixture& GetFixture() {
       return f;
     }
     f->cell = std::move(*cell);
-    f->ik = std::make_unique<InverseKinematics>(f->cell.robot);
+    f->ik = MakeIkSolver(f->cell.robot);
     absl::StatusOr<SceneDescription> scene = BuildScene(f->cell);
     if (!scene.ok()) {
       f->error = std::string(scene.status().message());
