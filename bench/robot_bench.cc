@@ -1,6 +1,7 @@
-// Kinematics benchmarks: FK, Jacobian + bias, SolveAll, SolveNearest along a path (analytic),
-// and the numeric SolveNearest along a path, for a KUKA KR6 R900 sixx-like arm (URDF below),
-// the ABB IRB 2400 fixture when shared/ is present, and a UR5-like arm for the numeric solver.
+// Kinematics benchmarks: FK, Jacobian + bias, SolveAll, SolveNearest along a path, for a KUKA
+// KR6 R900 sixx-like arm (URDF below) and the ABB IRB 2400 fixture when shared/ is present
+// (OPW), and a UR5-like arm with its three-parallel analytic solver and with the numeric
+// solver forced.
 // Build in Release; see bench/README.md for the command.
 
 #include <benchmark/benchmark.h>
@@ -113,11 +114,11 @@ struct Setup {
   std::vector<Isometry3> path_x;
 };
 
-std::unique_ptr<Setup> MakeSetup(absl::StatusOr<RobotModel> loaded) {
+std::unique_ptr<Setup> MakeSetup(absl::StatusOr<RobotModel> loaded, bool numeric = false) {
   if (!loaded.ok()) return nullptr;
   auto setup = std::make_unique<Setup>();
   setup->robot = std::make_unique<RobotModel>(*std::move(loaded));
-  setup->ik = MakeIkSolver(*setup->robot);
+  setup->ik = numeric ? MakeNumericIkSolver(*setup->robot) : MakeIkSolver(*setup->robot);
   const RobotModel& robot = *setup->robot;
   std::mt19937 engine(7);
   for (int n = 0; n < kSamples; ++n) {
@@ -159,9 +160,17 @@ const Setup* Irb2400() {
   return setup.get();
 }
 
+// The UR5-like arm with its analytic (three-parallel) solver.
 const Setup* Ur5() {
   static const std::unique_ptr<Setup> setup =
       MakeSetup(RobotModel::FromUrdfString(kUr5Urdf, "ur5_like"));
+  return setup.get();
+}
+
+// The same arm with the numeric solver forced, for comparison.
+const Setup* Ur5Numeric() {
+  static const std::unique_ptr<Setup> setup =
+      MakeSetup(RobotModel::FromUrdfString(kUr5Urdf, "ur5_like"), true);
   return setup.get();
 }
 
@@ -240,9 +249,11 @@ BENCHMARK_CAPTURE(SolveAll, kr6, &Kr6);
 BENCHMARK_CAPTURE(SolveAll, irb2400, &Irb2400);
 BENCHMARK_CAPTURE(SolveNearestPath, kr6, &Kr6);
 BENCHMARK_CAPTURE(SolveNearestPath, irb2400, &Irb2400);
-BENCHMARK_CAPTURE(SolveNearestPath, ur5_numeric, &Ur5);
+BENCHMARK_CAPTURE(SolveAll, ur5_three_parallel, &Ur5);
+BENCHMARK_CAPTURE(SolveNearestPath, ur5_three_parallel, &Ur5);
+BENCHMARK_CAPTURE(SolveNearestPath, ur5_numeric, &Ur5Numeric);
 BENCHMARK_CAPTURE(ForwardKinematics, ur5, &Ur5);
-BENCHMARK_CAPTURE(SolveAll, ur5_numeric, &Ur5)->Iterations(200);
+BENCHMARK_CAPTURE(SolveAll, ur5_numeric, &Ur5Numeric)->Iterations(200);
 
 }  // namespace
 }  // namespace cellpath::core

@@ -83,7 +83,7 @@ Configuration ThreeParallelSolver::ConfigurationOf(const Joints& q) const {
 }
 
 void ThreeParallelSolver::SolveBranches(const Isometry3& X_BF, const Joints& reference,
-                                        int shoulder_flag, int elbow_flag, bool skip_duplicates,
+                                        bool nearest, bool skip_duplicates,
                                         BaseSolutions* out) const {
   const ThreeParallelGeometry& g = geometry_;
   const Vector3& h = g.h;
@@ -96,109 +96,153 @@ void ThreeParallelSolver::SolveBranches(const Isometry3& X_BF, const Joints& ref
   const double h1_p06 = g.h1.dot(p06);
   const double A1 = g.h_perp1.dot(p06), B1 = g.h1_x_h.dot(p06);
   const double C1 = g.d1 - g.h1_h * h1_p06;
-  double r1, D1;
-  if (!Sinusoid(A1, B1, C1, &r1, &D1)) return;
+  double r1_squared, D1;
+  if (!Sinusoid(A1, B1, C1, &r1_squared, &D1)) return;
   std::array<Shoulder, 2> shoulders;
+  std::array<double, 2> q1s;
   int shoulder_count = 0;
-  if (r1 < 1e-24) {
+  if (r1_squared < 1e-24) {
     // The wrist point on axis 1 with the arm's component along h matching: q1 is free.
     if (std::abs(C1) > 1e-12) return;
-    Shoulder& s = shoulders[shoulder_count++];
+    Shoulder& s = shoulders[shoulder_count];
     s.c1 = std::cos(reference[0]);
     s.s1 = std::sin(reference[0]);
+    q1s[shoulder_count++] = Wrap(reference[0]);
   } else {
+    const double inverse = 1.0 / r1_squared;
+    const bool one = skip_duplicates && D1 <= kDuplicate * std::sqrt(r1_squared);
     for (const double sign : {-1.0, 1.0}) {
-      if (shoulder_flag != 0 && -sign != shoulder_flag) continue;
-      if (skip_duplicates && sign > 0 && D1 <= kDuplicate * std::sqrt(r1)) continue;
-      Shoulder& s = shoulders[shoulder_count++];
-      const double inverse = 1.0 / r1;
+      if (one && sign > 0) continue;
+      Shoulder& s = shoulders[shoulder_count];
       s.c1 = (A1 * C1 - sign * B1 * D1) * inverse;
       s.s1 = (B1 * C1 + sign * A1 * D1) * inverse;
+      q1s[shoulder_count++] = FastAtan2(s.s1, s.c1);
+    }
+    // Path following: the q1 nearest the reference's.
+    if (nearest && shoulder_count == 2) {
+      if (std::abs(Wrap(q1s[1] - reference[0])) < std::abs(Wrap(q1s[0] - reference[0]))) {
+        shoulders[0] = shoulders[1];
+        q1s[0] = q1s[1];
+      }
+      shoulder_count = 1;
     }
   }
+  const double t3_reference = g.sigma3 * reference[2];
   for (int si = 0; si < shoulder_count; ++si) {
     Shoulder& s = shoulders[si];
     s.v1 = Rotate(g.h1, s.c1, -s.s1, p06);
     s.n6 = Rotate(g.h1, s.c1, -s.s1, m6);
     s.nu = Rotate(g.h1, s.c1, -s.s1, mu);
     s.flag = Sign(g.h1_x_h.dot(s.v1));
-    const double q1 = FastAtan2(s.s1, s.c1);
+    const double q1 = q1s[si];
 
     // q5: h·e^{ĥ5·q5}·h6 = h·n6.
-    double r5, D5;
-    if (!Sinusoid(g.A5, g.B5, h.dot(s.n6) - g.C5, &r5, &D5)) continue;
-    const double C5 = h.dot(s.n6) - g.C5;
-    const Vector3 y = s.n6 - h.dot(s.n6) * h;
+    const double h_n6 = h.dot(s.n6);
+    const double C5 = h_n6 - g.C5;
+    double r5_squared, D5;
+    if (!Sinusoid(g.A5, g.B5, C5, &r5_squared, &D5)) continue;
+    const Vector3 y = s.n6 - h_n6 * h;
+    const double inverse5 = 1.0 / r5_squared;
+    const bool one_wrist = skip_duplicates && D5 <= kDuplicate * std::sqrt(r5_squared);
     for (const double wrist_sign : {-1.0, 1.0}) {
-      if (skip_duplicates && wrist_sign > 0 && D5 <= kDuplicate * std::sqrt(r5)) continue;
-      const double inverse5 = 1.0 / r5;
+      if (one_wrist && wrist_sign > 0) continue;
       const double c5 = (g.A5 * C5 - wrist_sign * g.B5 * D5) * inverse5;
       const double s5 = (g.B5 * C5 + wrist_sign * g.A5 * D5) * inverse5;
       const Vector3 w5 = c5 * g.h6_perp5 + s5 * g.h5_x_h6 + g.h5_h6 * g.h5;
       const Vector3 x = w5 - h.dot(w5) * h;
-      // θ = q2 + t3 + t4 by subproblem 1: e^{ĥ·θ}·x = y.
-      const double x_norm = x.norm();
-      const bool singular = x_norm < kWristSingular;
-      double ct = 1, st = 0;
+      // θ = q2 + t3 + t4 by subproblem 1: e^{ĥ·θ}·x = y; undetermined at the wrist
+      // singularity, where it is iterated so that t4 = θ − q2 − t3 keeps q4 of the reference.
+      const bool singular = x.norm() < kWristSingular;
+      const int8_t wrist_flag = Sign(g.B5 * c5 - g.A5 * s5);
+      const double q5 = FastAtan2(s5, c5);
+      double theta = 0, ct = 1, st = 0;
       if (!singular) {
         ct = x.dot(y);
         st = h.dot(x.cross(y));
+        theta = FastAtan2(st, ct);
         const double n = 1.0 / std::sqrt(ct * ct + st * st);
         ct *= n;
         st *= n;
       }
-      const int8_t wrist_flag = Sign(g.B5 * c5 - g.A5 * s5);
-      const double q5 = FastAtan2(s5, c5);
+      // The elbow for θ: q3 by subproblem 3, q2 by subproblem 1. False when out of reach.
+      struct Elbow {
+        Vector3 delta_perp;
+        double C3, D3;
+        bool one;
+      };
+      const auto elbow_of = [&](double cosine, double sine, Elbow* e) {
+        const Vector3 delta = s.v1 - g.p12 - (cosine * g.p45_perp + sine * g.h_x_p45 + g.h_p45 * h);
+        e->delta_perp = delta - h.dot(delta) * h;
+        e->C3 = 0.5 * e->delta_perp.squaredNorm() - g.half_L2_L3_squares;
+        double r3_squared;
+        if (!Sinusoid(g.A3, g.B3, e->C3, &r3_squared, &e->D3)) return false;
+        e->one = e->D3 <= kDuplicate * std::sqrt(r3_squared);
+        return true;
+      };
+      const double inverse3 = 1.0 / g.L2L3_squared;
+      // (q2, t3) of one elbow.
+      const auto arm_of = [&](const Elbow& e, double elbow_sign, double* q2, double* t3) {
+        const double c3 = (g.A3 * e.C3 - elbow_sign * g.B3 * e.D3) * inverse3;
+        const double s3 = (g.B3 * e.C3 + elbow_sign * g.A3 * e.D3) * inverse3;
+        const Vector3 v = g.p23_perp + c3 * g.p34_perp + s3 * g.h_x_p34;
+        internal::FastAtan2x2(h.dot(v.cross(e.delta_perp)), v.dot(e.delta_perp), s3, c3, q2, t3);
+      };
+      Elbow elbow{Vector3::Zero(), 0, 0, false};
+      if (!singular && !elbow_of(ct, st, &elbow)) continue;
+      std::array<double, 2> q2s, t3s, thetas;
+      std::array<int8_t, 2> elbow_flags;
+      int arm_count = 0;
       for (const double elbow_sign : {-1.0, 1.0}) {
-        if (elbow_flag != 0 && -elbow_sign != elbow_flag) continue;
-        // q3 by subproblem 3, q2 by subproblem 1, for a θ; at the wrist singularity θ is
-        // iterated so that t4 = θ − q2 − t3 keeps q4 of the reference.
-        double theta = singular ? reference[1] + g.sigma3 * reference[2] + g.sigma4 * reference[3]
-                                : FastAtan2(st, ct);
-        double q2 = 0, t3 = 0;
-        bool ok = true;
-        bool duplicate = false;
-        for (int iteration = 0; iteration < (singular ? kSingularIterations : 1); ++iteration) {
-          if (singular) {
-            ct = std::cos(theta);
-            st = std::sin(theta);
-          }
-          const Vector3 delta = s.v1 - g.p12 - (ct * g.p45_perp + st * g.h_x_p45 + g.h_p45 * h);
-          const Vector3 delta_perp = delta - h.dot(delta) * h;
-          const double C3 = 0.5 * delta_perp.squaredNorm() - g.half_L2_L3_squares;
-          double r3, D3;
-          if (!Sinusoid(g.A3, g.B3, C3, &r3, &D3)) {
-            ok = false;
-            break;
-          }
-          duplicate = skip_duplicates && elbow_sign > 0 && D3 <= kDuplicate * std::sqrt(r3);
-          if (duplicate) break;
-          const double inverse3 = 1.0 / r3;
-          const double c3 = (g.A3 * C3 - elbow_sign * g.B3 * D3) * inverse3;
-          const double s3 = (g.B3 * C3 + elbow_sign * g.A3 * D3) * inverse3;
-          const Vector3 v = g.p23_perp + c3 * g.p34_perp + s3 * g.h_x_p34;
-          q2 = FastAtan2(h.dot(v.cross(delta_perp)), v.dot(delta_perp));
-          t3 = FastAtan2(s3, c3);
-          if (!singular) break;
-          const double next = q2 + t3 + g.sigma4 * reference[3];
-          const double change = Wrap(next - theta);
-          theta = next;
-          if (std::abs(change) < kSingularConvergence) break;
-        }
-        if (!ok || duplicate) continue;
+        double q2 = 0, t3 = 0, theta_e = theta;
         if (singular) {
-          ct = std::cos(theta);
-          st = std::sin(theta);
+          theta_e = reference[1] + t3_reference + g.sigma4 * reference[3];
+          bool ok = true;
+          for (int iteration = 0; iteration < kSingularIterations; ++iteration) {
+            if (!elbow_of(std::cos(theta_e), std::sin(theta_e), &elbow)) {
+              ok = false;
+              break;
+            }
+            arm_of(elbow, elbow_sign, &q2, &t3);
+            const double next = q2 + t3 + g.sigma4 * reference[3];
+            const double change = Wrap(next - theta_e);
+            theta_e = next;
+            if (std::abs(change) < kSingularConvergence) break;
+          }
+          if (!ok) continue;
+        } else {
+          if (skip_duplicates && elbow.one && elbow_sign > 0) continue;
+          arm_of(elbow, elbow_sign, &q2, &t3);
+        }
+        q2s[arm_count] = q2;
+        t3s[arm_count] = t3;
+        thetas[arm_count] = theta_e;
+        elbow_flags[arm_count] = Sign(-elbow_sign);
+        ++arm_count;
+      }
+      // Path following: the elbow whose t3 is nearest the reference's.
+      if (nearest && arm_count == 2 &&
+          std::abs(Wrap(t3s[1] - t3_reference)) < std::abs(Wrap(t3s[0] - t3_reference))) {
+        q2s[0] = q2s[1];
+        t3s[0] = t3s[1];
+        thetas[0] = thetas[1];
+        elbow_flags[0] = elbow_flags[1];
+      }
+      if (nearest) arm_count = std::min(arm_count, 1);
+      for (int a = 0; a < arm_count; ++a) {
+        double cta = ct, sta = st;
+        if (singular) {
+          cta = std::cos(thetas[a]);
+          sta = std::sin(thetas[a]);
         }
         // q6 by subproblem 1: e^{ĥ6·q6}·u6 = e^{−ĥ5·q5}·e^{−ĥ·θ}·nu.
-        const Vector3 target = Rotate(g.h5, c5, -s5, Rotate(h, ct, -st, s.nu));
+        const Vector3 target = Rotate(g.h5, c5, -s5, Rotate(h, cta, -sta, s.nu));
         const double q6 = FastAtan2(g.h6_x_u6.dot(target), g.u6.dot(target));
         IkSolution& solution = out->solutions[out->count++];
-        solution.q << q1, q2, g.sigma3 * t3, g.sigma4 * Wrap(theta - q2 - t3), q5, q6;
-        solution.q[2] = WrapNear(solution.q[2]);
+        solution.q << q1, q2s[a], WrapNear(g.sigma3 * t3s[a]),
+            g.sigma4 * Wrap(thetas[a] - q2s[a] - t3s[a]), q5, q6;
         solution.configuration.shoulder = s.flag;
         solution.configuration.wrist = wrist_flag;
-        solution.configuration.elbow = Sign(-elbow_sign);
+        solution.configuration.elbow = elbow_flags[a];
       }
     }
   }
@@ -207,22 +251,21 @@ void ThreeParallelSolver::SolveBranches(const Isometry3& X_BF, const Joints& ref
 void ThreeParallelSolver::SolveAll(const Isometry3& X_BF, IkSolutions* solutions) const {
   solutions->count = 0;
   BaseSolutions base;
-  SolveBranches(X_BF, Joints::Zero(), 0, 0, true, &base);
+  SolveBranches(X_BF, Joints::Zero(), false, true, &base);
   copies_.Emit(base, solutions);
 }
 
 bool ThreeParallelSolver::SolveNearest(const Isometry3& X_BF, const Joints& q_previous,
                                        const Joints& /*q_seed*/, IkSolution* solution) const {
-  const Configuration preferred = ConfigurationOf(q_previous);
   BaseSolutions base;
   double best_distance = std::numeric_limits<double>::infinity();
   Joints best_q = q_previous;
   int best = -1;
-  SolveBranches(X_BF, q_previous, preferred.shoulder, preferred.elbow, false, &base);
+  SolveBranches(X_BF, q_previous, true, false, &base);
   copies_.Nearest(base, 0, q_previous, &best_distance, &best_q, &best);
   if (best < 0 || (best_q - q_previous).cwiseAbs().maxCoeff() > kBranchJump) {
     const int from = base.count;
-    SolveBranches(X_BF, q_previous, 0, 0, false, &base);
+    SolveBranches(X_BF, q_previous, false, false, &base);
     copies_.Nearest(base, from, q_previous, &best_distance, &best_q, &best);
   }
   if (best < 0) return false;

@@ -34,9 +34,10 @@ class ThreeParallelSolver final : public IkSolver {
   /// solutions 1e-12 apart) are reported once. At the wrist singularity (axis 6 ∥ axis 4 to
   /// 1e-10) θ = q2 + q3 + q4 is chosen so that q4 = 0 and q6 carries the rest.
   void SolveAll(const Isometry3& X_BF, IkSolutions* solutions) const override;
-  /// q_previous's shoulder and elbow with both wrists; all 8 branches when that gives nothing
-  /// within limits or would move a joint by more than 0.5 rad. At the wrist singularity q4 is
-  /// kept from q_previous. q_seed is not used.
+  /// The q1 and the q3 nearest q_previous's (its shoulder and elbow away from their
+  /// singularities) with both wrists (so q5 may cross the wrist singularity); all 8 branches
+  /// when that gives nothing within limits or would move a joint by more than 0.5 rad. At the
+  /// wrist singularity q4 is kept from q_previous. q_seed is not used.
   bool SolveNearest(const Isometry3& X_BF, const Joints& q_previous, const Joints& q_seed,
                     IkSolution* solution) const override;
   using IkSolver::SolveNearest;
@@ -45,8 +46,9 @@ class ThreeParallelSolver final : public IkSolver {
   const ThreeParallelGeometry& geometry() const { return geometry_; }
 
  private:
-  // Appends the branches with the given shoulder and elbow flags (0: both), both wrists.
-  void SolveBranches(const Isometry3& X_BF, const Joints& reference, int shoulder, int elbow,
+  // Appends the branches of X_BF: all, or with `nearest` the q1 and the q3 nearest the
+  // reference's, with both wrists. skip_duplicates reports coinciding solutions once.
+  void SolveBranches(const Isometry3& X_BF, const Joints& reference, bool nearest,
                      bool skip_duplicates, ik_internal::BaseSolutions* out) const;
 
   ThreeParallelGeometry geometry_;

@@ -340,7 +340,10 @@ TEST(CliTest, IkListsEverySolutionWithItsConfiguration) {
   // wrists, and the 2π copy of A6 of each).
   const Result r = RunCli("ik --cell paper --pose 550,10,700,5,-25,10");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("4 solutions (analytic solver)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("4 solutions (analytic OPW solver: ortho-parallel arm with a spherical "
+                          "wrist)"),
+            std::string::npos)
+      << r.output;
   EXPECT_NE(r.output.find("front    up     +"), std::string::npos) << r.output;
   const Result far = RunCli("ik --cell paper --pose 5000,0,0,0,0,0");
   ASSERT_EQ(far.exit_code, 0) << far.output;

@@ -80,6 +80,9 @@ TEST(CellServiceTest, GetCellDescribesRobotFramesToolWorkpieceAndToolpaths) {
   }
   EXPECT_NEAR(cell.robot().joints(0).limits().acceleration_deg_per_s2(), 3600, 1e-9);
   EXPECT_EQ(cell.robot().solver_kind(), v1::SOLVER_KIND_ANALYTIC);
+  EXPECT_EQ(cell.robot().solver_reason(), "ortho-parallel arm with a spherical wrist");
+  EXPECT_EQ(cell.robot().numeric_reason(), "");
+  EXPECT_TRUE(cell.robot().configurations_defined());
   EXPECT_EQ(cell.base_pose().frame(), v1::FRAME_WORLD);
   EXPECT_EQ(cell.tool().tcp_pose().frame(), v1::FRAME_FLANGE);
   EXPECT_NEAR(cell.tool().tcp_pose().position().z_mm(), 200, 1e-9);

@@ -45,6 +45,8 @@ TEST(KinematicsServiceTest, EverySolutionMapsBackToThePoseByForwardKinematics) {
   v1::SolveInverseKinematicsResponse response;
   ASSERT_TRUE(Solve(request, &response).ok());
   EXPECT_EQ(response.solver_kind(), v1::SOLVER_KIND_ANALYTIC);
+  EXPECT_EQ(response.solver_reason(), "ortho-parallel arm with a spherical wrist");
+  EXPECT_TRUE(response.configurations_defined());
   ASSERT_GE(response.solutions_size(), 2);
   bool found = false;
   for (const v1::IkSolution& s : response.solutions()) {

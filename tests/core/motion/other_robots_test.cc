@@ -1,7 +1,8 @@
 // The planner on robots other than the paper cell's: the ABB IRB 2400 of ../shared/fixtures
 // (rotated tool0, joint 6 over a full turn) and a UR5-like arm, with its three-parallel
-// analytic solver and with the numeric solver forced (numeric IK on every sample). Each plans a square with corners and a tool tilt around a
-// comfortable pose, and the guarantee is checked by dense FK here.
+// analytic solver and with the numeric solver forced (numeric IK on every sample). Each plans a
+// square with corners and a tool tilt around a comfortable pose, and the guarantee is checked by
+// dense FK here.
 
 #include <filesystem>
 #include <memory>
