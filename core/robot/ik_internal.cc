@@ -132,10 +132,9 @@ void JointCopies::Emit(const BaseSolutions& base, IkSolutions* solutions) const 
       for (int k = low[0]; k <= high[0]; ++k) {
         if (k == primary_k[0]) continue;
         if (solutions->count == IkSolutions::kCapacity) return;
-        IkSolution& out = solutions->solutions[solutions->count];
+        IkSolution& out = solutions->solutions[solutions->count++];
         out = solutions->solutions[e];
         out.q[i] = copy(i, k);
-        solutions->count += Admissible(out.q) ? 1 : 0;
       }
       continue;
     }
@@ -144,10 +143,9 @@ void JointCopies::Emit(const BaseSolutions& base, IkSolutions* solutions) const 
       for (int w = 0; w < count; ++w) is_primary &= index[w] == primary_k[w];
       if (!is_primary) {
         if (solutions->count == IkSolutions::kCapacity) return;
-        IkSolution& out = solutions->solutions[solutions->count];
+        IkSolution& out = solutions->solutions[solutions->count++];
         out = solutions->solutions[e];
         for (int w = 0; w < count; ++w) out.q[joint[w]] = copy(joint[w], index[w]);
-        solutions->count += Admissible(out.q) ? 1 : 0;
       }
       int w = 0;
       while (w < count && index[w] == high[w]) {

@@ -70,7 +70,8 @@ class JointCopies {
 
   /// The one joint-limit check of a finished solution beyond the chain joints' ranges, which
   /// the copy logic already holds (the place for limits of joints the chain drives, e.g.
-  /// mimic joints).
+  /// mimic joints). Emit applies it to each branch's primary copy; its other 2π copies differ
+  /// in chain joints only, whose limits the copy ranges hold.
   bool Admissible(const Joints& q) const { return robot_->WithinLimits(q, kLimitTolerance); }
 
   /// The k range [low, high] for which value (in [−π, π]) + 2πk is inside joint i's limits
