@@ -93,6 +93,7 @@ void JointCopies::Emit(const BaseSolutions& base, IkSolutions* solutions) const 
   std::array<Joints, kBase> primary;
   std::array<std::array<double, kDof>, kBase> k_low, k_high;  // [base solution][joint]
   std::array<bool, kBase> valid, multiple;
+  const bool mimic = !robot_->mimic_joints().empty();
   for (int s = 0; s < base.count; ++s) {
     CopyStage(base.solutions[s].q, &primary[s], &k_low[s], &k_high[s], &valid[s], &multiple[s]);
   }
@@ -103,10 +104,28 @@ void JointCopies::Emit(const BaseSolutions& base, IkSolutions* solutions) const 
     out.q = primary[s];
     out.configuration = base.solutions[s].configuration;
     source_of[emitted] = s;
-    emitted += valid[s] && Admissible(primary[s]) ? 1 : 0;
+    // With mimic joints a 2π copy of their master moves them too: every copy is checked
+    // below, after all were made.
+    emitted += valid[s] && (mimic || Admissible(primary[s])) ? 1 : 0;
   }
   const int first = solutions->count;
   solutions->count = emitted;  // base.count ≤ 16 < kCapacity
+  EmitCopies(base, first, emitted, k_low, k_high, multiple, source_of, solutions);
+  if (!mimic) return;
+  int kept = first;
+  for (int e = first; e < solutions->count; ++e) {
+    if (Admissible(solutions->solutions[e].q))
+      solutions->solutions[kept++] = solutions->solutions[e];
+  }
+  solutions->count = kept;
+}
+
+void JointCopies::EmitCopies(
+    const BaseSolutions& base, int first, int emitted,
+    const std::array<std::array<double, kDof>, BaseSolutions::kCapacity>& k_low,
+    const std::array<std::array<double, kDof>, BaseSolutions::kCapacity>& k_high,
+    const std::array<bool, BaseSolutions::kCapacity>& multiple,
+    const std::array<int, BaseSolutions::kCapacity>& source_of, IkSolutions* solutions) const {
   for (int e = first; e < emitted; ++e) {
     const int s = source_of[e];
     if (!multiple[s]) continue;

@@ -69,9 +69,9 @@ class JointCopies {
   explicit JointCopies(const RobotModel& robot);
 
   /// The one joint-limit check of a finished solution beyond the chain joints' ranges, which
-  /// the copy logic already holds (the place for limits of joints the chain drives, e.g.
-  /// mimic joints). Emit applies it to each branch's primary copy; its other 2π copies differ
-  /// in chain joints only, whose limits the copy ranges hold.
+  /// the copy logic already holds: the limits of the mimic joints the chain drives. Emit
+  /// applies it to each branch's primary copy, and with mimic joints to every copy (a 2π
+  /// copy of a master moves its mimics by multiplier·2π).
   bool Admissible(const Joints& q) const { return robot_->WithinLimits(q, kLimitTolerance); }
 
   /// The k range [low, high] for which value (in [−π, π]) + 2πk is inside joint i's limits
@@ -103,6 +103,13 @@ class JointCopies {
   bool NearestCopies(const Joints& q, const Joints& q_previous, Joints* out) const;
 
  private:
+  // Emit's second pass: the other copies of solutions[first, emitted) while capacity lasts.
+  void EmitCopies(const BaseSolutions& base, int first, int emitted,
+                  const std::array<std::array<double, kDof>, BaseSolutions::kCapacity>& k_low,
+                  const std::array<std::array<double, kDof>, BaseSolutions::kCapacity>& k_high,
+                  const std::array<bool, BaseSolutions::kCapacity>& multiple,
+                  const std::array<int, BaseSolutions::kCapacity>& source_of,
+                  IkSolutions* solutions) const;
   // The 2π copies of one base solution q (angles in [−π, π]): primary = the copy of every
   // joint nearest zero, clamped onto the limits; k_low, k_high = the range of k for which
   // q + 2πk is inside joint i's limits; valid: every joint has a copy; multiple: some joint

@@ -18,7 +18,7 @@
 #include "absl/strings/str_format.h"
 #include "core/cell/cell.h"
 #include "core/geometry/pose.h"
-#include "core/robot/inverse_kinematics.h"
+#include "core/robot/ik_solver.h"
 #include "core/scene/collision_world.h"
 
 namespace cellpath::core {
@@ -79,7 +79,7 @@ Joints Table3FirstPose(const Cell& cell) {
   r.gamma = 10 * kDeg;
   const Isometry3 X_BF = cell.X_WB.inverse() * PoseFromVector(r) * cell.tool.X_FT.inverse();
   IkSolutions solutions;
-  InverseKinematics(cell.robot).SolveAll(X_BF, &solutions);
+  MakeIkSolver(cell.robot)->SolveAll(X_BF, &solutions);
   for (int i = 0; i < solutions.count; ++i) {
     const Joints& q = solutions.solutions[i].q;
     if (std::abs(q[4]) >= 40 * kDeg && cell.robot.WithinLimits(q, -30 * kDeg)) return q;

@@ -6,7 +6,7 @@
 #include <string>
 
 #include <gtest/gtest.h>
-#include "core/robot/inverse_kinematics.h"
+#include "core/robot/ik_solver.h"
 #include "core/robot/robot_model.h"
 #include "core/validate/validation.h"
 #include "tests/core/robot/test_robots.h"
@@ -53,10 +53,10 @@ JointTrajectory Sweep() {
 }
 
 ValidationReport Validate(const RobotModel& robot) {
-  const InverseKinematics ik(robot);
+  const std::unique_ptr<IkSolver> ik = MakeIkSolver(robot);
   PlanContext context;
   context.robot = &robot;
-  context.ik = &ik;
+  context.ik = ik.get();
   JointTrajectory trajectory = Sweep();
   absl::StatusOr<ValidationReport> report =
       ValidateJointTrajectory(context, &trajectory, nullptr, ValidationOptions{});
