@@ -1,10 +1,12 @@
 // The kinematic tree beyond the chain (issue 13): mimic joints that move their links, limits
 // of mimic joints, and a base link on a side branch of the URDF.
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
+#include "core/robot/ik_solver.h"
 #include "core/robot/robot_model.h"
 #include "tests/core/robot/test_robots.h"
 
@@ -196,6 +198,34 @@ TEST(KinematicTreeTest, MimicJointLimitsBoundTheMimicAngle) {
   EXPECT_EQ(robot->MimicOutsideLimits(q), 0);
   q[2] = 1.7;
   EXPECT_TRUE(robot->WithinLimits(q));
+}
+
+TEST(KinematicTreeTest, IkReturnsNoSolutionThatPutsAMimicJointOutOfItsLimits) {
+  const LeverArm arm = MakeLeverArm();
+  auto robot = RobotModel::FromUrdfString(arm.xml, "lever_arm.urdf");
+  ASSERT_TRUE(robot.ok()) << robot.status();
+  const std::unique_ptr<IkSolver> ik = MakeIkSolver(*robot);
+  std::mt19937 engine(1313);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  int dropped = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    Joints q;
+    for (int i = 0; i < kDof; ++i) {
+      const JointLimits& l = robot->joints()[i].limits;
+      q[i] = 0.5 * (l.lower + l.upper) + 0.45 * (l.upper - l.lower) * unit(engine);
+    }
+    IkSolutions solutions;
+    ik->SolveAll(robot->ForwardKinematics(q), &solutions);
+    bool found = false;
+    for (int k = 0; k < solutions.count; ++k) {
+      EXPECT_TRUE(robot->WithinLimits(solutions.solutions[k].q, 1e-9)) << trial;
+      found = found || (solutions.solutions[k].q - q).norm() < 1e-6;
+    }
+    // q itself is among the solutions exactly when its mimic joints are within their limits.
+    EXPECT_EQ(found, robot->WithinLimits(q)) << trial;
+    dropped += robot->WithinLimits(q) ? 0 : 1;
+  }
+  EXPECT_GT(dropped, 10);  // the test saw mimic limits bind
 }
 
 void ExpectRefused(const std::string& xml, absl::StatusCode code,
