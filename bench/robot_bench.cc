@@ -167,6 +167,22 @@ const Setup* Ur5() {
   return setup.get();
 }
 
+// The same arm with every joint within one turn (±180°): its 8 branches without 2π copies,
+// the solver's own cost apart from emitting up to 64 copies.
+const Setup* Ur5OneTurn() {
+  static const std::unique_ptr<Setup> setup = [] {
+    std::string urdf = kUr5Urdf;
+    const std::string two_turns = R"(lower="-6.283185307179586" upper="6.283185307179586")";
+    const std::string one_turn = R"(lower="-3.141592653589793" upper="3.141592653589793")";
+    for (std::size_t at = urdf.find(two_turns); at != std::string::npos;
+         at = urdf.find(two_turns, at)) {
+      urdf.replace(at, two_turns.size(), one_turn);
+    }
+    return MakeSetup(RobotModel::FromUrdfString(urdf, "ur5_one_turn"));
+  }();
+  return setup.get();
+}
+
 // The same arm with the numeric solver forced, for comparison.
 const Setup* Ur5Numeric() {
   static const std::unique_ptr<Setup> setup =
@@ -251,6 +267,8 @@ BENCHMARK_CAPTURE(SolveNearestPath, kr6, &Kr6);
 BENCHMARK_CAPTURE(SolveNearestPath, irb2400, &Irb2400);
 BENCHMARK_CAPTURE(SolveAll, ur5_three_parallel, &Ur5);
 BENCHMARK_CAPTURE(SolveNearestPath, ur5_three_parallel, &Ur5);
+BENCHMARK_CAPTURE(SolveAll, ur5_three_parallel_one_turn, &Ur5OneTurn);
+BENCHMARK_CAPTURE(SolveNearestPath, ur5_three_parallel_one_turn, &Ur5OneTurn);
 BENCHMARK_CAPTURE(SolveNearestPath, ur5_numeric, &Ur5Numeric);
 BENCHMARK_CAPTURE(ForwardKinematics, ur5, &Ur5);
 BENCHMARK_CAPTURE(SolveAll, ur5_numeric, &Ur5Numeric)->Iterations(200);
