@@ -107,4 +107,15 @@ double WrapAngle(double angle) {
   return wrapped - std::numbers::pi;
 }
 
+void ClosestPointsOfLines(const Vector3& p_a, const Vector3& z_a, const Vector3& p_b,
+                          const Vector3& z_b, Vector3* on_a, Vector3* on_b) {
+  const Vector3 w0 = p_a - p_b;
+  const double b = z_a.dot(z_b);
+  const double d = z_a.dot(w0);
+  const double e = z_b.dot(w0);
+  const double denominator = 1.0 - b * b;
+  *on_a = p_a + z_a * ((b * e - d) / denominator);
+  *on_b = p_b + z_b * ((e - b * d) / denominator);
+}
+
 }  // namespace cellpath::core

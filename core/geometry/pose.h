@@ -67,4 +67,9 @@ double AngleToArc(const Vector3& o, const Vector3& o1, const Vector3& n, double 
 /// Wraps an angle into (−π, π].
 double WrapAngle(double angle);
 
+/// The closest points of two lines through p_a and p_b with unit directions z_a and z_b,
+/// which must not be parallel: *on_a on the first, *on_b on the second.
+void ClosestPointsOfLines(const Vector3& p_a, const Vector3& z_a, const Vector3& p_b,
+                          const Vector3& z_b, Vector3* on_a, Vector3* on_b);
+
 }  // namespace cellpath::core

@@ -5,6 +5,7 @@
 
 #include <Eigen/Geometry>
 #include "absl/strings/str_cat.h"
+#include "core/geometry/pose.h"
 #include "core/robot/ik_internal.h"
 
 namespace cellpath::core {
@@ -39,13 +40,8 @@ bool DeriveOpwGeometry(const RobotModel& robot, OpwGeometry* geometry, std::stri
     reason = absl::StrCat("axes 5 and 6 are not perpendicular: |z5·z6| = ", dot56);
   } else {
     // Closest points of axes 4 and 5 (not parallel: they are perpendicular).
-    const Vector3 w0 = p[3] - p[4];
-    const double b45 = z[3].dot(z[4]);
-    const double d = z[3].dot(w0);
-    const double e = z[4].dot(w0);
-    const double denominator = 1.0 - b45 * b45;
-    const Vector3 on4 = p[3] + z[3] * ((b45 * e - d) / denominator);
-    const Vector3 on5 = p[4] + z[4] * ((e - b45 * d) / denominator);
+    Vector3 on4, on5;
+    ClosestPointsOfLines(p[3], z[3], p[4], z[4], &on4, &on5);
     const double distance45 = (on4 - on5).norm();
     p_BW = 0.5 * (on4 + on5);
     const Vector3 from6 = p_BW - p[5];

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
+#include "core/geometry/pose.h"
 
 namespace cellpath::core {
 
@@ -50,13 +51,8 @@ bool DeriveThreeParallelGeometry(const RobotModel& robot, ThreeParallelGeometry*
     return false;
   }
   // Closest points of axes 5 and 6.
-  const Vector3 w0 = o[4] - o[5];
-  const double b56 = z[4].dot(z[5]);
-  const double d = z[4].dot(w0);
-  const double e = z[5].dot(w0);
-  const double denominator = 1.0 - b56 * b56;
-  const Vector3 on5 = o[4] + z[4] * ((b56 * e - d) / denominator);
-  const Vector3 on6 = o[5] + z[5] * ((e - b56 * d) / denominator);
+  Vector3 on5, on6;
+  ClosestPointsOfLines(o[4], z[4], o[5], z[5], &on5, &on6);
   const double distance56 = (on5 - on6).norm();
   if (distance56 > kGeometryTolerance) {
     *reason = absl::StrCat("axes 5 and 6 do not intersect: they are ", distance56, " m apart");

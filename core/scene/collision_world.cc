@@ -1041,10 +1041,11 @@ void CollisionChecker::CheckMotion(const std::vector<CheckedState>& states, Stat
   // Each group's closest pair over the states, and a contact between them if one was found.
   for (const MotionCheckResult::Finding& f : result->findings) {
     if (f.contact.distance > 0) continue;
-    const auto pair = std::find_if(m.world.pairs.begin(), m.world.pairs.end(), [&](const auto& q) {
-      return q.a == f.contact.body_a && q.b == f.contact.body_b;
-    });
-    const int g = pair != m.world.pairs.end() && pair->self ? 1 : 0;
+    // The pair's group, as Pair::self says it: both bodies move with the robot.
+    const int g = m.world.bodies[static_cast<size_t>(f.contact.body_a)].moving &&
+                          m.world.bodies[static_cast<size_t>(f.contact.body_b)].moving
+                      ? 1
+                      : 0;
     if (m.groups[g].closest.distance > 0) m.groups[g].closest = f.contact;
   }
   ClearanceMinimum* out[2] = {&result->clearance, &result->self_clearance};

@@ -21,16 +21,10 @@ namespace {
 
 using testing::AngleError;
 using testing::kPi;
+using testing::LoadSpec;
 using testing::PositionError;
 using testing::RandomJoints;
 using testing::RobotSpec;
-
-std::unique_ptr<RobotModel> Load(const RobotSpec& spec) {
-  absl::StatusOr<RobotModel> robot = RobotModel::FromUrdfString(testing::ToUrdf(spec), spec.name);
-  EXPECT_TRUE(robot.ok()) << robot.status();
-  if (!robot.ok()) return nullptr;
-  return std::make_unique<RobotModel>(*std::move(robot));
-}
 
 // The largest |a_i − b_i| with each difference taken modulo 2π.
 double WrappedDistance(const Joints& a, const Joints& b) {
@@ -73,10 +67,10 @@ RobotSpec TiltedUr5e() {
 }
 
 TEST(IkFamiliesTest, MakeIkSolverPicksTheFamilyAndSaysWhy) {
-  auto kr6 = Load(testing::Kr6Spec());
-  auto ur5e = Load(testing::Ur5eDhSpec());
-  auto rewritten = Load(Ur5eRewritten());
-  auto tilted = Load(TiltedUr5e());
+  auto kr6 = LoadSpec(testing::Kr6Spec());
+  auto ur5e = LoadSpec(testing::Ur5eDhSpec());
+  auto rewritten = LoadSpec(Ur5eRewritten());
+  auto tilted = LoadSpec(TiltedUr5e());
   ASSERT_TRUE(kr6 && ur5e && rewritten && tilted);
   EXPECT_EQ(MakeIkSolver(*kr6)->family(), IkFamily::kOpw);
   for (const RobotModel* robot : {ur5e.get(), rewritten.get()}) {
@@ -147,7 +141,7 @@ RoundTripResult RoundTrip(const RobotModel& robot, const IkSolver& ik, int count
 }
 
 TEST(IkFamiliesTest, ThreeParallelRoundTripsOnAHundredThousandPoses) {
-  auto robot = Load(testing::Ur5eDhSpec());
+  auto robot = LoadSpec(testing::Ur5eDhSpec());
   ASSERT_TRUE(robot);
   const std::unique_ptr<IkSolver> ik = MakeIkSolver(*robot);
   ASSERT_EQ(ik->family(), IkFamily::kThreeParallel) << ik->reason();
@@ -166,8 +160,8 @@ TEST(IkFamiliesTest, ThreeParallelRoundTripsOnAHundredThousandPoses) {
 }
 
 TEST(IkFamiliesTest, ThreeParallelRoundTripsWithRotatedFramesAndNegativeAxes) {
-  auto robot = Load(Ur5eRewritten());
-  auto original = Load(testing::Ur5eDhSpec());
+  auto robot = LoadSpec(Ur5eRewritten());
+  auto original = LoadSpec(testing::Ur5eDhSpec());
   ASSERT_TRUE(robot && original);
   // The rewritten URDF moves as the original with joints 1, 3, 5 negated.
   const Joints q = (Joints() << 0.3, -1.1, 0.7, 0.4, -0.9, 2.1).finished();
@@ -192,7 +186,7 @@ TEST(IkFamiliesTest, ThreeParallelRoundTripsWithRotatedFramesAndNegativeAxes) {
 // Every branch: the 8 flag combinations of a pose are 8 different solutions, and each flag is
 // the one that changes between the two solutions of its subproblem.
 TEST(IkFamiliesTest, ThreeParallelHasAllEightBranchesWithDistinctFlags) {
-  auto robot = Load(testing::Ur5eDhSpec());
+  auto robot = LoadSpec(testing::Ur5eDhSpec());
   ASSERT_TRUE(robot);
   const std::unique_ptr<IkSolver> ik = MakeIkSolver(*robot);
   std::mt19937 engine(3);
@@ -227,7 +221,7 @@ TEST(IkFamiliesTest, ThreeParallelReturnsTheTwoPiCopies) {
     spec.joints[i].lower = -3.1;
     spec.joints[i].upper = 3.1;
   }
-  auto robot = Load(spec);
+  auto robot = LoadSpec(spec);
   ASSERT_TRUE(robot);
   const std::unique_ptr<IkSolver> ik = MakeIkSolver(*robot);
   ASSERT_EQ(ik->family(), IkFamily::kThreeParallel);
@@ -258,7 +252,7 @@ TEST(IkFamiliesTest, ThreeParallelReturnsTheTwoPiCopies) {
 // previous solution: it stays on the path, without a jump.
 TEST(IkFamiliesTest, ThreeParallelSolveNearestFollowsAPath) {
   for (const RobotSpec& spec : {testing::Ur5eDhSpec(), Ur5eRewritten()}) {
-    auto robot = Load(spec);
+    auto robot = LoadSpec(spec);
     ASSERT_TRUE(robot);
     const std::unique_ptr<IkSolver> ik = MakeIkSolver(*robot);
     ASSERT_EQ(ik->family(), IkFamily::kThreeParallel);
@@ -291,7 +285,7 @@ TEST(IkFamiliesTest, ThreeParallelSolveNearestFollowsAPath) {
 // At the wrist singularity (q5 = 0 for the UR: axis 6 ∥ axis 4) q4 is kept from the
 // reference and the pose is still reached.
 TEST(IkFamiliesTest, ThreeParallelWristSingularityKeepsQ4) {
-  auto robot = Load(testing::Ur5eDhSpec());
+  auto robot = LoadSpec(testing::Ur5eDhSpec());
   ASSERT_TRUE(robot);
   const std::unique_ptr<IkSolver> ik = MakeIkSolver(*robot);
   const Joints q = (Joints() << 0.4, -1.0, 1.2, 0.7, 0.0, -0.5).finished();
@@ -318,7 +312,7 @@ TEST(IkFamiliesTest, ThreeParallelWristSingularityKeepsQ4) {
 // The numeric solver forced on arms that have an analytic solver: its solution sets modulo
 // 2π contain every analytic branch.
 void ExpectNumericFindsEveryBranch(const RobotSpec& spec, int count, uint32_t seed) {
-  auto robot = Load(spec);
+  auto robot = LoadSpec(spec);
   ASSERT_TRUE(robot);
   const std::unique_ptr<IkSolver> analytic = MakeIkSolver(*robot);
   ASSERT_TRUE(analytic->analytic());
@@ -376,7 +370,7 @@ TEST(IkFamiliesTest, NumericOnAnArmInNoFamilyReturnsCopiesAndEveryBranch) {
     spec.joints[i].lower = -3.1;
     spec.joints[i].upper = 3.1;
   }
-  auto robot = Load(spec);
+  auto robot = LoadSpec(spec);
   ASSERT_TRUE(robot);
   const std::unique_ptr<IkSolver> ik = MakeIkSolver(*robot);
   ASSERT_EQ(ik->family(), IkFamily::kNumeric);

@@ -20,16 +20,10 @@ namespace {
 using testing::AngleError;
 using testing::Deg;
 using testing::kPi;
+using testing::LoadSpec;
 using testing::PositionError;
 using testing::RandomJoints;
 using testing::RobotSpec;
-
-std::unique_ptr<RobotModel> Load(const RobotSpec& spec) {
-  absl::StatusOr<RobotModel> robot = RobotModel::FromUrdfString(testing::ToUrdf(spec), spec.name);
-  EXPECT_TRUE(robot.ok()) << robot.status();
-  if (!robot.ok()) return nullptr;
-  return std::make_unique<RobotModel>(*std::move(robot));
-}
 
 std::unique_ptr<RobotModel> LoadIrb() {
   if (!std::filesystem::exists(testing::IrbPath())) return nullptr;
@@ -51,8 +45,8 @@ double MinSingularValue(const RobotModel& robot, const Joints& q) {
 }
 
 TEST(InverseKinematicsTest, RecognizesOpwArms) {
-  auto kr6 = Load(testing::Kr6Spec());
-  auto rotated = Load(testing::RotatedKr6Spec());
+  auto kr6 = LoadSpec(testing::Kr6Spec());
+  auto rotated = LoadSpec(testing::RotatedKr6Spec());
   ASSERT_TRUE(kr6 && rotated);
   const std::unique_ptr<IkSolver> ik_owner = MakeIkSolver(*kr6);
   const IkSolver& ik = *ik_owner;
@@ -70,7 +64,7 @@ TEST(InverseKinematicsTest, RecognizesOpwArms) {
 }
 
 TEST(InverseKinematicsTest, Ur5IsThreeParallel) {
-  auto ur5 = Load(testing::Ur5Spec());
+  auto ur5 = LoadSpec(testing::Ur5Spec());
   ASSERT_TRUE(ur5);
   const std::unique_ptr<IkSolver> ik = MakeIkSolver(*ur5);
   EXPECT_EQ(ik->family(), IkFamily::kThreeParallel) << ik->reason();
@@ -81,7 +75,7 @@ TEST(InverseKinematicsTest, Ur5IsThreeParallel) {
 TEST(InverseKinematicsTest, ReportsNonParallelElbowAxis) {
   RobotSpec spec = testing::Kr6Spec();
   spec.joints[2].axis = {0, 1, 1e-6};  // axis 3 tilted by 1 µrad: beyond the 1e-9 tolerance
-  auto robot = Load(spec);
+  auto robot = LoadSpec(spec);
   ASSERT_TRUE(robot);
   const std::unique_ptr<IkSolver> ik_owner = MakeIkSolver(*robot);
   const IkSolver& ik = *ik_owner;
@@ -153,13 +147,13 @@ RoundTripStats RoundTrip(const RobotModel& robot, int count, uint32_t seed) {
 }
 
 TEST(InverseKinematicsTest, ForwardThenInverseRecoversPoseKr6) {
-  auto robot = Load(testing::Kr6Spec());
+  auto robot = LoadSpec(testing::Kr6Spec());
   ASSERT_TRUE(robot);
   RoundTrip(*robot, 100000, 1);
 }
 
 TEST(InverseKinematicsTest, ForwardThenInverseRecoversPoseRotatedBaseAndFlange) {
-  auto robot = Load(testing::RotatedKr6Spec());
+  auto robot = LoadSpec(testing::RotatedKr6Spec());
   ASSERT_TRUE(robot);
   RoundTrip(*robot, 20000, 2);
 }
@@ -172,7 +166,7 @@ TEST(InverseKinematicsTest, ForwardThenInverseRecoversPoseWithAxis3Flipped) {
   spec.joints[2].lower = -spec.joints[2].lower;
   spec.joints[2].upper = -spec.joints[2].upper;
   spec.joints[4].axis = {0, -1, 0};
-  auto robot = Load(spec);
+  auto robot = LoadSpec(spec);
   ASSERT_TRUE(robot);
   RoundTrip(*robot, 20000, 4);
 }
@@ -203,7 +197,7 @@ TEST(InverseKinematicsTest, SolveAllReturnsEightBranchesWithTwoPiCopies) {
 }
 
 TEST(InverseKinematicsTest, WristSingularityKeepsQ4AtZero) {
-  auto robot = Load(testing::Kr6Spec());
+  auto robot = LoadSpec(testing::Kr6Spec());
   ASSERT_TRUE(robot);
   const std::unique_ptr<IkSolver> ik_owner = MakeIkSolver(*robot);
   const IkSolver& ik = *ik_owner;
@@ -227,7 +221,7 @@ TEST(InverseKinematicsTest, WristSingularityKeepsQ4AtZero) {
 }
 
 TEST(InverseKinematicsTest, StretchedElbowHasNoNan) {
-  auto robot = Load(testing::Kr6Spec());
+  auto robot = LoadSpec(testing::Kr6Spec());
   ASSERT_TRUE(robot);
   const std::unique_ptr<IkSolver> ik_owner = MakeIkSolver(*robot);
   const IkSolver& ik = *ik_owner;
@@ -292,7 +286,7 @@ TEST(InverseKinematicsTest, WristCentreOnAxisOneKeepsQ1) {
 }
 
 TEST(InverseKinematicsTest, UnreachablePoseHasNoSolution) {
-  auto robot = Load(testing::Kr6Spec());
+  auto robot = LoadSpec(testing::Kr6Spec());
   ASSERT_TRUE(robot);
   const std::unique_ptr<IkSolver> ik_owner = MakeIkSolver(*robot);
   const IkSolver& ik = *ik_owner;
@@ -404,8 +398,8 @@ std::vector<Joints> SmoothPathInOneArmConfiguration(const RobotModel& robot, con
 
 TEST(InverseKinematicsTest, SolveNearestFollowsSmoothPath) {
   std::vector<std::unique_ptr<RobotModel>> robots;
-  robots.push_back(Load(testing::Kr6Spec()));
-  robots.push_back(Load(testing::RotatedKr6Spec()));
+  robots.push_back(LoadSpec(testing::Kr6Spec()));
+  robots.push_back(LoadSpec(testing::RotatedKr6Spec()));
   robots.push_back(LoadIrb());
   uint32_t seed = 40;
   for (const auto& robot : robots) {
@@ -424,7 +418,7 @@ TEST(InverseKinematicsTest, SolveNearestFollowsSmoothPath) {
 }
 
 TEST(InverseKinematicsTest, SolveNearestPassesWristSingularityContinuously) {
-  auto robot = Load(testing::Kr6Spec());
+  auto robot = LoadSpec(testing::Kr6Spec());
   ASSERT_TRUE(robot);
   const std::unique_ptr<IkSolver> ik_owner = MakeIkSolver(*robot);
   const IkSolver& ik = *ik_owner;
@@ -448,7 +442,7 @@ TEST(InverseKinematicsTest, SolveNearestPassesWristSingularityContinuously) {
 
 TEST(InverseKinematicsTest, SolveNearestCrossesPiOnWideJointWithoutJump) {
   std::vector<std::unique_ptr<RobotModel>> robots;
-  robots.push_back(Load(testing::Kr6Spec()));
+  robots.push_back(LoadSpec(testing::Kr6Spec()));
   robots.push_back(LoadIrb());
   for (const auto& robot : robots) {
     if (!robot) continue;
@@ -473,7 +467,7 @@ TEST(InverseKinematicsTest, SolveNearestCrossesPiOnWideJointWithoutJump) {
 TEST(InverseKinematicsTest, ContinuousJointWindsAndHasFourCopies) {
   RobotSpec spec = testing::Kr6Spec();
   spec.joints[5].type = "continuous";
-  auto robot = Load(spec);
+  auto robot = LoadSpec(spec);
   ASSERT_TRUE(robot);
   const std::unique_ptr<IkSolver> ik_owner = MakeIkSolver(*robot);
   const IkSolver& ik = *ik_owner;
@@ -509,7 +503,7 @@ TEST(InverseKinematicsTest, SolveAllListsEveryCopyOfSeveralWideJoints) {
   spec.joints[0].lower = -1.4 * kPi, spec.joints[0].upper = 1.4 * kPi;
   spec.joints[3].lower = -2.2 * kPi, spec.joints[3].upper = 2.2 * kPi;
   spec.joints[5].lower = -3.1 * kPi, spec.joints[5].upper = 3.1 * kPi;
-  auto robot = Load(spec);
+  auto robot = LoadSpec(spec);
   ASSERT_TRUE(robot);
   const std::unique_ptr<IkSolver> ik_owner = MakeIkSolver(*robot);
   const IkSolver& ik = *ik_owner;
@@ -557,7 +551,7 @@ TEST(InverseKinematicsTest, SolveAllListsEveryCopyOfSeveralWideJoints) {
 }
 
 TEST(InverseKinematicsTest, NumericSolverConvergesFromNearbySeeds) {
-  auto robot = Load(testing::Ur5Spec());
+  auto robot = LoadSpec(testing::Ur5Spec());
   ASSERT_TRUE(robot);
   const std::unique_ptr<IkSolver> ik_owner = MakeNumericIkSolver(*robot);
   const IkSolver& ik = *ik_owner;
@@ -588,7 +582,7 @@ TEST(InverseKinematicsTest, NumericSolverConvergesFromNearbySeeds) {
 }
 
 TEST(InverseKinematicsTest, NumericSolverFollowsPath) {
-  auto robot = Load(testing::Ur5Spec());
+  auto robot = LoadSpec(testing::Ur5Spec());
   ASSERT_TRUE(robot);
   const std::unique_ptr<IkSolver> ik_owner = MakeNumericIkSolver(*robot);
   const IkSolver& ik = *ik_owner;
@@ -601,7 +595,7 @@ TEST(InverseKinematicsTest, NumericSolverFollowsPath) {
 }
 
 TEST(InverseKinematicsTest, NumericSolverReportsUnreachable) {
-  auto robot = Load(testing::Ur5Spec());
+  auto robot = LoadSpec(testing::Ur5Spec());
   ASSERT_TRUE(robot);
   const std::unique_ptr<IkSolver> ik_owner = MakeNumericIkSolver(*robot);
   const IkSolver& ik = *ik_owner;
@@ -617,7 +611,7 @@ TEST(InverseKinematicsTest, NumericSolverReportsUnreachable) {
 }
 
 TEST(InverseKinematicsTest, NumericSolveAllFindsDistinctSolutions) {
-  auto robot = Load(testing::Ur5Spec());
+  auto robot = LoadSpec(testing::Ur5Spec());
   ASSERT_TRUE(robot);
   const std::unique_ptr<IkSolver> ik_owner = MakeNumericIkSolver(*robot);
   const IkSolver& ik = *ik_owner;

@@ -6,12 +6,14 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <numbers>
 #include <optional>
 #include <random>
 #include <string>
 #include <vector>
 
+#include <gtest/gtest.h>
 #include <Eigen/Geometry>
 #include "core/robot/robot_model.h"
 
@@ -314,6 +316,14 @@ inline RobotSpec RewrittenSpec(RobotSpec r, uint32_t seed, const std::vector<int
 }
 
 /// A uniformly random joint vector within the robot's limits.
+/// The robot of `spec` (a failure fails the calling test and gives null).
+inline std::unique_ptr<RobotModel> LoadSpec(const RobotSpec& spec) {
+  absl::StatusOr<RobotModel> robot = RobotModel::FromUrdfString(ToUrdf(spec), spec.name);
+  EXPECT_TRUE(robot.ok()) << robot.status();
+  if (!robot.ok()) return nullptr;
+  return std::make_unique<RobotModel>(*std::move(robot));
+}
+
 inline Joints RandomJoints(const RobotModel& robot, std::mt19937* engine) {
   Joints q;
   for (int i = 0; i < kDof; ++i) {

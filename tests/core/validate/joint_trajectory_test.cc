@@ -233,8 +233,8 @@ TEST(JointTrajectoryTest, TheMinimumClearanceIsTheSameExactOneForAPlanAndItsSamp
     const char* name;
     ClearanceHorizons horizons;
   };
-  for (const Case& test : {Case{"clean_tight_clearance.csv", {0.03, 0}},
-                           Case{"feed_held.csv", {0.1, 0.05}}}) {
+  for (const Case& test :
+       {Case{"clean_tight_clearance.csv", {0.03, 0}}, Case{"feed_held.csv", {0.1, 0.05}}}) {
     const char* name = test.name;
     SCOPED_TRACE(name);
     ThinPlate c(name);
