@@ -159,7 +159,7 @@ Case MakeCase(bool wrist, double clearance, double margin) {
 }
 
 // state.range(0), range(1): the clearance horizons of the cell pairs and of the robot's own
-// pairs [mm] (25, 0: the default; 0, 0: the check alone).
+// pairs [mm] (0, 0: the default, the check alone).
 void RunMotion(benchmark::State& state, const Case& c) {
   CollisionChecker checker(*c.world);
   MotionCheckResult result;

@@ -72,6 +72,8 @@ void BM_ValidateTable3(benchmark::State& state) {
   const std::vector<JointSample> samples = *SampleTrajectory(*plan, options.period);
   ValidationOptions v;
   v.clearance = f.cell->validation.clearance;
+  // range(1): the cell pairs' clearance horizon [mm] (0: the default, the check alone).
+  v.clearance_horizons.cell = 1e-3 * static_cast<double>(state.range(1));
   size_t states = 0;
   double min_clearance = 0;
   size_t exact = 0, skipped = 0;
@@ -92,7 +94,14 @@ void BM_ValidateTable3(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(states), benchmark::Counter::kIsRate);
   state.counters["collision_model_bytes"] = static_cast<double>(f.world->memory_bytes());
 }
-BENCHMARK(BM_ValidateTable3)->Arg(0)->Arg(3)->Unit(benchmark::kMillisecond);
+// range(0): the path lowered by this [mm]; range(1): the clearance horizon [mm].
+BENCHMARK(BM_ValidateTable3)
+    ->ArgNames({"lowered_mm", "horizon_mm"})
+    ->Args({0, 0})
+    ->Args({0, 25})
+    ->Args({3, 0})
+    ->Args({3, 25})
+    ->Unit(benchmark::kMillisecond);
 
 // A long program: a 2,000-move 5-axis zig-zag of 2 mm chords at 50 mm/s, `lift` mm above the
 // paper's poses. At +50 mm the tool keeps ≥ 50 mm from the workpiece and the vise (the

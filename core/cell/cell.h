@@ -37,7 +37,7 @@
 /// clearance_mm?: 5                     # clearance margin, ≥ 0
 /// validation?: {wrist_singularity_deg?: 5, shoulder_singularity_mm?: 50,
 ///               elbow_singularity_deg?: 5, min_singular_value?: 0.01, position_margin_deg?: 0,
-///               require_limits?: false, clearance_horizon_mm?: 25,
+///               require_limits?: false, clearance_horizon_mm?: 0,
 ///               self_clearance_horizon_mm?: 0}
 /// motion?: {feed_mm_per_s?, tolerance_mm?, angular_tolerance_deg?, angular_feed_deg_per_s?,
 ///           path_acceleration_mm_per_s2?, path_jerk_mm_per_s3?,

@@ -142,8 +142,11 @@ class CollisionWorld {
 };
 
 /// Within this distance [m] the minimum clearance to the cell is measured exactly by
-/// default (ClearanceHorizons); beyond it it is reported as a bound.
-inline constexpr double kDefaultClearanceHorizon = 0.025;
+/// default (ClearanceHorizons); beyond it it is reported as a bound. 0: within the margin
+/// only, where the check measures anyway. A horizon beyond the margin costs FCL queries near
+/// the minimum: on Table 3 (cutter–vise at 25.7 mm) 25 mm made the validation 200× slower
+/// (bench/validate_bench BM_ValidateTable3), so it is asked for, not the default.
+inline constexpr double kDefaultClearanceHorizon = 0.0;
 
 /// How far [m] a motion check measures the minimum clearance exactly, per group of pairs:
 /// `cell` for pairs with a body of the cell (workpiece, fixtures, environment), `self` for

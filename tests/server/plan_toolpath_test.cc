@@ -144,9 +144,17 @@ TEST(PlanToolpathTest, Table3EqualsTheInProcessPipeline) {
   }
   EXPECT_NEAR(served.summary.trajectory().cycle_time_s(), local->plan.duration(), 1e-12);
   EXPECT_EQ(served.summary.trajectory().joint_peaks_size(), 6);
-  ASSERT_TRUE(served.summary.validation().has_min_clearance_mm());
-  EXPECT_NEAR(served.summary.validation().min_clearance_mm(),
-              local->report.summary.min_clearance * 1e3, 1e-9);
+  // Nothing within the margin on Table 3: the served clearance is the in-process bound.
+  ASSERT_TRUE(served.summary.validation().clearance().has_at_least_mm());
+  EXPECT_NEAR(served.summary.validation().clearance().at_least_mm(),
+              local->report.summary.clearance.at_least * 1e3, 1e-9);
+  EXPECT_EQ(served.summary.validation().clearance().exact(), local->report.summary.clearance.exact);
+  EXPECT_EQ(served.summary.validation().has_min_clearance_mm(),
+            std::isfinite(local->report.summary.min_clearance));
+  if (served.summary.validation().has_min_clearance_mm()) {
+    EXPECT_NEAR(served.summary.validation().min_clearance_mm(),
+                local->report.summary.min_clearance * 1e3, 1e-9);
+  }
 
   // A second (cached) round trip, timed for the report.
   const auto again = std::chrono::steady_clock::now();

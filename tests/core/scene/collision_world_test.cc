@@ -312,10 +312,10 @@ TEST_F(CollisionWorldTest, ThinPlateOffThePathIsProvenClearBySubdivision) {
   EXPECT_TRUE(result.findings.empty());
   EXPECT_GE(result.subdivisions, 1u);
   // The clearance is a minimum over the states: at both ends the cube is about 40 mm from
-  // the plate, beyond the default horizon, so only the bound is known; with a horizon past
-  // it the ends' distance is measured (the 5 mm between them is not a state).
+  // the plate, beyond the margin (the default horizon), so only the bound is known; with a
+  // horizon past it the ends' distance is measured (the 5 mm between them is not a state).
   EXPECT_FALSE(result.clearance.exact);
-  EXPECT_EQ(result.clearance.at_least, kDefaultClearanceHorizon);
+  EXPECT_EQ(result.clearance.at_least, 0.001);
   checker.CheckMotion({{sweep.t0, sweep.q0}, {sweep.t1, sweep.q1}}, &LinearState, &sweep, 0.001,
                       &result, nullptr, {0.1, 0});
   EXPECT_TRUE(result.findings.empty());

@@ -295,11 +295,13 @@ TEST(JointTrajectoryTest, BeyondTheHorizonTheClearanceIsABoundThatHolds) {
               g == 0 ? validation.clearance_horizons.cell : validation.clearance_horizons.self);
     EXPECT_GE(measured[g].distance, bounded[g].at_least);
   }
-  // The default: the cell pairs within 25 mm, the robot's own within the margin only.
+  // The default: both groups within the margin only.
   const Planned by_default = PlanSampleValidate(c.context, c.toolpath, c.options, c.world.get(),
                                                 ToValidationOptions(c.cell->validation));
   EXPECT_FALSE(by_default.report.summary.self_clearance.exact);
   EXPECT_EQ(by_default.report.summary.self_clearance.at_least, c.cell->validation.clearance);
+  EXPECT_FALSE(by_default.report.summary.clearance.exact);
+  EXPECT_EQ(by_default.report.summary.clearance.at_least, c.cell->validation.clearance);
 }
 
 // q̇ from q (or q̈ from q̇) over a whole vector, written out independently of the validator:
