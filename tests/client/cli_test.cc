@@ -175,7 +175,8 @@ TEST(CliTest, ValidateTable3PassesAndWritesJson) {
   std::stringstream text;
   text << f.rdbuf();
   EXPECT_NE(text.str().find("\"verdict\": \"pass\""), std::string::npos) << text.str();
-  EXPECT_NE(text.str().find("\"min_clearance_mm\""), std::string::npos);
+  // The clearance to the cell: nothing within the margin on Table 3, so its bound.
+  EXPECT_NE(text.str().find("\"at_least_mm\": 5"), std::string::npos) << text.str();
 }
 
 TEST(CliTest, ValidateTooFastIsAViolation) {
