@@ -301,7 +301,13 @@ TEST(MeshSandboxTest, ASessionParsesManyMeshesInOneWorker) {
     // whenever it has used a second of CPU, still far fewer than one per mesh.
     EXPECT_GE(sandbox->started_workers(), before + 1);
     EXPECT_LT(sandbox->started_workers() - before, static_cast<std::int64_t>(meshes.size()) / 2);
-    // A clean error keeps the worker; a crash costs it, and the next load starts another.
+  }
+  EXPECT_EQ(sandbox->live_workers(), 0);
+  {
+    // A fresh session, so that the worker is far from its second of CPU (the session above may
+    // have used most of it on a loaded machine): a clean error keeps the worker; a crash costs
+    // it, and the next load starts another.
+    MeshSandbox::Session session(*sandbox);
     EXPECT_FALSE(session.LoadMeshFromMemory(testing::ObjWithIndex(0), "zero.obj").ok());
     const std::int64_t kept = sandbox->started_workers();
     EXPECT_EQ(sandbox->live_workers(), 1);
