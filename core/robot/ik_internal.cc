@@ -133,7 +133,11 @@ void JointCopies::EmitCopies(
     const auto copy = [&](int i, int k) {
       return std::clamp(value[i] + kTwoPi * k, limit_lower_[i], limit_upper_[i]);
     };
-    // The joints with more than one copy (usually one: axis 6), counted like an odometer.
+    // The joints with more than one copy (usually one: axis 6), counted like an odometer
+    // whose digits are the copies k ∈ [low, high] of each; `away` counts the digits off their
+    // primary copy (0: the copy emitted already). Each copy is written joint by joint and
+    // never read back: a solution patched in place and then copied stalls on store forwarding
+    // (half of this function's time with six wide joints).
     std::array<int, kDof> joint, index, primary_k, low, high;
     int count = 0;
     for (int w = 0; w < wide_count_; ++w) {
@@ -146,33 +150,47 @@ void JointCopies::EmitCopies(
       primary_k[count] = std::min(std::max(0, low[count]), high[count]);
       ++count;
     }
-    if (count == 1) {
-      const int i = joint[0];
-      for (int k = low[0]; k <= high[0]; ++k) {
-        if (k == primary_k[0]) continue;
-        if (solutions->count == IkSolutions::kCapacity) return;
-        IkSolution& out = solutions->solutions[solutions->count++];
-        out = solutions->solutions[e];
-        out.q[i] = copy(i, k);
+    // Every joint's copies in a table (a joint off the odometer: its primary value), so that
+    // each solution is six loads and stores; a joint with more than kTable copies computes
+    // them instead.
+    constexpr int kTable = 4;
+    const IkSolution& primary = solutions->solutions[e];
+    std::array<std::array<double, kTable>, kDof> table;
+    std::array<int, kDof> offset{};
+    bool tabled = true;
+    for (int i = 0; i < kDof; ++i) table[i][0] = primary.q[i];
+    for (int w = 0; w < count; ++w) {
+      tabled &= high[w] - low[w] < kTable;
+      for (int k = low[w]; k <= high[w] && k - low[w] < kTable; ++k) {
+        table[joint[w]][k - low[w]] = copy(joint[w], k);
       }
-      continue;
     }
+    const Configuration configuration = primary.configuration;
+    int away = 0;
+    for (int w = 0; w < count; ++w) away += low[w] != primary_k[w] ? 1 : 0;
     while (true) {
-      bool is_primary = true;
-      for (int w = 0; w < count; ++w) is_primary &= index[w] == primary_k[w];
-      if (!is_primary) {
+      if (away != 0) {
         if (solutions->count == IkSolutions::kCapacity) return;
         IkSolution& out = solutions->solutions[solutions->count++];
-        out = solutions->solutions[e];
-        for (int w = 0; w < count; ++w) out.q[joint[w]] = copy(joint[w], index[w]);
+        out.configuration = configuration;
+        if (tabled) {
+          for (int i = 0; i < kDof; ++i) out.q[i] = table[i][offset[i]];
+        } else {
+          for (int i = 0; i < kDof; ++i) out.q[i] = table[i][0];
+          for (int w = 0; w < count; ++w) out.q[joint[w]] = copy(joint[w], index[w]);
+        }
       }
       int w = 0;
       while (w < count && index[w] == high[w]) {
+        away += (low[w] != primary_k[w] ? 1 : 0) - (high[w] != primary_k[w] ? 1 : 0);
         index[w] = low[w];
+        offset[joint[w]] = 0;
         ++w;
       }
       if (w == count) break;
+      away += (index[w] + 1 != primary_k[w] ? 1 : 0) - (index[w] != primary_k[w] ? 1 : 0);
       ++index[w];
+      offset[joint[w]] = std::min(index[w] - low[w], kTable - 1);
     }
   }
 }

@@ -16,6 +16,7 @@ using ik_internal::Sign;
 using ik_internal::Wrap;
 using ik_internal::WrapNear;
 using internal::FastAtan2;
+using internal::FastAtan2x2;
 
 // A subproblem's equation a·cos x + b·sin x = c with |c| up to this much beyond √(a² + b²)
 // (relative) is taken as touching (one double solution); further out it has none.
@@ -112,16 +113,18 @@ void ThreeParallelSolver::SolveBranches(const Isometry3& X_BF, const Joints& ref
     const double inverse = 1.0 / r1_squared;
     const bool one = skip_duplicates && D1 <= kDuplicate * std::sqrt(r1_squared);
     for (const double sign : {-1.0, 1.0}) {
-      if (one && sign > 0) continue;
-      Shoulder& s = shoulders[shoulder_count];
+      Shoulder& s = shoulders[sign < 0 ? 0 : 1];
       s.c1 = (A1 * C1 - sign * B1 * D1) * inverse;
       s.s1 = (B1 * C1 + sign * A1 * D1) * inverse;
-      q1s[shoulder_count++] = FastAtan2(s.s1, s.c1);
     }
+    FastAtan2x2(shoulders[0].s1, shoulders[0].c1, shoulders[1].s1, shoulders[1].c1, &q1s[0],
+                &q1s[1]);
+    shoulder_count = one ? 1 : 2;
     // Path following: the q1 nearest the reference's.
     if (nearest && shoulder_count == 2) {
       if (std::abs(Wrap(q1s[1] - reference[0])) < std::abs(Wrap(q1s[0] - reference[0]))) {
-        shoulders[0] = shoulders[1];
+        shoulders[0].c1 = shoulders[1].c1;
+        shoulders[0].s1 = shoulders[1].s1;
         q1s[0] = q1s[1];
       }
       shoulder_count = 1;
@@ -136,7 +139,7 @@ void ThreeParallelSolver::SolveBranches(const Isometry3& X_BF, const Joints& ref
     s.flag = Sign(g.h1_x_h.dot(s.v1));
     const double q1 = q1s[si];
 
-    // q5: h·e^{ĥ5·q5}·h6 = h·n6.
+    // q5: h·e^{ĥ5·q5}·h6 = h·n6; both wrists at once.
     const double h_n6 = h.dot(s.n6);
     const double C5 = h_n6 - g.C5;
     double r5_squared, D5;
@@ -144,26 +147,54 @@ void ThreeParallelSolver::SolveBranches(const Isometry3& X_BF, const Joints& ref
     const Vector3 y = s.n6 - h_n6 * h;
     const double inverse5 = 1.0 / r5_squared;
     const bool one_wrist = skip_duplicates && D5 <= kDuplicate * std::sqrt(r5_squared);
-    for (const double wrist_sign : {-1.0, 1.0}) {
-      if (one_wrist && wrist_sign > 0) continue;
-      const double c5 = (g.A5 * C5 - wrist_sign * g.B5 * D5) * inverse5;
-      const double s5 = (g.B5 * C5 + wrist_sign * g.A5 * D5) * inverse5;
-      const Vector3 w5 = c5 * g.h6_perp5 + s5 * g.h5_x_h6 + g.h5_h6 * g.h5;
-      const Vector3 x = w5 - h.dot(w5) * h;
-      // θ = q2 + t3 + t4 by subproblem 1: e^{ĥ·θ}·x = y; undetermined at the wrist
-      // singularity, where it is iterated so that t4 = θ − q2 − t3 keeps q4 of the reference.
-      const bool singular = x.norm() < kWristSingular;
-      const int8_t wrist_flag = Sign(g.B5 * c5 - g.A5 * s5);
-      const double q5 = FastAtan2(s5, c5);
-      double theta = 0, ct = 1, st = 0;
-      if (!singular) {
-        ct = x.dot(y);
-        st = h.dot(x.cross(y));
-        theta = FastAtan2(st, ct);
-        const double n = 1.0 / std::sqrt(ct * ct + st * st);
-        ct *= n;
-        st *= n;
+    int wrist_count = one_wrist ? 1 : 2;
+    // Per wrist (sign −1, +1): cos q5, sin q5, q5; θ = q2 + t3 + t4 by subproblem 1,
+    // e^{ĥ·θ}·x = y, undetermined at the wrist singularity (|x| ≈ 0), where it is iterated
+    // per elbow below so that t4 = θ − q2 − t3 keeps q4 of the reference; q6 by subproblem 1,
+    // e^{ĥ6·q6}·u6 = e^{−ĥ5·q5}·e^{−ĥ·θ}·nu, which both elbows share away from the singularity.
+    std::array<double, 2> c5s, s5s, q5s, cts{1, 1}, sts{0, 0}, thetas_w{0, 0}, q6s{0, 0};
+    std::array<bool, 2> singular{false, false};
+    std::array<double, 2> q6_y{0, 0}, q6_x{1, 1};
+    for (int w = 0; w < 2; ++w) {
+      const double wrist_sign = w == 0 ? -1.0 : 1.0;
+      c5s[w] = (g.A5 * C5 - wrist_sign * g.B5 * D5) * inverse5;
+      s5s[w] = (g.B5 * C5 + wrist_sign * g.A5 * D5) * inverse5;
+    }
+    FastAtan2x2(s5s[0], c5s[0], s5s[1], c5s[1], &q5s[0], &q5s[1]);
+    // Path following: the wrist whose q5 is nearest the reference's.
+    if (nearest) {
+      if (wrist_count == 2 &&
+          std::abs(Wrap(q5s[1] - reference[4])) < std::abs(Wrap(q5s[0] - reference[4]))) {
+        c5s[0] = c5s[1];
+        s5s[0] = s5s[1];
+        q5s[0] = q5s[1];
       }
+      wrist_count = 1;
+    }
+    for (int w = 0; w < wrist_count; ++w) {
+      const Vector3 w5 = c5s[w] * g.h6_perp5 + s5s[w] * g.h5_x_h6 + g.h5_h6 * g.h5;
+      const Vector3 x = w5 - h.dot(w5) * h;
+      singular[w] = x.norm() < kWristSingular;
+      if (!singular[w]) {
+        cts[w] = x.dot(y);
+        sts[w] = h.dot(x.cross(y));
+      }
+    }
+    FastAtan2x2(sts[0], cts[0], sts[1], cts[1], &thetas_w[0], &thetas_w[1]);
+    for (int w = 0; w < wrist_count; ++w) {
+      if (singular[w]) continue;
+      const double n = 1.0 / std::sqrt(cts[w] * cts[w] + sts[w] * sts[w]);
+      cts[w] *= n;
+      sts[w] *= n;
+      const Vector3 target = Rotate(g.h5, c5s[w], -s5s[w], Rotate(h, cts[w], -sts[w], s.nu));
+      q6_y[w] = g.h6_x_u6.dot(target);
+      q6_x[w] = g.u6.dot(target);
+    }
+    FastAtan2x2(q6_y[0], q6_x[0], q6_y[1], q6_x[1], &q6s[0], &q6s[1]);
+    for (int w = 0; w < wrist_count; ++w) {
+      const double c5 = c5s[w], s5 = s5s[w], q5 = q5s[w];
+      const int8_t wrist_flag = Sign(g.B5 * c5 - g.A5 * s5);
+      const double ct = cts[w], st = sts[w], theta = thetas_w[w];
       // The elbow for θ: q3 by subproblem 3, q2 by subproblem 1. False when out of reach.
       struct Elbow {
         Vector3 delta_perp;
@@ -185,16 +216,16 @@ void ThreeParallelSolver::SolveBranches(const Isometry3& X_BF, const Joints& ref
         const double c3 = (g.A3 * e.C3 - elbow_sign * g.B3 * e.D3) * inverse3;
         const double s3 = (g.B3 * e.C3 + elbow_sign * g.A3 * e.D3) * inverse3;
         const Vector3 v = g.p23_perp + c3 * g.p34_perp + s3 * g.h_x_p34;
-        internal::FastAtan2x2(h.dot(v.cross(e.delta_perp)), v.dot(e.delta_perp), s3, c3, q2, t3);
+        FastAtan2x2(h.dot(v.cross(e.delta_perp)), v.dot(e.delta_perp), s3, c3, q2, t3);
       };
       Elbow elbow{Vector3::Zero(), 0, 0, false};
-      if (!singular && !elbow_of(ct, st, &elbow)) continue;
+      if (!singular[w] && !elbow_of(ct, st, &elbow)) continue;
       std::array<double, 2> q2s, t3s, thetas;
       std::array<int8_t, 2> elbow_flags;
       int arm_count = 0;
       for (const double elbow_sign : {-1.0, 1.0}) {
         double q2 = 0, t3 = 0, theta_e = theta;
-        if (singular) {
+        if (singular[w]) {
           theta_e = reference[1] + t3_reference + g.sigma4 * reference[3];
           bool ok = true;
           for (int iteration = 0; iteration < kSingularIterations; ++iteration) {
@@ -229,14 +260,12 @@ void ThreeParallelSolver::SolveBranches(const Isometry3& X_BF, const Joints& ref
       }
       if (nearest) arm_count = std::min(arm_count, 1);
       for (int a = 0; a < arm_count; ++a) {
-        double cta = ct, sta = st;
-        if (singular) {
-          cta = std::cos(thetas[a]);
-          sta = std::sin(thetas[a]);
+        double q6 = q6s[w];
+        if (singular[w]) {
+          const Vector3 target =
+              Rotate(g.h5, c5, -s5, Rotate(h, std::cos(thetas[a]), -std::sin(thetas[a]), s.nu));
+          q6 = FastAtan2(g.h6_x_u6.dot(target), g.u6.dot(target));
         }
-        // q6 by subproblem 1: e^{ĥ6·q6}·u6 = e^{−ĥ5·q5}·e^{−ĥ·θ}·nu.
-        const Vector3 target = Rotate(g.h5, c5, -s5, Rotate(h, cta, -sta, s.nu));
-        const double q6 = FastAtan2(g.h6_x_u6.dot(target), g.u6.dot(target));
         IkSolution& solution = out->solutions[out->count++];
         solution.q << q1, q2s[a], WrapNear(g.sigma3 * t3s[a]),
             g.sigma4 * Wrap(thetas[a] - q2s[a] - t3s[a]), q5, q6;

@@ -496,23 +496,23 @@ TEST(InverseKinematicsTest, ContinuousJointWindsAndHasFourCopies) {
   EXPECT_EQ(copies, 4);
 }
 
-TEST(InverseKinematicsTest, SolveAllListsEveryCopyOfSeveralWideJoints) {
-  // Axes 1, 4 and 6 span 1.4, 2.2 and 3.1 turns: SolveAll must list, for every branch, every
-  // combination of their 2π copies inside the limits (capacity permitting) and nothing else.
-  RobotSpec spec = testing::Kr6Spec();
-  spec.joints[0].lower = -1.4 * kPi, spec.joints[0].upper = 1.4 * kPi;
-  spec.joints[3].lower = -2.2 * kPi, spec.joints[3].upper = 2.2 * kPi;
-  spec.joints[5].lower = -3.1 * kPi, spec.joints[5].upper = 3.1 * kPi;
+// SolveAll must list, for every branch, every combination of the 2π copies inside the limits
+// (capacity permitting) and nothing else: checked against a brute force on 300 random q.
+// With zero_q6_in_odd_trials, every other q has q6 = 0, whose copies reach both limits of a
+// ±4π axis 6: five copies.
+void ExpectEveryCopyOfEveryBranch(const RobotSpec& spec, unsigned seed,
+                                  bool zero_q6_in_odd_trials = false) {
   auto robot = LoadSpec(spec);
   ASSERT_TRUE(robot);
   const std::unique_ptr<IkSolver> ik_owner = MakeIkSolver(*robot);
   const IkSolver& ik = *ik_owner;
   ASSERT_TRUE(ik.analytic());
-  std::mt19937 engine(61);
+  std::mt19937 engine(seed);
   const auto& joints = robot->joints();
   int checked = 0;
   for (int trial = 0; trial < 300; ++trial) {
-    const Joints q = testing::RandomJoints(*robot, &engine);
+    Joints q = testing::RandomJoints(*robot, &engine);
+    if (zero_q6_in_odd_trials && trial % 2 == 1) q[5] = 0;
     IkSolutions solutions;
     ik.SolveAll(robot->ForwardKinematics(q), &solutions);
     // The branch of q: solutions equal to q up to 2π on every joint.
@@ -534,7 +534,7 @@ TEST(InverseKinematicsTest, SolveAllListsEveryCopyOfSeveralWideJoints) {
     int expected = 1;
     for (int i = 0; i < kDof; ++i) {
       int copies = 0;
-      for (int k = -4; k <= 4; ++k) {
+      for (int k = -8; k <= 8; ++k) {
         const double x = q[i] + 2 * kPi * k;
         copies += x >= joints[i].limits.lower && x <= joints[i].limits.upper ? 1 : 0;
       }
@@ -548,6 +548,24 @@ TEST(InverseKinematicsTest, SolveAllListsEveryCopyOfSeveralWideJoints) {
     ++checked;
   }
   EXPECT_GT(checked, 100);
+}
+
+TEST(InverseKinematicsTest, SolveAllListsEveryCopyOfSeveralWideJoints) {
+  // Axes 1, 4 and 6 span 1.4, 2.2 and 3.1 turns.
+  RobotSpec spec = testing::Kr6Spec();
+  spec.joints[0].lower = -1.4 * kPi, spec.joints[0].upper = 1.4 * kPi;
+  spec.joints[3].lower = -2.2 * kPi, spec.joints[3].upper = 2.2 * kPi;
+  spec.joints[5].lower = -3.1 * kPi, spec.joints[5].upper = 3.1 * kPi;
+  ExpectEveryCopyOfEveryBranch(spec, 61);
+}
+
+TEST(InverseKinematicsTest, SolveAllListsEveryCopyOfAJointOfFourTurns) {
+  // Axis 6 spans ±4π, the widest a URDF may give: 4 copies, and 5 for q6 = 0 (more than the
+  // emission's table holds), beside axis 1's 1.1 turns (a second copy for |q1| > 0.9π).
+  RobotSpec spec = testing::Kr6Spec();
+  spec.joints[0].lower = -1.1 * kPi, spec.joints[0].upper = 1.1 * kPi;
+  spec.joints[5].lower = -4 * kPi, spec.joints[5].upper = 4 * kPi;
+  ExpectEveryCopyOfEveryBranch(spec, 62, true);
 }
 
 TEST(InverseKinematicsTest, NumericSolverConvergesFromNearbySeeds) {
