@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/discrete_comparison.h"
 #include "core/robot/robot_model.h"
 #include "core/scene/collision_world.h"
 #include "core/scene/mesh.h"
@@ -206,6 +207,46 @@ BENCHMARK(BM_CheckMotionWithin2mm)
     ->Args({25, 0})
     ->Args({50, 50})
     ->Unit(benchmark::kMillisecond);
+
+// The guaranteed check against FCL's discrete collide, side by side (bench/
+// discrete_comparison.h). Arg: the case (0: 50 mm clear, margin 10 mm; 1: 2 mm over the
+// workpiece, margin 1 mm).
+void BM_GuaranteedAgainstDiscrete(benchmark::State& state) {
+  static const Case clear = MakeCase(/*wrist=*/true, 0.060, 0.010);
+  static const Case close = MakeCase(/*wrist=*/false, 0.002, 0.001);
+  const Case& c = state.range(0) == 0 ? clear : close;
+  bench::CompareWithDiscrete(state, *c.world, c.states, &MotionState, &c.motion, c.margin);
+}
+BENCHMARK(BM_GuaranteedAgainstDiscrete)
+    ->ArgName("close")
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond);
+
+// The cost of a call: CheckMotion over two states 4 ms apart, at states spread over the motion
+// (the first state measures every pair the bounds cannot clear). Arg: the case (0: 50 mm
+// clear, 1: 2 mm over the workpiece).
+void BM_CheckMotionCall(benchmark::State& state) {
+  static const Case clear = MakeCase(/*wrist=*/true, 0.060, 0.010);
+  static const Case close = MakeCase(/*wrist=*/false, 0.002, 0.001);
+  const Case& c = state.range(0) == 0 ? clear : close;
+  CollisionChecker checker(*c.world);
+  MotionCheckResult result;
+  std::vector<CheckedState> two(2);
+  size_t k = 0;
+  int64_t queries = 0;
+  for (auto _ : state) {
+    two[0] = c.states[k];
+    two[1] = c.states[k + 1];
+    checker.CheckMotion(two, &MotionState, &c.motion, c.margin, &result, nullptr, {});
+    benchmark::ClobberMemory();
+    queries += result.exact_queries;
+    k = (k + 997) % (c.states.size() - 1);
+  }
+  state.counters["queries_per_call"] =
+      static_cast<double>(queries) / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_CheckMotionCall)->ArgName("close")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 // One state, everything exact within 50 mm (no bounds carried between states).
 void BM_CheckState(benchmark::State& state) {

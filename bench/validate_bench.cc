@@ -9,6 +9,7 @@
 #include <string>
 
 #include <benchmark/benchmark.h>
+#include "bench/discrete_comparison.h"
 #include "core/cell/cell.h"
 #include "core/motion/planner.h"
 #include "core/motion/sampler.h"
@@ -101,6 +102,34 @@ BENCHMARK(BM_ValidateTable3)
     ->Args({0, 25})
     ->Args({3, 0})
     ->Args({3, 25})
+    ->Unit(benchmark::kMillisecond);
+
+// Table 3's samples (lowered by range(0) mm) through the guaranteed motion check, the joints
+// linear between samples, against FCL's discrete collide of the same pairs at the same
+// samples, side by side (bench/discrete_comparison.h).
+void BM_Table3AgainstDiscrete(benchmark::State& state) {
+  const Fixture& f = GetFixture();
+  if (!f.world) return state.SkipWithError(f.error.c_str());
+  absl::StatusOr<Toolpath> t =
+      ReadPoseCsv(std::string(CELLPATH_SOURCE_DIR) + "/cells/paper/toolpaths/table3.csv");
+  if (!t.ok()) return state.SkipWithError("table3.csv did not load");
+  for (Waypoint& w : t->waypoints) w.p.z() -= static_cast<double>(state.range(0)) * 1e-3;
+  MotionOptions options = f.cell->motion;
+  options.tolerance = t->tolerance.value_or(options.tolerance);
+  options.feed = t->feed.value_or(options.feed);
+  absl::StatusOr<MotionPlan> plan = PlanToolpath(f.context, *t, options);
+  if (!plan.ok()) return state.SkipWithError("plan failed");
+  absl::StatusOr<std::vector<JointSample>> samples = SampleTrajectory(*plan, options.period);
+  if (!samples.ok()) return state.SkipWithError("sampling failed");
+  std::vector<CheckedState> states;
+  for (const JointSample& s : *samples) states.push_back({s.t, s.joints.q});
+  bench::CompareWithDiscrete(state, *f.world, states, nullptr, nullptr,
+                             f.cell->validation.clearance);
+}
+BENCHMARK(BM_Table3AgainstDiscrete)
+    ->ArgName("lowered_mm")
+    ->Arg(0)
+    ->Arg(3)
     ->Unit(benchmark::kMillisecond);
 
 // A long program: a 2,000-move 5-axis zig-zag of 2 mm chords at 50 mm/s, `lift` mm above the

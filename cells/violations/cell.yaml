@@ -71,6 +71,9 @@ validation:
   elbow_singularity_deg: 5
   min_singular_value: 0.01
   position_margin_deg: 0
+  # The cell pairs' minimum clearance measured exactly within 10 mm (clean_tight_clearance
+  # passes 6 mm from the table, beyond the 5 mm margin).
+  clearance_horizon_mm: 10
 
 motion:
   feed_mm_per_s: 100

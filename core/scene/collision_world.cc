@@ -36,11 +36,14 @@ constexpr double kInfinity = std::numeric_limits<double>::infinity();
 // contact there: the bound cannot prove the gap and the remaining motion is µm-level.
 constexpr double kMinSubdivisionTime = 1e-5;
 constexpr double kMinSubdivisionDisplacement = 1e-6;
-// An exact query looks this far beyond the margin (at least) [m], so that its lower bound
-// lasts for several states; beyond it FCL prunes (the result is then only a lower bound).
-constexpr double kQuerySlack = 0.002;
-// ... or this many times the pair's displacement bound of the last interval.
-constexpr double kQuerySlackSteps = 4.0;
+// A query looks this far beyond what it must prove (the margin, or the group's closest) [m],
+// or this many times the pair's displacement bound of the last interval when more; beyond it
+// FCL prunes (the result is then only a lower bound). Small: a query capped near what it must
+// prove is far cheaper than one that measures a bound lasting more states (the holder 2 mm
+// over the workpiece, bench/scene_bench BM_GuaranteedAgainstDiscrete: 2 mm and 4 steps cost
+// 6.0× FCL's discrete collide per state, 0.1 mm and 0.1 step 1.8×).
+constexpr double kQuerySlack = 0.0001;
+constexpr double kQuerySlackSteps = 0.1;
 // Relative error of the first, bounding query of a pair (see CollisionChecker::Impl::Measure).
 constexpr double kRelativeError = 0.25;
 // Clearances below the margin are measured within this [m] (then exactly near contact).
@@ -697,7 +700,7 @@ struct CollisionChecker::Impl {
   }
 
   // A lower bound of the pair's distance at poses X [m]. FCL prunes everything at or beyond
-  // `cap` (the bound is then about cap). Staged with FCL's error bounds (a pruned bounding-
+  // `cap` (the bound is then at least the cap). Staged with FCL's error bounds (a pruned bounding-
   // volume pair is at least d/(1 + rel_err) and at least d − abs_err away): a query with
   // kRelativeError answers pairs that are clearly beyond `margin` and `measure_below` (a
   // negative value asks for nothing more); one beyond the margin only is measured to
@@ -712,13 +715,20 @@ struct CollisionChecker::Impl {
   double Measure(const CollisionWorld::Impl::Pair& pair, const std::vector<Isometry3>& X,
                  double cap, double margin, bool exact_only, Contact* contact, bool* measured,
                  double measure_below = -1) {
-    fcl::DistanceResultd result(cap);
+    // FCL prunes a pair of bounding volumes at distance c when c·(1 + rel_err) ≥ d and
+    // c ≥ d − abs_err, d the smallest distance so far (at first the result's start): a
+    // query that measured nothing proves only max(d/(1 + rel_err), d − abs_err). The
+    // relative first stage starts at cap·(1 + kRelativeError), so that pruning everything
+    // there proves the cap.
+    fcl::DistanceResultd result(exact_only ? cap : cap * (1 + kRelativeError));
     contact->body_a = pair.a;
     contact->body_b = pair.b;
     *measured = true;
     // The first object of the query that last set the nearest points (Run clears o1).
     const fcl::CollisionGeometryd* first = nullptr;
+    const fcl::DistanceRequestd* last = &exact_request;  // the request of the last query
     const auto run = [&](const fcl::DistanceRequestd& request) {
+      last = &request;
       if (!Run(pair, X, request, &result)) return false;
       if (result.o1 != nullptr) first = result.o1;
       return true;
@@ -737,11 +747,13 @@ struct CollisionChecker::Impl {
       contact->p_b = X[pair.b].translation();
       return 0.0;
     };
-    // A result at the cap means FCL pruned everything: the pair is at least `cap` apart,
-    // nothing was measured.
+    // A result at or beyond the cap: FCL pruned everything below it, nothing was measured;
+    // the pair is at least what the last query's pruning proves (at least the cap after the
+    // first stage, at least cap − kDistanceTolerance after the tolerance stage).
     auto pruned = [&]() {
       *measured = false;
-      return cap;
+      const double d = result.min_distance;
+      return std::max(d / (1 + last->rel_err), d - last->abs_err);
     };
     if (!exact_only) {
       if (!run(bound_request)) return failed();
@@ -906,6 +918,7 @@ struct CollisionChecker::Impl {
   std::vector<double> lower_bound;
   fcl::DistanceRequestd bound_request, clearance_request, tolerance_request, exact_request;
   fcl::CollisionRequestd collision_request{1, true};  // one contact, with its point
+  fcl::CollisionRequestd discrete_request{1, false};  // CountCollidingPairs: yes or no
   fcl::CollisionResultd collision_result;
 
   // Per CheckMotion call.
@@ -941,6 +954,25 @@ void CollisionChecker::CheckState(const Joints& q, double margin, std::vector<Co
       contacts->push_back(contact);
     }
   }
+}
+
+int CollisionChecker::CountCollidingPairs(const Joints& q) {
+  Impl& m = *impl_;
+  m.Poses(q, &m.X_W, nullptr);
+  int colliding = 0;
+  for (const auto& pair : m.world.pairs) {
+    m.collision_result.clear();
+    try {
+      fcl::collide(m.world.bodies[pair.a].geometry.get(), internal::ToFcl(m.X_W[pair.a]),
+                   m.world.bodies[pair.b].geometry.get(), internal::ToFcl(m.X_W[pair.b]),
+                   m.discrete_request, m.collision_result);
+    } catch (const std::exception&) {
+      ++colliding;  // as Measure: a throw inside FCL counts as a contact
+      continue;
+    }
+    colliding += m.collision_result.isCollision() ? 1 : 0;
+  }
+  return colliding;
 }
 
 void CollisionChecker::CheckMotion(const std::vector<CheckedState>& states, StateFunction state_at,

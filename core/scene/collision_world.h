@@ -213,6 +213,12 @@ class CollisionChecker {
   /// without intersecting triangles is not seen, FCL has no volume test for meshes).
   void CheckState(const Joints& q, double margin, std::vector<Contact>* contacts);
 
+  /// FCL's discrete collision check of the same checked pairs at one state (fcl::collide,
+  /// no margin, no distance, nothing between states): the number of pairs in contact. The
+  /// yardstick the motion check's cost is measured against (bench/scene_bench), not a
+  /// check cellpath relies on.
+  int CountCollidingPairs(const Joints& q);
+
   /// Checks the motion through `states` (sorted by t): every state and everything between
   /// consecutive states, with `margin` [m] for clearance. `state_at(context, t)` gives exact
   /// intermediate states for subdivision and for the midpoint of each interval (the joint

@@ -383,6 +383,56 @@ TEST_F(CollisionWorldTest, MotionFiftyMillimetresClearIsMostlySkippedByBound) {
   EXPECT_TRUE(result.findings.empty());
 }
 
+// A plate on frame 0 (0.6 m out, 2 mm thick) turned by joint 1 face first at a wall, in
+// states 15 µm of motion apart, at several margins: every state where the state check finds
+// the wall within the margin is a finding of the motion check. A query that FCL prunes at its
+// cap proves only cap/(1 + its relative error), not the cap (thin plates have bounding
+// volumes as tight as that): taking the cap as the bound skipped states within the margin.
+TEST_F(CollisionWorldTest, EveryStateWithinTheMarginIsFoundWhenApproachingAWall) {
+  SceneDescription scene;
+  scene.bodies.push_back(
+      Body("link_1", BodyKind::kRobotLink, 0, Translation(0.6, 0, 0), Vector3(0.04, 0.002, 0.04)));
+  // Walls in the x-z plane on both sides of the cube's path (either way of turning).
+  for (const double y : {-0.08, 0.08}) {
+    scene.bodies.push_back(Body(y < 0 ? "wall_a" : "wall_b", BodyKind::kFixture, kWorldFrame,
+                                Translation(0.6, y, 0.4), Vector3(0.3, 0.002, 0.3)));
+  }
+  auto world = Create(scene);
+  ASSERT_NE(world, nullptr);
+  CollisionChecker checker(*world);
+  // q1 from 0 to 0.13 rad: the plate's face (1 mm from its centre, 78 mm from a wall's)
+  // moves 78 mm along its arc, to the wall.
+  constexpr int kStates = 4000;
+  SweepContext sweep{Joints::Zero(), Joints::Zero(), 0, 0.004 * kStates};
+  sweep.q1[0] = 0.13;
+  std::vector<CheckedState> states;
+  for (int k = 0; k <= kStates; ++k) {
+    const double t = 0.004 * k;
+    states.push_back({t, LinearState(&sweep, t)});
+  }
+  std::vector<Contact> contacts;
+  for (const double margin : {0.003, 0.01, 0.025, 0.04}) {
+    MotionCheckResult result;
+    checker.CheckMotion(states, &LinearState, &sweep, margin, &result);
+    std::vector<bool> found(states.size(), false);
+    for (const MotionCheckResult::Finding& f : result.findings) {
+      const auto k = static_cast<size_t>(std::lround(f.t / 0.004));
+      if (std::abs(f.t - 0.004 * static_cast<double>(k)) < 1e-12) found[k] = true;
+    }
+    int within = 0, missed = 0;
+    for (size_t k = 0; k < states.size(); ++k) {
+      checker.CheckState(states[k].q, margin, &contacts);
+      if (contacts.empty()) continue;
+      ++within;
+      // A state exactly at the margin (within FCL's rounding) may go either way.
+      if (!found[k] && contacts[0].distance < margin - 1e-9) ++missed;
+    }
+    EXPECT_GT(within, 100) << "margin " << margin;
+
+    EXPECT_EQ(missed, 0) << "margin " << margin << ": " << within << " states within it";
+  }
+}
+
 TEST_F(CollisionWorldTest, OctomapIsHitByALink) {
   // The 4×4×4 voxel block around (0.6, 0.1, 0.4) in the OctoMap frame.
   octomap::OcTree tree = testing::VoxelBlock();
