@@ -50,6 +50,11 @@ inline bool Sinusoid(double a, double b, double c, double* r2_out, double* root)
   return true;
 }
 
+// Path following: whether angle `second` is nearer `reference` than `first` (mod 2π).
+inline bool SecondIsNearer(double first, double second, double reference) {
+  return std::abs(Wrap(second - reference)) < std::abs(Wrap(first - reference));
+}
+
 // What the branches of one shoulder share.
 struct Shoulder {
   double c1, s1;
@@ -122,7 +127,7 @@ void ThreeParallelSolver::SolveBranches(const Isometry3& X_BF, const Joints& ref
     shoulder_count = one ? 1 : 2;
     // Path following: the q1 nearest the reference's.
     if (nearest && shoulder_count == 2) {
-      if (std::abs(Wrap(q1s[1] - reference[0])) < std::abs(Wrap(q1s[0] - reference[0]))) {
+      if (SecondIsNearer(q1s[0], q1s[1], reference[0])) {
         shoulders[0].c1 = shoulders[1].c1;
         shoulders[0].s1 = shoulders[1].s1;
         q1s[0] = q1s[1];
@@ -163,8 +168,7 @@ void ThreeParallelSolver::SolveBranches(const Isometry3& X_BF, const Joints& ref
     FastAtan2x2(s5s[0], c5s[0], s5s[1], c5s[1], &q5s[0], &q5s[1]);
     // Path following: the wrist whose q5 is nearest the reference's.
     if (nearest) {
-      if (wrist_count == 2 &&
-          std::abs(Wrap(q5s[1] - reference[4])) < std::abs(Wrap(q5s[0] - reference[4]))) {
+      if (wrist_count == 2 && SecondIsNearer(q5s[0], q5s[1], reference[4])) {
         c5s[0] = c5s[1];
         s5s[0] = s5s[1];
         q5s[0] = q5s[1];
@@ -251,8 +255,7 @@ void ThreeParallelSolver::SolveBranches(const Isometry3& X_BF, const Joints& ref
         ++arm_count;
       }
       // Path following: the elbow whose t3 is nearest the reference's.
-      if (nearest && arm_count == 2 &&
-          std::abs(Wrap(t3s[1] - t3_reference)) < std::abs(Wrap(t3s[0] - t3_reference))) {
+      if (nearest && arm_count == 2 && SecondIsNearer(t3s[0], t3s[1], t3_reference)) {
         q2s[0] = q2s[1];
         t3s[0] = t3s[1];
         thetas[0] = thetas[1];

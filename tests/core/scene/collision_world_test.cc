@@ -23,6 +23,7 @@
 #include <unistd.h>
 #include "tests/common/allocation_counter.h"
 #include "tests/common/box_mesh.h"
+#include "tests/common/checked_pairs.h"
 #include "tests/common/voxel_block.h"
 
 #include "core/robot/robot_model.h"
@@ -68,11 +69,7 @@ class CollisionWorldTest : public ::testing::Test {
   }
 
   static bool Checked(const CollisionWorld& world, const std::string& a, const std::string& b) {
-    const int ia = world.FindBody(a), ib = world.FindBody(b);
-    for (const auto& [x, y] : world.checked_pairs()) {
-      if ((x == ia && y == ib) || (x == ib && y == ia)) return true;
-    }
-    return false;
+    return testing::IsCheckedPair(world, a, b);
   }
 
   std::unique_ptr<RobotModel> robot_;

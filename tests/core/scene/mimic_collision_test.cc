@@ -13,6 +13,7 @@
 
 #include <gtest/gtest.h>
 #include "tests/common/box_mesh.h"
+#include "tests/common/checked_pairs.h"
 
 #include "core/robot/robot_model.h"
 #include "core/scene/collision_world.h"
@@ -134,11 +135,7 @@ class MimicCollisionTest : public ::testing::Test {
   }
 
   static bool Checked(const CollisionWorld& world, const std::string& a, const std::string& b) {
-    const int ia = world.FindBody(a), ib = world.FindBody(b);
-    for (const auto& [x, y] : world.checked_pairs()) {
-      if ((x == ia && y == ib) || (x == ib && y == ia)) return true;
-    }
-    return false;
+    return testing::IsCheckedPair(world, a, b);
   }
 
   std::unique_ptr<RobotModel> robot_;
