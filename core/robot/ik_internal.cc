@@ -150,6 +150,17 @@ void JointCopies::EmitCopies(
       primary_k[count] = std::min(std::max(0, low[count]), high[count]);
       ++count;
     }
+    if (count == 1) {  // the usual case (axis 6 alone): no odometer, no table
+      const int i = joint[0];
+      for (int k = low[0]; k <= high[0]; ++k) {
+        if (k == primary_k[0]) continue;
+        if (solutions->count == IkSolutions::kCapacity) return;
+        IkSolution& out = solutions->solutions[solutions->count++];
+        out = solutions->solutions[e];
+        out.q[i] = copy(i, k);
+      }
+      continue;
+    }
     // Every joint's copies in a table (a joint off the odometer: its primary value), so that
     // each solution is six loads and stores; a joint with more than kTable copies computes
     // them instead.
