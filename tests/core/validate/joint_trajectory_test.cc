@@ -295,13 +295,25 @@ TEST(JointTrajectoryTest, BeyondTheHorizonTheClearanceIsABoundThatHolds) {
               g == 0 ? validation.clearance_horizons.cell : validation.clearance_horizons.self);
     EXPECT_GE(measured[g].distance, bounded[g].at_least);
   }
-  // The default: both groups within the margin only.
-  const Planned by_default = PlanSampleValidate(c.context, c.toolpath, c.options, c.world.get(),
-                                                ToValidationOptions(c.cell->validation));
+  // The default horizons: both groups within the margin only.
+  ValidationOptions defaults = ToValidationOptions(c.cell->validation);
+  defaults.clearance_horizons = ClearanceHorizons{};
+  const Planned by_default =
+      PlanSampleValidate(c.context, c.toolpath, c.options, c.world.get(), defaults);
   EXPECT_FALSE(by_default.report.summary.self_clearance.exact);
   EXPECT_EQ(by_default.report.summary.self_clearance.at_least, c.cell->validation.clearance);
   EXPECT_FALSE(by_default.report.summary.clearance.exact);
   EXPECT_EQ(by_default.report.summary.clearance.at_least, c.cell->validation.clearance);
+  // The cell's own: cells/violations measures its cell pairs within 10 mm, short of this
+  // path's minimum, so its bound is that horizon.
+  const double cell_horizon = c.cell->validation.clearance_horizons.cell;
+  ASSERT_GT(cell_horizon, c.cell->validation.clearance);
+  ASSERT_GT(measured[0].distance, cell_horizon);
+  const Planned by_cell = PlanSampleValidate(c.context, c.toolpath, c.options, c.world.get(),
+                                             ToValidationOptions(c.cell->validation));
+  EXPECT_FALSE(by_cell.report.summary.clearance.exact);
+  EXPECT_EQ(by_cell.report.summary.clearance.at_least, cell_horizon);
+  EXPECT_EQ(by_cell.report.summary.self_clearance.at_least, c.cell->validation.clearance);
 }
 
 // q̇ from q (or q̈ from q̇) over a whole vector, written out independently of the validator:
