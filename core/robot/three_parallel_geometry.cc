@@ -85,6 +85,7 @@ bool DeriveThreeParallelGeometry(const RobotModel& robot, ThreeParallelGeometry*
   g.h5_x_h6 = g.h5.cross(g.h6);
   g.A5 = h.dot(g.h6_perp5);
   g.B5 = h.dot(g.h5_x_h6);
+  g.phi5 = std::atan2(g.B5, g.A5);
   g.C5 = h.dot(g.h5) * g.h5_h6;
   // u6: the unit vector ⟂ h6 nearest the base axis h6 is least aligned with.
   Vector3 axis = Vector3::UnitX();
@@ -113,6 +114,7 @@ bool DeriveThreeParallelGeometry(const RobotModel& robot, ThreeParallelGeometry*
   }
   g.A3 = g.p23_perp.dot(g.p34_perp);
   g.B3 = g.p23_perp.dot(g.h_x_p34);
+  g.phi3 = std::atan2(g.B3, g.A3);
   g.L2L3_squared = L2 * L2 * L3 * L3;
   g.half_L2_L3_squares = 0.5 * (L2 * L2 + L3 * L3);
   g.p45_perp = perp(g.p45);

@@ -30,6 +30,7 @@ struct ThreeParallelGeometry {
   double d1 = 0;    // h·(p12 + p23 + p34 + p45)
   // q5: A5·cos q5 + B5·sin q5 = h·R_10·R_06·h6 − C5.
   double A5 = 0, B5 = 0, C5 = 0;
+  double phi5 = 0;   // atan2(B5, A5): q5 = φ5 ± atan2(√(A5² + B5² − c²), c)
   Vector3 h6_perp5;  // h6 − (h5·h6)·h5
   Vector3 h5_x_h6;   // h5 × h6
   double h5_h6 = 0;
@@ -39,6 +40,7 @@ struct ThreeParallelGeometry {
   // Elbow: |p23 + e^{ĥ·t3}·p34|⊥² = L2² + L3² + 2·(A3·cos t3 + B3·sin t3), t3 = σ3·q3.
   Vector3 p23_perp, p34_perp, h_x_p34;
   double A3 = 0, B3 = 0, L2L3_squared = 0, half_L2_L3_squares = 0;
+  double phi3 = 0;  // atan2(B3, A3): t3 = φ3 ± atan2(√(A3² + B3² − c²), c)
   Vector3 p45_perp, h_x_p45;
   double h_p45 = 0;
 };
