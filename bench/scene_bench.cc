@@ -2,8 +2,9 @@
 // link meshes meshes/kr6_r900/*.stl, 4,600–16,500 triangles each), the spindle holder and
 // cutter (meshes/tools), a box workpiece and a vise-like fixture. CheckMotion over 10,000
 // states at 4 ms of a machining-like joint motion (axis 1 sweeping ±0.8 rad with the tool
-// pointing down, wrist axes oscillating), once with everything ≥ 50 mm away and once with the
-// holder running 2 mm above the workpiece. Reports states per second (items_per_second),
+// pointing down, wrist axes oscillating), once with everything ≥ 50 mm away, once with the
+// holder running 2 mm above the workpiece, and once 1–5 mm over a 127k-triangle relief.
+// Reports states per second (items_per_second),
 // the query counters and memory_bytes. Build in Release; see bench/README.md.
 
 #include <benchmark/benchmark.h>
@@ -159,6 +160,49 @@ Case MakeCase(bool wrist, double clearance, double margin) {
   return c;
 }
 
+// A relief (heightfield) workpiece of about 127k triangles under the same motion at constant
+// tool height: the surface undulates so that the holder's lowest point runs 1–5 mm over it
+// all along (a 20 mm wave in x and y over a 2.5 mm grid), and the cutter dips into it (cutter
+// against workpiece is machining, not a checked pair). Margin 0.5 mm.
+Case MakeReliefCase() {
+  const Cell& cell = PaperCell();
+  Case c;
+  c.motion.wrist = false;
+  c.margin = 0.0005;
+  SceneDescription scene;
+  scene.bodies = cell.robot_bodies;
+  const double top = HolderLowestZ(cell, c.motion) - 0.001;
+  constexpr int kNx = 160, kNy = 400;
+  constexpr double kX0 = 0.25, kY0 = -0.5, kStep = 0.0025, kWave = 0.020;
+  BodyDescription relief;
+  relief.name = "workpiece";
+  relief.kind = BodyKind::kWorkpiece;
+  for (int j = 0; j < kNy; ++j) {
+    for (int i = 0; i < kNx; ++i) {
+      const double x = kX0 + i * kStep, y = kY0 + j * kStep;
+      const double bump = 0.5 + 0.5 * std::sin(2 * kPi * x / kWave) * std::sin(2 * kPi * y / kWave);
+      relief.mesh.vertices.emplace_back(x, y, top - 0.004 * bump);
+    }
+  }
+  for (int j = 0; j + 1 < kNy; ++j) {
+    for (int i = 0; i + 1 < kNx; ++i) {
+      const int a = j * kNx + i, b = a + 1, d = a + kNx, e = d + 1;
+      relief.mesh.triangles.push_back({a, b, e});
+      relief.mesh.triangles.push_back({a, e, d});
+    }
+  }
+  relief.mesh.source = "relief heightfield";
+  scene.bodies.push_back(std::move(relief));
+  auto world = CollisionWorld::Create(*cell.robot, scene);
+  if (!world.ok()) {
+    std::fprintf(stderr, "%s\n", world.status().ToString().c_str());
+    std::abort();
+  }
+  c.world = *std::move(world);
+  for (int k = 0; k < kStates; ++k) c.states.push_back({k * kPeriod, c.motion.At(k * kPeriod)});
+  return c;
+}
+
 // state.range(0), range(1): the clearance horizons of the cell pairs and of the robot's own
 // pairs [mm] (0, 0: the default, the check alone).
 void RunMotion(benchmark::State& state, const Case& c) {
@@ -222,6 +266,14 @@ BENCHMARK(BM_GuaranteedAgainstDiscrete)
     ->Arg(0)
     ->Arg(1)
     ->Unit(benchmark::kMillisecond);
+
+// The relief of MakeReliefCase: 127k triangles with the holder 1–5 mm over them all along,
+// against FCL's discrete collide of the same pairs.
+void BM_ReliefAgainstDiscrete(benchmark::State& state) {
+  static const Case c = MakeReliefCase();
+  bench::CompareWithDiscrete(state, *c.world, c.states, &MotionState, &c.motion, c.margin);
+}
+BENCHMARK(BM_ReliefAgainstDiscrete)->Unit(benchmark::kMillisecond);
 
 // The cost of a call: CheckMotion over two states 4 ms apart, at states spread over the motion
 // (the first state measures every pair the bounds cannot clear). Arg: the case (0: 50 mm
