@@ -137,7 +137,8 @@ BENCHMARK(BM_Table3AgainstDiscrete)
 // robot's own wrist links stay ~28 mm apart whatever the path); at −38 mm the cutter is in
 // the stock (legal) and the holder passes ~2 mm above it; at −40 mm within 0.1 mm. Its sharp
 // row-end reversals at 0.05 mm tolerance exceed joint 6's jerk limit: `errors` counts those
-// (real findings of the validator, not part of the timing question).
+// (real findings of the validator, not part of the timing question). range(1): the threads
+// that sweep the collisions (ValidationOptions::threads; wall time, UseRealTime).
 void BM_ValidateZigZag(benchmark::State& state) {
   const Fixture& f = GetFixture();
   if (!f.world) return state.SkipWithError(f.error.c_str());
@@ -164,6 +165,7 @@ void BM_ValidateZigZag(benchmark::State& state) {
   const std::vector<JointSample> samples = *SampleTrajectory(*plan, options.period);
   ValidationOptions v;
   v.clearance = f.cell->validation.clearance;
+  v.threads = static_cast<int>(state.range(1));
   size_t states = 0;
   double min_clearance = 0;
   int errors = 0;
@@ -181,7 +183,11 @@ void BM_ValidateZigZag(benchmark::State& state) {
   state.counters["states_per_s"] =
       benchmark::Counter(static_cast<double>(states), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_ValidateZigZag)->Arg(50)->Arg(-38)->Arg(-40)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ValidateZigZag)
+    ->ArgNames({"lift_mm", "threads"})
+    ->ArgsProduct({{50, -38, -40}, {1, 2}})
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace cellpath::core

@@ -975,7 +975,7 @@ int CollisionChecker::CountCollidingPairs(const Joints& q) {
   return colliding;
 }
 
-void CollisionChecker::CheckMotion(const std::vector<CheckedState>& states, StateFunction state_at,
+void CollisionChecker::CheckMotion(std::span<const CheckedState> states, StateFunction state_at,
                                    const void* context, double margin, MotionCheckResult* result,
                                    const Interrupt* interrupt, const ClearanceHorizons& horizons) {
   Impl& m = *impl_;

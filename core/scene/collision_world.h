@@ -13,6 +13,7 @@
 
 #include <limits>
 #include <memory>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -231,9 +232,15 @@ class CollisionChecker {
   /// clearance of each group is measured exactly (MotionCheckResult::clearance), at the
   /// cost of proving pairs beyond their group's closest distance (at most the horizon)
   /// instead of beyond the margin.
-  void CheckMotion(const std::vector<CheckedState>& states, StateFunction state_at,
+  void CheckMotion(std::span<const CheckedState> states, StateFunction state_at,
                    const void* context, double margin, MotionCheckResult* result,
                    const Interrupt* interrupt = nullptr, const ClearanceHorizons& horizons = {});
+  void CheckMotion(const std::vector<CheckedState>& states, StateFunction state_at,
+                   const void* context, double margin, MotionCheckResult* result,
+                   const Interrupt* interrupt = nullptr, const ClearanceHorizons& horizons = {}) {
+    CheckMotion(std::span<const CheckedState>(states), state_at, context, margin, result,
+                interrupt, horizons);
+  }
 
  private:
   struct Impl;

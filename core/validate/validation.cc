@@ -1,10 +1,12 @@
 #include "core/validate/validation.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <map>
 #include <numbers>
+#include <thread>
 #include <tuple>
 #include <utility>
 
@@ -377,7 +379,9 @@ struct TrajectoryValidator::Impl {
         poller(interrupt_in, 64) {
     summary.min_clearance = std::numeric_limits<double>::infinity();
     if (world != nullptr) {
-      checker = std::make_unique<CollisionChecker>(*world);
+      const int threads = std::clamp(options.threads, 1, kMaxValidationThreads);
+      for (int i = 0; i < threads; ++i)
+        checkers.push_back(std::make_unique<CollisionChecker>(*world));
       states.reserve(kValidationBlock + 1);
     }
     if (plan != nullptr) AddPlanned(plan->notes);
@@ -470,9 +474,16 @@ struct TrajectoryValidator::Impl {
   const Interrupt* interrupt;
   EventBuilder events;
   InterruptPoller poller;
-  std::unique_ptr<CollisionChecker> checker;
-  std::vector<CheckedState> states;
-  MotionCheckResult run;
+  std::vector<std::unique_ptr<CollisionChecker>> checkers;  // one per sweeping thread
+  std::vector<CheckedState> states;                         // of the block being swept
+  // The pieces of the block's runs (first state, count, continues the piece before: shares
+  // its first state with that one's last), and each piece's result.
+  struct Piece {
+    size_t first = 0, count = 0;
+    bool continues = false;
+  };
+  std::vector<Piece> pieces;
+  std::vector<MotionCheckResult> piece_results;
   Contact closest;                             // over every run; body_a −1 until one is found
   std::array<ClearanceMinimum, 2> clearances;  // over every run: cell pairs, the robot's own
   ValidationSummary summary;
@@ -671,17 +682,71 @@ absl::Status TrajectoryValidator::Impl::Sweep(std::span<JointSample> block, Join
   // discontinuous branch change, reported as configuration_change): there is no motion to
   // sweep, and subdividing it would report every pair in the jump's reach. With a plan the
   // states between samples are the planned ones; without, the joints move linearly. The
-  // block's last run reaches the next block's first sample.
+  // block's last run reaches the next block's first sample. Each run is cut into pieces of
+  // at most kSweepPiece states, swept on the validator's threads and merged in order.
+  states.clear();
+  pieces.clear();
+  size_t run_first = 0;
+  const auto end_run = [&] {
+    const size_t end = states.size();
+    for (size_t first = run_first; first + 1 < end || (first == run_first && first < end);) {
+      const size_t count = std::min(kSweepPiece, end - first);
+      pieces.push_back({first, count, first != run_first});
+      if (first + count == end) break;
+      first += count - 1;  // the next piece starts at this one's last state
+    }
+    run_first = end;
+  };
+  const auto add = [&](const JointSample& s) {
+    if (s.flags & kSampleUnreachable) {
+      end_run();
+      return false;
+    }
+    if (states.size() > run_first &&
+        (s.joints.q - states.back().q).cwiseAbs().maxCoeff() > kJumpBetweenSamples) {
+      end_run();
+    }
+    states.push_back({s.t, s.joints.q});
+    return true;
+  };
+  bool last_added = false;
+  for (const JointSample& s : block) last_added = add(s);
+  if (next != nullptr && last_added && !(next->flags & kSampleUnreachable) &&
+      (next->joints.q - states.back().q).cwiseAbs().maxCoeff() <= kJumpBetweenSamples) {
+    states.push_back({next->t, next->joints.q});
+  }
+  end_run();
+
   const MotionContext motion_context{plan, block};
+  if (piece_results.size() < pieces.size()) piece_results.resize(pieces.size());
+  std::atomic<size_t> next_piece{0};
+  const auto sweep = [&](CollisionChecker* checker) {
+    for (size_t p; (p = next_piece.fetch_add(1, std::memory_order_relaxed)) < pieces.size();) {
+      const Piece& piece = pieces[p];
+      checker->CheckMotion(std::span<const CheckedState>(states).subspan(piece.first, piece.count),
+                           plan != nullptr ? &StateAtTime : nullptr, &motion_context,
+                           options.clearance, &piece_results[p], interrupt,
+                           options.clearance_horizons);
+    }
+  };
+  const size_t helpers = std::min(checkers.size(), pieces.size()) - (pieces.empty() ? 0 : 1);
+  std::vector<std::thread> threads;
+  for (size_t i = 0; i < helpers; ++i) threads.emplace_back(sweep, checkers[i + 1].get());
+  sweep(checkers[0].get());
+  for (std::thread& thread : threads) thread.join();
+
   std::vector<MotionCheckResult::Finding> findings;
-  auto check_run = [&] {
-    if (states.empty()) return;
-    checker->CheckMotion(states, plan != nullptr ? &StateAtTime : nullptr, &motion_context,
-                         options.clearance, &run, interrupt, options.clearance_horizons);
+  for (size_t p = 0; p < pieces.size(); ++p) {
+    const MotionCheckResult& run = piece_results[p];
     summary.exact_collision_queries += run.exact_queries;
     summary.skipped_by_bound += run.skipped_by_bound;
     summary.subdivisions += run.subdivisions;
-    findings.insert(findings.end(), run.findings.begin(), run.findings.end());
+    // A piece that continues another starts at that one's last state, already reported.
+    const double after =
+        pieces[p].continues ? states[pieces[p].first].t : -std::numeric_limits<double>::infinity();
+    for (const MotionCheckResult::Finding& f : run.findings) {
+      if (f.t > after) findings.push_back(f);
+    }
     if (run.closest.body_a >= 0 &&
         (closest.body_a < 0 || run.closest.distance < closest.distance)) {
       closest = run.closest;
@@ -698,27 +763,7 @@ absl::Status TrajectoryValidator::Impl::Sweep(std::span<JointSample> block, Join
       }
       all.at_least = std::min(all.at_least, r.at_least);
     }
-    states.clear();
-  };
-  const auto add = [&](const JointSample& s) {
-    if (s.flags & kSampleUnreachable) {
-      check_run();
-      return false;
-    }
-    if (!states.empty() &&
-        (s.joints.q - states.back().q).cwiseAbs().maxCoeff() > kJumpBetweenSamples) {
-      check_run();
-    }
-    states.push_back({s.t, s.joints.q});
-    return true;
-  };
-  bool last_added = false;
-  for (const JointSample& s : block) last_added = add(s);
-  if (next != nullptr && last_added && !(next->flags & kSampleUnreachable) &&
-      (next->joints.q - states.back().q).cwiseAbs().maxCoeff() <= kJumpBetweenSamples) {
-    states.push_back({next->t, next->joints.q});
   }
-  check_run();
   if (interrupt != nullptr) {
     if (absl::Status status = interrupt->Check("collision check"); !status.ok()) return status;
   }
@@ -855,6 +900,10 @@ absl::StatusOr<ValidationReport> ValidateTrajectory(const MotionPlan& plan,
                                                     const ValidationOptions& options,
                                                     const Interrupt* interrupt) {
   if (absl::Status status = CheckSampleTimes(*samples); !status.ok()) return status;
+  if (options.threads < 1 || options.threads > kMaxValidationThreads) {
+    return absl::InvalidArgumentError(absl::StrFormat("threads must be in [1, %d], got %d",
+                                                      kMaxValidationThreads, options.threads));
+  }
   return ValidateInBlocks(plan, *samples, world, options, interrupt);
 }
 

@@ -70,7 +70,17 @@ struct ValidationOptions {
   /// [m] the minimum clearance is measured exactly within these, stated as a bound beyond
   /// (ValidationSummary::clearance and self_clearance; see ClearanceHorizons).
   ClearanceHorizons clearance_horizons;
+  /// Threads that sweep a block's motion for collisions, in [1, kMaxValidationThreads] (the
+  /// calling thread is one; ValidateTrajectory refuses others, TrajectoryValidator takes the
+  /// nearest bound). The motion is cut into pieces of at most kSweepPiece samples whatever the
+  /// count, and their results are merged in order, so the report is the same on any number.
+  int threads = 2;
 };
+
+/// The longest stretch of samples one collision sweep covers (consecutive pieces share a
+/// sample): the unit the threads of ValidationOptions::threads share out.
+inline constexpr size_t kSweepPiece = 256;
+inline constexpr int kMaxValidationThreads = 16;
 
 /// The minimum clearance of a group of pairs over the validated samples.
 struct ClearanceSummary {

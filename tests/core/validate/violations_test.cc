@@ -193,7 +193,8 @@ struct CaseRun {
 };
 
 // `cellpath validate` (client/job.cc, client/validate_command.cc) without the CLI.
-void PlanAndValidate(const Fixture& f, const std::string& name, CaseRun* run) {
+void PlanAndValidate(const Fixture& f, const std::string& name, CaseRun* run,
+                     int threads = ValidationOptions{}.threads) {
   absl::StatusOr<Toolpath> toolpath = ReadPoseCsv(kCellDir + "/toolpaths/" + name + ".csv");
   ASSERT_TRUE(toolpath.ok()) << toolpath.status();
   run->toolpath = std::move(*toolpath);
@@ -212,7 +213,8 @@ void PlanAndValidate(const Fixture& f, const std::string& name, CaseRun* run) {
   absl::StatusOr<std::vector<JointSample>> samples = SampleTrajectory(run->plan, options.period);
   ASSERT_TRUE(samples.ok()) << samples.status();
   run->samples = std::move(*samples);
-  const ValidationOptions validation = ToValidationOptions(f.cell.validation);
+  ValidationOptions validation = ToValidationOptions(f.cell.validation);
+  validation.threads = threads;
   absl::StatusOr<ValidationReport> report =
       ValidateTrajectory(run->plan, &run->samples, f.world.get(), validation);
   ASSERT_TRUE(report.ok()) << report.status();
@@ -461,6 +463,77 @@ INSTANTIATE_TEST_SUITE_P(Cells, ViolationsTest,
                                            "wrist_singularity", "unreachable",
                                            "configuration_change", "clean_tight_clearance"),
                          [](const ::testing::TestParamInfo<std::string>& p) { return p.param; });
+
+// The collision sweep's threads change nothing: every toolpath of the cell validated on 1,
+// 2, 3 and 7 threads gives the same events, in the same order, to the bit, and the same
+// summary. The pieces the threads share (kSweepPiece samples) are the same on any number.
+TEST(ViolationsCell, ValidationIsTheSameOnAnyNumberOfThreads) {
+  const Fixture& f = GetFixture();
+  ASSERT_TRUE(f.error.empty()) << f.error;
+  size_t longest = 0, events = 0;
+  for (const CellToolpath& t : f.cell.toolpaths) {
+    const std::string name = t.name;
+    CaseRun one;
+    PlanAndValidate(f, name, &one, 1);
+    longest = std::max(longest, one.samples.size());
+    events += one.report.events.size();
+    for (const int threads : {2, 3, 7}) {
+      CaseRun many;
+      PlanAndValidate(f, name, &many, threads);
+      SCOPED_TRACE(name + " on " + std::to_string(threads) + " threads");
+      ASSERT_EQ(many.report.events.size(), one.report.events.size());
+      for (size_t i = 0; i < one.report.events.size(); ++i) {
+        const Event& a = one.report.events[i];
+        const Event& b = many.report.events[i];
+        EXPECT_EQ(a.kind, b.kind) << i;
+        EXPECT_EQ(a.t_start, b.t_start) << i;
+        EXPECT_EQ(a.t_end, b.t_end) << i;
+        EXPECT_EQ(a.value, b.value) << i;
+        EXPECT_EQ(a.body_a, b.body_a) << i;
+        EXPECT_EQ(a.body_b, b.body_b) << i;
+        EXPECT_EQ(a.p_a, b.p_a) << i;
+        EXPECT_EQ(a.p_b, b.p_b) << i;
+        EXPECT_EQ(a.message, b.message) << i;
+      }
+      const ValidationSummary& x = one.report.summary;
+      const ValidationSummary& y = many.report.summary;
+      EXPECT_EQ(x.pass, y.pass);
+      EXPECT_EQ(x.errors, y.errors);
+      EXPECT_EQ(x.warnings, y.warnings);
+      EXPECT_EQ(x.min_clearance, y.min_clearance);
+      EXPECT_EQ(x.clearance.distance, y.clearance.distance);
+      EXPECT_EQ(x.clearance.exact, y.clearance.exact);
+      EXPECT_EQ(x.clearance.at_least, y.clearance.at_least);
+      EXPECT_EQ(x.self_clearance.at_least, y.self_clearance.at_least);
+      EXPECT_EQ(x.exact_collision_queries, y.exact_collision_queries);
+      EXPECT_EQ(x.subdivisions, y.subdivisions);
+      ASSERT_EQ(one.samples.size(), many.samples.size());
+      for (size_t k = 0; k < one.samples.size(); ++k) {
+        ASSERT_EQ(one.samples[k].flags, many.samples[k].flags) << "sample " << k;
+      }
+    }
+  }
+  // Runs longer than a piece, so that the threads share them out.
+  EXPECT_GT(longest, 2 * kSweepPiece);
+  EXPECT_GT(events, 10u);
+}
+
+TEST(ViolationsCell, ValidationThreadsOutOfRangeAreRefused) {
+  const Fixture& f = GetFixture();
+  ASSERT_TRUE(f.error.empty()) << f.error;
+  CaseRun run;
+  PlanAndValidate(f, "thin_plate", &run);
+  for (const int threads : {0, -1, kMaxValidationThreads + 1}) {
+    ValidationOptions options = ToValidationOptions(f.cell.validation);
+    options.threads = threads;
+    absl::StatusOr<ValidationReport> report =
+        ValidateTrajectory(run.plan, &run.samples, f.world.get(), options);
+    ASSERT_FALSE(report.ok()) << threads;
+    EXPECT_NE(std::string(report.status().message()).find("threads must be in [1, 16]"),
+              std::string::npos)
+        << report.status();
+  }
+}
 
 // Every toolpath the cell lists has its expected file, and the test covers them all.
 TEST(ViolationsCell, EveryToolpathHasAnExpectedVerdict) {
