@@ -2,8 +2,8 @@
 // grazing passes at random positions, each touched by a fast motion between two samples that
 // are both clear, against a dense brute-force reference that is independent of FCL (the
 // separating-axis test of two boxes at 256 states of the motion). Whatever the reference
-// finds, CheckMotion must find: at least 10,000 such contacts, with their depth at the
-// reference's states down to the micrometre.
+// finds, CheckMotion must find: at least 10,000 such contacts (2,000 under the sanitizers),
+// hundreds of them grazing passes that the reference sees at one or two of its states.
 
 #include <algorithm>
 #include <array>
@@ -105,7 +105,9 @@ class MotionGuaranteeTest : public ::testing::Test {
 TEST_F(MotionGuaranteeTest, EveryContactBetweenSamplesIsFound) {
   constexpr int kObstacles = 16;
   constexpr int kReferenceStates = 256;
-  constexpr int kWanted = 10000;
+  // 10,000 in the Release build (the guarantee's figure); a fifth under the sanitizers, which
+  // run this 10× slower and are there for memory errors, not for the count.
+  constexpr int kWanted = CELLPATH_SLOWDOWN > 1 ? 2000 : 10000;
   std::mt19937_64 engine(20261217);
   std::uniform_real_distribution<double> uniform(-1, 1);
   int contacts = 0, grazing = 0, trials = 0, missed = 0, worlds = 0;
@@ -228,7 +230,7 @@ TEST_F(MotionGuaranteeTest, EveryContactBetweenSamplesIsFound) {
       "worlds), %d grazing (at most 2 of 255 reference states), %d missed\n",
       contacts, trials, worlds, grazing, missed);
   EXPECT_GE(contacts, kWanted);
-  EXPECT_GT(grazing, 100);
+  EXPECT_GT(grazing, kWanted / 100);
   EXPECT_EQ(missed, 0);
 }
 

@@ -228,13 +228,15 @@ TEST(JointTrajectoryTest, TheMinimumClearanceIsTheSameExactOneForAPlanAndItsSamp
   // and an independent search over every sample and pair finds the same minimum.
   const auto resolution = [](double d) { return 0.01 * d + 1e-4; };
   // The cutter 6 mm above the table (the robot's own pairs by default: within the margin);
-  // the wrist's links 27.5 mm apart and the holder 60 mm from the block.
+  // the wrist's links 27.5 mm apart and the holder 60 mm from the block; a pass through the
+  // wrist singularity.
   struct Case {
     const char* name;
     ClearanceHorizons horizons;
   };
   for (const Case& test :
-       {Case{"clean_tight_clearance.csv", {0.03, 0}}, Case{"feed_held.csv", {0.1, 0.05}}}) {
+       {Case{"clean_tight_clearance.csv", {0.03, 0}}, Case{"feed_held.csv", {0.1, 0.05}},
+        Case{"wrist_singularity.csv", {0.15, 0.05}}}) {
     const char* name = test.name;
     SCOPED_TRACE(name);
     ThinPlate c(name);
