@@ -128,6 +128,17 @@ struct Case {
   double margin = 0;
 };
 
+// The case's world from `scene`, and its states along its motion.
+void FinishCase(const SceneDescription& scene, Case* c) {
+  auto world = CollisionWorld::Create(*PaperCell().robot, scene);
+  if (!world.ok()) {
+    std::fprintf(stderr, "%s\n", world.status().ToString().c_str());
+    std::abort();
+  }
+  c->world = *std::move(world);
+  for (int k = 0; k < kStates; ++k) c->states.push_back({k * kPeriod, c->motion.At(k * kPeriod)});
+}
+
 // The workpiece top `clearance` [m] below the holder's lowest point over the motion, a
 // fixture block beside the robot.
 Case MakeCase(bool wrist, double clearance, double margin) {
@@ -150,13 +161,7 @@ Case MakeCase(bool wrist, double clearance, double margin) {
   fixture.X_FB = Translation(Vector3(0.45, 0.0, top - 0.15));
   fixture.mesh = MakeBox(Vector3(0.3, 0.3, 0.1));
   scene.bodies.push_back(fixture);
-  auto world = CollisionWorld::Create(*cell.robot, scene);
-  if (!world.ok()) {
-    std::fprintf(stderr, "%s\n", world.status().ToString().c_str());
-    std::abort();
-  }
-  c.world = *std::move(world);
-  for (int k = 0; k < kStates; ++k) c.states.push_back({k * kPeriod, c.motion.At(k * kPeriod)});
+  FinishCase(scene, &c);
   return c;
 }
 
@@ -193,13 +198,7 @@ Case MakeReliefCase() {
   }
   relief.mesh.source = "relief heightfield";
   scene.bodies.push_back(std::move(relief));
-  auto world = CollisionWorld::Create(*cell.robot, scene);
-  if (!world.ok()) {
-    std::fprintf(stderr, "%s\n", world.status().ToString().c_str());
-    std::abort();
-  }
-  c.world = *std::move(world);
-  for (int k = 0; k < kStates; ++k) c.states.push_back({k * kPeriod, c.motion.At(k * kPeriod)});
+  FinishCase(scene, &c);
   return c;
 }
 

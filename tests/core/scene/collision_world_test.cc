@@ -24,6 +24,7 @@
 #include "tests/common/allocation_counter.h"
 #include "tests/common/box_mesh.h"
 #include "tests/common/checked_pairs.h"
+#include "tests/common/paper_robot.h"
 #include "tests/common/voxel_block.h"
 
 #include "core/robot/robot_model.h"
@@ -56,10 +57,8 @@ BodyDescription Body(const std::string& name, BodyKind kind, int frame, const Is
 class CollisionWorldTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    auto robot = RobotModel::FromUrdfFile(std::string(CELLPATH_SOURCE_DIR) +
-                                          "/cells/paper/robot/kr6_r900.urdf");
-    ASSERT_TRUE(robot.ok()) << robot.status();
-    robot_ = std::make_unique<RobotModel>(*std::move(robot));
+    robot_ = testing::LoadPaperRobot();
+    ASSERT_NE(robot_, nullptr);
   }
 
   std::unique_ptr<CollisionWorld> Create(const SceneDescription& scene) {

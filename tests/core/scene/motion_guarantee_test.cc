@@ -16,6 +16,7 @@
 
 #include <gtest/gtest.h>
 #include "tests/common/box_mesh.h"
+#include "tests/common/paper_robot.h"
 
 #include "core/robot/robot_model.h"
 #include "core/scene/collision_world.h"
@@ -81,10 +82,8 @@ Joints Lerp(const Motion& m, double s) { return m.q0 + s * (m.q1 - m.q0); }
 class MotionGuaranteeTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    auto robot = RobotModel::FromUrdfFile(std::string(CELLPATH_SOURCE_DIR) +
-                                          "/cells/paper/robot/kr6_r900.urdf");
-    ASSERT_TRUE(robot.ok()) << robot.status();
-    robot_ = std::make_unique<RobotModel>(*std::move(robot));
+    robot_ = testing::LoadPaperRobot();
+    ASSERT_NE(robot_, nullptr);
   }
 
   // The moving box (on the last frame, X_FB from it) at q, in the world (= base) frame.

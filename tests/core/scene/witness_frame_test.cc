@@ -18,6 +18,7 @@
 #include <octomap/OcTree.h>
 #include <unistd.h>
 #include "tests/common/box_mesh.h"
+#include "tests/common/paper_robot.h"
 #include "tests/common/voxel_block.h"
 
 #include "core/robot/robot_model.h"
@@ -74,10 +75,8 @@ double DistanceToBoxSurface(const Isometry3& X_WBox, const Vector3& half, const 
 class WitnessFrameTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    auto robot = RobotModel::FromUrdfFile(std::string(CELLPATH_SOURCE_DIR) +
-                                          "/cells/paper/robot/kr6_r900.urdf");
-    ASSERT_TRUE(robot.ok()) << robot.status();
-    robot_ = std::make_unique<RobotModel>(*std::move(robot));
+    robot_ = testing::LoadPaperRobot();
+    ASSERT_NE(robot_, nullptr);
   }
   std::unique_ptr<RobotModel> robot_;
 };
