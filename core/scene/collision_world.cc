@@ -44,6 +44,13 @@ constexpr double kMinSubdivisionDisplacement = 1e-6;
 // 6.0× FCL's discrete collide per state, 0.1 mm and 0.1 step 1.8×).
 constexpr double kQuerySlack = 0.0001;
 constexpr double kQuerySlackSteps = 0.1;
+// Per pair, the slack grows up to this factor while its queries are pruned (a far pair), and
+// stays at 1 once a query measures the pair within kCloseSteps displacement bounds of what
+// it must prove (a close pair). Far pairs then prove enough for many states per query: 50 mm
+// clear, 4.6 → 0.18 queries per state and 0.30 → 0.07 of FCL's discrete cost; the holder
+// 2 mm over the workpiece 1.94 → 1.85 (bench/scene_bench BM_GuaranteedAgainstDiscrete).
+constexpr double kMaxSlackScale = 64;
+constexpr double kCloseSteps = 8;
 // Relative error of the first, bounding query of a pair (see CollisionChecker::Impl::Measure).
 constexpr double kRelativeError = 0.25;
 // Clearances below the margin are measured within this [m] (then exactly near contact).
@@ -639,6 +646,7 @@ struct CollisionChecker::Impl {
     }
     X_W_sub = X_W;
     lower_bound.resize(world.pairs.size());
+    slack_scale.resize(world.pairs.size());
     closest_order.reserve(world.pairs.size());
     for (fcl::DistanceRequestd* request :
          {&bound_request, &clearance_request, &tolerance_request, &exact_request}) {
@@ -916,6 +924,7 @@ struct CollisionChecker::Impl {
   std::vector<Isometry3> X_W, X_W_sub;
   std::vector<Vector3> center_W;
   std::vector<double> lower_bound;
+  std::vector<double> slack_scale;
   fcl::DistanceRequestd bound_request, clearance_request, tolerance_request, exact_request;
   fcl::CollisionRequestd collision_request{1, true};  // one contact, with its point
   fcl::CollisionRequestd discrete_request{1, false};  // CountCollidingPairs: yes or no
@@ -1014,6 +1023,7 @@ void CollisionChecker::CheckMotion(std::span<const CheckedState> states, StateFu
   for (size_t p = 0; p < pair_count; ++p) {
     order[p] = static_cast<int>(p);
     m.lower_bound[p] = m.CheapBound(m.world.pairs[p]);
+    m.slack_scale[p] = 1;  // −1: close (see kMaxSlackScale)
   }
   std::sort(order.begin(), order.end(),
             [&](int a, int b) { return m.lower_bound[a] < m.lower_bound[b]; });
@@ -1060,9 +1070,19 @@ void CollisionChecker::CheckMotion(std::span<const CheckedState> states, StateFu
         ++result->skipped_by_bound;
         continue;
       }
-      const double cap = skip_above + std::max(kQuerySlack, kQuerySlackSteps * displacement);
+      const double cap = skip_above + std::abs(m.slack_scale[p]) *
+                                          std::max(kQuerySlack, kQuerySlackSteps * displacement);
       const double d = m.MeasureAt(static_cast<int>(p), s1.t, m.X_W, cap, margin, false, true);
       m.lower_bound[p] = d;
+      // A pruned query proved only its cap: the pair may be far, and a larger cap costs
+      // little where nothing is near, so the next one doubles it. A measured distance within
+      // kCloseSteps steps of the floor marks the pair close for the rest of the call: there a
+      // query costs with its cap, and the smallest cap is the cheapest.
+      if (d >= cap) {
+        if (m.slack_scale[p] > 0) m.slack_scale[p] = std::min(2 * m.slack_scale[p], kMaxSlackScale);
+      } else if (d - skip_above < kCloseSteps * displacement) {
+        m.slack_scale[p] = -1;
+      }
       // A contact at either end is reported already; otherwise prove the interval.
       if (d > 0 && previous > 0 && previous + d <= displacement) {
         m.Subdivide(static_cast<int>(p), s0.t, s0.q, previous, s1.t, s1.q, d, qm);
