@@ -966,6 +966,17 @@ void RobotModel::Precompute() {
   flange_step_.p = previous.transpose() * X_6F_.translation();
 }
 
+void RobotModel::SetPositionLimits(int index, double lower, double upper) {
+  assert(index >= 0 && index < kDof && std::isfinite(lower) && std::isfinite(upper) &&
+         lower < upper);
+  if (index < 0 || index >= kDof || !std::isfinite(lower) || !std::isfinite(upper) ||
+      !(lower < upper)) {
+    return;
+  }
+  joints_[index].limits.lower = lower;
+  joints_[index].limits.upper = upper;
+}
+
 void RobotModel::SetDynamicLimits(int index, double acceleration, double jerk) {
   assert(index >= 0 && index < kDof && acceleration > 0 && jerk > 0);
   if (index < 0 || index >= kDof || !(acceleration > 0) || !(jerk > 0)) return;

@@ -196,6 +196,10 @@ class RobotModel {
   /// Replaces acceleration and jerk limits of joint `index` (cell data). Values must be > 0
   /// and index in [0, 6); otherwise nothing changes (and a debug build asserts).
   void SetDynamicLimits(int index, double acceleration, double jerk);
+  /// Replaces the position limits of joint `index` [rad], lower < upper, both finite: for a
+  /// model that asks IK for every branch whatever the limits (the spin map's one-turn copy,
+  /// core/spin/spin_map.h), not for cell data. Ignored for invalid arguments.
+  void SetPositionLimits(int index, double lower, double upper);
 
   /// Pose of the flange in the base frame, X_BF(q). Allocation-free.
   Isometry3 ForwardKinematics(const Joints& q) const;

@@ -10,9 +10,9 @@
 #include <tuple>
 #include <utility>
 
-#include <Eigen/Eigenvalues>
 #include "absl/strings/str_format.h"
 #include "core/common/input_ranges.h"
+#include "core/validate/singularity.h"
 
 namespace cellpath::core {
 namespace {
@@ -248,56 +248,6 @@ class EventBuilder {
   std::map<Key, Open> open_;
   std::vector<Event> done_;
 };
-
-// Point of line (p1, d1) closest to line (p2, d2) (d unit); p1 when parallel.
-Vector3 ClosestPointOnLine(const Vector3& p1, const Vector3& d1, const Vector3& p2,
-                           const Vector3& d2) {
-  const Vector3 r = p1 - p2;
-  const double b = d1.dot(d2), d = d1.dot(r), e = d2.dot(r);
-  const double denominator = 1.0 - b * b;
-  if (denominator < 1e-12) return p1;
-  const double s = (b * e - d) / denominator;
-  return p1 + s * d1;
-}
-
-double DistanceToLine(const Vector3& p, const Vector3& origin, const Vector3& direction) {
-  const Vector3 r = p - origin;
-  return (r - direction * direction.dot(r)).norm();
-}
-
-struct SingularityMeasures {
-  double wrist = 0;     // angle between axes 4 and 6 [rad] (0 = parallel)
-  double shoulder = 0;  // wrist centre distance to axis 1 [m]
-  double elbow = 0;     // arm angle from stretched/folded [rad]
-  double sigma_min = 0;
-};
-
-SingularityMeasures Measure(const RobotModel& robot, const Isometry3& X_FT, const Joints& q) {
-  std::array<Isometry3, kDof> X;
-  robot.JointFrames(q, &X);
-  const auto& joints = robot.joints();
-  std::array<Vector3, kDof> z, p;
-  for (int i = 0; i < kDof; ++i) {
-    // Joint i's axis rides on frame i − 1 (the frame after joint i is rotated about it, so
-    // the axis is the same in frame i).
-    z[i] = X[i].linear() * joints[i].axis;
-    p[i] = X[i].translation();
-  }
-  SingularityMeasures m;
-  const double c46 = std::abs(z[3].dot(z[5]));
-  m.wrist = std::atan2(z[3].cross(z[5]).norm(), c46);
-  const Vector3 W = ClosestPointOnLine(p[3], z[3], p[4], z[4]);
-  m.shoulder = DistanceToLine(W, p[0], z[0]);
-  const Vector3 a = (p[2] - p[1]) - z[1] * z[1].dot(p[2] - p[1]);
-  const Vector3 b = (W - p[2]) - z[1] * z[1].dot(W - p[2]);
-  const double angle = std::atan2(a.cross(b).norm(), a.dot(b));
-  m.elbow = std::min(angle, std::numbers::pi - angle);
-  Jacobian J = robot.TcpJacobian(q, X_FT);  // angular rows × 1 m: same numbers
-  const Eigen::Matrix<double, 6, 6> JtJ = J.transpose() * J;
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eigen(JtJ, Eigen::EigenvaluesOnly);
-  m.sigma_min = std::sqrt(std::max(0.0, eigen.eigenvalues()[0]));
-  return m;
-}
 
 struct MotionContext {
   const MotionPlan* plan;
@@ -585,31 +535,24 @@ void TrajectoryValidator::Impl::Sample(size_t i, JointSample& s, const JointSamp
       s.flags |= kSampleJointLimit;
     }
   }
-  const SingularityMeasures m = Measure(robot, context.X_FT, s.joints.q);
-  bool named = false;
-  // The named measures are the OPW geometry's (wrist centre on axes 4 and 5); other families get
-  // the Jacobian's smallest singular value only.
-  if (context.ik->family() == IkFamily::kOpw) {
-    if (m.wrist < options.wrist_singularity) {
-      events.Violation(i, s, EventKind::kWristSingularity, Severity::kError, -1, -1, -1, m.wrist,
-                       options.wrist_singularity, true);
-      named = true;
-    }
-    if (m.shoulder < options.shoulder_singularity) {
-      events.Violation(i, s, EventKind::kShoulderSingularity, Severity::kError, -1, -1, -1,
-                       m.shoulder, options.shoulder_singularity, true);
-      named = true;
-    }
-    if (m.elbow < options.elbow_singularity) {
-      events.Violation(i, s, EventKind::kElbowSingularity, Severity::kError, -1, -1, -1, m.elbow,
-                       options.elbow_singularity, true);
-      named = true;
-    }
+  const SingularityMeasures m = MeasureSingularities(robot, context.X_FT, s.joints.q);
+  const unsigned singular = Singularities(m, context.ik->family(), options);
+  const bool named = singular != 0;
+  if (singular & kSingularWrist) {
+    events.Violation(i, s, EventKind::kWristSingularity, Severity::kError, -1, -1, -1, m.wrist,
+                     options.wrist_singularity, true);
   }
-  if (!named && m.sigma_min < options.min_singular_value) {
+  if (singular & kSingularShoulder) {
+    events.Violation(i, s, EventKind::kShoulderSingularity, Severity::kError, -1, -1, -1,
+                     m.shoulder, options.shoulder_singularity, true);
+  }
+  if (singular & kSingularElbow) {
+    events.Violation(i, s, EventKind::kElbowSingularity, Severity::kError, -1, -1, -1, m.elbow,
+                     options.elbow_singularity, true);
+  }
+  if (singular & kSingularManipulability) {
     events.Violation(i, s, EventKind::kLowManipulability, Severity::kError, -1, -1, -1, m.sigma_min,
                      options.min_singular_value, true);
-    named = true;
   }
   if (named) s.flags |= kSampleSingularity;
   if (plan == nullptr) {
