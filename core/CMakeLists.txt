@@ -26,6 +26,7 @@ cellpath_module(motion DEPS cellpath_robot cellpath_toolpath)
 cellpath_module(scene DEPS cellpath_robot LIBS assimp::assimp fcl ${OCTOMAP_LIBRARIES})
 cellpath_module(validate DEPS cellpath_motion cellpath_scene)
 cellpath_module(cell DEPS cellpath_validate LIBS yaml-cpp)
+cellpath_module(spin DEPS cellpath_validate)  # the spin map (issue 15)
 
 # The mesh sandbox's worker (core/scene/mesh_sandbox.h): parses untrusted meshes in a process
 # of its own. It sits beside cellpathd in the build tree (the server looks next to itself
@@ -43,5 +44,5 @@ add_dependencies(cellpath_cell cellpath-mesh-worker)
 add_library(cellpath_core INTERFACE)
 target_link_libraries(cellpath_core INTERFACE cellpath_common cellpath_geometry cellpath_robot
                       cellpath_toolpath cellpath_motion cellpath_scene cellpath_validate
-                      cellpath_cell)
+                      cellpath_cell cellpath_spin)
 add_library(cellpath::core ALIAS cellpath_core)

@@ -39,6 +39,7 @@ cellpath_test(core_scene_test DIR core/scene LIBS cellpath_scene)
 add_dependencies(core_scene_test cellpath-mesh-worker)  # the mesh sandbox's tests start it
 cellpath_test(core_validate_test DIR core/validate LIBS cellpath_validate cellpath_cell)
 cellpath_test(core_cell_test DIR core/cell LIBS cellpath_cell)
+cellpath_test(core_spin_test DIR core/spin LIBS cellpath_spin cellpath_cell)
 cellpath_test(bench_test DIR bench LIBS cellpath_time_optimal_reference)  # bench/'s libraries
 if(CELLPATH_BUILD_CLI AND CELLPATH_BUILD_SERVER)
   # The cellpath binary against a real cellpathd process; the plot writer and the regress

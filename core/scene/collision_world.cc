@@ -984,6 +984,29 @@ int CollisionChecker::CountCollidingPairs(const Joints& q) {
   return colliding;
 }
 
+bool CollisionChecker::FirstContact(const Joints& q, int* body_a, int* body_b) {
+  Impl& m = *impl_;
+  m.Poses(q, &m.X_W, &m.center_W);
+  for (const auto& pair : m.world.pairs) {
+    if (m.CheapBound(pair) > 0) continue;
+    m.collision_result.clear();
+    bool contact = true;  // as Measure: a throw inside FCL counts as a contact
+    try {
+      fcl::collide(m.world.bodies[pair.a].geometry.get(), internal::ToFcl(m.X_W[pair.a]),
+                   m.world.bodies[pair.b].geometry.get(), internal::ToFcl(m.X_W[pair.b]),
+                   m.discrete_request, m.collision_result);
+      contact = m.collision_result.isCollision();
+    } catch (const std::exception&) {
+    }
+    if (contact) {
+      *body_a = pair.a;
+      *body_b = pair.b;
+      return true;
+    }
+  }
+  return false;
+}
+
 void CollisionChecker::CheckMotion(std::span<const CheckedState> states, StateFunction state_at,
                                    const void* context, double margin, MotionCheckResult* result,
                                    const Interrupt* interrupt, const ClearanceHorizons& horizons) {

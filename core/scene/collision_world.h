@@ -220,6 +220,11 @@ class CollisionChecker {
   /// check cellpath relies on.
   int CountCollidingPairs(const Joints& q);
 
+  /// Whether any checked pair touches at q (FCL's discrete collide, after the bounding spheres
+  /// and boxes; nothing between states, no margin), with the first such pair in checked-pair
+  /// order. For maps of many independent states (core/spin/spin_map.h).
+  bool FirstContact(const Joints& q, int* body_a, int* body_b);
+
   /// Checks the motion through `states` (sorted by t): every state and everything between
   /// consecutive states, with `margin` [m] for clearance. `state_at(context, t)` gives exact
   /// intermediate states for subdivision and for the midpoint of each interval (the joint
@@ -238,8 +243,8 @@ class CollisionChecker {
   void CheckMotion(const std::vector<CheckedState>& states, StateFunction state_at,
                    const void* context, double margin, MotionCheckResult* result,
                    const Interrupt* interrupt = nullptr, const ClearanceHorizons& horizons = {}) {
-    CheckMotion(std::span<const CheckedState>(states), state_at, context, margin, result,
-                interrupt, horizons);
+    CheckMotion(std::span<const CheckedState>(states), state_at, context, margin, result, interrupt,
+                horizons);
   }
 
  private:
