@@ -929,6 +929,7 @@ struct CollisionChecker::Impl {
   fcl::CollisionRequestd collision_request{1, true};  // one contact, with its point
   fcl::CollisionRequestd discrete_request{1, false};  // CountCollidingPairs: yes or no
   fcl::CollisionResultd collision_result;
+  size_t last_contact = static_cast<size_t>(-1);  // FirstContact's last touching pair
 
   // Per CheckMotion call.
   MotionCheckResult* motion = nullptr;
@@ -987,22 +988,31 @@ int CollisionChecker::CountCollidingPairs(const Joints& q) {
 bool CollisionChecker::FirstContact(const Joints& q, int* body_a, int* body_b) {
   Impl& m = *impl_;
   m.Poses(q, &m.X_W, &m.center_W);
-  for (const auto& pair : m.world.pairs) {
-    if (m.CheapBound(pair) > 0) continue;
+  const auto touches = [&](const CollisionWorld::Impl::Pair& pair) {
+    if (m.CheapBound(pair) > 0) return false;
     m.collision_result.clear();
-    bool contact = true;  // as Measure: a throw inside FCL counts as a contact
     try {
       fcl::collide(m.world.bodies[pair.a].geometry.get(), internal::ToFcl(m.X_W[pair.a]),
                    m.world.bodies[pair.b].geometry.get(), internal::ToFcl(m.X_W[pair.b]),
                    m.discrete_request, m.collision_result);
-      contact = m.collision_result.isCollision();
+      return m.collision_result.isCollision();
     } catch (const std::exception&) {
+      return true;  // as Measure: a throw inside FCL counts as a contact
     }
-    if (contact) {
-      *body_a = pair.a;
-      *body_b = pair.b;
-      return true;
-    }
+  };
+  // The pair that touched last first: neighbouring states of a map touch alike.
+  const size_t count = m.world.pairs.size();
+  if (m.last_contact < count && touches(m.world.pairs[m.last_contact])) {
+    *body_a = m.world.pairs[m.last_contact].a;
+    *body_b = m.world.pairs[m.last_contact].b;
+    return true;
+  }
+  for (size_t p = 0; p < count; ++p) {
+    if (p == m.last_contact || !touches(m.world.pairs[p])) continue;
+    m.last_contact = p;
+    *body_a = m.world.pairs[p].a;
+    *body_b = m.world.pairs[p].b;
+    return true;
   }
   return false;
 }

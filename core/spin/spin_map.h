@@ -11,7 +11,9 @@
 /// A cell counts the IK solutions of every configuration, or of one (SpinMapOptions::
 /// configuration): a program that keeps its configuration can use only those.
 ///
-/// Each cell is one state, computed on its own (nothing carried between cells): IK of every
+/// Each cell is one state, and whether it is feasible and what blocks it depend on that state
+/// alone; only which bodies a collision names may depend on the cell before, when several
+/// pairs touch (CollisionChecker::FirstContact tries the last touching pair first). IK of every
 /// branch, the limits, the validation's singularity rule (core/validate/singularity.h) and
 /// FCL's discrete collide of the checked pairs after their bounding volumes. The collision is
 /// a contact at the pose (distance ≤ 0); clearance margins and the motion between waypoints
@@ -52,7 +54,7 @@ struct SpinCell {
   std::int8_t joint = -1;
   /// kSingularity: the bits of Singularities (core/validate/singularity.h).
   std::uint8_t singularities = 0;
-  /// kCollision: the bodies of the first contact (CollisionWorld::bodies indices).
+  /// kCollision: the bodies of a contact (CollisionWorld::bodies indices).
   std::int16_t body_a = -1, body_b = -1;
 };
 
