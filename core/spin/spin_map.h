@@ -37,7 +37,10 @@ namespace cellpath::core {
 /// What blocks a cell; kFeasible when some IK solution passes everything.
 enum class SpinBlock : std::uint8_t {
   kFeasible,
-  kUnreachable,  ///< no IK solution whatever the joint limits
+  /// No IK solution whatever the joint limits. The mimic joints' limits stay in force for
+  /// this test (they bound lever angles, not turns), so a pose beyond a mimic joint's limit
+  /// only is reported here, not as kJointLimit.
+  kUnreachable,
   kJointLimit,   ///< every IK solution has a joint outside its limits (all 2π copies)
   kSingularity,  ///< every solution within the limits is at a singularity
   kCollision,    ///< every solution within the limits and away from singularities touches
