@@ -676,6 +676,20 @@ struct CollisionChecker::Impl {
   }
 
   // Lower bound of the distance of the pair from bounding spheres / static AABBs [m].
+  // FCL's discrete collide of the pair at the poses X_W: yes or no, a throw inside FCL
+  // counting as a contact (as in Measure).
+  bool Collides(const CollisionWorld::Impl::Pair& pair) {
+    collision_result.clear();
+    try {
+      fcl::collide(world.bodies[pair.a].geometry.get(), internal::ToFcl(X_W[pair.a]),
+                   world.bodies[pair.b].geometry.get(), internal::ToFcl(X_W[pair.b]),
+                   discrete_request, collision_result);
+      return collision_result.isCollision();
+    } catch (const std::exception&) {
+      return true;
+    }
+  }
+
   double CheapBound(const CollisionWorld::Impl::Pair& pair) const {
     const auto& a = world.bodies[pair.a];
     const auto& b = world.bodies[pair.b];
@@ -970,18 +984,7 @@ int CollisionChecker::CountCollidingPairs(const Joints& q) {
   Impl& m = *impl_;
   m.Poses(q, &m.X_W, nullptr);
   int colliding = 0;
-  for (const auto& pair : m.world.pairs) {
-    m.collision_result.clear();
-    try {
-      fcl::collide(m.world.bodies[pair.a].geometry.get(), internal::ToFcl(m.X_W[pair.a]),
-                   m.world.bodies[pair.b].geometry.get(), internal::ToFcl(m.X_W[pair.b]),
-                   m.discrete_request, m.collision_result);
-    } catch (const std::exception&) {
-      ++colliding;  // as Measure: a throw inside FCL counts as a contact
-      continue;
-    }
-    colliding += m.collision_result.isCollision() ? 1 : 0;
-  }
+  for (const auto& pair : m.world.pairs) colliding += m.Collides(pair) ? 1 : 0;
   return colliding;
 }
 
@@ -989,16 +992,7 @@ bool CollisionChecker::FirstContact(const Joints& q, int* body_a, int* body_b) {
   Impl& m = *impl_;
   m.Poses(q, &m.X_W, &m.center_W);
   const auto touches = [&](const CollisionWorld::Impl::Pair& pair) {
-    if (m.CheapBound(pair) > 0) return false;
-    m.collision_result.clear();
-    try {
-      fcl::collide(m.world.bodies[pair.a].geometry.get(), internal::ToFcl(m.X_W[pair.a]),
-                   m.world.bodies[pair.b].geometry.get(), internal::ToFcl(m.X_W[pair.b]),
-                   m.discrete_request, m.collision_result);
-      return m.collision_result.isCollision();
-    } catch (const std::exception&) {
-      return true;  // as Measure: a throw inside FCL counts as a contact
-    }
+    return m.CheapBound(pair) <= 0 && m.Collides(pair);
   };
   // The pair that touched last first: neighbouring states of a map touch alike.
   const size_t count = m.world.pairs.size();

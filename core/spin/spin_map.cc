@@ -106,7 +106,6 @@ struct SpinMapper::Impl {
       if (!seen) poses[distinct++] = solutions.solutions[s].q;
     }
     cell.block = SpinBlock::kSingularity;
-    bool singular_seen = false;
     const IkFamily family = context.ik->family();
     for (int d = 0; d < distinct; ++d) {
       const Joints& q = poses[d];
@@ -115,13 +114,13 @@ struct SpinMapper::Impl {
       SingularityMeasures m = MeasureSingularities(*context.robot, context.X_FT, q, false);
       unsigned bits = Singularities(m, family, validation);
       if (bits == 0) {
-        m = MeasureSingularities(*context.robot, context.X_FT, q, true);
+        m.sigma_min = SmallestSingularValue(*context.robot, context.X_FT, q);
         bits = Singularities(m, family, validation);
       }
       if (bits != 0) {
-        if (!singular_seen && cell.block == SpinBlock::kSingularity) {
+        // The first singular solution's, unless a later one got as far as a collision.
+        if (cell.block == SpinBlock::kSingularity && cell.singularities == 0) {
           cell.singularities = static_cast<std::uint8_t>(bits);
-          singular_seen = true;
         }
         continue;
       }

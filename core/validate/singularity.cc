@@ -52,15 +52,16 @@ SingularityMeasures MeasureSingularities(const RobotModel& robot, const Isometry
   const Vector3 b = (W - p[2]) - z[1] * z[1].dot(W - p[2]);
   const double angle = std::atan2(a.cross(b).norm(), a.dot(b));
   m.elbow = std::min(angle, std::numbers::pi - angle);
-  if (!with_sigma) {
-    m.sigma_min = std::numeric_limits<double>::infinity();
-    return m;
-  }
+  m.sigma_min =
+      with_sigma ? SmallestSingularValue(robot, X_FT, q) : std::numeric_limits<double>::infinity();
+  return m;
+}
+
+double SmallestSingularValue(const RobotModel& robot, const Isometry3& X_FT, const Joints& q) {
   Jacobian J = robot.TcpJacobian(q, X_FT);  // angular rows × 1 m: same numbers
   const Eigen::Matrix<double, 6, 6> JtJ = J.transpose() * J;
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eigen(JtJ, Eigen::EigenvaluesOnly);
-  m.sigma_min = std::sqrt(std::max(0.0, eigen.eigenvalues()[0]));
-  return m;
+  return std::sqrt(std::max(0.0, eigen.eigenvalues()[0]));
 }
 
 unsigned Singularities(const SingularityMeasures& m, IkFamily family,

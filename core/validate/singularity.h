@@ -21,9 +21,12 @@ struct SingularityMeasures {
 };
 
 /// The measures at q, the Jacobian's smallest singular value only when `with_sigma` (a 6×6
-/// eigenvalue problem: most of the cost).
+/// eigenvalue problem: most of the cost; SmallestSingularValue adds it later).
 SingularityMeasures MeasureSingularities(const RobotModel& robot, const Isometry3& X_FT,
                                          const Joints& q, bool with_sigma = true);
+
+/// The smallest singular value of the TCP Jacobian at q, angular rows × 1 m.
+double SmallestSingularValue(const RobotModel& robot, const Isometry3& X_FT, const Joints& q);
 
 /// Bits of Singularities.
 inline constexpr unsigned kSingularWrist = 1, kSingularShoulder = 2, kSingularElbow = 4,
